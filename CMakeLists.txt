@@ -1,0 +1,30 @@
+# horizon — event-camera horizon tracking and roll control (host build).
+cmake_minimum_required(VERSION 3.25)
+project(horizon VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(HORIZON_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(HORIZON_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(HORIZON_IO_URING "Build the reactor on io_uring instead of epoll" OFF)
+option(HORIZON_FUZZ "Build libFuzzer targets (needs clang)" OFF)
+option(HORIZON_WERROR "Treat warnings as errors on horizon targets" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(HorizonDeps)
+include(HorizonLayers)
+
+add_subdirectory(src)
+if(HORIZON_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(HORIZON_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(HORIZON_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -1,0 +1,18 @@
+# Google Benchmark programs: one executable per bench/*.cpp file.
+file(GLOB bench_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src ${bench_srcs})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE horizon::runtime benchmark::benchmark horizon_warnings)
+  target_compile_definitions(${name} PRIVATE HORIZON_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  if(OpenCV_FOUND)
+    target_link_libraries(${name} PRIVATE ${OpenCV_LIBS})
+    target_include_directories(${name} PRIVATE ${OpenCV_INCLUDE_DIRS})
+    target_compile_definitions(${name} PRIVATE HORIZON_HAVE_OPENCV=1)
+  endif()
+  # Smoke run in CI: one minimal repetition, no timing assertions.
+  if(HORIZON_BUILD_TESTS)
+    add_test(NAME bench_smoke_${name} COMMAND ${name} --benchmark_min_time=0.0001 --benchmark_repetitions=1)
+    set_tests_properties(bench_smoke_${name} PROPERTIES LABELS bench TIMEOUT 300)
+  endif()
+endforeach()

@@ -1,0 +1,38 @@
+# One library per layer, lowest first; DEPS encode the allowed arrows of
+# docs/architecture.md (A -> B: A may include B).
+horizon_layer(events)
+horizon_layer(protocol)
+horizon_layer(estimate DEPS horizon::events Eigen3::Eigen)
+horizon_layer(control DEPS Eigen3::Eigen)
+
+# Flight-controller firmware core, built for the host too (tests, simulator).
+file(GLOB_RECURSE fwcore_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/firmware/core/*.cpp)
+if(fwcore_srcs)
+  add_library(horizon_fwcore STATIC ${fwcore_srcs})
+  target_include_directories(horizon_fwcore PUBLIC ${PROJECT_SOURCE_DIR}/firmware/core/include ${PROJECT_SOURCE_DIR}/include)
+  target_link_libraries(horizon_fwcore PUBLIC horizon::protocol PRIVATE horizon_warnings)
+else()
+  add_library(horizon_fwcore INTERFACE)
+  target_include_directories(horizon_fwcore INTERFACE ${PROJECT_SOURCE_DIR}/firmware/core/include ${PROJECT_SOURCE_DIR}/include)
+endif()
+add_library(horizon::fwcore ALIAS horizon_fwcore)
+
+horizon_layer(sim DEPS horizon::events horizon::control horizon::protocol horizon::fwcore)
+horizon_layer(io DEPS horizon::events horizon::protocol PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::SQLITE3)
+horizon_layer(analysis DEPS horizon::events horizon::estimate horizon::control)
+
+set(runtime_deps horizon::events horizon::estimate horizon::control horizon::protocol
+  horizon::sim horizon::io horizon::analysis Boost::headers spdlog::spdlog fmt::fmt
+  PkgConfig::LIBUSB PkgConfig::TOMLPP PkgConfig::SYSTEMD nlohmann_json::nlohmann_json Threads::Threads)
+if(HORIZON_IO_URING)
+  list(APPEND runtime_deps PkgConfig::LIBURING)
+endif()
+horizon_layer(runtime DEPS ${runtime_deps})
+if(HORIZON_IO_URING)
+  target_compile_definitions(horizon_runtime PUBLIC BOOST_ASIO_HAS_IO_URING BOOST_ASIO_DISABLE_EPOLL HORIZON_IO_URING=1)
+endif()
+
+file(GLOB_RECURSE cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(horizon ${cli_srcs})
+target_link_libraries(horizon PRIVATE horizon::runtime CLI11::CLI11 horizon_warnings)
+set_target_properties(horizon PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
