@@ -1,0 +1,84 @@
+// horizon/estimate/horizon_estimator.hpp — events in, relative roll out.
+//
+// Ties together the sliding EventWindow, the incremental HoughAccumulator, the
+// angle extraction and the Kalman filter (Sugimoto Dimitrova et al., ICRA 2020,
+// Sec. III). Events are fed per packet with on_packet(); on_tick(t_us) runs the
+// peak search + Kalman step at the tick time and returns the estimate.
+// Single-threaded; no allocation after construction; no exceptions on the hot
+// path. Sign convention (docs/conventions.md): roll = -(image line angle).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+#include "horizon/events/event_packet.hpp"
+#include "horizon/events/sensor_geometry.hpp"
+
+namespace horizon::estimate {
+
+enum class Mode {
+  kPaper,    ///< the paper's estimator, exactly
+  kRefined,  ///< sub-bin refinement, gating, latency compensation, 360° polarity
+};
+
+struct EstimatorConfig {
+  Mode mode = Mode::kPaper;
+  events::SensorGeometry geometry = events::kDavis240;
+  // --- window and Hough (paper Sec. III-A)
+  std::size_t window_events = 80;        ///< N newest events kept
+  std::int64_t window_us = 3000;         ///< max age relative to newest event / tick
+  double rho_bin_px = 5.0;               ///< ρ bin width [px]
+  double theta_bin_deg = 5.0;            ///< θ bin width [deg]
+  int min_votes = 40;                    ///< line accepted only with ≥ this many votes
+  // --- Kalman (paper Sec. III-B), in degrees: Q = diag(q_angle, q_rate), R = r_meas
+  double q_angle = 1.0;
+  double q_rate = 10000.0;
+  double r_meas = 10.0;
+  // --- refined mode only
+  double gate_deg = 25.0;                ///< peak search restricted to ±gate around the prediction once locked
+  double latency_compensation_us = 0.0;  ///< predict the output forward by this pipeline delay
+  bool polarity_disambiguation = true;   ///< resolve the 180° ambiguity from event polarity
+};
+
+struct Estimate {
+  std::int64_t t_us = 0;        ///< tick time [µs, camera clock]
+  double angle_rad = 0.0;       ///< filtered relative roll [rad], unwrapped (continuous)
+  double rate_rad_s = 0.0;      ///< filtered roll rate [rad/s]
+  double meas_angle_rad = 0.0;  ///< this tick's raw measurement (valid only if meas_valid)
+  bool meas_valid = false;      ///< a line with ≥ min_votes was accepted this tick
+  bool locked = false;          ///< filter has been initialised by a measurement
+  int votes = 0;                ///< votes of the peak bin
+  std::size_t window_size = 0;  ///< events in the window at this tick
+};
+
+class HorizonEstimator {
+ public:
+  /// Allocates all storage. Throws std::invalid_argument on a config that is out
+  /// of range (zero window, non-positive bins...), naming the field.
+  explicit HorizonEstimator(const EstimatorConfig& config);
+  ~HorizonEstimator();
+  HorizonEstimator(HorizonEstimator&&) noexcept;
+  HorizonEstimator& operator=(HorizonEstimator&&) noexcept;
+
+  /// Adds the packet's events to the window (incremental Hough add/remove).
+  /// Events out of the sensor or older than the newest one seen are counted and dropped.
+  void on_packet(const events::EventPacket& packet) noexcept;
+
+  /// Evicts events older than window_us before t_us, searches the peak, runs
+  /// the Kalman step to t_us. `input_accel_rad_s2` is the model input u_k
+  /// (commanded angular acceleration, 0 when unknown).
+  Estimate on_tick(std::int64_t t_us, double input_accel_rad_s2 = 0.0) noexcept;
+
+  /// Forget all state (window, accumulator, filter).
+  void reset() noexcept;
+
+  [[nodiscard]] const EstimatorConfig& config() const noexcept;
+  [[nodiscard]] std::uint64_t dropped_events() const noexcept;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace horizon::estimate
