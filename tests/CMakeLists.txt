@@ -1,20 +1,25 @@
-# tests/<layer>/ mirrors src/<layer>/; one GoogleTest executable per folder.
-set(all_layers horizon::runtime horizon::sim horizon::io horizon::analysis
-  horizon::estimate horizon::control horizon::protocol horizon::events horizon::fwcore)
+# tests/<layer>/ mirrors src/<layer>/; one GoogleTest executable per folder,
+# linked only against its own layer (and, transitively, the layers below it) so
+# one layer's tests build without the layers above.
+set(deps_events horizon::events)
+set(deps_estimate horizon::estimate)
+set(deps_control horizon::control)
+set(deps_protocol horizon::protocol)
+set(deps_firmware horizon::fwcore)
+set(deps_sim horizon::sim)
+set(deps_io horizon::io)
+set(deps_analysis horizon::analysis)
+set(deps_runtime horizon::runtime)
+set(deps_cli horizon::runtime)
+set(deps_integration horizon::runtime)
 
-foreach(layer events estimate control protocol sim io analysis runtime cli firmware)
+foreach(layer events estimate control protocol firmware sim io analysis runtime cli integration)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
-  horizon_test(test_${layer} SOURCES ${srcs} DEPS ${all_layers} LABELS ${layer})
+  horizon_test(test_${layer} SOURCES ${srcs} DEPS ${deps_${layer}} LABELS ${layer})
 endforeach()
 
-# Integration tests (pty, QEMU, daemon runs) need the horizon executable.
-file(GLOB_RECURSE integ_srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*.cpp)
-horizon_test(test_integration SOURCES ${integ_srcs} DEPS ${all_layers} LABELS integration)
-if(TARGET test_integration)
-  add_dependencies(test_integration horizon)
-  target_compile_definitions(test_integration PRIVATE HORIZON_EXE="$<TARGET_FILE:horizon>")
-endif()
-foreach(layer cli)
+# Tests that run the horizon executable (CLI, pty, QEMU, daemon runs).
+foreach(layer cli integration)
   if(TARGET test_${layer})
     add_dependencies(test_${layer} horizon)
     target_compile_definitions(test_${layer} PRIVATE HORIZON_EXE="$<TARGET_FILE:horizon>")
