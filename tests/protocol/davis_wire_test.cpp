@@ -1,0 +1,259 @@
+// Tests for the DAVIS USB word codec: built from raw words with tiny helpers.
+#include "horizon/protocol/davis_wire.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <random>
+#include <vector>
+
+namespace {
+
+using horizon::protocol::DavisWireDecoder;
+using horizon::protocol::DavisWireEncoder;
+using horizon::protocol::OddBytePolicy;
+using horizon::protocol::WireImuSample;
+using horizon::protocol::WireViolation;
+namespace wire = horizon::protocol::wire;
+
+struct Ev {
+  std::int64_t t_us = 0;
+  std::int16_t x = 0;
+  std::int16_t y = 0;
+  std::uint8_t polarity = 0;
+  friend bool operator==(const Ev&, const Ev&) = default;
+};
+
+// Byte builder: words → little-endian bytes.
+struct Words {
+  std::vector<std::byte> bytes;
+  Words& w(std::uint16_t v) {
+    bytes.push_back(static_cast<std::byte>(v & 0xFF));
+    bytes.push_back(static_cast<std::byte>(v >> 8));
+    return *this;
+  }
+  Words& ts(std::uint16_t low) { return w(static_cast<std::uint16_t>(0x8000 | low)); }
+  Words& y(std::uint16_t row) { return w(wire::word(1, row)); }
+  Words& x(std::uint16_t col, bool on) { return w(wire::word(on ? 3 : 2, col)); }
+  Words& wrap(std::uint16_t n) { return w(wire::word(7, n)); }
+  Words& special(std::uint16_t n) { return w(wire::word(0, n)); }
+  Words& misc8(std::uint16_t sub, std::uint8_t b) {
+    return w(wire::word(5, static_cast<std::uint16_t>((sub << 8) | b)));
+  }
+};
+
+std::vector<Ev> decode_all(DavisWireDecoder& d, std::span<const std::byte> b) {
+  std::vector<Ev> out(b.size() / 2 + 2);
+  auto r = d.decode(b, std::span<Ev>(out));
+  EXPECT_EQ(r.bytes_consumed, b.size());
+  out.resize(r.events);
+  return out;
+}
+
+TEST(DavisWire, decodes_row_then_columns_with_polarity_and_time) {
+  DavisWireDecoder d(240, 180);
+  Words s;
+  s.special(1).ts(100).y(7).x(3, true).x(4, false).ts(250).y(8).x(239, true);
+  auto ev = decode_all(d, s.bytes);
+  ASSERT_EQ(ev.size(), 3u);
+  EXPECT_EQ(ev[0], (Ev{100, 3, 7, 1}));
+  EXPECT_EQ(ev[1], (Ev{100, 4, 7, 0}));
+  EXPECT_EQ(ev[2], (Ev{250, 239, 8, 1}));
+  EXPECT_EQ(d.counters().total_violations(), 0u);
+}
+
+TEST(DavisWire, wraps_add_multiples_of_2_pow_15_and_reset_zeroes) {
+  DavisWireDecoder d(240, 180);
+  Words s;
+  s.ts(0x7FFF).y(1).x(1, true).wrap(1).x(2, true).ts(5).x(3, true).wrap(3).ts(1).x(4, false);
+  s.special(1).ts(9).x(5, true);
+  auto ev = decode_all(d, s.bytes);
+  ASSERT_EQ(ev.size(), 5u);
+  EXPECT_EQ(ev[0].t_us, 0x7FFF);
+  EXPECT_EQ(ev[1].t_us, 0x8000);
+  EXPECT_EQ(ev[2].t_us, 0x8005);
+  EXPECT_EQ(ev[3].t_us, 4 * 0x8000 + 1);
+  EXPECT_EQ(ev[4].t_us, 9);
+  EXPECT_EQ(d.counters()[WireViolation::kNonMonotonicTime], 0u);
+  EXPECT_EQ(d.counters().timestamp_resets, 1u);
+}
+
+TEST(DavisWire, time_is_64_bit_beyond_int32) {
+  DavisWireDecoder d(240, 180);
+  Words s;
+  for (int i = 0; i < 20; ++i) s.wrap(0xFFF);  // 20 * 4095 * 32768 µs ≈ 2.68e9 > INT32_MAX
+  s.ts(42).y(0).x(0, true);
+  auto ev = decode_all(d, s.bytes);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].t_us, std::int64_t{20} * 0xFFF * 0x8000 + 42);
+  EXPECT_GT(ev[0].t_us, std::int64_t{INT32_MAX});
+}
+
+TEST(DavisWire, drops_row_only_words_and_counts_them) {
+  DavisWireDecoder d(240, 180);
+  Words s;
+  s.ts(1).y(10).y(11).x(5, true);
+  auto ev = decode_all(d, s.bytes);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0].y, 11);
+  EXPECT_EQ(d.counters()[WireViolation::kRowOnly], 1u);
+}
+
+TEST(DavisWire, counts_out_of_range_addresses_and_x_before_y) {
+  DavisWireDecoder d(240, 180);
+  Words s;
+  s.ts(1).x(5, true).y(180).y(3).x(240, false).x(239, false);
+  auto ev = decode_all(d, s.bytes);
+  ASSERT_EQ(ev.size(), 1u);
+  EXPECT_EQ(ev[0], (Ev{1, 239, 3, 0}));
+  EXPECT_EQ(d.counters()[WireViolation::kXWithoutY], 1u);
+  EXPECT_EQ(d.counters()[WireViolation::kYOutOfRange], 1u);
+  EXPECT_EQ(d.counters()[WireViolation::kXOutOfRange], 1u);
+}
+
+TEST(DavisWire, counts_backwards_time_and_unknown_specials) {
+  DavisWireDecoder d(240, 180);
+  Words s;
+  s.ts(500).ts(400).special(0).special(99).special(9).w(wire::word(4, 77)).w(wire::word(6, 3));
+  decode_all(d, s.bytes);
+  EXPECT_EQ(d.counters()[WireViolation::kNonMonotonicTime], 1u);
+  EXPECT_EQ(d.counters()[WireViolation::kReservedSpecial], 1u);
+  EXPECT_EQ(d.counters()[WireViolation::kUnknownSpecial], 1u);
+  EXPECT_EQ(d.counters().aps_words, 1u);
+  EXPECT_EQ(d.counters().misc_words, 1u);
+}
+
+TEST(DavisWire, row_state_and_odd_byte_carry_across_transfers) {
+  Words s;
+  s.ts(10).y(20).x(1, true).x(2, false).x(3, true);
+  // Split after the Y word and in the middle of a word.
+  const std::span<const std::byte> all(s.bytes);
+  DavisWireDecoder d(240, 180);
+  std::vector<Ev> got;
+  for (auto part : {all.subspan(0, 4), all.subspan(4, 3), all.subspan(7)}) {
+    auto ev = decode_all(d, part);
+    got.insert(got.end(), ev.begin(), ev.end());
+  }
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[1], (Ev{10, 2, 20, 0}));
+  EXPECT_EQ(got[2], (Ev{10, 3, 20, 1}));
+  EXPECT_EQ(d.counters()[WireViolation::kOddLength], 1u);
+}
+
+TEST(DavisWire, drop_policy_discards_the_odd_byte) {
+  Words s;
+  s.ts(10).y(20).x(1, true);
+  std::vector<std::byte> a(s.bytes.begin(), s.bytes.begin() + 5);  // ts, y, half of x
+  DavisWireDecoder d(240, 180, OddBytePolicy::kDrop);
+  EXPECT_TRUE(decode_all(d, a).empty());
+  EXPECT_FALSE(d.has_pending_byte());
+  EXPECT_EQ(d.counters()[WireViolation::kOddLength], 1u);
+}
+
+TEST(DavisWire, resumes_exactly_when_the_output_span_fills) {
+  Words s;
+  s.ts(1).y(0);
+  for (std::uint16_t c = 0; c < 100; ++c) s.x(c, c % 2);
+  DavisWireDecoder d(240, 180);
+  std::vector<Ev> got;
+  std::array<Ev, 7> buf{};
+  std::span<const std::byte> in(s.bytes);
+  while (!in.empty()) {
+    auto r = d.decode(in, std::span<Ev>(buf));
+    got.insert(got.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(r.events));
+    in = in.subspan(r.bytes_consumed);
+  }
+  ASSERT_EQ(got.size(), 100u);
+  for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].x, static_cast<std::int16_t>(i));
+}
+
+TEST(DavisWire, decodes_imu_sample_big_endian_pairs) {
+  Words s;
+  s.ts(77).special(5).misc8(3, 0xE0 | (2 << 2) | 3);
+  const std::int16_t v[7] = {100, -200, 16384, -340, 131, -1, 0x1234};
+  for (auto x : v) {
+    const auto u = static_cast<std::uint16_t>(x);
+    s.misc8(0, static_cast<std::uint8_t>(u >> 8)).misc8(0, static_cast<std::uint8_t>(u & 0xFF));
+  }
+  s.special(7);
+  DavisWireDecoder d(240, 180);
+  std::vector<Ev> ev(64);
+  std::array<WireImuSample, 2> imu{};
+  auto r = d.decode(std::span<const std::byte>(s.bytes), std::span<Ev>(ev), std::span<WireImuSample>(imu));
+  ASSERT_EQ(r.imu_samples, 1u);
+  EXPECT_EQ(imu[0].t_us, 77);
+  EXPECT_EQ(imu[0].accel_raw[1], -200);
+  EXPECT_EQ(imu[0].temperature_raw, -340);
+  EXPECT_EQ(imu[0].gyro_raw[2], 0x1234);
+  EXPECT_EQ(imu[0].accel_scale, 2);
+  EXPECT_EQ(imu[0].gyro_scale, 3);
+  EXPECT_DOUBLE_EQ(imu[0].temperature_c(), 34.0);
+}
+
+TEST(DavisWire, counts_truncated_imu_sample) {
+  Words s;
+  s.ts(1).special(5).misc8(0, 1).misc8(0, 2).special(7).special(7);
+  DavisWireDecoder d(240, 180);
+  decode_all(d, s.bytes);
+  EXPECT_EQ(d.counters()[WireViolation::kImuMalformed], 2u);
+  EXPECT_EQ(d.counters().imu_samples, 0u);
+}
+
+TEST(DavisWire, encoder_round_trip_is_exact_for_random_streams) {
+  std::mt19937_64 rng(1234);
+  std::vector<Ev> in;
+  std::int64_t t = 5'000'000'000;  // beyond 2^32 µs
+  for (int i = 0; i < 20000; ++i) {
+    const auto r = rng();
+    if (r % 7 == 0) t += static_cast<std::int64_t>(r % 100000);
+    if (r % 997 == 0) t -= 12345;  // occasional backwards step (encoded as a reset)
+    in.push_back({t, static_cast<std::int16_t>((r >> 8) % 240), static_cast<std::int16_t>((r >> 20) % 180),
+                  static_cast<std::uint8_t>((r >> 40) & 1)});
+  }
+  DavisWireEncoder enc;
+  std::vector<std::byte> stream;
+  std::array<std::byte, 512> chunk{};  // small chunks exercise the resume path
+  std::span<const Ev> rest(in);
+  while (!rest.empty()) {
+    auto r = enc.encode(rest, std::span<std::byte>(chunk));
+    stream.insert(stream.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(r.bytes_written));
+    rest = rest.subspan(r.items_consumed);
+  }
+  DavisWireDecoder dec(240, 180);
+  // Decode in odd-sized transfers to exercise the carry rule.
+  std::vector<Ev> out;
+  std::span<const std::byte> s(stream);
+  while (!s.empty()) {
+    const std::size_t n = std::min<std::size_t>(s.size(), 511);
+    auto ev = decode_all(dec, s.subspan(0, n));
+    out.insert(out.end(), ev.begin(), ev.end());
+    s = s.subspan(n);
+  }
+  ASSERT_EQ(out.size(), in.size());
+  EXPECT_TRUE(out == in);
+  EXPECT_EQ(dec.counters()[WireViolation::kNonMonotonicTime], 0u);
+  EXPECT_EQ(dec.counters()[WireViolation::kRowOnly], 0u);
+}
+
+TEST(DavisWire, encoder_round_trips_imu) {
+  DavisWireEncoder enc;
+  WireImuSample s;
+  s.t_us = 123456;
+  s.accel_raw = {1, -2, 3};
+  s.temperature_raw = 4;
+  s.gyro_raw = {-5, 6, -7};
+  std::array<std::byte, 256> buf{};
+  auto r = enc.encode_imu(std::span<const WireImuSample>(&s, 1), std::span<std::byte>(buf));
+  ASSERT_EQ(r.items_consumed, 1u);
+  DavisWireDecoder dec(240, 180);
+  std::array<Ev, 4> ev{};
+  std::array<WireImuSample, 2> imu{};
+  auto d = dec.decode(std::span<const std::byte>(buf.data(), r.bytes_written), std::span<Ev>(ev),
+                      std::span<WireImuSample>(imu));
+  ASSERT_EQ(d.imu_samples, 1u);
+  EXPECT_EQ(imu[0].t_us, 123456);
+  EXPECT_EQ(imu[0].gyro_raw, s.gyro_raw);
+  EXPECT_EQ(imu[0].accel_raw, s.accel_raw);
+}
+
+}  // namespace
