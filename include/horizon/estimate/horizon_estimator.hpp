@@ -39,6 +39,17 @@ struct EstimatorConfig {
   double gate_deg = 25.0;                ///< peak search restricted to ±gate around the prediction once locked
   double latency_compensation_us = 0.0;  ///< predict the output forward by this pipeline delay
   bool polarity_disambiguation = true;   ///< resolve the 180° ambiguity from event polarity
+  // --- refined mode tuning (see docs/estimator.md)
+  double refine_inlier_px = 2.5;         ///< second-pass inlier distance of the line fit [px]
+  int reacquire_ticks = 20;              ///< ticks without a gated line before a global search
+  double polarity_min_rate_dps = 20.0;   ///< |rate| below which polarity gives no side evidence
+  double polarity_flip_threshold = 6.0;  ///< accumulated evidence needed to flip the dark side
+  double polarity_decay = 0.99;          ///< per-tick decay of the side evidence
+  double r_meas_min = 0.05;              ///< floor of the residual-scaled R [deg²]
+  double r_fit_scale = 4.0;              ///< R = scale × fit angle variance, clamped to [r_meas_min, r_meas]
+  // --- both modes
+  std::int64_t nominal_dt_us = 1000;     ///< dt of the first step (no previous tick)
+  std::int64_t max_dt_us = 50000;        ///< Kalman dt clamp [µs]
 };
 
 struct Estimate {
@@ -50,6 +61,11 @@ struct Estimate {
   bool locked = false;          ///< filter has been initialised by a measurement
   int votes = 0;                ///< votes of the peak bin
   std::size_t window_size = 0;  ///< events in the window at this tick
+  // --- diagnostics (refined mode; zero in paper mode)
+  int inliers = 0;               ///< events used by the line fit
+  double fit_residual_px = 0.0;  ///< RMS perpendicular distance of the inliers [px]
+  double side_evidence = 0.0;    ///< dark-side confidence (> 0: current side confirmed)
+  bool gated = false;            ///< the peak search was restricted around the prediction
 };
 
 class HorizonEstimator {
@@ -75,6 +91,12 @@ class HorizonEstimator {
 
   [[nodiscard]] const EstimatorConfig& config() const noexcept;
   [[nodiscard]] std::uint64_t dropped_events() const noexcept;
+  /// Events dropped because x/y lie outside the sensor geometry.
+  [[nodiscard]] std::uint64_t dropped_out_of_sensor() const noexcept;
+  /// Events dropped because they are older than the newest event already seen.
+  [[nodiscard]] std::uint64_t dropped_out_of_order() const noexcept;
+  /// Side flips made by the polarity disambiguation (refined mode).
+  [[nodiscard]] std::uint64_t side_flips() const noexcept;
 
  private:
   struct Impl;

@@ -1,0 +1,28 @@
+// horizon/estimate/angles.hpp — angle helpers: wrapping and unwrapping.
+//
+// A Hough line is known modulo π (mod 2π once its dark side is known); the
+// estimator keeps a continuous angle by choosing the equivalent closest to the
+// Kalman prediction. Pure, header-only; radians throughout.
+#pragma once
+
+#include <cmath>
+#include <numbers>
+
+namespace horizon::estimate {
+
+inline constexpr double kPi = std::numbers::pi;
+inline constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+inline constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+
+/// Wraps `a` into [−period/2, period/2). period > 0.
+[[nodiscard]] inline double wrap_centered(double a, double period) noexcept {
+  return a - period * std::floor(a / period + 0.5);
+}
+
+/// The value a + k·period (k integer) closest to `reference`; ties go up.
+/// unwrap_to(−89°, 89°, 180°) = 91°: continuous across the ±90° seam.
+[[nodiscard]] inline double unwrap_to(double a, double reference, double period) noexcept {
+  return reference + wrap_centered(a - reference, period);
+}
+
+}  // namespace horizon::estimate

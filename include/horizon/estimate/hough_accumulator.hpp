@@ -1,0 +1,103 @@
+// horizon/estimate/hough_accumulator.hpp — incremental (ρ, θ) Hough accumulator.
+//
+// Votes of the events in the EventWindow, in the normal form
+// ρ = u·cos θ + v·sin θ with θ ∈ [0°, 180°) (paper Sec. III-A: 5 px × 5° bins,
+// a line needs ≥ 40 votes). Events are added and removed one at a time: each
+// window slot remembers its ρ-bin in every θ column, so removal is exact and
+// the accumulator never has to be rebuilt. The maximum is tracked incrementally;
+// a full rescan happens only when a removal may have lowered it.
+// Single-threaded; no allocation after construction.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace horizon::estimate {
+
+struct HoughConfig {
+  double rho_bin_px = 5.0;     ///< ρ bin width [px], > 0
+  double theta_bin_deg = 5.0;  ///< θ bin width [deg]; the column count is round(180/Δθ)
+  double max_rho_px = 150.0;   ///< |ρ| bound [px] (half the sensor diagonal)
+  int min_votes = 40;          ///< a peak is accepted with ≥ this many votes
+};
+
+/// The strongest bin of the accumulator (or of a θ range of it).
+struct HoughPeak {
+  int votes = 0;
+  int theta_index = 0;
+  int rho_index = 0;
+  double theta_rad = 0.0;  ///< bin θ (column centre) [rad], in [0, π)
+  double rho_px = 0.0;     ///< bin ρ (bin centre) [px]
+  bool accepted = false;   ///< votes ≥ min_votes
+};
+
+class HoughAccumulator {
+ public:
+  /// Allocates counts for all bins and ρ-bin storage for `slots` window slots.
+  /// Throws std::invalid_argument on non-positive bins, bins finer than 65535
+  /// per column, slots ≥ 65535 or slots == 0.
+  HoughAccumulator(const HoughConfig& config, std::size_t slots);
+
+  /// Votes the event at centred (u, v) [px] into every θ column and remembers
+  /// the bins under `slot`. Precondition: slot < slots(), slot not currently voted,
+  /// |u|, |v| within the max_rho_px disk.
+  void add(std::size_t slot, float u_px, float v_px) noexcept;
+  /// Removes exactly the votes add() made for `slot`. Precondition: slot voted.
+  void remove(std::size_t slot) noexcept;
+  /// Zeroes all counts (every slot becomes un-voted). Cheaper than removing
+  /// every event when the whole window is replaced at once.
+  void clear() noexcept;
+
+  /// Global maximum (ties broken deterministically: the bin that reached the count
+  /// first, or the lowest flat index after a rescan). O(1) unless a removal touched the
+  /// maximum since the last search, then one scan of all bins.
+  [[nodiscard]] HoughPeak peak() noexcept;
+  /// Maximum over the θ columns within ±half_width columns of `center_column`
+  /// (wrapping modulo 180°).
+  [[nodiscard]] HoughPeak peak_near(int center_column, int half_width) noexcept;
+
+  [[nodiscard]] int count(int theta_index, int rho_index) const noexcept {
+    return counts_[static_cast<std::size_t>(theta_index) * n_rho_ + static_cast<std::size_t>(rho_index)];
+  }
+  /// ρ-bin of `slot` in θ column k (valid while the slot is voted).
+  [[nodiscard]] int slot_rho_index(std::size_t slot, int theta_index) const noexcept {
+    return slot_bins_[slot * n_theta_ + static_cast<std::size_t>(theta_index)];
+  }
+  [[nodiscard]] int theta_columns() const noexcept { return static_cast<int>(n_theta_); }
+  [[nodiscard]] int rho_bins() const noexcept { return static_cast<int>(n_rho_); }
+  [[nodiscard]] std::size_t slots() const noexcept { return slots_; }
+  [[nodiscard]] double theta_step_rad() const noexcept { return theta_step_rad_; }
+  [[nodiscard]] double rho_step_px() const noexcept { return config_.rho_bin_px; }
+  [[nodiscard]] double theta_rad(int theta_index) const noexcept { return theta_index * theta_step_rad_; }
+  [[nodiscard]] double rho_px(int rho_index) const noexcept {
+    return (rho_index - rho_offset_) * config_.rho_bin_px;
+  }
+  /// θ column closest to an angle [rad] (any value; reduced modulo π).
+  [[nodiscard]] int column_of(double theta_rad) const noexcept;
+  /// Sum of all counts (= voted events × θ columns); for tests.
+  [[nodiscard]] std::uint64_t total_votes() const noexcept;
+  [[nodiscard]] const HoughConfig& config() const noexcept { return config_; }
+
+ private:
+  HoughPeak make_peak(std::size_t flat, int votes) const noexcept;
+  void rescan() noexcept;
+
+  HoughConfig config_;
+  std::size_t n_theta_ = 0;
+  std::size_t n_rho_ = 0;
+  std::size_t slots_ = 0;
+  int rho_offset_ = 0;
+  float inv_rho_bin_ = 0.0F;
+  float rho_bias_ = 0.0F;  ///< rho_offset_ + 0.5: ρ/Δρ + bias truncates to the bin
+  double theta_step_rad_ = 0.0;
+  std::vector<float> cos_;
+  std::vector<float> sin_;
+  std::vector<std::uint16_t> counts_;     ///< [θ column][ρ bin]
+  std::vector<std::uint16_t> slot_bins_;  ///< [slot][θ column] → ρ bin
+  int max_votes_ = 0;
+  std::size_t argmax_ = 0;
+  bool dirty_ = false;  ///< max_votes_/argmax_ may be stale (a removal hit the max)
+};
+
+}  // namespace horizon::estimate

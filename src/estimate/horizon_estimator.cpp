@@ -1,0 +1,397 @@
+// HorizonEstimator: window + incremental Hough + angle extraction + Kalman.
+//
+// Angle bookkeeping (docs/estimator.md): the Hough θ is the normal direction of
+// the line, so the line direction is β = θ − 90° and the roll is α = −β = 90° − θ,
+// known modulo 180° from the accumulator. The Kalman state is α in radians,
+// unwrapped: each measurement is moved by k·180° to the value closest to the
+// prediction. The refined mode additionally decides the dark side (α mod 360°).
+#include "horizon/estimate/horizon_estimator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "horizon/estimate/angles.hpp"
+#include "horizon/estimate/event_window.hpp"
+#include "horizon/estimate/hough_accumulator.hpp"
+#include "horizon/estimate/kalman_filter.hpp"
+
+namespace horizon::estimate {
+namespace {
+
+void require(bool ok, const char* field, const std::string& what) {
+  if (!ok) throw std::invalid_argument(std::string("EstimatorConfig.") + field + ": " + what);
+}
+
+const EstimatorConfig& validated(const EstimatorConfig& c) {
+  require(c.geometry.width > 0 && c.geometry.height > 0, "geometry", "width and height must be > 0");
+  require(c.window_events >= 1 && c.window_events < 65535, "window_events",
+          "must be in [1, 65534], got " + std::to_string(c.window_events));
+  require(c.window_us > 0, "window_us", "must be > 0, got " + std::to_string(c.window_us));
+  require(c.rho_bin_px > 0.0 && std::isfinite(c.rho_bin_px), "rho_bin_px", "must be > 0");
+  require(c.theta_bin_deg > 0.0 && c.theta_bin_deg <= 90.0, "theta_bin_deg", "must be in (0, 90]");
+  require(c.min_votes >= 1, "min_votes", "must be >= 1, got " + std::to_string(c.min_votes));
+  require(c.q_angle >= 0.0 && c.q_rate >= 0.0, "q_angle/q_rate", "must be >= 0");
+  require(c.r_meas > 0.0, "r_meas", "must be > 0");
+  require(c.gate_deg > 0.0 && c.gate_deg <= 90.0, "gate_deg", "must be in (0, 90]");
+  require(std::isfinite(c.latency_compensation_us), "latency_compensation_us", "must be finite");
+  require(c.refine_inlier_px > 0.0, "refine_inlier_px", "must be > 0");
+  require(c.reacquire_ticks >= 1, "reacquire_ticks", "must be >= 1");
+  require(c.polarity_min_rate_dps >= 0.0, "polarity_min_rate_dps", "must be >= 0");
+  require(c.polarity_flip_threshold > 0.0, "polarity_flip_threshold", "must be > 0");
+  require(c.polarity_decay > 0.0 && c.polarity_decay <= 1.0, "polarity_decay", "must be in (0, 1]");
+  require(c.r_meas_min > 0.0 && c.r_meas_min <= c.r_meas, "r_meas_min", "must be in (0, r_meas]");
+  require(c.r_fit_scale > 0.0, "r_fit_scale", "must be > 0");
+  require(c.nominal_dt_us > 0, "nominal_dt_us", "must be > 0");
+  require(c.max_dt_us >= c.nominal_dt_us, "max_dt_us", "must be >= nominal_dt_us");
+  return c;
+}
+
+HoughConfig hough_config(const EstimatorConfig& c) {
+  HoughConfig h;
+  h.rho_bin_px = c.rho_bin_px;
+  h.theta_bin_deg = c.theta_bin_deg;
+  h.max_rho_px = std::hypot(c.geometry.cx(), c.geometry.cy()) + 1.0;
+  h.min_votes = c.min_votes;
+  return h;
+}
+
+constexpr double kDeg2ToRad2 = kRadPerDeg * kRadPerDeg;
+
+/// Total-least-squares line through the accumulated points.
+struct LineFit {
+  bool ok = false;
+  double beta_rad = 0.0;  ///< line direction, in (−π/2, π/2]
+  double mu_u = 0.0;
+  double mu_v = 0.0;
+  double var_perp = 0.0;  ///< px²
+  double var_along = 0.0;  ///< px²
+  int n = 0;
+};
+
+struct Moments {
+  double n = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0, st = 0;
+  void add(double u, double v, double t) noexcept {
+    n += 1;
+    su += u;
+    sv += v;
+    suu += u * u;
+    suv += u * v;
+    svv += v * v;
+    st += t;
+  }
+  [[nodiscard]] LineFit fit() const noexcept {
+    LineFit f;
+    if (n < 3) return f;
+    f.n = static_cast<int>(n);
+    f.mu_u = su / n;
+    f.mu_v = sv / n;
+    const double cuu = suu / n - f.mu_u * f.mu_u;
+    const double cvv = svv / n - f.mu_v * f.mu_v;
+    const double cuv = suv / n - f.mu_u * f.mu_v;
+    const double half_tr = 0.5 * (cuu + cvv);
+    const double disc = std::sqrt(std::max(0.0, 0.25 * (cuu - cvv) * (cuu - cvv) + cuv * cuv));
+    f.var_along = half_tr + disc;
+    f.var_perp = std::max(0.0, half_tr - disc);
+    if (!(f.var_along > 1.0)) return f;  // degenerate: all points in one spot
+    f.beta_rad = 0.5 * std::atan2(2.0 * cuv, cuu - cvv);
+    f.ok = true;
+    return f;
+  }
+};
+
+}  // namespace
+
+struct HorizonEstimator::Impl {
+  explicit Impl(const EstimatorConfig& c)
+      : config(validated(c)),
+        window(c.window_events, c.window_us),
+        acc(hough_config(c), c.window_events),
+        kf(c.q_angle * kDeg2ToRad2, c.q_rate * kDeg2ToRad2, c.r_meas * kDeg2ToRad2),
+        cx(static_cast<float>(c.geometry.cx())),
+        cy(static_cast<float>(c.geometry.cy())) {}
+
+  EstimatorConfig config;
+  EventWindow window;
+  HoughAccumulator acc;
+  KalmanFilter kf;
+  float cx;
+  float cy;
+
+  std::int64_t newest_seen_us = 0;
+  bool seen_any = false;
+  bool ticked = false;
+  std::int64_t last_tick_us = 0;
+  int gate_misses = 0;
+  double side_evidence = 0.0;
+  std::uint64_t dropped_sensor = 0;
+  std::uint64_t dropped_order = 0;
+  std::uint64_t flips = 0;
+
+  void reset_state() noexcept {
+    window.clear();
+    acc.clear();
+    kf.reset();
+    newest_seen_us = 0;
+    seen_any = false;
+    ticked = false;
+    last_tick_us = 0;
+    gate_misses = 0;
+    side_evidence = 0.0;
+  }
+
+  [[nodiscard]] bool valid_event(const events::Event& e, std::int64_t newest) const noexcept {
+    return config.geometry.contains(e.x, e.y) && e.t_us >= newest;
+  }
+
+  void push(const events::Event& e) noexcept {
+    WindowEvent w;
+    w.t_us = e.t_us;
+    w.u_px = static_cast<float>(e.x) - cx;
+    w.v_px = cy - static_cast<float>(e.y);
+    w.polarity = e.polarity != 0 ? 1 : 0;
+    const std::size_t slot = window.push(w, [this](std::size_t s, const WindowEvent&) { acc.remove(s); });
+    acc.add(slot, w.u_px, w.v_px);
+  }
+
+  void on_packet(std::span<const events::Event> evs) noexcept {
+    if (evs.empty()) return;
+    // Pass 1: validate (and count drops) to learn how many valid events the
+    // packet brings and its newest time, so only survivors are ever voted.
+    std::int64_t newest = seen_any ? newest_seen_us : evs.front().t_us;
+    std::size_t valid = 0;
+    for (const auto& e : evs) {
+      if (!config.geometry.contains(e.x, e.y)) {
+        ++dropped_sensor;
+      } else if (e.t_us < newest) {
+        ++dropped_order;
+      } else {
+        newest = e.t_us;
+        ++valid;
+      }
+    }
+    if (valid == 0) return;
+    const std::int64_t first_newest = seen_any ? newest_seen_us : evs.front().t_us;
+    seen_any = true;
+    newest_seen_us = newest;
+    const std::int64_t cutoff = newest - config.window_us;
+    const std::size_t cap = window.capacity();
+
+    // Cheaper path: when every old event leaves anyway (count or age), zero the
+    // accumulator instead of un-voting event by event.
+    if (!window.empty()) {
+      if (valid >= cap || window.newest_t_us() < cutoff) {
+        window.clear();
+        acc.clear();
+      } else {
+        window.evict_older_than(cutoff, [this](std::size_t s, const WindowEvent&) { acc.remove(s); });
+      }
+    }
+    // Pass 2: skip events that would be evicted before the packet ends.
+    std::size_t skip = valid > cap ? valid - cap : 0;
+    std::int64_t running = first_newest;
+    for (const auto& e : evs) {
+      if (!valid_event(e, running)) continue;
+      running = e.t_us;
+      if (skip > 0) {
+        --skip;
+        continue;
+      }
+      if (e.t_us < cutoff) continue;
+      push(e);
+    }
+  }
+
+  /// Inlier line fit around the peak: pass 1 takes the events whose ρ-bin in the
+  /// peak column is within ±1 of the peak, pass 2 those within refine_inlier_px
+  /// of the pass-1 line. Also sums the polarity evidence along that line.
+  struct Refined {
+    bool ok = false;
+    double alpha_raw = 0.0;  ///< −β of the fitted line [rad], modulo π
+    double beta = 0.0;
+    double var_angle = 0.0;  ///< rad²
+    double residual_px = 0.0;
+    double t_mean_rel_us = 0.0;  ///< mean inlier time relative to the tick
+    double polarity_sum = 0.0;   ///< Σ sign(r)·(ON ? +1 : −1) along direction β
+    int polarity_n = 0;
+    int inliers = 0;
+  };
+
+  Refined refine(const HoughPeak& pk, std::int64_t t_us) const noexcept {
+    Refined r;
+    const int k = pk.theta_index;
+    const int j = pk.rho_index;
+    Moments m1;
+    window.for_each([&](std::size_t slot, const WindowEvent& e) {
+      const int b = acc.slot_rho_index(slot, k);
+      if (b >= j - 1 && b <= j + 1) m1.add(e.u_px, e.v_px, static_cast<double>(e.t_us - t_us));
+    });
+    LineFit f = m1.fit();
+    if (!f.ok) return r;
+    const double tol = config.refine_inlier_px;
+    for (int pass = 0; pass < 2; ++pass) {
+      const double nu = -std::sin(f.beta_rad);
+      const double nv = std::cos(f.beta_rad);
+      Moments m2;
+      window.for_each([&](std::size_t, const WindowEvent& e) {
+        const double d = (e.u_px - f.mu_u) * nu + (e.v_px - f.mu_v) * nv;
+        if (std::abs(d) <= tol) m2.add(e.u_px, e.v_px, static_cast<double>(e.t_us - t_us));
+      });
+      const LineFit f2 = m2.fit();
+      if (!f2.ok || f2.n < config.min_votes / 2) break;
+      f = f2;
+      m1 = m2;
+    }
+    r.ok = true;
+    r.beta = f.beta_rad;
+    r.alpha_raw = -f.beta_rad;
+    r.inliers = f.n;
+    r.residual_px = std::sqrt(f.var_perp);
+    // Angle variance of a TLS fit: σ⊥² / (n · σ∥²); floor σ⊥ at the pixel
+    // quantisation (1/12 px²) so a lucky perfect fit is not over-trusted.
+    r.var_angle = std::max(f.var_perp, 1.0 / 12.0) / (m1.n * f.var_along);
+    r.t_mean_rel_us = m1.st / m1.n;
+    const double du = std::cos(f.beta_rad);
+    const double dv = std::sin(f.beta_rad);
+    const double nu = -dv;
+    const double nv = du;
+    double psum = 0.0;
+    int pn = 0;
+    window.for_each([&](std::size_t, const WindowEvent& e) {
+      const double d = (e.u_px - f.mu_u) * nu + (e.v_px - f.mu_v) * nv;
+      if (std::abs(d) > tol) return;
+      const double along = e.u_px * du + e.v_px * dv;  // position along the line from the image centre
+      if (std::abs(along) < 3.0) return;
+      const double s = along > 0.0 ? 1.0 : -1.0;
+      psum += e.polarity != 0 ? s : -s;
+      ++pn;
+    });
+    r.polarity_sum = psum;
+    r.polarity_n = pn;
+    return r;
+  }
+
+  Estimate on_tick(std::int64_t t_us, double input_accel) noexcept {
+    window.evict_expired(t_us, [this](std::size_t s, const WindowEvent&) { acc.remove(s); });
+    const bool refined = config.mode == Mode::kRefined;
+    Estimate out;
+    out.t_us = t_us;
+
+    std::int64_t dt_us = config.nominal_dt_us;
+    if (ticked) dt_us = std::clamp<std::int64_t>(t_us - last_tick_us, 0, config.max_dt_us);
+    ticked = true;
+    last_tick_us = t_us;
+    const double dt_s = static_cast<double>(dt_us) * 1e-6;
+    if (kf.initialized()) kf.predict(dt_s, input_accel);
+    const double pred_angle = kf.angle();
+    const double pred_rate = kf.rate();
+
+    HoughPeak pk;
+    const bool gated = refined && kf.initialized() && gate_misses < config.reacquire_ticks;
+    if (gated) {
+      // Predicted line: β = −α, normal θ = β + 90°.
+      const int center = acc.column_of(-pred_angle + 0.5 * kPi);
+      const int half = static_cast<int>(std::ceil(config.gate_deg * kRadPerDeg / acc.theta_step_rad()));
+      pk = acc.peak_near(center, half);
+    } else {
+      pk = acc.peak();
+    }
+    out.gated = gated;
+    out.votes = pk.votes;
+    out.window_size = window.size();
+
+    bool have_meas = false;
+    double meas = 0.0;
+    double r_meas = kf.r();
+    if (pk.accepted) {
+      if (!refined) {
+        meas = 0.5 * kPi - pk.theta_rad;  // α = −β = −(θ − 90°)
+        have_meas = true;
+      } else {
+        const Refined rf = refine(pk, t_us);
+        if (rf.ok) {
+          out.inliers = rf.inliers;
+          out.fit_residual_px = rf.residual_px;
+          meas = rf.alpha_raw;
+          if (kf.initialized()) {
+            // The fit describes the line at the inliers' mean time; carry it to the tick.
+            meas += pred_rate * (-rf.t_mean_rel_us * 1e-6);
+          }
+          r_meas = std::clamp(config.r_fit_scale * rf.var_angle, config.r_meas_min * kDeg2ToRad2,
+                              config.r_meas * kDeg2ToRad2);
+          have_meas = true;
+          if (kf.initialized()) meas = unwrap_to(meas, pred_angle, kPi);
+          if (config.polarity_disambiguation) update_side(rf, meas, pred_rate);
+        }
+      }
+    }
+    if (have_meas) {
+      if (!kf.initialized()) {
+        meas = wrap_centered(meas, kPi);
+        kf.initialize(meas, 0.0, r_meas, config.q_rate * kDeg2ToRad2);
+      } else {
+        meas = unwrap_to(meas, kf.angle(), kPi);
+        kf.update(meas, r_meas);
+      }
+      gate_misses = 0;
+      out.meas_valid = true;
+      out.meas_angle_rad = meas;
+    } else if (gated) {
+      ++gate_misses;
+    }
+
+    out.locked = kf.initialized();
+    out.side_evidence = side_evidence;
+    out.angle_rad = kf.angle();
+    out.rate_rad_s = kf.rate();
+    if (refined && out.locked) out.angle_rad += kf.rate() * config.latency_compensation_us * 1e-6;
+    return out;
+  }
+
+  /// Dark-side bookkeeping (docs/estimator.md, "360° from polarity"): for the
+  /// line direction d = (cos β, sin β) with the dark side on the −n side, a
+  /// counter-clockwise image rotation (β̇ > 0) turns the pixels at +r along d
+  /// from white to dark (OFF) and those at −r from dark to white (ON).
+  void update_side(const Refined& rf, double& meas, double pred_rate) noexcept {
+    if (!kf.initialized() || rf.polarity_n < 10) return;
+    const double rate_dps = pred_rate * kDegPerRad;
+    if (std::abs(rate_dps) < config.polarity_min_rate_dps) return;
+    // The unwrapped measurement is −β_fit + m·π; odd m reverses the direction.
+    const long m = std::lround((meas - rf.alpha_raw) / kPi);
+    const double dir_sign = (m % 2 == 0) ? 1.0 : -1.0;
+    const double beta_rate_sign = rate_dps > 0.0 ? -1.0 : 1.0;  // β̇ = −α̇
+    // Consistent with the current side: Σ sign(r)·pol has the sign of −β̇.
+    const double e = -beta_rate_sign * dir_sign * rf.polarity_sum / rf.polarity_n;
+    side_evidence = config.polarity_decay * side_evidence + e;
+    if (side_evidence < -config.polarity_flip_threshold) {
+      const double shift = kf.angle() > 0.0 ? -kPi : kPi;
+      kf.shift_angle(shift);
+      meas += shift;
+      side_evidence = -side_evidence;
+      ++flips;
+    }
+  }
+};
+
+HorizonEstimator::HorizonEstimator(const EstimatorConfig& config) : impl_(std::make_unique<Impl>(config)) {}
+HorizonEstimator::~HorizonEstimator() = default;
+HorizonEstimator::HorizonEstimator(HorizonEstimator&&) noexcept = default;
+HorizonEstimator& HorizonEstimator::operator=(HorizonEstimator&&) noexcept = default;
+
+void HorizonEstimator::on_packet(const events::EventPacket& packet) noexcept { impl_->on_packet(packet.events); }
+
+Estimate HorizonEstimator::on_tick(std::int64_t t_us, double input_accel_rad_s2) noexcept {
+  return impl_->on_tick(t_us, input_accel_rad_s2);
+}
+
+void HorizonEstimator::reset() noexcept { impl_->reset_state(); }
+const EstimatorConfig& HorizonEstimator::config() const noexcept { return impl_->config; }
+std::uint64_t HorizonEstimator::dropped_events() const noexcept {
+  return impl_->dropped_sensor + impl_->dropped_order;
+}
+std::uint64_t HorizonEstimator::dropped_out_of_sensor() const noexcept { return impl_->dropped_sensor; }
+std::uint64_t HorizonEstimator::dropped_out_of_order() const noexcept { return impl_->dropped_order; }
+std::uint64_t HorizonEstimator::side_flips() const noexcept { return impl_->flips; }
+
+}  // namespace horizon::estimate

@@ -1,0 +1,180 @@
+// Incremental Hough accumulator (see the header for the contract).
+#include "horizon/estimate/hough_accumulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace horizon::estimate {
+
+HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots) : config_(config) {
+  if (!(config.rho_bin_px > 0.0) || !std::isfinite(config.rho_bin_px)) {
+    throw std::invalid_argument("HoughConfig.rho_bin_px must be > 0, got " + std::to_string(config.rho_bin_px));
+  }
+  if (!(config.theta_bin_deg > 0.0) || config.theta_bin_deg > 90.0) {
+    throw std::invalid_argument("HoughConfig.theta_bin_deg must be in (0, 90], got " +
+                                std::to_string(config.theta_bin_deg));
+  }
+  if (!(config.max_rho_px > 0.0) || !std::isfinite(config.max_rho_px)) {
+    throw std::invalid_argument("HoughConfig.max_rho_px must be > 0");
+  }
+  if (slots == 0 || slots >= 65535) {
+    throw std::invalid_argument("HoughAccumulator: slots must be in [1, 65534], got " + std::to_string(slots));
+  }
+  n_theta_ = static_cast<std::size_t>(std::lround(180.0 / config.theta_bin_deg));
+  n_theta_ = std::max<std::size_t>(n_theta_, 2);
+  theta_step_rad_ = std::numbers::pi / static_cast<double>(n_theta_);
+  rho_offset_ = static_cast<int>(std::ceil(config.max_rho_px / config.rho_bin_px + 1e-3));
+  n_rho_ = static_cast<std::size_t>(2 * rho_offset_ + 1);
+  if (n_rho_ > 65535) {
+    throw std::invalid_argument("HoughConfig.rho_bin_px too fine: more than 65535 rho bins");
+  }
+  inv_rho_bin_ = static_cast<float>(1.0 / config.rho_bin_px);
+  rho_bias_ = static_cast<float>(rho_offset_) + 0.5F;
+  slots_ = slots;
+  cos_.resize(n_theta_);
+  sin_.resize(n_theta_);
+  for (std::size_t k = 0; k < n_theta_; ++k) {
+    const double th = static_cast<double>(k) * theta_step_rad_;
+    // Pre-scale by 1/Δρ so a vote is two FMAs and a truncation.
+    cos_[k] = static_cast<float>(std::cos(th) / config.rho_bin_px);
+    sin_[k] = static_cast<float>(std::sin(th) / config.rho_bin_px);
+  }
+  counts_.assign(n_theta_ * n_rho_, 0);
+  slot_bins_.assign(slots * n_theta_, 0);
+}
+
+void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
+  std::uint16_t* bins = slot_bins_.data() + slot * n_theta_;
+  const float* c = cos_.data();
+  const float* s = sin_.data();
+  const float bias = rho_bias_;
+  const std::size_t nt = n_theta_;
+  // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
+  for (std::size_t k = 0; k < nt; ++k) {
+    bins[k] = static_cast<std::uint16_t>(static_cast<int>(u_px * c[k] + v_px * s[k] + bias));
+  }
+  std::uint16_t* counts = counts_.data();
+  const std::size_t nr = n_rho_;
+  int m = 0;
+  for (std::size_t k = 0; k < nt; ++k) {
+    const int cnt = ++counts[k * nr + bins[k]];
+    m = std::max(m, cnt);
+  }
+  if (m > max_votes_) {
+    // A new strict maximum is unique and exact even when the tracked one was stale.
+    for (std::size_t k = 0; k < nt; ++k) {
+      const std::size_t flat = k * nr + bins[k];
+      if (counts[flat] == m) {
+        argmax_ = flat;
+        break;
+      }
+    }
+    max_votes_ = m;
+    dirty_ = false;
+  }
+}
+
+void HoughAccumulator::remove(std::size_t slot) noexcept {
+  const std::uint16_t* bins = slot_bins_.data() + slot * n_theta_;
+  std::uint16_t* counts = counts_.data();
+  const std::size_t nt = n_theta_;
+  const std::size_t nr = n_rho_;
+  for (std::size_t k = 0; k < nt; ++k) {
+    --counts[k * nr + bins[k]];
+  }
+  if (counts[argmax_] < max_votes_) dirty_ = true;
+}
+
+void HoughAccumulator::clear() noexcept {
+  std::fill(counts_.begin(), counts_.end(), std::uint16_t{0});
+  max_votes_ = 0;
+  argmax_ = 0;
+  dirty_ = false;
+}
+
+void HoughAccumulator::rescan() noexcept {
+  const std::uint16_t* counts = counts_.data();
+  const std::size_t n = counts_.size();
+  // Two simple passes (max, then first index) vectorise well; one fused
+  // max-with-index loop does not.
+  std::uint16_t m = 0;
+  for (std::size_t i = 0; i < n; ++i) m = std::max(m, counts[i]);
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (counts[i] == m) {
+      at = i;
+      break;
+    }
+  }
+  max_votes_ = m;
+  argmax_ = at;
+  dirty_ = false;
+}
+
+HoughPeak HoughAccumulator::make_peak(std::size_t flat, int votes) const noexcept {
+  HoughPeak p;
+  p.votes = votes;
+  p.theta_index = static_cast<int>(flat / n_rho_);
+  p.rho_index = static_cast<int>(flat % n_rho_);
+  p.theta_rad = theta_rad(p.theta_index);
+  p.rho_px = rho_px(p.rho_index);
+  p.accepted = votes >= config_.min_votes;
+  return p;
+}
+
+HoughPeak HoughAccumulator::peak() noexcept {
+  if (dirty_) rescan();
+  return make_peak(argmax_, max_votes_);
+}
+
+HoughPeak HoughAccumulator::peak_near(int center_column, int half_width) noexcept {
+  const int nt = static_cast<int>(n_theta_);
+  if (2 * half_width + 1 >= nt) return peak();
+  auto column_distance = [nt](int a, int b) {
+    int d = std::abs(a - b) % nt;
+    return std::min(d, nt - d);
+  };
+  if (!dirty_ && column_distance(static_cast<int>(argmax_ / n_rho_), center_column) <= half_width) {
+    return make_peak(argmax_, max_votes_);
+  }
+  int best = -1;
+  std::size_t best_flat = 0;
+  for (int dk = -half_width; dk <= half_width; ++dk) {
+    int k = (center_column + dk) % nt;
+    if (k < 0) k += nt;
+    const std::uint16_t* col = counts_.data() + static_cast<std::size_t>(k) * n_rho_;
+    std::uint16_t m = 0;
+    for (std::size_t j = 0; j < n_rho_; ++j) m = std::max(m, col[j]);
+    if (m > best) {
+      best = m;
+      for (std::size_t j = 0; j < n_rho_; ++j) {
+        if (col[j] == m) {
+          best_flat = static_cast<std::size_t>(k) * n_rho_ + j;
+          break;
+        }
+      }
+    }
+  }
+  return make_peak(best_flat, std::max(best, 0));
+}
+
+int HoughAccumulator::column_of(double theta_rad) const noexcept {
+  const double period = std::numbers::pi;
+  double t = theta_rad - period * std::floor(theta_rad / period);
+  int k = static_cast<int>(std::lround(t / theta_step_rad_));
+  const int nt = static_cast<int>(n_theta_);
+  if (k >= nt) k -= nt;
+  if (k < 0) k += nt;
+  return k;
+}
+
+std::uint64_t HoughAccumulator::total_votes() const noexcept {
+  std::uint64_t s = 0;
+  for (auto c : counts_) s += c;
+  return s;
+}
+
+}  // namespace horizon::estimate
