@@ -1,0 +1,51 @@
+// horizon/analysis/bode_fit.hpp — fit a third-order-plus-delay model to Bode data.
+//
+// Input: measured (ω, gain dB, phase deg) points. Output: K, ωn, ζ, T, Td that
+// minimise Σ|ΔdB| + w·Σ|Δphase°| (L1, as the paper; hardware.md §9.2), found by
+// Nelder–Mead on log-parameters from several seeded starts. Pure.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "horizon/analysis/transfer_model.hpp"
+
+namespace horizon::analysis {
+
+struct BodePoint {
+  double omega_rad_s = 0.0;
+  double gain_db = 0.0;
+  double phase_deg = 0.0;  ///< unwrapped (see unwrap_phase_deg)
+};
+
+/// Unwraps a phase sequence [deg] ordered by frequency so that successive
+/// points differ by less than 180°, then shifts by a multiple of 360° so the
+/// first point lies in (−180, 180].
+[[nodiscard]] std::vector<double> unwrap_phase_deg(std::span<const double> phase_deg);
+
+struct BodeFitOptions {
+  double phase_weight = 1.0;  ///< w: weight of one degree of phase against one dB of gain
+  bool fit_gain = true;             ///< false: K is held at fixed_gain
+  double fixed_gain = 1.0;
+  bool fit_pole = true;             ///< false: T is held at 0
+  int starts = 12;                  ///< seeded starting points (plus one heuristic start)
+  std::uint64_t seed = 1;
+};
+
+struct BodeFit {
+  ThirdOrderDelay model;
+  double cost = 0.0;               ///< the minimised L1 cost
+  double mean_abs_gain_db = 0.0;   ///< mean |ΔdB| at the optimum
+  double mean_abs_phase_deg = 0.0; ///< mean |Δphase| at the optimum
+  int evals = 0;
+};
+
+/// Throws std::invalid_argument on fewer than 4 points or a non-positive ω.
+[[nodiscard]] BodeFit fit_bode(std::span<const BodePoint> points, const BodeFitOptions& options = {});
+
+/// The L1 cost of `model` on `points` (what fit_bode minimises).
+[[nodiscard]] double bode_cost(const ThirdOrderDelay& model, std::span<const BodePoint> points,
+                               double phase_weight);
+
+}  // namespace horizon::analysis

@@ -1,0 +1,39 @@
+// horizon/analysis/sine_fit.hpp — gain and phase at a known frequency.
+//
+// Least-squares fit y ≈ c + d·t + A·sin(ωt + φ) at a known ω (a single-bin DFT
+// that tolerates non-integer periods and drift). Two fits (reference and
+// output) give one Bode point. Pure; hardware.md §9.2.
+#pragma once
+
+#include <span>
+
+namespace horizon::analysis {
+
+struct SineFit {
+  double amplitude = 0.0;     ///< A ≥ 0
+  double phase_rad = 0.0;     ///< φ in (−π, π]
+  double offset = 0.0;        ///< c
+  double trend = 0.0;         ///< d [unit/s]
+  double residual_rms = 0.0;  ///< RMS of y − fit
+};
+
+/// Throws std::invalid_argument on mismatched sizes, fewer than 5 samples or ω ≤ 0.
+[[nodiscard]] SineFit fit_sine(std::span<const double> t_s, std::span<const double> y,
+                               double omega_rad_s, bool fit_trend = true);
+
+struct FrequencyPoint {
+  double omega_rad_s = 0.0;
+  double gain = 0.0;          ///< |Y|/|U|
+  double gain_db = 0.0;       ///< 20·log10(gain)
+  double phase_deg = 0.0;     ///< ∠Y − ∠U wrapped to (−180, 180]; unwrap across frequency
+  double input_amplitude = 0.0;
+  double output_amplitude = 0.0;
+  double coherence = 0.0;     ///< 1 − (residual/amplitude)² of the output fit, clamped to [0, 1]
+};
+
+/// Gain and phase of y relative to u at ω. Throws like fit_sine, and if the
+/// input amplitude is zero.
+[[nodiscard]] FrequencyPoint frequency_point(std::span<const double> t_s, std::span<const double> u,
+                                             std::span<const double> y, double omega_rad_s);
+
+}  // namespace horizon::analysis

@@ -1,0 +1,141 @@
+// src/analysis/bode_fit.cpp — L1 Bode fit of K, ωn, ζ, T, Td by multi-start Nelder–Mead.
+#include "horizon/analysis/bode_fit.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "horizon/analysis/nelder_mead.hpp"
+
+namespace horizon::analysis {
+
+std::vector<double> unwrap_phase_deg(std::span<const double> phase) {
+  std::vector<double> out(phase.begin(), phase.end());
+  for (std::size_t i = 1; i < out.size(); ++i) {
+    double d = out[i] - out[i - 1];
+    while (d > 180.0) {
+      out[i] -= 360.0;
+      d -= 360.0;
+    }
+    while (d <= -180.0) {
+      out[i] += 360.0;
+      d += 360.0;
+    }
+  }
+  if (!out.empty()) {
+    double shift = 0.0;
+    while (out[0] + shift > 180.0) shift -= 360.0;
+    while (out[0] + shift <= -180.0) shift += 360.0;
+    for (double& v : out) v += shift;
+  }
+  return out;
+}
+
+double bode_cost(const ThirdOrderDelay& m, std::span<const BodePoint> pts, double w) {
+  double c = 0.0;
+  for (const auto& p : pts) {
+    c += std::abs(gain_db(m, p.omega_rad_s) - p.gain_db) + w * std::abs(phase_deg(m, p.omega_rad_s) - p.phase_deg);
+  }
+  return c;
+}
+
+namespace {
+
+// Parameter vector layout: log ωn, log ζ, log Td, [log T], [log K].
+struct Layout {
+  bool pole, gain;
+  double fixed_gain;
+  [[nodiscard]] Eigen::Index size() const { return 3 + (pole ? 1 : 0) + (gain ? 1 : 0); }
+  [[nodiscard]] ThirdOrderDelay decode(const Eigen::VectorXd& x) const {
+    ThirdOrderDelay m;
+    m.wn_rad_s = std::exp(x(0));
+    m.zeta = std::exp(x(1));
+    m.delay_s = std::exp(x(2));
+    Eigen::Index i = 3;
+    m.t_pole_s = pole ? std::exp(x(i++)) : 0.0;
+    m.gain = gain ? std::exp(x(i)) : fixed_gain;
+    return m;
+  }
+  [[nodiscard]] Eigen::VectorXd encode(const ThirdOrderDelay& m) const {
+    Eigen::VectorXd x(size());
+    x(0) = std::log(m.wn_rad_s);
+    x(1) = std::log(m.zeta);
+    x(2) = std::log(std::max(m.delay_s, 1e-6));
+    Eigen::Index i = 3;
+    if (pole) x(i++) = std::log(std::max(m.t_pole_s, 1e-6));
+    if (gain) x(i) = std::log(m.gain);
+    return x;
+  }
+};
+
+}  // namespace
+
+BodeFit fit_bode(std::span<const BodePoint> pts, const BodeFitOptions& o) {
+  if (pts.size() < 4) throw std::invalid_argument("fit_bode: need at least 4 Bode points");
+  double wmin = pts[0].omega_rad_s, wmax = wmin;
+  for (const auto& p : pts) {
+    if (!(p.omega_rad_s > 0.0)) throw std::invalid_argument("fit_bode: frequencies must be > 0");
+    if (!std::isfinite(p.gain_db) || !std::isfinite(p.phase_deg)) {
+      throw std::invalid_argument("fit_bode: non-finite gain or phase");
+    }
+    wmin = std::min(wmin, p.omega_rad_s);
+    wmax = std::max(wmax, p.omega_rad_s);
+  }
+  const Layout layout{o.fit_pole, o.fit_gain, o.fixed_gain};
+  const Objective cost = [&](const Eigen::VectorXd& x) {
+    return bode_cost(layout.decode(x), pts, o.phase_weight);
+  };
+
+  // Heuristic start: K from the lowest-frequency gain, ωn where the phase crosses −90°.
+  ThirdOrderDelay guess;
+  const auto lowest = std::min_element(pts.begin(), pts.end(),
+                                       [](const BodePoint& a, const BodePoint& b) { return a.omega_rad_s < b.omega_rad_s; });
+  guess.gain = o.fit_gain ? std::pow(10.0, lowest->gain_db / 20.0) : o.fixed_gain;
+  guess.wn_rad_s = std::sqrt(wmin * wmax);
+  for (std::size_t i = 1; i < pts.size(); ++i) {
+    if (pts[i - 1].phase_deg > -90.0 && pts[i].phase_deg <= -90.0) {
+      guess.wn_rad_s = pts[i].omega_rad_s;
+      break;
+    }
+  }
+  guess.zeta = 0.7;
+  guess.t_pole_s = o.fit_pole ? 0.2 / wmax : 0.0;
+  guess.delay_s = 0.2 / wmax;
+
+  std::vector<Eigen::VectorXd> starts{layout.encode(guess)};
+  Eigen::VectorXd lo(layout.size()), hi(layout.size());
+  lo << std::log(wmin), std::log(0.1), std::log(1e-4), Eigen::VectorXd::Zero(layout.size() - 3);
+  hi << std::log(wmax), std::log(2.0), std::log(std::max(2e-4, 3.0 / wmax)), Eigen::VectorXd::Zero(layout.size() - 3);
+  Eigen::Index i = 3;
+  if (o.fit_pole) {
+    lo(i) = std::log(0.05 / wmax);
+    hi(i) = std::log(std::max(0.1 / wmax, 3.0 / wmin));
+    ++i;
+  }
+  if (o.fit_gain) {
+    lo(i) = std::log(guess.gain) - 0.5;
+    hi(i) = std::log(guess.gain) + 0.5;
+  }
+  for (auto& s : random_starts(lo, hi, o.starts, o.seed)) starts.push_back(std::move(s));
+
+  NelderMeadOptions nm;
+  nm.initial_step = 0.3;
+  nm.x_tol = 1e-7;
+  nm.f_tol = 1e-9;
+  nm.max_evals = 6000;
+  const NelderMeadResult r = nelder_mead_multistart(cost, starts, nm);
+  BodeFit fit;
+  fit.model = layout.decode(r.x);
+  fit.cost = r.f;
+  fit.evals = r.evals;
+  double sg = 0, sp = 0;
+  for (const auto& p : pts) {
+    sg += std::abs(gain_db(fit.model, p.omega_rad_s) - p.gain_db);
+    sp += std::abs(phase_deg(fit.model, p.omega_rad_s) - p.phase_deg);
+  }
+  fit.mean_abs_gain_db = sg / static_cast<double>(pts.size());
+  fit.mean_abs_phase_deg = sp / static_cast<double>(pts.size());
+  return fit;
+}
+
+}  // namespace horizon::analysis
