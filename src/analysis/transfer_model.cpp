@@ -47,14 +47,16 @@ std::vector<double> simulate(const ThirdOrderDelay& g, double dt, std::span<cons
   State x{0.0, 0.0, 0.0};
   for (std::size_t k = 0; k < input.size(); ++k) {
     undelayed[k] = tp > 0.0 ? x[2] : x[0];
-    const double u = input[k];
+    // The input is interpolated linearly between samples: a zero-order hold
+    // would add a spurious half-sample delay.
+    const double u0 = input[k], u1 = k + 1 < input.size() ? input[k + 1] : u0, um = 0.5 * (u0 + u1);
     auto add = [](const State& a, const State& b, double h) {
       return State{a[0] + h * b[0], a[1] + h * b[1], a[2] + h * b[2]};
     };
-    const State k1 = deriv(x, u);
-    const State k2 = deriv(add(x, k1, dt / 2), u);
-    const State k3 = deriv(add(x, k2, dt / 2), u);
-    const State k4 = deriv(add(x, k3, dt), u);
+    const State k1 = deriv(x, u0);
+    const State k2 = deriv(add(x, k1, dt / 2), um);
+    const State k3 = deriv(add(x, k2, dt / 2), um);
+    const State k4 = deriv(add(x, k3, dt), u1);
     for (int i = 0; i < 3; ++i) x[i] += dt / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
   }
   std::vector<double> out(input.size(), 0.0);

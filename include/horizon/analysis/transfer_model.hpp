@@ -27,7 +27,7 @@ struct ThirdOrderDelay {
 /// ∠G(jω) [deg], continuous in ω: −atan2(2ζωnω, ωn²−ω²) − atan(ωT) − ωTd.
 [[nodiscard]] double phase_deg(const ThirdOrderDelay& g, double omega_rad_s);
 
-/// Response of G to `input` sampled every dt_s (zero-order hold on the input,
+/// Response of G to `input` sampled every dt_s (input linear between samples,
 /// RK4 on the state, delay rounded to whole samples plus linear interpolation).
 /// Starts at rest. Throws std::invalid_argument on dt ≤ 0 or invalid params.
 [[nodiscard]] std::vector<double> simulate(const ThirdOrderDelay& g, double dt_s,
