@@ -1,0 +1,48 @@
+// horizon/sim/flight_controller_model.hpp — the motor-command sink in simulation.
+//
+// The runner hands each MotorCommand to a FlightControllerModel at its command
+// time; the model decides when the ESCs see it. DelayedFlightController applies
+// a command after a fixed UART + firmware + DShot delay (a DShot150 frame is
+// 106.7 µs). The interface is small so the firmware engineer's host-built core
+// (firmware/core) can replace it. Virtual time in µs. Pure.
+#pragma once
+
+#include <cstdint>
+#include <deque>
+
+#include "horizon/protocol/motor_command.hpp"
+
+namespace horizon::sim {
+
+class FlightControllerModel {
+ public:
+  virtual ~FlightControllerModel() = default;
+  /// The host sent `cmd` at `t_us`.
+  virtual void command(std::int64_t t_us, const protocol::MotorCommand& cmd) = 0;
+  /// What the ESCs are driving at `t_us` (non-decreasing t_us).
+  virtual protocol::MotorCommand output(std::int64_t t_us) = 0;
+};
+
+struct FlightControllerConfig {
+  double uart_delay_us = 120.0;   ///< 10-byte frame at 921600 baud ≈ 109 µs + driver slack
+  double dshot_delay_us = 160.0;  ///< firmware loop + one DShot150 frame (106.7 µs)
+};
+
+class DelayedFlightController final : public FlightControllerModel {
+ public:
+  explicit DelayedFlightController(const FlightControllerConfig& config = {});
+  void command(std::int64_t t_us, const protocol::MotorCommand& cmd) override;
+  protocol::MotorCommand output(std::int64_t t_us) override;
+  [[nodiscard]] double delay_us() const noexcept { return config_.uart_delay_us + config_.dshot_delay_us; }
+
+ private:
+  struct Pending {
+    double apply_us;
+    protocol::MotorCommand cmd;
+  };
+  FlightControllerConfig config_;
+  std::deque<Pending> queue_;
+  protocol::MotorCommand current_{};
+};
+
+}  // namespace horizon::sim
