@@ -37,6 +37,9 @@ const EstimatorConfig& validated(const EstimatorConfig& c) {
   require(c.gate_deg > 0.0 && c.gate_deg <= 90.0, "gate_deg", "must be in (0, 90]");
   require(std::isfinite(c.latency_compensation_us), "latency_compensation_us", "must be finite");
   require(c.refine_inlier_px > 0.0, "refine_inlier_px", "must be > 0");
+  require(c.refine_candidate_fraction > 0.0 && c.refine_candidate_fraction <= 1.0, "refine_candidate_fraction",
+          "must be in (0, 1]");
+  require(c.refine_min_inliers >= 3, "refine_min_inliers", "must be >= 3");
   require(c.reacquire_ticks >= 1, "reacquire_ticks", "must be >= 1");
   require(c.polarity_min_rate_dps >= 0.0, "polarity_min_rate_dps", "must be >= 0");
   require(c.polarity_flip_threshold > 0.0, "polarity_flip_threshold", "must be > 0");
@@ -239,7 +242,7 @@ struct HorizonEstimator::Impl {
         if (std::abs(d) <= tol) m2.add(e.u_px, e.v_px, static_cast<double>(e.t_us - t_us));
       });
       const LineFit f2 = m2.fit();
-      if (!f2.ok || f2.n < config.min_votes / 2) break;
+      if (!f2.ok || f2.n < config.refine_min_inliers) break;
       f = f2;
       m1 = m2;
     }
@@ -304,13 +307,15 @@ struct HorizonEstimator::Impl {
     bool have_meas = false;
     double meas = 0.0;
     double r_meas = kf.r();
-    if (pk.accepted) {
+    const int candidate_votes =
+        std::max(1, static_cast<int>(std::ceil(config.refine_candidate_fraction * config.min_votes)));
+    if (refined ? pk.votes >= candidate_votes : pk.accepted) {
       if (!refined) {
         meas = 0.5 * kPi - pk.theta_rad;  // α = −β = −(θ − 90°)
         have_meas = true;
       } else {
         const Refined rf = refine(pk, t_us);
-        if (rf.ok) {
+        if (rf.ok && rf.inliers >= config.refine_min_inliers) {
           out.inliers = rf.inliers;
           out.fit_residual_px = rf.residual_px;
           meas = rf.alpha_raw;

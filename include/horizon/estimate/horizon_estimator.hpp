@@ -41,6 +41,8 @@ struct EstimatorConfig {
   bool polarity_disambiguation = true;   ///< resolve the 180° ambiguity from event polarity
   // --- refined mode tuning (see docs/estimator.md)
   double refine_inlier_px = 2.5;         ///< second-pass inlier distance of the line fit [px]
+  double refine_candidate_fraction = 0.3;  ///< refined: a peak with ≥ this × min_votes is fitted
+  int refine_min_inliers = 20;             ///< refined: the fit is accepted with ≥ this many inliers
   int reacquire_ticks = 20;              ///< ticks without a gated line before a global search
   double polarity_min_rate_dps = 20.0;   ///< |rate| below which polarity gives no side evidence
   double polarity_flip_threshold = 6.0;  ///< accumulated evidence needed to flip the dark side

@@ -1,0 +1,246 @@
+// HorizonEstimator on synthetic horizons: accuracy, continuity, 360° side, drops.
+#include "horizon/estimate/horizon_estimator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include "horizon/estimate/angles.hpp"
+#include "synthetic_horizon.hpp"
+
+namespace horizon::estimate {
+namespace {
+
+using testing::generate_horizon;
+using testing::run_ticks;
+using testing::SyntheticHorizon;
+using testing::TickRecord;
+
+constexpr double kDeg = kRadPerDeg;
+
+EstimatorConfig config_for(Mode mode) {
+  EstimatorConfig c;
+  c.mode = mode;
+  return c;
+}
+
+SyntheticHorizon noisy_scene(std::uint64_t seed) {
+  SyntheticHorizon s;
+  s.jitter_us = 20.0;
+  s.noise_rate_hz = 5000.0;  // ~0.1 Hz per pixel background activity
+  s.seed = seed;
+  return s;
+}
+
+struct ErrorStats {
+  double rms_deg = 0.0;
+  double max_abs_deg = 0.0;
+  int ticks = 0;
+  int valid = 0;
+};
+
+/// Error statistics after `settle_us`, with the error wrapped modulo `period`.
+ErrorStats stats(const std::vector<TickRecord>& rec, std::int64_t settle_us, double period) {
+  ErrorStats s;
+  double sum2 = 0.0;
+  const std::int64_t t0 = rec.front().t_us;
+  for (const auto& r : rec) {
+    if (r.t_us - t0 < settle_us) continue;
+    const double e = wrap_centered(r.est.angle_rad - r.true_alpha_rad, period) / kDeg;
+    sum2 += e * e;
+    s.max_abs_deg = std::max(s.max_abs_deg, std::abs(e));
+    ++s.ticks;
+    s.valid += r.est.meas_valid ? 1 : 0;
+  }
+  s.rms_deg = std::sqrt(sum2 / std::max(1, s.ticks));
+  return s;
+}
+
+// A horizon at a fixed angle with a small vibration (the paper's static case:
+// without motion an event camera sees nothing).
+std::function<double(double)> vibrating(double beta0_deg, double amp_deg = 1.0, double freq_hz = 25.0) {
+  return [=](double t) { return (beta0_deg + amp_deg * std::sin(2 * kPi * freq_hz * t)) * kDeg; };
+}
+
+std::function<double(double)> spinning(double beta0_deg, double rate_dps) {
+  return [=](double t) { return (beta0_deg + rate_dps * t) * kDeg; };
+}
+
+ErrorStats run_case(Mode mode, const std::function<double(double)>& beta, std::int64_t dur_us, std::uint64_t seed,
+                    double period, std::int64_t settle_us = 100000) {
+  const auto evs = generate_horizon(noisy_scene(seed), beta, 0, dur_us);
+  HorizonEstimator est(config_for(mode));
+  const auto rec = run_ticks(est, evs, beta, 0, dur_us);
+  return stats(rec, settle_us, period);
+}
+
+class StaticAngle : public ::testing::TestWithParam<double> {};
+
+// The paper's 5° bins quantise the angle: ±2.5° plus the ±1° vibration.
+TEST_P(StaticAngle, GIVEN_a_vibrating_horizon_WHEN_paper_mode_THEN_within_the_bin_quantisation_modulo_180) {
+  const ErrorStats s = run_case(Mode::kPaper, vibrating(GetParam()), 400000, 5, kPi);
+  std::printf("paper   beta0=%6.1f rms=%.3f max=%.3f valid=%d/%d\n", GetParam(), s.rms_deg, s.max_abs_deg, s.valid,
+              s.ticks);
+  EXPECT_LE(s.rms_deg, 2.5);
+  EXPECT_LE(s.max_abs_deg, 2.5 + 1.0);
+  EXPECT_GT(s.valid, s.ticks / 10);
+}
+
+TEST_P(StaticAngle, GIVEN_a_vibrating_horizon_WHEN_refined_mode_THEN_within_0_5_deg_rms_over_360) {
+  const ErrorStats s = run_case(Mode::kRefined, vibrating(GetParam()), 400000, 6, 2 * kPi, 200000);
+  std::printf("refined beta0=%6.1f rms=%.3f max=%.3f valid=%d/%d\n", GetParam(), s.rms_deg, s.max_abs_deg, s.valid,
+              s.ticks);
+  EXPECT_LE(s.rms_deg, 0.5);
+  EXPECT_LE(s.max_abs_deg, 1.5);
+  EXPECT_GT(s.valid, s.ticks * 3 / 4);
+}
+
+INSTANTIATE_TEST_SUITE_P(Angles, StaticAngle, ::testing::Values(0.0, 32.0, -58.0, 88.0, 137.0, -171.0));
+
+class Spin : public ::testing::TestWithParam<double> {};
+
+TEST_P(Spin, GIVEN_a_spinning_horizon_WHEN_refined_THEN_tracks_the_absolute_angle_and_dark_side) {
+  const double rate = GetParam();
+  const ErrorStats s = run_case(Mode::kRefined, spinning(150.0, rate), 500000, 9, 2 * kPi, 200000);
+  std::printf("refined rate=%7.1f rms=%.3f max=%.3f valid=%d/%d\n", rate, s.rms_deg, s.max_abs_deg, s.valid, s.ticks);
+  EXPECT_LE(s.rms_deg, 0.5);  // wrapped modulo 360°: a wrong dark side would give ~180°
+  EXPECT_LE(s.max_abs_deg, 1.0);
+  EXPECT_GE(s.valid, s.ticks * 95 / 100);
+}
+
+TEST_P(Spin, GIVEN_a_spinning_horizon_WHEN_paper_THEN_tracks_modulo_180) {
+  const double rate = GetParam();
+  const ErrorStats s = run_case(Mode::kPaper, spinning(150.0, rate), 500000, 9, kPi, 200000);
+  std::printf("paper   rate=%7.1f rms=%.3f max=%.3f valid=%d/%d\n", rate, s.rms_deg, s.max_abs_deg, s.valid, s.ticks);
+  EXPECT_LE(s.rms_deg, 2.5);
+  EXPECT_LE(s.max_abs_deg, 5.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Rates, Spin, ::testing::Values(-800.0, -360.0, 100.0, 360.0, 800.0, 1600.0, 3600.0));
+
+class Turns : public ::testing::TestWithParam<Mode> {};
+
+TEST_P(Turns, GIVEN_a_line_turning_three_times_WHEN_tracked_THEN_the_estimate_is_continuous_and_counts_turns) {
+  const double rate = -1080.0;  // image β at −1080 °/s, so α = −β makes 3 turns in 1 s
+  const auto beta = spinning(10.0, rate);
+  const std::int64_t dur = 1000000;
+  const auto evs = generate_horizon(noisy_scene(21), beta, 0, dur);
+  HorizonEstimator est(config_for(GetParam()));
+  const auto rec = run_ticks(est, evs, beta, 0, dur);
+  double max_step = 0.0;
+  for (std::size_t i = 1; i < rec.size(); ++i) {
+    ASSERT_TRUE(rec[i].est.locked);
+    max_step = std::max(max_step, std::abs(rec[i].est.angle_rad - rec[i - 1].est.angle_rad));
+  }
+  // 1080 °/s at 1 kHz is 1.08° per tick; a 180° jump would be a wrap.
+  EXPECT_LT(max_step / kDeg, 3.0);
+  const double turned = (rec.back().est.angle_rad - rec.front().est.angle_rad) / kDeg;
+  const double truth = (rec.back().true_alpha_rad - rec.front().true_alpha_rad) / kDeg;
+  EXPECT_NEAR(turned, truth, 5.0);
+  EXPECT_GT(truth, 1000.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, Turns, ::testing::Values(Mode::kPaper, Mode::kRefined));
+
+TEST(HorizonEstimator, GIVEN_both_rotation_directions_and_all_start_angles_WHEN_refined_THEN_the_dark_side_is_right) {
+  for (double rate : {-360.0, 360.0}) {
+    for (double beta0 : {-135.0, -45.0, 45.0, 135.0}) {
+      const ErrorStats s = run_case(Mode::kRefined, spinning(beta0, rate), 300000, 31, 2 * kPi, 150000);
+      EXPECT_LE(s.max_abs_deg, 1.0) << "rate " << rate << " beta0 " << beta0;
+    }
+  }
+}
+
+TEST(HorizonEstimator, GIVEN_one_big_packet_WHEN_compared_with_event_by_event_feeding_THEN_the_window_and_votes_match) {
+  const auto beta = spinning(20.0, 2000.0);
+  const auto evs = generate_horizon(noisy_scene(4), beta, 0, 3000);
+  ASSERT_GT(evs.size(), 500U);
+  HorizonEstimator bulk(config_for(Mode::kPaper));
+  HorizonEstimator single(config_for(Mode::kPaper));
+  events::EventPacket p;
+  p.events = std::span<const events::Event>(evs);
+  bulk.on_packet(p);
+  for (std::size_t i = 0; i < evs.size(); ++i) {
+    p.events = std::span<const events::Event>(evs.data() + i, 1);
+    single.on_packet(p);
+  }
+  const Estimate a = bulk.on_tick(3000);
+  const Estimate b = single.on_tick(3000);
+  EXPECT_EQ(a.window_size, 80U);
+  EXPECT_EQ(a.window_size, b.window_size);
+  EXPECT_EQ(a.votes, b.votes);
+  EXPECT_EQ(a.meas_valid, b.meas_valid);
+  EXPECT_NEAR(a.meas_angle_rad, b.meas_angle_rad, 5.01 * kDeg);
+}
+
+TEST(HorizonEstimator, GIVEN_events_outside_the_sensor_or_out_of_order_WHEN_fed_THEN_they_are_dropped_and_counted) {
+  HorizonEstimator est(config_for(Mode::kPaper));
+  std::vector<events::Event> evs;
+  auto add = [&](std::int64_t t, int x, int y) {
+    events::Event e;
+    e.t_us = t;
+    e.x = static_cast<std::int16_t>(x);
+    e.y = static_cast<std::int16_t>(y);
+    evs.push_back(e);
+  };
+  add(100, 10, 10);
+  add(101, 240, 10);  // x out of range
+  add(102, 10, 180);  // y out of range
+  add(103, -1, 5);
+  add(104, 20, 20);
+  add(90, 30, 30);  // older than the newest seen
+  add(105, 40, 40);
+  events::EventPacket p;
+  p.events = std::span<const events::Event>(evs);
+  est.on_packet(p);
+  EXPECT_EQ(est.dropped_out_of_sensor(), 3U);
+  EXPECT_EQ(est.dropped_out_of_order(), 1U);
+  EXPECT_EQ(est.dropped_events(), 4U);
+  EXPECT_EQ(est.on_tick(200).window_size, 3U);
+}
+
+TEST(HorizonEstimator, GIVEN_no_events_for_longer_than_the_window_WHEN_ticking_THEN_it_predicts_only) {
+  const auto beta = spinning(0.0, 360.0);
+  const auto evs = generate_horizon(noisy_scene(8), beta, 0, 100000);
+  HorizonEstimator est(config_for(Mode::kPaper));
+  const auto rec = run_ticks(est, evs, beta, 0, 100000);
+  ASSERT_TRUE(rec.back().est.locked);
+  const Estimate e1 = est.on_tick(105000);
+  EXPECT_FALSE(e1.meas_valid);
+  EXPECT_EQ(e1.window_size, 0U);
+  EXPECT_TRUE(e1.locked);
+  // Predict-only keeps the rate: the angle moves on at ~ −360 °/s.
+  EXPECT_NEAR((e1.angle_rad - rec.back().est.angle_rad) / kDeg, -360.0 * 0.005, 0.5);
+}
+
+TEST(HorizonEstimator, GIVEN_a_bad_config_WHEN_constructed_THEN_the_error_names_the_field) {
+  EstimatorConfig c;
+  c.window_events = 0;
+  try {
+    HorizonEstimator est(c);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("window_events"), std::string::npos) << e.what();
+  }
+  c = EstimatorConfig{};
+  c.rho_bin_px = -5.0;
+  EXPECT_THROW(HorizonEstimator{c}, std::invalid_argument);
+  c = EstimatorConfig{};
+  c.min_votes = 0;
+  EXPECT_THROW(HorizonEstimator{c}, std::invalid_argument);
+}
+
+TEST(HorizonEstimator, GIVEN_a_locked_estimator_WHEN_reset_THEN_it_is_unlocked_and_empty) {
+  const auto beta = spinning(0.0, 360.0);
+  const auto evs = generate_horizon(noisy_scene(8), beta, 0, 20000);
+  HorizonEstimator est(config_for(Mode::kRefined));
+  run_ticks(est, evs, beta, 0, 20000);
+  est.reset();
+  const Estimate e = est.on_tick(21000);
+  EXPECT_FALSE(e.locked);
+  EXPECT_EQ(e.window_size, 0U);
+}
+
+}  // namespace
+}  // namespace horizon::estimate
