@@ -1,0 +1,151 @@
+// horizon/io/event_reader.hpp — one streaming interface for every event file format.
+//
+// open_reader() detects the format from the file's content (magic bytes and
+// headers, never the name) unless ReaderOptions::format overrides it, and
+// returns an EventReader that yields batches lazily in constant memory (one
+// packet / chunk / buffer at a time). Bad input: the reader keeps everything
+// decoded before a fault, records a ReadError naming the file, byte offset and
+// what was expected, and either stops (default) or resumes at the next valid
+// record (keep_going). Formats: docs/recordings.md. Not thread-safe.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "horizon/events/event.hpp"
+#include "horizon/events/sensor_geometry.hpp"
+#include "horizon/events/time.hpp"
+#include "horizon/io/byte_source.hpp"
+
+namespace horizon::io {
+
+enum class Format {
+  kUnknown,
+  kAedat2,    ///< jAER AEDAT 2.0 (DAVIS or DVS128 address layout)
+  kAedat31,   ///< AEDAT 3.1 packets
+  kAedat4,    ///< DV AEDAT 4.0
+  kEcdText,   ///< Event Camera Dataset events.txt (+ calib/imu/groundtruth)
+  kRosBag1,   ///< ROS 1 bag v2.0, dvs_msgs/EventArray
+  kRosBag2,   ///< ROS 2 sqlite3 bag, event_camera_msgs/EventPacket (libcaer)
+  kEvt2,      ///< Prophesee RAW EVT 2.0
+  kEvt3,      ///< Prophesee RAW EVT 3.0
+  kCapture,   ///< horizon capture (raw USB transfers + arrival times)
+};
+
+[[nodiscard]] std::string_view to_string(Format f) noexcept;
+/// Parses "aedat2", "aedat3", "aedat4", "text"/"ecd", "rosbag1", "rosbag2", "evt2", "evt3", "capture".
+[[nodiscard]] std::optional<Format> parse_format(std::string_view name) noexcept;
+
+/// One IMU sample: accelerations [g], angular rates [°/s] in the camera's IMU
+/// frame as the file stores it, temperature [°C] (NaN if absent).
+struct ImuSample {
+  events::CameraTimeUs t_us = 0;
+  std::array<float, 3> accel_g{};
+  std::array<float, 3> gyro_dps{};
+  float temperature_c = NAN;
+};
+
+/// Ground-truth pose (Event Camera Dataset groundtruth.txt): position [m], unit
+/// quaternion (x, y, z, w).
+struct PoseSample {
+  events::CameraTimeUs t_us = 0;
+  std::array<double, 3> position_m{};
+  std::array<double, 4> quat_xyzw{0, 0, 0, 1};
+};
+
+struct RecordingInfo {
+  Format format = Format::kUnknown;
+  std::string file;
+  std::string camera;                 ///< model, e.g. "DAVIS240C" (empty if unknown)
+  std::string serial;                 ///< empty if unknown
+  events::SensorGeometry geometry{};  ///< valid only if geometry_known
+  bool geometry_known = false;
+  std::optional<std::array<double, 9>> calibration;  ///< fx fy cx cy k1 k2 p1 p2 k3
+  std::map<std::string, std::string> attributes;     ///< format-specific header facts
+};
+
+struct ReadError {
+  std::string file;
+  std::uint64_t offset = 0;  ///< absolute byte offset of the fault
+  std::string expected;      ///< what the reader expected to find there
+  [[nodiscard]] std::string message() const;
+};
+
+/// A batch as delivered by next(): reused between calls (capacity kept).
+struct Batch {
+  std::vector<events::Event> events;
+  std::vector<ImuSample> imu;
+  events::HostTimeNs arrival_ns = events::kUnknownHostTime;
+  void clear() noexcept {
+    events.clear();
+    imu.clear();
+    arrival_ns = events::kUnknownHostTime;
+  }
+};
+
+enum class ReadStatus {
+  kOk,     ///< out holds the next batch (it may carry only IMU samples)
+  kEnd,    ///< no more data
+  kError,  ///< stopped at a fault: see errors().back(); earlier batches are valid
+};
+
+struct ReaderOptions {
+  std::optional<Format> format;      ///< override content detection
+  bool keep_going = false;           ///< resume after faults instead of stopping
+  std::size_t batch_events = 1 << 16;///< soft upper bound of events per batch
+};
+
+class EventReader {
+ public:
+  virtual ~EventReader() = default;
+  EventReader() = default;
+  EventReader(const EventReader&) = delete;
+  EventReader& operator=(const EventReader&) = delete;
+
+  /// Clears `out` and fills it with the next batch; see ReadStatus.
+  virtual ReadStatus next(Batch& out) = 0;
+
+  [[nodiscard]] const RecordingInfo& info() const noexcept { return info_; }
+  [[nodiscard]] const std::vector<ReadError>& errors() const noexcept { return errors_; }
+  /// Malformed items dropped (and not fatal), by kind, e.g. "x_out_of_range".
+  [[nodiscard]] const std::map<std::string, std::uint64_t>& violations() const noexcept { return violations_; }
+  /// Well-formed items skipped on purpose, by kind, e.g. "aps_samples", "external_events".
+  [[nodiscard]] const std::map<std::string, std::uint64_t>& skipped() const noexcept { return skipped_; }
+  /// Ground truth poses, if the recording has them (loaded at open).
+  [[nodiscard]] const std::vector<PoseSample>& ground_truth() const noexcept { return ground_truth_; }
+
+ protected:
+  /// Records a fault; returns true if the caller should resume (keep_going).
+  bool fault(std::uint64_t offset, std::string expected);
+  void count(const char* kind, std::uint64_t n = 1) { violations_[kind] += n; }
+  void skip(const char* kind, std::uint64_t n = 1) { skipped_[kind] += n; }
+
+  RecordingInfo info_;
+  ReaderOptions options_;
+  std::vector<ReadError> errors_;
+  std::map<std::string, std::uint64_t> violations_;
+  std::map<std::string, std::uint64_t> skipped_;
+  std::vector<PoseSample> ground_truth_;
+};
+
+/// Detects the format from content; kUnknown if nothing matches. A directory is
+/// accepted for ROS 2 bags (metadata.yaml + *.db3) and ECD sequences (events.txt).
+[[nodiscard]] Format detect_format(const std::filesystem::path& path);
+[[nodiscard]] Format detect_format(ByteSource& src);
+
+/// Opens a recording. Throws std::runtime_error naming the file (and what was
+/// expected) if it cannot be opened or its format is unknown / its header invalid.
+std::unique_ptr<EventReader> open_reader(const std::filesystem::path& path, const ReaderOptions& options = {});
+/// Same over an arbitrary source (fuzzers, tests). ECD side files and ROS 2
+/// metadata are not available this way.
+std::unique_ptr<EventReader> open_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& options = {});
+
+}  // namespace horizon::io

@@ -1,0 +1,255 @@
+// src/io/aedat4_reader.cpp — DV AEDAT 4.0: IOHeader flatbuffer, LZ4/zstd packets, EVTS + IMUS.
+//
+// Packets are read one at a time (memory bounded by the largest packet); EVTS
+// events are delivered in slices of batch_events. IMUS samples are exposed;
+// TRIG/FRME and unknown streams are skipped by size. The FileDataTable is
+// parsed when present (attributes "data_table_*"), never required.
+#include <algorithm>
+#include <cstring>
+
+#include "aedat4_format.hpp"
+#include "compression.hpp"
+#include "readers.hpp"
+
+namespace horizon::io::detail {
+namespace {
+
+class Aedat4Reader final : public EventReader {
+ public:
+  Aedat4Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
+    options_ = o;
+    info_.format = Format::kAedat4;
+    info_.file = src_->name();
+    parse_header();
+  }
+
+  ReadStatus next(Batch& out) override {
+    out.clear();
+    for (;;) {
+      if (slice_pos_ < slice_count_) {
+        deliver_slice(out);
+        return ReadStatus::kOk;
+      }
+      if (failed_) return ReadStatus::kError;
+      if (done_) return ReadStatus::kEnd;
+      read_packet(out);
+      if (!out.imu.empty()) return ReadStatus::kOk;
+    }
+  }
+
+ private:
+  [[noreturn]] void header_error(std::uint64_t off, const std::string& what) {
+    throw std::runtime_error(ReadError{info_.file, off, what}.message());
+  }
+
+  void parse_header() {
+    char ver[kAedat4VersionLen];
+    if (!in_.read(ver, sizeof ver) || std::memcmp(ver, kAedat4Version, sizeof ver) != 0)
+      header_error(0, "the AEDAT 4.0 version line \"#!AER-DAT4.0\\r\\n\"");
+    std::uint32_t n = 0;
+    if (!in_.read(&n, 4)) header_error(14, "the u32 IOHeader size");
+    if (n > in_.remaining() || n < 8) header_error(14, "an IOHeader size within the file (got " + std::to_string(n) + ")");
+    std::vector<std::byte> hdr(n);
+    in_.read(hdr.data(), n);
+    if (std::memcmp(hdr.data() + 4, "IOHE", 4) != 0) header_error(22, "the IOHeader identifier \"IOHE\"");
+    const auto t = FlatTable::root(hdr);
+    if (!t.ok) header_error(18, "a valid IOHeader flatbuffer table");
+    compression_ = t.scalar<std::int32_t>(0, 0);
+    data_table_ = t.scalar<std::int64_t>(1, -1);
+    std::string xml;
+    t.string(2, xml);
+    if (compression_ < 0 || compression_ > 4)
+      header_error(18, "compression 0..4 in the IOHeader (got " + std::to_string(compression_) + ")");
+    static const char* kNames[] = {"none", "lz4", "lz4_high", "zstd", "zstd_high"};
+    info_.attributes["compression"] = kNames[compression_];
+    info_.attributes["data_table_position"] = std::to_string(data_table_);
+    streams_ = parse_aedat4_info_node(xml);
+    for (const auto& s : streams_) {
+      info_.attributes["stream." + std::to_string(s.id)] = s.type;
+      if (s.type == "EVTS" && !info_.geometry_known && s.size_x > 0 && s.size_y > 0 && s.size_x < 65536 &&
+          s.size_y < 65536) {
+        info_.geometry = {static_cast<std::uint16_t>(s.size_x), static_cast<std::uint16_t>(s.size_y)};
+        info_.geometry_known = true;
+        const auto us = s.source.find('_');
+        info_.camera = s.source.substr(0, us);
+        if (us != std::string::npos) info_.serial = s.source.substr(us + 1);
+      }
+    }
+    packets_start_ = in_.offset();
+    read_data_table();
+    in_.seek(packets_start_);
+  }
+
+  std::string stream_type(int id) const {
+    for (const auto& s : streams_)
+      if (s.id == id) return s.type;
+    return {};
+  }
+
+  bool decompress(std::span<const std::byte> payload, std::uint64_t at, std::vector<std::byte>& out) {
+    std::string why;
+    bool ok = true;
+    switch (compression_) {
+      case 0: out.assign(payload.begin(), payload.end()); break;
+      case 1: case 2: ok = lz4_frame_decompress(payload, out, why); break;
+      default: ok = zstd_decompress(payload, out, why); break;
+    }
+    if (!ok) {
+      if (!fault(at, why)) failed_ = true;
+      return false;
+    }
+    return true;
+  }
+
+  void read_data_table() {
+    if (data_table_ < 0) return;
+    const auto pos = static_cast<std::uint64_t>(data_table_);
+    if (pos < packets_start_ || pos >= in_.size()) {
+      info_.attributes["data_table"] = "missing (position beyond the end: truncated file)";
+      return;
+    }
+    std::vector<std::byte> raw(static_cast<std::size_t>(std::min<std::uint64_t>(in_.size() - pos, kMaxDecompressedBytes)));
+    in_.seek(pos);
+    in_.read(raw.data(), raw.size());
+    std::vector<std::byte> tab;
+    std::string why;
+    if (raw.size() >= 8 && std::memcmp(raw.data() + 4, "FTAB", 4) == 0) tab = raw;
+    else if (compression_ == 1 || compression_ == 2) lz4_frame_decompress(raw, tab, why);
+    else if (compression_ >= 3) zstd_decompress(raw, tab, why);
+    if (tab.size() < 8 || std::memcmp(tab.data() + 4, "FTAB", 4) != 0) {
+      info_.attributes["data_table"] = "unreadable";
+      return;
+    }
+    const std::span<const std::byte> b(tab.data() + 4, tab.size() - 4);
+    const auto root = FlatTable::root(b);
+    std::uint32_t n = 0;
+    std::uint64_t first = 0;
+    if (!root.vector(0, 4, n, first)) {
+      info_.attributes["data_table"] = "unreadable";
+      return;
+    }
+    std::int64_t elements = 0;
+    for (std::uint32_t i = 0; i < n; ++i) {
+      std::uint32_t off = 0;
+      root.buf.get(first + 4ull * i, off);
+      const auto def = FlatTable::at(b, first + 4ull * i + off);
+      elements += def.scalar<std::int64_t>(2, 0);
+    }
+    info_.attributes["data_table"] = "present";
+    info_.attributes["data_table_packets"] = std::to_string(n);
+    info_.attributes["data_table_elements"] = std::to_string(elements);
+  }
+
+  void read_packet(Batch& out) {
+    const std::uint64_t at = in_.offset();
+    if (in_.at_end() || (data_table_ >= 0 && at >= static_cast<std::uint64_t>(data_table_))) {
+      done_ = true;
+      return;
+    }
+    std::int32_t hdr[2] = {0, 0};
+    if (!in_.read(hdr, 8)) {
+      done_ = true;
+      if (!fault(at, "an 8-byte packet header (stream id, size); file ends after " +
+                         std::to_string(in_.remaining()) + " bytes"))
+        failed_ = true;
+      return;
+    }
+    const std::int32_t id = hdr[0], size = hdr[1];
+    if (size < 0 || static_cast<std::uint64_t>(size) > in_.remaining()) {
+      done_ = true;  // cannot resync without a valid size
+      if (!fault(at, "a packet of " + std::to_string(size) + " bytes (only " + std::to_string(in_.remaining()) +
+                         " remain: truncated or corrupt)"))
+        failed_ = true;
+      return;
+    }
+    const std::string type = stream_type(id);
+    if (type != "EVTS" && type != "IMUS") {
+      skip(type.empty() ? "unknown_stream_packets" : (type == "TRIG" ? "trigger_packets" : "frame_packets"));
+      in_.skip(static_cast<std::uint64_t>(size));
+      return;
+    }
+    raw_.resize(static_cast<std::size_t>(size));
+    in_.read(raw_.data(), raw_.size());
+    if (!decompress(raw_, at + 8, packet_)) return;
+    if (packet_.size() < 12 || std::memcmp(packet_.data() + 8, type.data(), 4) != 0) {
+      if (!fault(at + 8, "a size-prefixed \"" + type + "\" flatbuffer")) failed_ = true;
+      return;
+    }
+    const std::span<const std::byte> b(packet_.data() + 4, packet_.size() - 4);
+    const auto root = FlatTable::root(b);
+    std::uint32_t n = 0;
+    std::uint64_t first = 0;
+    if (type == "EVTS") {
+      if (!root.ok || (root.field(0) != 0 && !root.vector(0, 16, n, first))) {
+        if (!fault(at + 8, "an EVTS packet whose event vector fits in the packet")) failed_ = true;
+        return;
+      }
+      slice_base_ = 4 + first;
+      slice_pos_ = 0;
+      slice_count_ = n;
+      return;
+    }
+    if (!root.ok || (root.field(0) != 0 && !root.vector(0, 4, n, first))) {
+      if (!fault(at + 8, "an IMUS packet whose IMU vector fits in the packet")) failed_ = true;
+      return;
+    }
+    for (std::uint32_t i = 0; i < n; ++i) {
+      std::uint32_t off = 0;
+      root.buf.get(first + 4ull * i, off);
+      const auto t = FlatTable::at(b, first + 4ull * i + off);
+      if (!t.ok) {
+        count("imu_malformed");
+        continue;
+      }
+      ImuSample s;
+      s.t_us = t.scalar<std::int64_t>(0, 0);
+      s.temperature_c = t.scalar<float>(1, NAN);
+      for (unsigned k = 0; k < 3; ++k) {
+        s.accel_g[k] = t.scalar<float>(2 + k, 0.f);
+        s.gyro_dps[k] = t.scalar<float>(5 + k, 0.f);
+      }
+      out.imu.push_back(s);
+    }
+  }
+
+  void deliver_slice(Batch& out) {
+    const std::size_t k = std::min<std::size_t>(slice_count_ - slice_pos_, std::max<std::size_t>(1, options_.batch_events));
+    out.events.resize(k);
+    const std::byte* p = packet_.data() + slice_base_ + 16 * slice_pos_;
+    std::memcpy(static_cast<void*>(out.events.data()), p, 16 * k);
+    const int W = info_.geometry.width, H = info_.geometry.height;
+    std::size_t w = 0;
+    for (std::size_t i = 0; i < k; ++i) {
+      auto e = out.events[i];
+      e.polarity = e.polarity ? 1 : 0;
+      if (info_.geometry_known && (e.x < 0 || e.y < 0 || e.x >= W || e.y >= H)) {
+        count("address_out_of_range");
+        continue;
+      }
+      if (e.t_us < last_t_) count("non_monotonic_time");
+      last_t_ = e.t_us;
+      out.events[w++] = e;
+    }
+    out.events.resize(w);
+    slice_pos_ += k;
+  }
+
+  std::unique_ptr<ByteSource> src_;
+  BufferedInput in_;
+  std::int32_t compression_ = 0;
+  std::int64_t data_table_ = -1;
+  std::vector<Aedat4Stream> streams_;
+  std::uint64_t packets_start_ = 0;
+  std::vector<std::byte> raw_, packet_;
+  std::size_t slice_base_ = 0, slice_pos_ = 0, slice_count_ = 0;
+  std::int64_t last_t_ = INT64_MIN;
+  bool done_ = false, failed_ = false;
+};
+
+}  // namespace
+
+std::unique_ptr<EventReader> make_aedat4_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) {
+  return std::make_unique<Aedat4Reader>(std::move(src), o);
+}
+
+}  // namespace horizon::io::detail

@@ -1,0 +1,161 @@
+// src/io/event_reader.cpp — format names, content detection, reader factory.
+#include "horizon/io/event_reader.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <stdexcept>
+
+#include "readers.hpp"
+
+namespace horizon::io {
+
+std::string_view to_string(Format f) noexcept {
+  switch (f) {
+    case Format::kAedat2: return "aedat2";
+    case Format::kAedat31: return "aedat3";
+    case Format::kAedat4: return "aedat4";
+    case Format::kEcdText: return "text";
+    case Format::kRosBag1: return "rosbag1";
+    case Format::kRosBag2: return "rosbag2";
+    case Format::kEvt2: return "evt2";
+    case Format::kEvt3: return "evt3";
+    case Format::kCapture: return "capture";
+    case Format::kUnknown: break;
+  }
+  return "unknown";
+}
+
+std::optional<Format> parse_format(std::string_view n) noexcept {
+  if (n == "aedat2" || n == "aedat") return Format::kAedat2;
+  if (n == "aedat3" || n == "aedat31") return Format::kAedat31;
+  if (n == "aedat4") return Format::kAedat4;
+  if (n == "text" || n == "ecd" || n == "txt") return Format::kEcdText;
+  if (n == "rosbag1" || n == "bag") return Format::kRosBag1;
+  if (n == "rosbag2" || n == "db3") return Format::kRosBag2;
+  if (n == "evt2") return Format::kEvt2;
+  if (n == "evt3") return Format::kEvt3;
+  if (n == "capture" || n == "hcap") return Format::kCapture;
+  return std::nullopt;
+}
+
+std::string ReadError::message() const {
+  return file + ": at byte " + std::to_string(offset) + ": expected " + expected;
+}
+
+bool EventReader::fault(std::uint64_t offset, std::string expected) {
+  errors_.push_back(ReadError{info_.file, offset, std::move(expected)});
+  return options_.keep_going;
+}
+
+namespace {
+
+bool starts_with(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }
+
+// "t x y p" with a decimal time: the Event Camera Dataset text layout.
+bool looks_like_ecd_line(std::string_view s) {
+  int fields = 0;
+  std::size_t i = 0;
+  while (i < s.size() && s[i] != '\n') {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t')) ++i;
+    if (i >= s.size() || s[i] == '\n' || s[i] == '\r') break;
+    const std::size_t start = i;
+    while (i < s.size() && (std::isdigit(static_cast<unsigned char>(s[i])) || s[i] == '.' || s[i] == '-' ||
+                            s[i] == 'e' || s[i] == '+'))
+      ++i;
+    if (i == start) return false;
+    ++fields;
+  }
+  return fields == 4;
+}
+
+}  // namespace
+
+Format detect_format(ByteSource& src) {
+  std::array<std::byte, 4096> head{};
+  const std::size_t n = src.read_at(0, head);
+  const std::string_view s(reinterpret_cast<const char*>(head.data()), n);
+  if (starts_with(s, "#!AER-DAT2.0")) return Format::kAedat2;
+  if (starts_with(s, "#!AER-DAT3")) return Format::kAedat31;
+  if (starts_with(s, "#!AER-DAT4.0")) return Format::kAedat4;
+  if (starts_with(s, "#ROSBAG V2.0\n")) return Format::kRosBag1;
+  if (starts_with(s, std::string_view("SQLite format 3\0", 16))) return Format::kRosBag2;
+  if (starts_with(s, "HZNCAP01")) return Format::kCapture;
+  if (starts_with(s, "%")) {
+    // Prophesee RAW: "% evt 2.0", "% evt 3.0" or "% format EVT3;..." in the header.
+    std::string lower;
+    for (char c : s) lower.push_back(static_cast<char>(std::tolower(static_cast<unsigned char>(c))));
+    if (lower.find("% evt 3.0") != std::string::npos || lower.find("format evt3") != std::string::npos)
+      return Format::kEvt3;
+    if (lower.find("% evt 2.0") != std::string::npos || lower.find("format evt2") != std::string::npos)
+      return Format::kEvt2;
+    return Format::kUnknown;
+  }
+  // jAER files without a version line but with a '#' header: AEDAT 2.0 layout.
+  if (starts_with(s, "#") && s.find("AEDAT") == std::string_view::npos && s.find("\r\n") != std::string_view::npos)
+    return Format::kAedat2;
+  if (looks_like_ecd_line(s)) return Format::kEcdText;
+  return Format::kUnknown;
+}
+
+namespace {
+
+std::filesystem::path resolve_dir(const std::filesystem::path& p) {
+  namespace fs = std::filesystem;
+  if (!fs::is_directory(p)) return p;
+  if (fs::exists(p / "events.txt")) return p / "events.txt";
+  std::vector<fs::path> db3;
+  for (const auto& e : fs::directory_iterator(p))
+    if (e.path().extension() == ".db3") db3.push_back(e.path());
+  std::sort(db3.begin(), db3.end());
+  if (!db3.empty()) return db3.front();
+  throw std::runtime_error(p.string() + ": directory holds neither events.txt nor a *.db3 bag");
+}
+
+}  // namespace
+
+Format detect_format(const std::filesystem::path& path) {
+  auto src = open_file_source(resolve_dir(path));
+  return detect_format(*src);
+}
+
+std::unique_ptr<EventReader> open_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& options) {
+  const Format f = options.format ? *options.format : detect_format(*src);
+  switch (f) {
+    case Format::kAedat2: return detail::make_aedat2_reader(std::move(src), options);
+    case Format::kAedat31: return detail::make_aedat31_reader(std::move(src), options);
+    case Format::kAedat4: return detail::make_aedat4_reader(std::move(src), options);
+    case Format::kEcdText: return detail::make_ecd_reader(std::move(src), options);
+    case Format::kRosBag1: return detail::make_rosbag1_reader(std::move(src), options);
+    case Format::kRosBag2: return detail::make_rosbag2_reader(std::move(src), options);
+    case Format::kEvt2: return detail::make_evt_reader(std::move(src), options, 2);
+    case Format::kEvt3: return detail::make_evt_reader(std::move(src), options, 3);
+    case Format::kCapture: return detail::make_capture_reader(std::move(src), options);
+    case Format::kUnknown: break;
+  }
+  throw std::runtime_error(src->name() +
+                           ": at byte 0: expected a known event-file header (AEDAT 2/3.1/4, ROS bag, "
+                           "Prophesee RAW, horizon capture or 't x y p' text); use --format to override");
+}
+
+std::unique_ptr<EventReader> open_reader(const std::filesystem::path& path, const ReaderOptions& options) {
+  return open_reader(open_file_source(resolve_dir(path)), options);
+}
+
+namespace detail {
+
+bool geometry_for_camera(std::string_view m, events::SensorGeometry& g) {
+  auto has = [&](std::string_view k) { return m.find(k) != std::string_view::npos; };
+  if (has("DAVIS346") || has("Davis346")) g = events::kDavis346;
+  else if (has("DAVIS240") || has("Davis240") || has("SBret21")) g = events::kDavis240;
+  else if (has("DVS128") || has("Dvs128")) g = events::kDvs128;
+  else if (has("DAVIS128")) g = {128, 128};
+  else if (has("DAVIS208")) g = {208, 192};
+  else if (has("DAVIS640") || has("DAVISHet640")) g = {640, 480};
+  else if (has("DVXplorer") || has("DVXPLORER")) g = {640, 480};
+  else return false;
+  return true;
+}
+
+}  // namespace detail
+}  // namespace horizon::io
