@@ -1,0 +1,251 @@
+// src/runtime/sim_loop.cpp — the virtual-time closed-loop / estimation-only runner.
+#include "horizon/runtime/sim_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace horizon::runtime {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr double kRadToDeg = 180.0 / kPi;
+
+sim::CameraConfig seeded(sim::CameraConfig c, std::uint64_t seed) {
+  c.seed = c.seed * 0x9E3779B97F4A7C15ULL + seed;
+  return c;
+}
+sim::EncoderConfig seeded(sim::EncoderConfig c, std::uint64_t seed, std::uint64_t which) {
+  c.seed = (c.seed + which) * 0xBF58476D1CE4E5B9ULL + seed;
+  return c;
+}
+sim::TransportConfig with_delay(sim::TransportConfig t, double extra_us) {
+  t.extra_delay_us += extra_us;
+  return t;
+}
+sim::PlantConfig plant_for(const SimLoopConfig& c) {
+  sim::PlantConfig p = c.plant;
+  p.arm_m = c.allocation.arm_m;  // one arm length for plant and allocation
+  return p;
+}
+double wrap(double x, double period) {
+  double r = std::fmod(x + 0.5 * period, period);
+  if (r < 0) r += period;
+  return r - 0.5 * period;
+}
+double initial_alpha(const SimLoopConfig& c, const sim::MotionProfile& profile) {
+  const double p0 = profile.at(0.0).angle_rad;
+  return c.loop == SimLoopKind::kEstimate ? p0 : c.initial_body_rad - p0;
+}
+const SimLoopConfig& validated(const SimLoopConfig& c) {
+  if (!(c.duration_s > 0.0)) throw std::invalid_argument("sim: duration_s must be > 0");
+  if (!(c.tick_hz > 0.0)) throw std::invalid_argument("sim: tick_hz must be > 0");
+  if (!(c.world_step_s > 0.0) || c.world_step_s > 1.0 / c.tick_hz) {
+    throw std::invalid_argument("sim: world_step_s must be in (0, 1/tick_hz]");
+  }
+  if (!(c.speed_bin_dps > 0.0)) throw std::invalid_argument("sim: speed_bin_dps must be > 0");
+  if (!(c.extra_delay_us >= 0.0)) throw std::invalid_argument("sim: extra_delay_us must be >= 0");
+  if (!(c.encoder_rate_cutoff_hz > 0.0)) throw std::invalid_argument("sim: encoder_rate_cutoff_hz must be > 0");
+  control::validate_allocation(c.allocation);
+  return c;
+}
+
+}  // namespace
+
+SimLoop::SimLoop(SimLoopConfig config, std::unique_ptr<sim::FlightControllerModel> fc)
+    : config_(validated(std::move(config))),
+      profile_(config_.recorded_profile ? *config_.recorded_profile : sim::MotionProfile(config_.profile)),
+      reference_(config_.reference),
+      plant_(plant_for(config_)),
+      camera_(seeded(config_.camera, config_.seed), initial_alpha(config_, profile_)),
+      transport_(with_delay(config_.transport, config_.extra_delay_us)),
+      body_encoder_(seeded(config_.encoder, config_.seed, 1)),
+      disk_encoder_(seeded(config_.encoder, config_.seed, 2)),
+      fc_(fc ? std::move(fc) : std::make_unique<sim::DelayedFlightController>(config_.flight_controller)),
+      estimator_(config_.estimator),
+      pd_(config_.pd),
+      maps_{control::ThrustMap{config_.plant.rotor[0]}, control::ThrustMap{config_.plant.rotor[1]}} {}
+
+SimLoop::~SimLoop() = default;
+
+SimSummary SimLoop::run(const TickCallback& on_tick, const ProgressCallback& progress) {
+  const SimLoopConfig& c = config_;
+  const bool closed = c.loop == SimLoopKind::kClosed;
+  const double period_deg = c.estimator.mode == estimate::Mode::kPaper ? 180.0 : 360.0;
+  const auto ticks_total = static_cast<std::int64_t>(std::llround(c.duration_s * c.tick_hz));
+  const int sub = std::max(1, static_cast<int>(std::lround(1.0 / (c.tick_hz * c.world_step_s))));
+  const double tick_s = 1.0 / c.tick_hz;
+  const double h = tick_s / sub;
+
+  // World state at t = 0.
+  if (closed) {
+    plant_.set_kinematic(c.initial_body_rad, 0.0);
+    // Start at hover thrust so the run does not begin with a spin-up transient.
+    sim::PlantState s = plant_.state();
+    s.thrust_n[0] = s.thrust_n[1] = c.allocation.base_thrust_n;
+    plant_.set_state(s);
+    const control::RotorDuties d0 = control::to_duties(control::allocate_thrust(c.allocation, 0.0), maps_[0], maps_[1]);
+    protocol::MotorCommand hover;
+    hover.duty[0] = static_cast<float>(d0.duty[0]);
+    hover.duty[1] = static_cast<float>(d0.duty[1]);
+    hover.armed = true;
+    fc_->command(-1'000'000, hover);
+  } else {
+    const sim::MotionSample m = profile_.at(0.0);
+    plant_.set_kinematic(m.angle_rad, m.rate_rad_s);
+  }
+
+  std::vector<events::Event> buf;
+  buf.reserve(1 << 14);
+  SimSummary sum;
+  std::vector<double> bin_sq;
+  std::vector<std::size_t> bin_n;
+  double sq = 0.0, track_sq = 0.0;
+  std::size_t valid = 0, locked = 0;
+  double last_outside_s = -1.0;
+  bool step_ref = c.reference.kind == sim::ProfileKind::kStep;
+  double torque = 0.0;
+  double duty[2] = {0.0, 0.0};
+  double enc_prev = 0.0, enc_rate = 0.0;
+  bool enc_have = false;
+  std::uint64_t delivered = 0;
+  const double enc_alpha = 1.0 - std::exp(-2.0 * kPi * c.encoder_rate_cutoff_hz * tick_s);
+
+  for (std::int64_t k = 1; k <= ticks_total; ++k) {
+    const double t0 = static_cast<double>(k - 1) * tick_s;
+    // ---- world: plant, camera, transport in sub-steps
+    for (int i = 1; i <= sub; ++i) {
+      const double ta = t0 + (i - 1) * h;
+      const double tb = t0 + i * h;
+      double body = 0.0, body_rate = 0.0, disk = 0.0, disk_rate = 0.0;
+      if (closed) {
+        const protocol::MotorCommand out = fc_->output(static_cast<std::int64_t>(std::llround(ta * 1e6)));
+        plant_.step(h, out.duty[0], out.duty[1], out.armed);
+        body = plant_.state().angle_rad;
+        body_rate = plant_.state().rate_rad_s;
+        const sim::MotionSample d = profile_.at(tb);
+        disk = d.angle_rad;
+        disk_rate = d.rate_rad_s;
+      } else {
+        const sim::MotionSample m = profile_.at(tb);
+        plant_.set_kinematic(m.angle_rad, m.rate_rad_s);
+        body = m.angle_rad;
+        body_rate = m.rate_rad_s;
+      }
+      camera_.advance(tb, body - disk, body_rate - disk_rate, buf);
+      transport_.push(buf);
+      buf.clear();
+      transport_.advance(static_cast<events::CameraTimeUs>(std::llround(tb * 1e6)));
+    }
+    const double t = static_cast<double>(k) * tick_s;
+    const auto t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
+    const double body = plant_.state().angle_rad;
+    const double body_rate = plant_.state().rate_rad_s;
+    const sim::MotionSample disk = closed ? profile_.at(t) : sim::MotionSample{};
+    const double alpha = body - disk.angle_rad;
+    const double alpha_rate = body_rate - disk.rate_rad_s;
+
+    // ---- encoders (relative roll), finite-difference rate, low-passed
+    body_encoder_.update(t, body);
+    disk_encoder_.update(t, disk.angle_rad);
+    const double enc = body_encoder_.angle_rad() - disk_encoder_.angle_rad();
+    if (enc_have) enc_rate += enc_alpha * ((enc - enc_prev) / tick_s - enc_rate);
+    enc_prev = enc;
+    enc_have = true;
+
+    // ---- host: packets that have arrived, then the estimator tick
+    events::EventPacket pkt;
+    while (transport_.pop_ready(t_us * 1000, pkt)) {
+      estimator_.on_packet(pkt);
+      delivered += pkt.size();
+      ++sum.packets;
+    }
+    const double u = (closed && c.kalman_input) ? torque / c.plant.inertia_kg_m2 : 0.0;
+    const estimate::Estimate est = estimator_.on_tick(t_us, u);
+
+    // ---- control
+    const sim::MotionSample ref = reference_.at(t);
+    if (closed) {
+      double fb_angle = est.angle_rad, fb_rate = est.rate_rad_s;
+      if (c.feedback == SimFeedback::kEncoder) {
+        fb_angle = enc;
+        fb_rate = enc_rate;
+      }
+      const bool have_feedback = c.feedback == SimFeedback::kEncoder || est.locked;
+      torque = have_feedback ? pd_.torque_nm(ref.angle_rad, fb_angle, ref.rate_rad_s, fb_rate) : 0.0;
+      const control::RotorThrusts th = control::allocate_thrust(c.allocation, torque);
+      torque = th.torque_nm;
+      const control::RotorDuties d = control::to_duties(th, maps_[0], maps_[1]);
+      duty[0] = d.duty[0];
+      duty[1] = d.duty[1];
+      protocol::MotorCommand cmd;
+      cmd.duty[0] = static_cast<float>(d.duty[0]);
+      cmd.duty[1] = static_cast<float>(d.duty[1]);
+      cmd.armed = true;
+      fc_->command(t_us, cmd);
+    }
+
+    // ---- record and score
+    TickRecord r;
+    r.t_us = t_us;
+    r.est_angle_deg = est.angle_rad * kRadToDeg;
+    r.est_rate_dps = est.rate_rad_s * kRadToDeg;
+    r.meas_valid = est.meas_valid;
+    r.locked = est.locked;
+    r.votes = est.votes;
+    r.window_size = est.window_size;
+    r.true_angle_deg = alpha * kRadToDeg;
+    r.true_rate_dps = alpha_rate * kRadToDeg;
+    r.error_deg = wrap(r.est_angle_deg - r.true_angle_deg, period_deg);
+    r.angle_des_deg = ref.angle_rad * kRadToDeg;
+    r.torque_nm = torque;
+    r.duty0 = duty[0];
+    r.duty1 = duty[1];
+    r.encoder_angle_deg = enc * kRadToDeg;
+    r.events = delivered;
+    if (on_tick) on_tick(r);
+
+    const double track_err = r.true_angle_deg - r.angle_des_deg;
+    if (std::abs(track_err) > c.settle_band_deg) last_outside_s = t;
+    if (t >= c.warmup_s) {
+      ++sum.ticks;
+      valid += r.meas_valid ? 1 : 0;
+      locked += r.locked ? 1 : 0;
+      sq += r.error_deg * r.error_deg;
+      track_sq += track_err * track_err;
+      sum.max_abs_error_deg = std::max(sum.max_abs_error_deg, std::abs(r.error_deg));
+      const auto bin = static_cast<std::size_t>(std::abs(r.true_rate_dps) / c.speed_bin_dps);
+      if (bin >= bin_sq.size()) {
+        bin_sq.resize(bin + 1, 0.0);
+        bin_n.resize(bin + 1, 0);
+      }
+      bin_sq[bin] += r.error_deg * r.error_deg;
+      ++bin_n[bin];
+    }
+    sum.final_error_deg = track_err;
+    if (progress && k % 100 == 0) progress(t, c.duration_s);
+  }
+
+  if (sum.ticks > 0) {
+    const auto n = static_cast<double>(sum.ticks);
+    sum.valid_fraction = static_cast<double>(valid) / n;
+    sum.locked_fraction = static_cast<double>(locked) / n;
+    sum.rmse_deg = std::sqrt(sq / n);
+    sum.tracking_rmse_deg = std::sqrt(track_sq / n);
+  }
+  for (std::size_t b = 0; b < bin_n.size(); ++b) {
+    if (bin_n[b] == 0) continue;
+    sum.rmse_by_speed.push_back(SpeedBinStats{(static_cast<double>(b) + 0.5) * c.speed_bin_dps,
+                                              std::sqrt(bin_sq[b] / static_cast<double>(bin_n[b])), bin_n[b]});
+  }
+  if (step_ref && closed) {
+    sum.settling_time_s = last_outside_s < c.duration_s - tick_s * 0.5
+                              ? std::max(0.0, last_outside_s - c.reference.step_time_s)
+                              : -1.0;
+  }
+  sum.events = camera_.stats().edge_events + camera_.stats().noise_events;
+  return sum;
+}
+
+}  // namespace horizon::runtime
