@@ -113,10 +113,10 @@ class Aedat4Reader final : public EventReader {
     in_.read(raw.data(), raw.size());
     std::vector<std::byte> tab;
     std::string why;
-    if (raw.size() >= 8 && std::memcmp(raw.data() + 4, "FTAB", 4) == 0) tab = raw;
+    if (raw.size() >= 12 && std::memcmp(raw.data() + 8, "FTAB", 4) == 0) tab = raw;
     else if (compression_ == 1 || compression_ == 2) lz4_frame_decompress(raw, tab, why);
     else if (compression_ >= 3) zstd_decompress(raw, tab, why);
-    if (tab.size() < 8 || std::memcmp(tab.data() + 4, "FTAB", 4) != 0) {
+    if (tab.size() < 12 || std::memcmp(tab.data() + 8, "FTAB", 4) != 0) {
       info_.attributes["data_table"] = "unreadable";
       return;
     }

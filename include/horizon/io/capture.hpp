@@ -1,0 +1,127 @@
+// horizon/io/capture.hpp — the horizon capture format: raw DAVIS USB transfers + arrival times.
+//
+// A capture stores each bulk transfer exactly as libusb delivered it, with its
+// host arrival time (CLOCK_MONOTONIC ns), so a replay reproduces both the
+// events (via protocol::DavisWireDecoder) and their arrival timing. The file
+// is a key/value header, self-checking chunks (optionally zstd) and a trailing
+// index for seeking; a tail-truncated file still reads up to its last whole
+// chunk. Layout: docs/capture-format.md. Writer and reader are single-threaded.
+#pragma once
+
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "horizon/events/time.hpp"
+#include "horizon/io/byte_source.hpp"
+#include "horizon/io/event_reader.hpp"
+
+namespace horizon::io {
+
+struct CaptureHeader {
+  std::string camera_model = "DAVIS240C";
+  std::string serial;
+  std::uint16_t width = 240;
+  std::uint16_t height = 180;
+  std::int64_t monotonic_start_ns = 0;  ///< CLOCK_MONOTONIC when recording started
+  std::int64_t realtime_start_ns = 0;   ///< CLOCK_REALTIME at the same instant
+  std::string host;
+  /// Device configuration (biases, FPGA parameters, ...), in write order.
+  std::vector<std::pair<std::string, std::string>> config;
+  friend bool operator==(const CaptureHeader&, const CaptureHeader&) = default;
+};
+
+struct CaptureWriterOptions {
+  bool zstd = false;          ///< compress each chunk with zstd
+  int zstd_level = 3;
+  std::size_t chunk_bytes = std::size_t{1} << 20;  ///< flush a chunk once this much payload is buffered
+};
+
+struct Transfer {
+  events::HostTimeNs arrival_ns = 0;
+  std::vector<std::byte> bytes;
+};
+
+class CaptureWriter {
+ public:
+  /// Creates/truncates `path` and writes the header; throws std::runtime_error naming the file.
+  CaptureWriter(const std::filesystem::path& path, const CaptureHeader& header, CaptureWriterOptions options = {});
+  ~CaptureWriter();  ///< closes (writes the index) if close() was not called; never throws
+  CaptureWriter(const CaptureWriter&) = delete;
+  CaptureWriter& operator=(const CaptureWriter&) = delete;
+
+  /// Appends one transfer (bytes exactly as received).
+  void write_transfer(events::HostTimeNs arrival_ns, std::span<const std::byte> bytes);
+  /// Writes the buffered chunk now (a crash after this loses nothing written so far).
+  void flush();
+  /// Flushes, writes index and trailer, closes. Throws on IO errors.
+  void close();
+
+  [[nodiscard]] std::uint64_t transfers() const noexcept { return transfers_; }
+
+ private:
+  struct IndexEntry {
+    std::uint64_t offset;
+    std::int64_t first_ns, last_ns;
+    std::uint32_t transfers;
+  };
+  void write_raw(const void* p, std::size_t n);
+  std::string path_;
+  std::FILE* f_ = nullptr;
+  CaptureWriterOptions options_;
+  std::vector<std::byte> chunk_, packed_;
+  std::uint32_t chunk_transfers_ = 0;
+  std::int64_t chunk_first_ = 0, chunk_last_ = 0;
+  std::uint64_t offset_ = 0;
+  std::uint64_t transfers_ = 0;
+  std::vector<IndexEntry> index_;
+};
+
+class CaptureReader {
+ public:
+  /// Parses the header (throws std::runtime_error naming file and offset if invalid)
+  /// and loads the index when the trailer is intact.
+  explicit CaptureReader(std::unique_ptr<ByteSource> src, bool keep_going = false);
+  explicit CaptureReader(const std::filesystem::path& path, bool keep_going = false)
+      : CaptureReader(open_file_source(path), keep_going) {}
+
+  /// Next transfer in file order; false at the end or at a fault (see errors()).
+  bool next_transfer(Transfer& out);
+  /// Positions at the first chunk that may hold transfers arriving at ≥ arrival_ns
+  /// (uses the index; without one, rewinds to the first chunk).
+  void seek_arrival(events::HostTimeNs arrival_ns);
+
+  [[nodiscard]] const CaptureHeader& header() const noexcept { return header_; }
+  [[nodiscard]] bool indexed() const noexcept { return !index_offsets_.empty() || index_ok_; }
+  [[nodiscard]] std::size_t chunk_count_indexed() const noexcept { return index_offsets_.size(); }
+  [[nodiscard]] const std::vector<ReadError>& errors() const noexcept { return errors_; }
+  [[nodiscard]] const std::string& name() const noexcept { return src_->name(); }
+
+ private:
+  bool load_chunk();
+  bool resync(std::uint64_t from);
+  std::unique_ptr<ByteSource> src_;
+  bool keep_going_;
+  CaptureHeader header_;
+  std::uint64_t first_chunk_ = 0;
+  std::uint64_t data_end_ = 0;  ///< index offset when indexed, else file size
+  std::uint64_t pos_ = 0;
+  std::vector<std::byte> stored_, chunk_;
+  std::size_t chunk_pos_ = 0;
+  bool failed_ = false;
+  bool index_ok_ = false;
+  std::vector<std::uint64_t> index_offsets_;
+  std::vector<std::int64_t> index_first_ns_;
+  std::vector<ReadError> errors_;
+};
+
+/// CRC-32 (IEEE 802.3, as zlib) used to check capture headers, chunks and index.
+std::uint32_t crc32(std::span<const std::byte> data, std::uint32_t crc = 0) noexcept;
+
+}  // namespace horizon::io

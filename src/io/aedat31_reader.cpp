@@ -1,0 +1,139 @@
+// src/io/aedat31_reader.cpp — AEDAT 3.1: '#' header to "#!END-HEADER", then 28-byte
+// packet headers + events. Polarity (type 1) and IMU6 (type 3) are decoded;
+// special (type 0) and other packet types are skipped by size. Full time =
+// eventTSOverflow << 31 | timestamp.
+#include <algorithm>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+#include "readers.hpp"
+
+namespace horizon::io::detail {
+namespace {
+
+class Aedat31Reader final : public EventReader {
+ public:
+  Aedat31Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
+    options_ = o;
+    info_.format = Format::kAedat31;
+    info_.file = src_->name();
+    parse_header();
+  }
+
+  ReadStatus next(Batch& out) override {
+    out.clear();
+    while (out.events.empty() && out.imu.empty()) {
+      if (failed_) return ReadStatus::kError;
+      if (in_.at_end()) return ReadStatus::kEnd;
+      packet(out);
+    }
+    return ReadStatus::kOk;
+  }
+
+ private:
+  void parse_header() {
+    std::string line;
+    bool ended = false;
+    while (!in_.at_end() && line.size() < (1u << 20)) {
+      line.clear();
+      while (!in_.at_end()) {
+        const char c = static_cast<char>(in_.take(1)[0]);
+        if (c == '\n') break;
+        line.push_back(c);
+        if (line.size() > (1u << 20)) break;
+      }
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (line.empty() || line[0] != '#') break;
+      if (line == "#!END-HEADER") {
+        ended = true;
+        break;
+      }
+      if (line.rfind("#Source ", 0) == 0) {
+        const auto colon = line.find(':');
+        if (colon != std::string::npos) {
+          std::string d = line.substr(colon + 1);
+          d.erase(0, d.find_first_not_of(' '));
+          info_.camera = d;
+          info_.geometry_known = geometry_for_camera(d, info_.geometry);
+        }
+      }
+    }
+    if (!ended)
+      throw std::runtime_error(ReadError{info_.file, in_.offset(), "the \"#!END-HEADER\" line of an AEDAT 3.1 header"}.message());
+  }
+
+  void packet(Batch& out) {
+    const std::uint64_t at = in_.offset();
+    std::byte h[28];
+    if (!in_.read(h, 28)) {
+      if (!fault(at, "a 28-byte AEDAT 3.1 packet header, found " + std::to_string(in_.remaining()) + " trailing bytes"))
+        failed_ = true;
+      in_.skip(in_.remaining());
+      return;
+    }
+    const auto type = load_le<std::int16_t>(h);
+    const auto size = load_le<std::int32_t>(h + 4);
+    const auto overflow = load_le<std::int32_t>(h + 12);
+    const auto capacity = load_le<std::int32_t>(h + 16);
+    const auto number = load_le<std::int32_t>(h + 20);
+    const std::uint64_t bytes = static_cast<std::uint64_t>(std::max(capacity, 0)) * static_cast<std::uint64_t>(std::max(size, 0));
+    if (size <= 0 || capacity < 0 || number < 0 || number > capacity || bytes > in_.remaining()) {
+      if (!fault(at, "a valid packet header (eventSize > 0, eventNumber ≤ eventCapacity, payload of " +
+                         std::to_string(bytes) + " bytes within the file)"))
+        failed_ = true;
+      in_.skip(in_.remaining());  // no way to find the next header
+      return;
+    }
+    const bool polarity = type == 1 && size >= 8;
+    const bool imu = type == 3 && size >= 36;
+    if (!polarity && !imu) {
+      skip(type == 0 ? "special_packets" : "other_packets");
+      in_.skip(bytes);
+      return;
+    }
+    const std::int64_t hi = static_cast<std::int64_t>(overflow) << 31;
+    std::vector<std::byte> rec(static_cast<std::size_t>(size));
+    for (std::int32_t i = 0; i < capacity; ++i) {
+      in_.read(rec.data(), rec.size());
+      if (i >= number) continue;
+      const auto data = load_le<std::uint32_t>(rec.data());
+      const auto ts = load_le<std::int32_t>(rec.data() + 4);
+      if (!(data & 1u)) continue;  // invalid (filtered) event
+      const std::int64_t t = hi | static_cast<std::uint32_t>(ts);
+      if (polarity) {
+        const int x = static_cast<int>((data >> 17) & 0x7FFF), y = static_cast<int>((data >> 2) & 0x7FFF);
+        if (info_.geometry_known && !info_.geometry.contains(x, y)) {
+          count("address_out_of_range");
+          continue;
+        }
+        if (t < last_t_) count("non_monotonic_time");
+        last_t_ = t;
+        out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
+                              static_cast<std::uint8_t>((data >> 1) & 1)});
+      } else {
+        ImuSample s;
+        s.t_us = t;
+        for (std::size_t k = 0; k < 3; ++k) {
+          s.accel_g[k] = load_le<float>(rec.data() + 8 + 4 * k);
+          s.gyro_dps[k] = load_le<float>(rec.data() + 20 + 4 * k);
+        }
+        s.temperature_c = load_le<float>(rec.data() + 32);
+        out.imu.push_back(s);
+      }
+    }
+  }
+
+  std::unique_ptr<ByteSource> src_;
+  BufferedInput in_;
+  bool failed_ = false;
+  std::int64_t last_t_ = INT64_MIN;
+};
+
+}  // namespace
+
+std::unique_ptr<EventReader> make_aedat31_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) {
+  return std::make_unique<Aedat31Reader>(std::move(src), o);
+}
+
+}  // namespace horizon::io::detail

@@ -1,0 +1,232 @@
+// src/io/aedat4_writer.cpp — hand-built flatbuffers for IOHeader, EVTS and FTAB.
+//
+// Flatbuffer rules followed: little-endian; uoffsets point forward; a table
+// starts with an soffset to its vtable (vtable = table − soffset); scalars are
+// aligned to their size relative to the buffer start (the size prefix); every
+// field is written explicitly so dataTablePosition can be patched in place.
+#include "horizon/io/aedat4_writer.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include "aedat4_format.hpp"
+#include "compression.hpp"
+#include "readers.hpp"
+
+namespace horizon::io {
+namespace {
+
+using detail::store_le;
+
+struct FbBuilder {
+  std::vector<std::byte>& b;
+  std::size_t pos() const { return b.size(); }
+  void pad_to(std::size_t align) {
+    while (b.size() % align) b.push_back(std::byte{0});
+  }
+  template <class T>
+  std::size_t put(T v) {
+    const std::size_t at = b.size();
+    b.resize(at + sizeof(T));
+    store_le<T>(b.data() + at, v);
+    return at;
+  }
+  template <class T>
+  void set(std::size_t at, T v) {
+    store_le<T>(b.data() + at, v);
+  }
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const std::byte*>(p);
+    b.insert(b.end(), c, c + n);
+  }
+};
+
+std::string xml_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<') o += "&lt;";
+    else if (c == '>') o += "&gt;";
+    else if (c == '&') o += "&amp;";
+    else if (c == '"') o += "&quot;";
+    else o += c;
+  }
+  return o;
+}
+
+std::string info_node(const Aedat4WriterOptions& o) {
+  const char* comp = o.codec == Aedat4Codec::kLz4 ? "LZ4" : (o.codec == Aedat4Codec::kZstd ? "ZSTD" : "NONE");
+  std::string x;
+  x += "<dv version=\"2.0\">\n";
+  x += "    <node name=\"outInfo\" path=\"/mainloop/Recorder/outInfo/\">\n";
+  x += "        <node name=\"0\" path=\"/mainloop/Recorder/outInfo/0/\">\n";
+  x += std::string("            <attr key=\"compression\" type=\"string\">") + comp + "</attr>\n";
+  x += "            <attr key=\"originalModuleName\" type=\"string\">horizon</attr>\n";
+  x += "            <attr key=\"originalOutputName\" type=\"string\">events</attr>\n";
+  x += "            <attr key=\"typeDescription\" type=\"string\">Array of events (polarity ON/OFF).</attr>\n";
+  x += "            <attr key=\"typeIdentifier\" type=\"string\">EVTS</attr>\n";
+  x += "            <node name=\"info\" path=\"/mainloop/Recorder/outInfo/0/info/\">\n";
+  x += "                <attr key=\"sizeX\" type=\"int\">" + std::to_string(o.geometry.width) + "</attr>\n";
+  x += "                <attr key=\"sizeY\" type=\"int\">" + std::to_string(o.geometry.height) + "</attr>\n";
+  x += "                <attr key=\"source\" type=\"string\">" + xml_escape(o.source) + "</attr>\n";
+  x += "                <attr key=\"tsOffset\" type=\"long\">" + std::to_string(o.ts_offset_us) + "</attr>\n";
+  x += "            </node>\n        </node>\n    </node>\n</dv>\n";
+  return x;
+}
+
+}  // namespace
+
+Aedat4Writer::Aedat4Writer(const std::filesystem::path& path, Aedat4WriterOptions options)
+    : path_(path.string()), options_(std::move(options)) {
+  if (options_.packet_events == 0) options_.packet_events = 8192;
+  f_ = std::fopen(path_.c_str(), "wb");
+  if (!f_) throw std::runtime_error(path_ + ": cannot create: " + std::strerror(errno));
+  put(detail::kAedat4Version, detail::kAedat4VersionLen);
+  // IOHeader: [size][root][IOHE][vtable 10 B + pad][table: soff, compression, pad?, dataTablePosition, infoNode][string]
+  std::vector<std::byte> buf;
+  FbBuilder fb{buf};
+  fb.put<std::uint32_t>(0);          // size prefix (patched)
+  const auto root = fb.put<std::uint32_t>(0);
+  fb.bytes("IOHE", 4);
+  const auto vt = fb.pos();          // 12
+  fb.put<std::uint16_t>(10);         // vtable size
+  fb.put<std::uint16_t>(20);         // table size
+  fb.put<std::uint16_t>(4);          // compression
+  fb.put<std::uint16_t>(8);          // dataTablePosition
+  fb.put<std::uint16_t>(16);         // infoNode
+  fb.pad_to(8);                      // table at 24: int64 at 32 is 8-aligned
+  const auto table = fb.pos();
+  fb.put<std::int32_t>(static_cast<std::int32_t>(table - vt));
+  fb.put<std::int32_t>(static_cast<std::int32_t>(options_.codec));
+  const auto dtp = fb.put<std::int64_t>(-1);
+  const auto str_ref = fb.put<std::uint32_t>(0);
+  const std::string xml = info_node(options_);
+  const auto str = fb.put<std::uint32_t>(static_cast<std::uint32_t>(xml.size()));
+  fb.bytes(xml.data(), xml.size());
+  fb.put<std::uint8_t>(0);
+  fb.pad_to(4);
+  fb.set<std::uint32_t>(root, static_cast<std::uint32_t>(table - 4));
+  fb.set<std::uint32_t>(str_ref, static_cast<std::uint32_t>(str - str_ref));
+  fb.set<std::uint32_t>(0, static_cast<std::uint32_t>(buf.size() - 4));
+  patch_at_ = offset_ + dtp;
+  put(buf.data(), buf.size());
+}
+
+Aedat4Writer::~Aedat4Writer() {
+  if (!f_) return;
+  try {
+    close();
+  } catch (...) {
+    // Destructors must not throw; call close() to see errors.
+  }
+}
+
+void Aedat4Writer::put(const void* p, std::size_t n) {
+  if (n && std::fwrite(p, 1, n, f_) != n) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+  offset_ += n;
+}
+
+void Aedat4Writer::write(std::span<const events::Event> evs) {
+  if (!f_) throw std::runtime_error(path_ + ": write after close");
+  for (const auto& e : evs) {
+    pending_.push_back(e);
+    if (pending_.size() >= options_.packet_events) write_packet();
+  }
+}
+
+void Aedat4Writer::write_packet() {
+  if (pending_.empty()) return;
+  // EVTS: [size][root=16][EVTS][vtable 6 B][pad 2][table@20: soff=8, uoff=4][vec@28: n][events@32]
+  fb_.clear();
+  FbBuilder fb{fb_};
+  fb.put<std::uint32_t>(static_cast<std::uint32_t>(28 + 16 * pending_.size()));
+  fb.put<std::uint32_t>(16);
+  fb.bytes("EVTS", 4);
+  fb.put<std::uint16_t>(6);
+  fb.put<std::uint16_t>(8);
+  fb.put<std::uint16_t>(4);
+  fb.put<std::uint16_t>(0);
+  fb.put<std::int32_t>(8);
+  fb.put<std::uint32_t>(4);
+  fb.put<std::uint32_t>(static_cast<std::uint32_t>(pending_.size()));
+  for (const auto& e : pending_) {
+    std::byte rec[16] = {};
+    store_le<std::int64_t>(rec, e.t_us);
+    store_le<std::int16_t>(rec + 8, e.x);
+    store_le<std::int16_t>(rec + 10, e.y);
+    rec[12] = std::byte{static_cast<unsigned char>(e.polarity ? 1 : 0)};
+    fb.bytes(rec, 16);
+  }
+  std::span<const std::byte> payload(fb_);
+  if (options_.codec == Aedat4Codec::kLz4) {
+    detail::lz4_frame_compress(fb_, packed_);
+    payload = packed_;
+  } else if (options_.codec == Aedat4Codec::kZstd) {
+    detail::zstd_compress(fb_, packed_, 3);
+    payload = packed_;
+  }
+  const std::int32_t hdr[2] = {0, static_cast<std::int32_t>(payload.size())};
+  put(hdr, 8);
+  table_.push_back({static_cast<std::int64_t>(offset_), 0, hdr[1], static_cast<std::int64_t>(pending_.size()),
+                    pending_.front().t_us, pending_.back().t_us});
+  put(payload.data(), payload.size());
+  events_ += pending_.size();
+  pending_.clear();
+}
+
+void Aedat4Writer::close() {
+  if (!f_) return;
+  write_packet();
+  const std::uint64_t table_at = offset_;
+  // FTAB: [size][root][FTAB][vt root 6 B][vt def 14 B][root table@32: soff, uoff][vec@40: n, offsets][defs, 8-aligned]
+  fb_.clear();
+  FbBuilder fb{fb_};
+  fb.put<std::uint32_t>(0);
+  fb.put<std::uint32_t>(28);
+  fb.bytes("FTAB", 4);
+  const auto vt_root = fb.put<std::uint16_t>(6);
+  fb.put<std::uint16_t>(8);
+  fb.put<std::uint16_t>(4);
+  const auto vt_def = fb.put<std::uint16_t>(14);
+  fb.put<std::uint16_t>(48);
+  for (int o = 8; o <= 40; o += 8) fb.put<std::uint16_t>(static_cast<std::uint16_t>(o));
+  const auto root = fb.pos();  // 32
+  fb.put<std::int32_t>(static_cast<std::int32_t>(root - vt_root));
+  fb.put<std::uint32_t>(4);    // vector right after
+  fb.put<std::uint32_t>(static_cast<std::uint32_t>(table_.size()));
+  const auto offs = fb.pos();
+  for (std::size_t i = 0; i < table_.size(); ++i) fb.put<std::uint32_t>(0);
+  for (std::size_t i = 0; i < table_.size(); ++i) {
+    fb.pad_to(8);
+    const auto t = fb.pos();
+    fb.set<std::uint32_t>(offs + 4 * i, static_cast<std::uint32_t>(t - (offs + 4 * i)));
+    fb.put<std::int32_t>(static_cast<std::int32_t>(t - vt_def));
+    fb.put<std::int32_t>(0);
+    fb.put<std::int64_t>(table_[i].byte_offset);
+    fb.put<std::int32_t>(table_[i].stream_id);
+    fb.put<std::int32_t>(table_[i].size);
+    fb.put<std::int64_t>(table_[i].elements);
+    fb.put<std::int64_t>(table_[i].t_start);
+    fb.put<std::int64_t>(table_[i].t_end);
+  }
+  fb.set<std::uint32_t>(0, static_cast<std::uint32_t>(fb_.size() - 4));
+  std::span<const std::byte> payload(fb_);
+  if (options_.codec == Aedat4Codec::kLz4) {
+    detail::lz4_frame_compress(fb_, packed_);
+    payload = packed_;
+  } else if (options_.codec == Aedat4Codec::kZstd) {
+    detail::zstd_compress(fb_, packed_, 3);
+    payload = packed_;
+  }
+  put(payload.data(), payload.size());
+  // Patch IOHeader.dataTablePosition.
+  std::byte pos[8];
+  store_le<std::int64_t>(pos, static_cast<std::int64_t>(table_at));
+  bool ok = std::fseek(f_, static_cast<long>(patch_at_), SEEK_SET) == 0 && std::fwrite(pos, 1, 8, f_) == 8;
+  ok = std::fflush(f_) == 0 && ok;
+  std::fclose(f_);
+  f_ = nullptr;
+  if (!ok) throw std::runtime_error(path_ + ": cannot finalise the AEDAT 4.0 file");
+}
+
+}  // namespace horizon::io

@@ -1,0 +1,249 @@
+// src/io/rosbag1_reader.cpp — ROS 1 bag format 2.0 with dvs_msgs/EventArray (and sensor_msgs/Imu).
+//
+// Records (u32 header length, name=value fields, u32 data length, data) are read
+// in file order; CHUNK records are decompressed one at a time (none, lz4 frame
+// as roslz4 writes it, bz2) and their CONNECTION and MSG_DATA records handled.
+// Index records are skipped. Times: ROS sec/nsec rounded to µs.
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <stdexcept>
+
+#include "compression.hpp"
+#include "readers.hpp"
+
+namespace horizon::io::detail {
+namespace {
+
+constexpr std::uint8_t kOpMsgData = 0x02, kOpBagHeader = 0x03, kOpChunk = 0x05, kOpConnection = 0x07;
+constexpr std::uint32_t kMaxRecordBytes = 1u << 30;
+
+using Fields = std::map<std::string, std::string>;
+
+bool parse_fields(std::span<const std::byte> h, Fields& f) {
+  std::size_t i = 0;
+  while (i < h.size()) {
+    if (i + 4 > h.size()) return false;
+    const auto n = load_le<std::uint32_t>(h.data() + i);
+    i += 4;
+    if (n > h.size() - i) return false;
+    const std::string_view s(reinterpret_cast<const char*>(h.data() + i), n);
+    const auto eq = s.find('=');
+    if (eq == std::string_view::npos) return false;
+    f[std::string(s.substr(0, eq))] = std::string(s.substr(eq + 1));
+    i += n;
+  }
+  return true;
+}
+
+template <class T>
+T field_le(const Fields& f, const char* k, T def) {
+  const auto it = f.find(k);
+  if (it == f.end() || it->second.size() < sizeof(T)) return def;
+  return load_le<T>(reinterpret_cast<const std::byte*>(it->second.data()));
+}
+
+std::int64_t ros_time_us(std::uint32_t sec, std::uint32_t nsec) {
+  return static_cast<std::int64_t>(sec) * 1'000'000 + (static_cast<std::int64_t>(nsec) + 500) / 1000;
+}
+
+class Rosbag1Reader final : public EventReader {
+ public:
+  Rosbag1Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
+    options_ = o;
+    info_.format = Format::kRosBag1;
+    info_.file = src_->name();
+    char magic[13];
+    if (!in_.read(magic, 13) || std::memcmp(magic, "#ROSBAG V2.0\n", 13) != 0)
+      throw std::runtime_error(ReadError{info_.file, 0, "the ROS bag magic \"#ROSBAG V2.0\\n\""}.message());
+  }
+
+  ReadStatus next(Batch& out) override {
+    out.clear();
+    while (out.events.empty() && out.imu.empty()) {
+      if (failed_) return ReadStatus::kError;
+      if (chunk_pos_ < chunk_.size()) {
+        chunk_record(out);
+        continue;
+      }
+      if (in_.at_end()) return ReadStatus::kEnd;
+      top_record(out);
+    }
+    return ReadStatus::kOk;
+  }
+
+ private:
+  // Reads header fields + data of one record from `b` at `pos` (chunk) — returns false if malformed.
+  static bool split_record(std::span<const std::byte> b, std::size_t& pos, Fields& f, std::span<const std::byte>& data) {
+    if (b.size() - pos < 4) return false;
+    const auto hl = load_le<std::uint32_t>(b.data() + pos);
+    if (hl > b.size() - pos - 4) return false;
+    if (!parse_fields(b.subspan(pos + 4, hl), f)) return false;
+    const std::size_t dpos = pos + 4 + hl;
+    if (b.size() - dpos < 4) return false;
+    const auto dl = load_le<std::uint32_t>(b.data() + dpos);
+    if (dl > b.size() - dpos - 4) return false;
+    data = b.subspan(dpos + 4, dl);
+    pos = dpos + 4 + dl;
+    return true;
+  }
+
+  void top_record(Batch& out) {
+    const std::uint64_t at = in_.offset();
+    std::uint32_t hl = 0, dl = 0;
+    auto bad = [&](const std::string& what) {
+      if (!fault(at, what)) failed_ = true;
+      in_.skip(in_.remaining());
+    };
+    if (!in_.read(&hl, 4) || hl > kMaxRecordBytes || hl > in_.remaining()) return bad("a record header length within the file");
+    header_.resize(hl);
+    in_.read(header_.data(), hl);
+    Fields f;
+    if (!parse_fields(header_, f) || !f.count("op")) return bad("record header fields (u32 length, name=value) with an op");
+    if (!in_.read(&dl, 4) || dl > kMaxRecordBytes || dl > in_.remaining()) return bad("a record data length within the file");
+    const auto op = static_cast<std::uint8_t>(f["op"][0]);
+    if (op == kOpChunk) {
+      raw_.resize(dl);
+      in_.read(raw_.data(), dl);
+      const std::string comp = f.count("compression") ? f["compression"] : "none";
+      const auto size = field_le<std::uint32_t>(f, "size", 0);
+      std::string why;
+      bool ok = true;
+      if (comp == "none") chunk_ = raw_;
+      else if (comp == "lz4") ok = lz4_frame_decompress(raw_, chunk_, why);
+      else if (comp == "bz2") ok = bz2_decompress(raw_, size, chunk_, why);
+      else {
+        ok = false;
+        why = "compression none, lz4 or bz2 (got \"" + comp + "\")";
+      }
+      if (ok && chunk_.size() != size) {
+        ok = false;
+        why = "a chunk of " + std::to_string(size) + " bytes after decompression";
+      }
+      if (!ok) {
+        chunk_.clear();
+        if (!fault(at, why)) failed_ = true;
+        return;
+      }
+      chunk_pos_ = 0;
+      chunk_at_ = at;
+      return;
+    }
+    data_.resize(dl);
+    in_.read(data_.data(), dl);
+    if (op == kOpBagHeader) return;
+    handle(op, f, data_, out, at);
+  }
+
+  void chunk_record(Batch& out) {
+    Fields f;
+    std::span<const std::byte> data;
+    const std::size_t start = chunk_pos_;
+    if (!split_record(chunk_, chunk_pos_, f, data) || !f.count("op")) {
+      chunk_.clear();
+      chunk_pos_ = 0;
+      if (!fault(chunk_at_, "well-formed records inside the chunk (at decompressed byte " + std::to_string(start) + ")"))
+        failed_ = true;
+      return;
+    }
+    handle(static_cast<std::uint8_t>(f["op"][0]), f, data, out, chunk_at_);
+    if (chunk_pos_ >= chunk_.size()) {
+      chunk_.clear();
+      chunk_pos_ = 0;
+    }
+  }
+
+  void handle(std::uint8_t op, const Fields& f, std::span<const std::byte> data, Batch& out, std::uint64_t at) {
+    if (op == kOpConnection) {
+      Fields c;
+      if (!parse_fields(data, c)) {
+        count("malformed_connection");
+        return;
+      }
+      const auto id = field_le<std::uint32_t>(f, "conn", 0xFFFFFFFF);
+      const std::string type = c.count("type") ? c["type"] : "";
+      types_[id] = type;
+      if (type == "dvs_msgs/EventArray" && f.count("topic")) info_.attributes["topic"] = f.at("topic");
+      return;
+    }
+    if (op != kOpMsgData) return;
+    const auto id = field_le<std::uint32_t>(f, "conn", 0xFFFFFFFF);
+    const auto it = types_.find(id);
+    if (it == types_.end()) {
+      count("message_without_connection");
+      return;
+    }
+    if (it->second == "dvs_msgs/EventArray") event_array(data, out, at);
+    else if (it->second == "sensor_msgs/Imu") imu(data, out);
+  }
+
+  static bool skip_header(Bytes b, std::uint64_t& p) {
+    std::uint32_t n = 0;
+    if (!b.get(p + 12, n) || !b.has(p + 16, n)) return false;
+    p += 16 + n;
+    return true;
+  }
+
+  void event_array(std::span<const std::byte> d, Batch& out, std::uint64_t at) {
+    Bytes b{d};
+    std::uint64_t p = 0;
+    std::uint32_t h = 0, w = 0, n = 0;
+    if (!skip_header(b, p) || !b.get(p, h) || !b.get(p + 4, w) || !b.get(p + 8, n) || !b.has(p + 12, 13ull * n)) {
+      if (!fault(at, "a complete dvs_msgs/EventArray message")) failed_ = true;
+      return;
+    }
+    if (!info_.geometry_known && w > 0 && h > 0 && w < 65536 && h < 65536) {
+      info_.geometry = {static_cast<std::uint16_t>(w), static_cast<std::uint16_t>(h)};
+      info_.geometry_known = true;
+    }
+    const std::byte* e = d.data() + p + 12;
+    for (std::uint32_t i = 0; i < n; ++i, e += 13) {
+      const int x = load_le<std::uint16_t>(e), y = load_le<std::uint16_t>(e + 2);
+      const auto t = ros_time_us(load_le<std::uint32_t>(e + 4), load_le<std::uint32_t>(e + 8));
+      if (info_.geometry_known && !info_.geometry.contains(x, y)) {
+        count("address_out_of_range");
+        continue;
+      }
+      if (t < last_t_) count("non_monotonic_time");
+      last_t_ = t;
+      out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
+                            static_cast<std::uint8_t>(e[12] != std::byte{0} ? 1 : 0)});
+    }
+  }
+
+  void imu(std::span<const std::byte> d, Batch& out) {
+    Bytes b{d};
+    std::uint64_t p = 0;
+    std::uint32_t sec = 0, nsec = 0;
+    if (!b.get(4, sec) || !b.get(8, nsec) || !skip_header(b, p) || !b.has(p, 8ull * (4 + 9 + 3 + 9 + 3))) {
+      count("imu_malformed");
+      return;
+    }
+    ImuSample s;
+    s.t_us = ros_time_us(sec, nsec);
+    const std::uint64_t av = p + 8 * (4 + 9), la = av + 8 * (3 + 9);
+    for (std::size_t k = 0; k < 3; ++k) {
+      s.gyro_dps[k] = static_cast<float>(load_le<double>(d.data() + av + 8 * k) * 180.0 / M_PI);
+      s.accel_g[k] = static_cast<float>(load_le<double>(d.data() + la + 8 * k) / 9.80665);
+    }
+    out.imu.push_back(s);
+  }
+
+  std::unique_ptr<ByteSource> src_;
+  BufferedInput in_;
+  std::vector<std::byte> header_, data_, raw_, chunk_;
+  std::size_t chunk_pos_ = 0;
+  std::uint64_t chunk_at_ = 0;
+  std::map<std::uint32_t, std::string> types_;
+  bool failed_ = false;
+  std::int64_t last_t_ = INT64_MIN;
+};
+
+}  // namespace
+
+std::unique_ptr<EventReader> make_rosbag1_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) {
+  return std::make_unique<Rosbag1Reader>(std::move(src), o);
+}
+
+}  // namespace horizon::io::detail
