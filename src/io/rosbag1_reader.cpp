@@ -57,6 +57,7 @@ class Rosbag1Reader final : public EventReader {
     char magic[13];
     if (!in_.read(magic, 13) || std::memcmp(magic, "#ROSBAG V2.0\n", 13) != 0)
       throw std::runtime_error(ReadError{info_.file, 0, "the ROS bag magic \"#ROSBAG V2.0\\n\""}.message());
+    preload_connections();
   }
 
   ReadStatus next(Batch& out) override {
@@ -87,6 +88,41 @@ class Rosbag1Reader final : public EventReader {
     data = b.subspan(dpos + 4, dl);
     pos = dpos + 4 + dl;
     return true;
+  }
+
+  // The index section (bag header index_pos) repeats every connection record;
+  // reading it first keeps messages decodable even if the chunk that first
+  // declared their connection is corrupt.
+  void preload_connections() {
+    const std::uint64_t start = in_.offset();
+    std::uint32_t hl = 0;
+    if (!in_.read(&hl, 4) || hl > in_.remaining() || hl > (1u << 20)) return in_.seek(start);
+    std::vector<std::byte> h(hl);
+    in_.read(h.data(), hl);
+    Fields f;
+    if (!parse_fields(h, f) || !f.count("op") || static_cast<std::uint8_t>(f["op"][0]) != kOpBagHeader) return in_.seek(start);
+    const auto index_pos = field_le<std::uint64_t>(f, "index_pos", 0);
+    if (index_pos > start && index_pos < in_.size()) {
+      in_.seek(index_pos);
+      Batch unused;
+      while (!in_.at_end() && !failed_) {
+        const std::uint64_t at = in_.offset();
+        std::uint32_t rl = 0, dl = 0;
+        if (!in_.read(&rl, 4) || rl > in_.remaining() || rl > (1u << 20)) break;
+        h.resize(rl);
+        in_.read(h.data(), rl);
+        Fields rf;
+        if (!parse_fields(h, rf) || !rf.count("op") || !in_.read(&dl, 4) || dl > in_.remaining()) break;
+        if (static_cast<std::uint8_t>(rf["op"][0]) == kOpConnection) {
+          data_.resize(dl);
+          in_.read(data_.data(), dl);
+          handle(kOpConnection, rf, data_, unused, at);
+        } else {
+          in_.skip(dl);
+        }
+      }
+    }
+    in_.seek(start);
   }
 
   void top_record(Batch& out) {
