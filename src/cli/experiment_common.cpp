@@ -1,0 +1,311 @@
+// src/cli/experiment_common.cpp — tick-log reader, plot runner, log analyses.
+#include "experiment_common.hpp"
+
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+
+extern char** environ;
+
+namespace horizon::cli::exp {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string trim(std::string s) {
+  const auto b = s.find_first_not_of(" \t\r\"");
+  const auto e = s.find_last_not_of(" \t\r\"");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) out.push_back(trim(cell));
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+}  // namespace
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  const fs::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
+    out << text;
+    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+  }
+  fs::rename(tmp, path);
+}
+
+TickLog read_tick_log(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path.string() + ": cannot open tick log");
+  TickLog log;
+  log.source = path.string();
+  std::string line;
+  std::size_t line_no = 0;
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (trim(line).empty() || trim(line)[0] == '#') continue;
+    header = split(line);
+    break;
+  }
+  if (header.empty()) throw std::runtime_error(path.string() + ": empty file, expected a CSV header row");
+  std::map<std::string, std::size_t> col;
+  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  auto find = [&](std::initializer_list<const char*> names) -> std::optional<std::size_t> {
+    for (const char* n : names) {
+      if (auto it = col.find(n); it != col.end()) return it->second;
+    }
+    return std::nullopt;
+  };
+  const auto c_tus = find({"t_us"}), c_ts = find({"t_s"});
+  const auto c_est = find({"est_angle_deg"});
+  if (!c_tus && !c_ts) throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": header has no t_us or t_s column");
+  if (!c_est) throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": header has no est_angle_deg column");
+  const auto c_rate = find({"est_rate_dps"}), c_valid = find({"meas_valid"});
+  const auto c_true = find({"true_angle_deg"}), c_trate = find({"true_rate_dps"});
+  const auto c_ref = find({"ref_angle_deg", "angle_des_deg", "target_angle_deg"});
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::size_t truth_cells = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (trim(line).empty() || trim(line)[0] == '#') continue;
+    const auto cells = split(line);
+    auto num = [&](std::size_t c, const char* name, bool allow_empty) {
+      if (c >= cells.size() || cells[c].empty()) {
+        if (allow_empty) return nan;
+        throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": column '" + name + "' is empty");
+      }
+      char* end = nullptr;
+      const double v = std::strtod(cells[c].c_str(), &end);
+      if (end == cells[c].c_str() || *end != '\0') {
+        throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": column '" + name +
+                                 "': '" + cells[c] + "' is not a number");
+      }
+      return v;
+    };
+    log.t_s.push_back(c_tus ? num(*c_tus, "t_us", false) * 1e-6 : num(*c_ts, "t_s", false));
+    log.est_angle_rad.push_back(num(*c_est, "est_angle_deg", false) * kDeg);
+    if (c_rate) log.est_rate_rad_s.push_back(num(*c_rate, "est_rate_dps", true) * kDeg);
+    if (c_valid) log.meas_valid.push_back(num(*c_valid, "meas_valid", true) > 0.5 ? 1 : 0);
+    if (c_true) {
+      const double v = num(*c_true, "true_angle_deg", true);
+      if (std::isfinite(v)) ++truth_cells;
+      log.true_angle_rad.push_back(v * kDeg);
+    }
+    if (c_trate) log.true_rate_rad_s.push_back(num(*c_trate, "true_rate_dps", true) * kDeg);
+    if (c_ref) log.ref_angle_rad.push_back(num(*c_ref, "ref_angle_deg", true) * kDeg);
+    if (log.t_s.size() > 1 && !(log.t_s.back() > log.t_s[log.t_s.size() - 2])) {
+      throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": time does not increase");
+    }
+  }
+  if (log.t_s.empty()) throw std::runtime_error(path.string() + ": no data rows after the header");
+  if (truth_cells == 0) {
+    log.true_angle_rad.clear();
+    log.true_rate_rad_s.clear();
+  } else if (log.true_rate_rad_s.empty()) {
+    // Derive the true rate by central differences when the log lacks it.
+    const std::size_t n = log.size();
+    log.true_rate_rad_s.assign(n, nan);
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+      log.true_rate_rad_s[i] = (log.true_angle_rad[i + 1] - log.true_angle_rad[i - 1]) / (log.t_s[i + 1] - log.t_s[i - 1]);
+    }
+  }
+  return log;
+}
+
+void add_output_flags(CLI::App* sub, OutputFlags& f) {
+  sub->add_flag("--json", f.json, "print the result as JSON on stdout instead of text");
+  sub->add_option("--plot", f.plot_dir, "write PNG plots and the JSON data behind them into DIR");
+}
+
+fs::path find_tools_dir() {
+  if (const char* env = std::getenv("HORIZON_TOOLS_DIR"); env && *env) return fs::path(env);
+  std::error_code ec;
+  fs::path p = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  for (p = p.parent_path(); !p.empty(); p = p.parent_path()) {
+    if (fs::exists(p / "tools" / "plot_common.py", ec)) return p / "tools";
+    if (p == p.root_path()) break;
+  }
+  return {};
+}
+
+namespace {
+
+int spawn_python(const std::vector<std::string>& args) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  // Keep our stdout clean for --json: the child's stdout goes to stderr.
+  posix_spawn_file_actions_adddup2(&fa, STDERR_FILENO, STDOUT_FILENO);
+  pid_t pid = 0;
+  const int rc = posix_spawn(&pid, "/usr/bin/python3", &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  if (rc != 0) return -1;
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+}  // namespace
+
+bool plotting_available() {
+  static const bool ok = fs::exists("/usr/bin/python3") &&
+                         spawn_python({"/usr/bin/python3", "-c", "import matplotlib"}) == 0;
+  return ok;
+}
+
+std::string make_plot(const std::string& script, const fs::path& dir, const std::string& stem,
+                      const nlohmann::json& data) {
+  fs::create_directories(dir);
+  const fs::path json_path = dir / (stem + ".json");
+  write_text(json_path, data.dump(1) + "\n");
+  const fs::path tools = find_tools_dir();
+  if (tools.empty()) return "tools/plot_common.py not found (set HORIZON_TOOLS_DIR)";
+  if (!plotting_available()) return "/usr/bin/python3 with matplotlib is not available (run tools/setup)";
+  const fs::path png = dir / (stem + ".png");
+  const int rc = spawn_python({"/usr/bin/python3", (tools / script).string(), json_path.string(), png.string()});
+  if (rc != 0) return script + " failed (exit " + std::to_string(rc) + ")";
+  if (!fs::exists(png) || fs::file_size(png) == 0) return script + " produced no " + png.string();
+  return {};
+}
+
+std::vector<double> angle_errors(const TickLog& log, double skip_s, bool wrap_180, std::vector<double>* rates) {
+  if (!log.has_truth()) throw std::runtime_error(log.source + ": no ground-truth (true_angle_deg) values");
+  std::vector<double> e;
+  if (rates) rates->clear();
+  const double t0 = log.t_s.front();
+  // Remove a constant multiple of 180° (360° in refined mode) between estimate and
+  // truth picked from the first valid row: the estimator's angle is unwrapped from
+  // wherever it locked.
+  const double period = wrap_180 ? kPi : 2 * kPi;
+  double turns = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t i = 0; i < log.size(); ++i) {
+    if (log.t_s[i] - t0 < skip_s) continue;
+    const double tr = log.true_angle_rad[i];
+    const double rt = log.true_rate_rad_s.empty() ? std::numeric_limits<double>::quiet_NaN() : log.true_rate_rad_s[i];
+    if (!std::isfinite(tr) || !std::isfinite(rt)) continue;
+    const double d = log.est_angle_rad[i] - tr;
+    if (!std::isfinite(turns)) turns = std::round(d / period);
+    double err = d - turns * period;
+    if (std::abs(err) > period / 2) err = analysis::wrap_difference(err, period);
+    e.push_back(err);
+    if (rates) rates->push_back(rt);
+  }
+  return e;
+}
+
+RmseSpeedResult rmse_speed_from_logs(const std::vector<TickLog>& logs, const RmseSpeedOptions& o) {
+  std::vector<double> err, rate;
+  std::size_t valid = 0, total = 0;
+  for (const auto& log : logs) {
+    std::vector<double> r;
+    const auto e = angle_errors(log, o.skip_s, o.wrap_180, &r);
+    err.insert(err.end(), e.begin(), e.end());
+    rate.insert(rate.end(), r.begin(), r.end());
+    for (auto v : log.meas_valid) valid += v;
+    total += log.meas_valid.size();
+  }
+  RmseSpeedResult res;
+  res.samples = err.size();
+  res.valid_fraction = total ? static_cast<double>(valid) / static_cast<double>(total) : 0.0;
+  const auto bins = analysis::rmse_per_speed_bin(err, rate, o.bin_dps * kDeg, o.min_samples);
+  for (const auto& b : bins) {
+    res.points.push_back({b.speed_rms, b.rmse, b.n});
+    res.point_n.push_back(b.n);
+  }
+  analysis::DelayFitOptions lin;
+  lin.floor_ratio = o.floor_ratio;
+  lin.min_speed = o.min_speed_dps * kDeg;
+  res.linear = analysis::fit_delay_from_rmse(res.points, lin);
+  analysis::DelayFitOptions quad = lin;
+  quad.model = analysis::DelayModel::kQuadrature;
+  res.quadrature = analysis::fit_delay_from_rmse(res.points, quad);
+  return res;
+}
+
+namespace {
+nlohmann::json fit_json(const analysis::DelayFit& f) {
+  return {{"ok", f.ok},
+          {"floor_deg", f.floor / kDeg},
+          {"intercept_deg", f.intercept / kDeg},
+          {"delay_ms", f.delay_s * 1e3},
+          {"delay_stderr_ms", f.delay_stderr_s * 1e3},
+          {"r2", f.r2},
+          {"points_used", f.n_used}};
+}
+}  // namespace
+
+nlohmann::json to_json(const RmseSpeedResult& r) {
+  nlohmann::json pts = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.points.size(); ++i) {
+    pts.push_back({{"speed_dps", r.points[i].speed / kDeg},
+                   {"rmse_deg", r.points[i].rmse / kDeg},
+                   {"samples", r.points[i].n},
+                   {"used", i < r.linear.used.size() && r.linear.used[i]}});
+  }
+  return {{"points", pts},
+          {"linear", fit_json(r.linear)},
+          {"quadrature", fit_json(r.quadrature)},
+          {"samples", r.samples},
+          {"valid_fraction", r.valid_fraction},
+          {"paper", {{"floor_deg", Paper::floor_deg}, {"delay_ms", Paper::rmse_delay_ms}, {"delay_pm_ms", Paper::rmse_delay_pm_ms}}}};
+}
+
+nlohmann::json to_json(const analysis::StepMetrics& m) {
+  return {{"rose", m.rose},
+          {"rise_time_s", m.rise_time_s},
+          {"overshoot_pct", m.overshoot_pct},
+          {"peak_time_s", m.peak_time_s},
+          {"settled", m.settled},
+          {"settling_time_s", m.settling_time_s},
+          {"steady_error_deg", m.steady_error / kDeg},
+          {"steady_fluct_rms_deg", m.steady_fluct_rms / kDeg},
+          {"steady_fluct_pp_deg", m.steady_fluct_pp / kDeg}};
+}
+
+nlohmann::json to_json(const analysis::ThirdOrderDelay& m) {
+  return {{"K", m.gain}, {"wn_rad_s", m.wn_rad_s}, {"zeta", m.zeta}, {"T_s", m.t_pole_s}, {"Td_s", m.delay_s}};
+}
+
+nlohmann::json to_json(const analysis::BodeFit& f) {
+  return {{"model", to_json(f.model)},
+          {"cost", f.cost},
+          {"mean_abs_gain_db", f.mean_abs_gain_db},
+          {"mean_abs_phase_deg", f.mean_abs_phase_deg},
+          {"evals", f.evals}};
+}
+
+std::string fmt(double v, int prec) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+  return buf;
+}
+
+}  // namespace horizon::cli::exp

@@ -1,0 +1,134 @@
+// src/cli/experiment_common.hpp — shared plumbing of `horizon experiment`.
+//
+// Tick-log CSV reading (the columns `horizon sim/replay/run --log` write),
+// JSON/plot output helpers, the paper's reference numbers, and the analyses
+// that turn logs into results (RMSE vs speed, step metrics, Bode points).
+// CLI layer: does file IO and runs /usr/bin/python3 for plots.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "horizon/analysis/bode_fit.hpp"
+#include "horizon/analysis/delay_regression.hpp"
+#include "horizon/analysis/metrics.hpp"
+#include "horizon/analysis/step_metrics.hpp"
+
+namespace horizon::cli::exp {
+
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kDeg = kPi / 180.0;
+
+/// The paper's numbers (Sugimoto Dimitrova et al., ICRA 2020) the report compares against.
+struct Paper {
+  static constexpr double floor_deg = 2.0;
+  static constexpr double rmse_delay_ms = 12.0;
+  static constexpr double rmse_delay_pm_ms = 1.0;
+  static constexpr double bode_vision_td_ms = 13.8;
+  static constexpr double bode_encoder_td_ms = 5.9;
+  static constexpr double wn_rad_s = 6.69;
+  static constexpr double tau_s = 0.149;
+  static constexpr double inertia_kg_m2 = 0.00788;
+  static constexpr double kp = 0.353;
+  static constexpr double kd = 0.071;
+};
+
+/// One row per tick, in SI units. Columns absent from the file are empty vectors.
+struct TickLog {
+  std::string source;
+  std::vector<double> t_s;
+  std::vector<double> est_angle_rad, est_rate_rad_s;
+  std::vector<double> true_angle_rad, true_rate_rad_s;  ///< NaN where the file had an empty cell
+  std::vector<double> ref_angle_rad;
+  std::vector<std::uint8_t> meas_valid;
+  [[nodiscard]] bool has_truth() const { return !true_angle_rad.empty(); }
+  [[nodiscard]] bool has_ref() const { return !ref_angle_rad.empty(); }
+  [[nodiscard]] std::size_t size() const { return t_s.size(); }
+};
+
+/// Reads a tick log: header row with at least `t_us` (or `t_s`) and
+/// `est_angle_deg`; optional `est_rate_dps`, `meas_valid`, `true_angle_deg`,
+/// `true_rate_dps`, `ref_angle_deg`. Throws std::runtime_error naming the file,
+/// line and column on unreadable or malformed input.
+TickLog read_tick_log(const std::filesystem::path& path);
+
+/// Output options every subcommand has.
+struct OutputFlags {
+  bool json = false;        ///< print the result as JSON on stdout
+  std::string plot_dir;     ///< write PNG plots (and the JSON behind them) here
+};
+void add_output_flags(CLI::App* sub, OutputFlags& flags);
+
+/// Directory holding tools/plot_*.py: $HORIZON_TOOLS_DIR, else found upward
+/// from the executable. Empty if not found.
+std::filesystem::path find_tools_dir();
+/// True if /usr/bin/python3 can import matplotlib.
+bool plotting_available();
+/// Writes `data` to <dir>/<stem>.json and runs tools/<script> on it to produce
+/// <dir>/<stem>.png. Returns an empty string on success, else the reason.
+std::string make_plot(const std::string& script, const std::filesystem::path& dir, const std::string& stem,
+                      const nlohmann::json& data);
+
+void write_text(const std::filesystem::path& path, const std::string& text);
+std::string read_text(const std::filesystem::path& path);
+
+// --- analyses on logs ---------------------------------------------------------
+
+struct RmseSpeedResult {
+  std::vector<analysis::SpeedRmsePoint> points;   ///< [rad/s, rad]
+  std::vector<std::size_t> point_n;
+  analysis::DelayFit linear;                      ///< the paper's method
+  analysis::DelayFit quadrature;                  ///< RMSE² = c² + τ²v²
+  double valid_fraction = 0.0;
+  std::size_t samples = 0;
+};
+
+struct RmseSpeedOptions {
+  double bin_dps = 100.0;
+  std::size_t min_samples = 50;
+  double skip_s = 0.2;            ///< ignore the start (lock-on)
+  double floor_ratio = 1.5;
+  double min_speed_dps = 0.0;
+  bool wrap_180 = false;          ///< compare modulo 180° (paper mode without polarity)
+};
+
+/// Bins one or more logs with ground truth by |true rate| and fits the delay.
+/// Throws std::runtime_error if a log has no truth columns.
+RmseSpeedResult rmse_speed_from_logs(const std::vector<TickLog>& logs, const RmseSpeedOptions& options);
+nlohmann::json to_json(const RmseSpeedResult& r);
+
+/// Error between estimate and truth for one log (NaN truth rows skipped).
+std::vector<double> angle_errors(const TickLog& log, double skip_s, bool wrap_180,
+                                 std::vector<double>* rates_out = nullptr);
+
+nlohmann::json to_json(const analysis::StepMetrics& m);
+nlohmann::json to_json(const analysis::ThirdOrderDelay& m);
+nlohmann::json to_json(const analysis::BodeFit& f);
+
+/// Formats a double with `prec` decimals.
+std::string fmt(double v, int prec = 2);
+
+}  // namespace horizon::cli::exp
+
+namespace horizon::cli::exp {
+
+/// Runs `body`; on an exception prints "horizon experiment <name>: error: ..." and
+/// stores exit code 1. Returns the exit code.
+int guarded(const char* name, int& exit_code, const std::function<int()>& body);
+
+// Subcommand set-up functions (one per experiment_*.cpp file).
+void setup_rmse_speed(CLI::App* parent, int& exit_code);
+void setup_step(CLI::App* parent, int& exit_code);
+void setup_bode(CLI::App* parent, int& exit_code);
+void setup_inertia(CLI::App* parent, int& exit_code);
+void setup_thrust_map(CLI::App* parent, int& exit_code);
+void setup_latency(CLI::App* parent, int& exit_code);
+void setup_all(CLI::App* parent, int& exit_code);
+
+}  // namespace horizon::cli::exp

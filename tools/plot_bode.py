@@ -1,0 +1,46 @@
+"""tools/plot_bode.py — Bode gain and phase with the fitted third-order-plus-delay model.
+
+Input JSON: {"series": [{"label", "points": [{"omega_rad_s", "gain_db", "phase_deg"}],
+"fit": {"model": {"K", "wn_rad_s", "zeta", "T_s", "Td_s"}}}]}. The model curve is
+evaluated here from the fitted parameters.
+"""
+import math
+
+from plot_common import load_args, plt, save
+
+data, out = load_args()
+
+
+def model(m, w):
+    s = complex(0, w)
+    wn = m["wn_rad_s"]
+    g = m["K"] * wn * wn / (s * s + 2 * m["zeta"] * wn * s + wn * wn) / (m["T_s"] * s + 1)
+    gain = 20 * math.log10(abs(g))
+    phase = (-math.atan2(2 * m["zeta"] * wn * w, wn * wn - w * w) - math.atan(w * m["T_s"]) - w * m["Td_s"])
+    return gain, math.degrees(phase)
+
+
+fig, (ag, ap) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+for i, s in enumerate(data["series"]):
+    c = f"C{i}"
+    w = [p["omega_rad_s"] for p in s["points"]]
+    ag.semilogx(w, [p["gain_db"] for p in s["points"]], "o", color=c, label=s["label"])
+    ap.semilogx(w, [p["phase_deg"] for p in s["points"]], "o", color=c)
+    fit = s.get("fit")
+    if fit and w:
+        m = fit["model"]
+        lo, hi = min(w), max(w)
+        grid = [lo * (hi / lo) ** (k / 199) for k in range(200)]
+        curve = [model(m, x) for x in grid]
+        lab = (f"fit: ωn {m['wn_rad_s']:.2f} rad/s, ζ {m['zeta']:.2f}, T {m['T_s']*1000:.1f} ms, "
+               f"Td {m['Td_s']*1000:.1f} ms")
+        ag.semilogx(grid, [g for g, _ in curve], "-", color=c, label=lab)
+        ap.semilogx(grid, [p for _, p in curve], "-", color=c)
+ag.set_ylabel("gain [dB]")
+ap.set_ylabel("phase [°]")
+ap.set_xlabel("ω [rad/s]")
+ag.set_title("Closed-loop Bode plot, α_des → α")
+for a in (ag, ap):
+    a.grid(True, which="both", alpha=0.3)
+ag.legend(fontsize=7)
+save(fig, out)
