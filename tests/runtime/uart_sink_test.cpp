@@ -136,7 +136,7 @@ TEST(UartSink, full_queue_drops_the_older_command_not_the_newer) {
   // Without running the loop, A is in flight, B waits, C replaces B, D replaces C.
   hp::MotorFrame f;
   f.arm = true;
-  for (std::uint16_t v : {100, 200, 300, 400}) {
+  for (const std::uint16_t v : std::initializer_list<std::uint16_t>{100, 200, 300, 400}) {
     f.seq = static_cast<std::uint8_t>(v / 100);
     f.value[0] = v;
     f.value[1] = v;
