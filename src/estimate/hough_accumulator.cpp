@@ -3,11 +3,20 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <stdexcept>
 #include <string>
 
 namespace horizon::estimate {
+namespace {
+// The ρ-bin arithmetic runs over θ columns in blocks of fixed size so that
+// GCC's -O2 ("very cheap") vectoriser handles it without an epilogue; padding
+// columns have cos = sin = 0 and are never voted.
+constexpr std::size_t kBlock = 8;
+// The maximum scan runs over blocks of this many counts (tail zero-padded).
+constexpr std::size_t kScanBlock = 32;
+}  // namespace
 
 HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots) : config_(config) {
   if (!(config.rho_bin_px > 0.0) || !std::isfinite(config.rho_bin_px)) {
@@ -34,38 +43,44 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   inv_rho_bin_ = static_cast<float>(1.0 / config.rho_bin_px);
   rho_bias_ = static_cast<float>(rho_offset_) + 0.5F;
   slots_ = slots;
-  cos_.resize(n_theta_);
-  sin_.resize(n_theta_);
+  n_theta_padded_ = (n_theta_ + kBlock - 1) / kBlock * kBlock;
+  cos_.assign(n_theta_padded_, 0.0F);
+  sin_.assign(n_theta_padded_, 0.0F);
   for (std::size_t k = 0; k < n_theta_; ++k) {
     const double th = static_cast<double>(k) * theta_step_rad_;
     // Pre-scale by 1/Δρ so a vote is two FMAs and a truncation.
     cos_[k] = static_cast<float>(std::cos(th) / config.rho_bin_px);
     sin_[k] = static_cast<float>(std::sin(th) / config.rho_bin_px);
   }
-  counts_.assign(n_theta_ * n_rho_, 0);
-  slot_bins_.assign(slots * n_theta_, 0);
+  scan_size_ = (n_theta_ * n_rho_ + kScanBlock - 1) / kScanBlock * kScanBlock;
+  counts_.assign(scan_size_, 0);  // real bins, then zero padding for the scan
+  slot_bins_.assign(slots * n_theta_padded_, 0);
 }
 
 void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
-  std::uint16_t* bins = slot_bins_.data() + slot * n_theta_;
+  std::uint16_t* bins = slot_bins_.data() + slot * n_theta_padded_;
   const float* c = cos_.data();
   const float* s = sin_.data();
   const float bias = rho_bias_;
-  const std::size_t nt = n_theta_;
+  const std::size_t nt = n_theta_padded_;
   // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
-  for (std::size_t k = 0; k < nt; ++k) {
-    bins[k] = static_cast<std::uint16_t>(static_cast<int>(u_px * c[k] + v_px * s[k] + bias));
+  for (std::size_t k0 = 0; k0 < nt; k0 += kBlock) {
+    for (std::size_t k = k0; k < k0 + kBlock; ++k) {
+      bins[k] = static_cast<std::uint16_t>(static_cast<int>(u_px * c[k] + v_px * s[k] + bias));
+    }
   }
+  // Padding columns are computed (harmless) but never voted.
   std::uint16_t* counts = counts_.data();
   const std::size_t nr = n_rho_;
+  const std::size_t nreal = n_theta_;
   int m = 0;
-  for (std::size_t k = 0; k < nt; ++k) {
+  for (std::size_t k = 0; k < nreal; ++k) {
     const int cnt = ++counts[k * nr + bins[k]];
     m = std::max(m, cnt);
   }
   if (m > max_votes_) {
     // A new strict maximum is unique and exact even when the tracked one was stale.
-    for (std::size_t k = 0; k < nt; ++k) {
+    for (std::size_t k = 0; k < nreal; ++k) {
       const std::size_t flat = k * nr + bins[k];
       if (counts[flat] == m) {
         argmax_ = flat;
@@ -78,18 +93,18 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
 }
 
 void HoughAccumulator::remove(std::size_t slot) noexcept {
-  const std::uint16_t* bins = slot_bins_.data() + slot * n_theta_;
+  const std::uint16_t* bins = slot_bins_.data() + slot * n_theta_padded_;
   std::uint16_t* counts = counts_.data();
-  const std::size_t nt = n_theta_;
   const std::size_t nr = n_rho_;
-  for (std::size_t k = 0; k < nt; ++k) {
+  const std::size_t nreal = n_theta_;
+  for (std::size_t k = 0; k < nreal; ++k) {
     --counts[k * nr + bins[k]];
   }
   if (counts[argmax_] < max_votes_) dirty_ = true;
 }
 
 void HoughAccumulator::clear() noexcept {
-  std::fill(counts_.begin(), counts_.end(), std::uint16_t{0});
+  std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t));
   max_votes_ = 0;
   argmax_ = 0;
   dirty_ = false;
@@ -97,13 +112,15 @@ void HoughAccumulator::clear() noexcept {
 
 void HoughAccumulator::rescan() noexcept {
   const std::uint16_t* counts = counts_.data();
-  const std::size_t n = counts_.size();
-  // Two simple passes (max, then first index) vectorise well; one fused
-  // max-with-index loop does not.
+  // Fixed-size blocks vectorise at -O2; the padding up to scan_size_ is zero.
+  std::uint16_t lane[kScanBlock] = {};
+  for (std::size_t b = 0; b < scan_size_; b += kScanBlock) {
+    for (std::size_t j = 0; j < kScanBlock; ++j) lane[j] = std::max(lane[j], counts[b + j]);
+  }
   std::uint16_t m = 0;
-  for (std::size_t i = 0; i < n; ++i) m = std::max(m, counts[i]);
+  for (std::size_t j = 0; j < kScanBlock; ++j) m = std::max(m, lane[j]);
   std::size_t at = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < scan_size_; ++i) {
     if (counts[i] == m) {
       at = i;
       break;
@@ -173,7 +190,7 @@ int HoughAccumulator::column_of(double theta_rad) const noexcept {
 
 std::uint64_t HoughAccumulator::total_votes() const noexcept {
   std::uint64_t s = 0;
-  for (auto c : counts_) s += c;
+  for (std::size_t i = 0; i < n_theta_ * n_rho_; ++i) s += counts_[i];
   return s;
 }
 

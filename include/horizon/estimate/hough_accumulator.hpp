@@ -62,7 +62,7 @@ class HoughAccumulator {
   }
   /// ρ-bin of `slot` in θ column k (valid while the slot is voted).
   [[nodiscard]] int slot_rho_index(std::size_t slot, int theta_index) const noexcept {
-    return slot_bins_[slot * n_theta_ + static_cast<std::size_t>(theta_index)];
+    return slot_bins_[slot * n_theta_padded_ + static_cast<std::size_t>(theta_index)];
   }
   [[nodiscard]] int theta_columns() const noexcept { return static_cast<int>(n_theta_); }
   [[nodiscard]] int rho_bins() const noexcept { return static_cast<int>(n_rho_); }
@@ -85,6 +85,8 @@ class HoughAccumulator {
 
   HoughConfig config_;
   std::size_t n_theta_ = 0;
+  std::size_t n_theta_padded_ = 0;  ///< n_theta_ rounded up to the vote block
+  std::size_t scan_size_ = 0;       ///< real bins rounded up to the scan block
   std::size_t n_rho_ = 0;
   std::size_t slots_ = 0;
   int rho_offset_ = 0;

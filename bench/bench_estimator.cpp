@@ -1,0 +1,301 @@
+// bench/bench_estimator.cpp — cost of the estimate layer (issue 2, issue 7).
+//
+// Per-event Hough add + remove, window push/evict, peak search, Kalman step,
+// and the full 1 kHz tick (packet in, window eviction, peak, angle, Kalman) at
+// N = 80..640 and 5° / 2.5° / 1° bins, fed by a synthetic rotating horizon
+// (~1 event per pixel crossing on 240 × 180: ~86 new events per tick at
+// 360 °/s, ~380 at 1600 °/s). The naive baseline rebuilds the accumulator from
+// the window every tick, with the same vote arithmetic, so ratios are honest.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <span>
+#include <vector>
+
+#include "../tests/estimate/synthetic_horizon.hpp"
+#include "horizon/estimate/angles.hpp"
+#include "horizon/estimate/event_window.hpp"
+#include "horizon/estimate/horizon_estimator.hpp"
+#include "horizon/estimate/hough_accumulator.hpp"
+#include "horizon/estimate/kalman_filter.hpp"
+
+namespace {
+
+using namespace horizon;
+using namespace horizon::estimate;
+
+/// One second of a horizon spinning at rate_dps, cut into 1 ms packets.
+struct Stream {
+  std::vector<events::Event> events;
+  std::vector<std::size_t> tick_end;  ///< events[tick_end[k-1], tick_end[k]) arrive before tick k
+  double events_per_tick = 0.0;
+};
+
+const Stream& stream_for(int rate_dps) {
+  static std::vector<std::pair<int, std::unique_ptr<Stream>>> cache;
+  for (auto& [r, s] : cache)
+    if (r == rate_dps) return *s;
+  auto s = std::make_unique<Stream>();
+  estimate::testing::SyntheticHorizon scene;
+  scene.jitter_us = 20.0;
+  scene.noise_rate_hz = 5000.0;
+  scene.seed = 42;
+  const double rate = rate_dps;
+  const std::int64_t dur_us = 1000000;
+  s->events = estimate::testing::generate_horizon(
+      scene, [rate](double t) { return (10.0 + rate * t) * kRadPerDeg; }, 0, dur_us);
+  std::size_t i = 0;
+  s->tick_end.push_back(0);
+  for (std::int64_t t = 1000; t <= dur_us; t += 1000) {
+    while (i < s->events.size() && s->events[i].t_us <= t) ++i;
+    s->tick_end.push_back(i);
+  }
+  s->events_per_tick = static_cast<double>(s->events.size()) / static_cast<double>(s->tick_end.size() - 1);
+  cache.emplace_back(rate_dps, std::move(s));
+  return *cache.back().second;
+}
+
+std::vector<std::pair<float, float>> random_points(std::size_t n) {
+  std::mt19937_64 rng(1);
+  std::uniform_int_distribution<int> xs(0, 239), ys(0, 179);
+  std::vector<std::pair<float, float>> p(n);
+  for (auto& q : p) q = {static_cast<float>(xs(rng)) - 119.5F, 89.5F - static_cast<float>(ys(rng))};
+  return p;
+}
+
+HoughConfig hough(double theta_bin_deg) {
+  HoughConfig c;
+  c.theta_bin_deg = theta_bin_deg;
+  c.max_rho_px = std::hypot(119.5, 89.5) + 1.0;
+  return c;
+}
+
+// --- per-event costs --------------------------------------------------------
+
+void BM_HoughAddRemove(benchmark::State& state) {
+  const double bin = static_cast<double>(state.range(0)) / 10.0;
+  const std::size_t slots = 80;
+  HoughAccumulator acc(hough(bin), slots);
+  const auto pts = random_points(4096);
+  for (std::size_t s = 0; s < slots; ++s) acc.add(s, pts[s].first, pts[s].second);
+  std::size_t i = slots;
+  std::size_t slot = 0;
+  for (auto _ : state) {
+    acc.remove(slot);
+    const auto& p = pts[i & 4095];
+    acc.add(slot, p.first, p.second);
+    slot = slot + 1 == slots ? 0 : slot + 1;
+    ++i;
+  }
+  benchmark::DoNotOptimize(acc.peak());
+  state.SetItemsProcessed(state.iterations());
+  state.counters["theta_columns"] = acc.theta_columns();
+}
+BENCHMARK(BM_HoughAddRemove)->Arg(50)->Arg(25)->Arg(10)->ArgName("theta_bin_x10");
+
+void BM_WindowPushEvict(benchmark::State& state) {
+  EventWindow w(80, 3000);
+  WindowEvent e;
+  std::int64_t t = 0;
+  std::size_t evicted = 0;
+  for (auto _ : state) {
+    e.t_us = ++t;
+    benchmark::DoNotOptimize(w.push(e, [&](std::size_t, const WindowEvent&) { ++evicted; }));
+  }
+  benchmark::DoNotOptimize(evicted);
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_WindowPushEvict);
+
+void BM_PeakSearchAfterRemoval(benchmark::State& state) {
+  // Worst case: a removal hit the maximum, so the peak needs a full rescan.
+  const double bin = static_cast<double>(state.range(0)) / 10.0;
+  HoughAccumulator acc(hough(bin), 81);
+  for (std::size_t s = 0; s < 80; ++s) acc.add(s, -100.0F + 2.5F * static_cast<float>(s), 0.3F);
+  for (auto _ : state) {
+    acc.remove(0);
+    acc.add(0, -100.0F, 0.3F);
+    acc.remove(0);  // leaves the tracked maximum stale
+    benchmark::DoNotOptimize(acc.peak());
+    acc.add(0, -100.0F, 0.3F);
+  }
+  state.counters["bins"] = acc.theta_columns() * acc.rho_bins();
+}
+BENCHMARK(BM_PeakSearchAfterRemoval)->Arg(50)->Arg(25)->Arg(10)->ArgName("theta_bin_x10");
+
+void BM_KalmanPredictUpdate(benchmark::State& state) {
+  KalmanFilter kf(1.0, 10000.0, 10.0);
+  kf.initialize(0.0, 0.0, 10.0, 10000.0);
+  double z = 0.0;
+  for (auto _ : state) {
+    kf.predict(0.001, 0.0);
+    z += 0.001;
+    benchmark::DoNotOptimize(kf.update(z));
+  }
+}
+BENCHMARK(BM_KalmanPredictUpdate);
+
+// --- the full tick ----------------------------------------------------------
+
+// Args: window N, θ bin ×10, rotation rate [°/s], mode (0 paper, 1 refined).
+void BM_Tick(benchmark::State& state) {
+  EstimatorConfig cfg;
+  cfg.window_events = static_cast<std::size_t>(state.range(0));
+  cfg.theta_bin_deg = static_cast<double>(state.range(1)) / 10.0;
+  cfg.mode = state.range(3) != 0 ? Mode::kRefined : Mode::kPaper;
+  const Stream& s = stream_for(static_cast<int>(state.range(2)));
+  HorizonEstimator est(cfg);
+  const std::size_t ticks = s.tick_end.size() - 1;
+  std::size_t k = 1;
+  std::int64_t valid = 0;
+  for (auto _ : state) {
+    if (k > ticks) {
+      state.PauseTiming();
+      est.reset();
+      k = 1;
+      state.ResumeTiming();
+    }
+    events::EventPacket p;
+    p.events = std::span<const events::Event>(s.events.data() + s.tick_end[k - 1], s.tick_end[k] - s.tick_end[k - 1]);
+    est.on_packet(p);
+    const Estimate e = est.on_tick(static_cast<std::int64_t>(k) * 1000);
+    valid += e.meas_valid ? 1 : 0;
+    benchmark::DoNotOptimize(e);
+    ++k;
+  }
+  state.counters["new_events_per_tick"] = s.events_per_tick;
+  state.counters["valid_fraction"] = static_cast<double>(valid) / static_cast<double>(state.iterations());
+}
+
+void tick_args(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"N", "theta_bin_x10", "rate_dps", "refined"});
+  for (int mode : {0, 1}) {
+    for (int rate : {360, 1600}) b->Args({80, 50, rate, mode});
+    for (int n : {160, 320, 640}) b->Args({n, 50, 360, mode});
+    for (int bin : {25, 10}) b->Args({80, bin, 360, mode});
+  }
+  b->Args({640, 10, 360, 0});
+  b->Args({80, 50, 100, 0});
+  b->Args({640, 50, 100, 0});
+}
+BENCHMARK(BM_Tick)->Apply(tick_args);
+
+// --- naive baseline: rebuild the accumulator from the window every tick -----
+
+/// The same vote arithmetic as HoughAccumulator::add, without per-slot storage.
+class NaiveHough {
+ public:
+  explicit NaiveHough(const HoughConfig& c) {
+    n_theta_ = static_cast<std::size_t>(std::lround(180.0 / c.theta_bin_deg));
+    const int off = static_cast<int>(std::ceil(c.max_rho_px / c.rho_bin_px + 1e-3));
+    n_rho_ = static_cast<std::size_t>(2 * off + 1);
+    bias_ = static_cast<float>(off) + 0.5F;
+    for (std::size_t k = 0; k < n_theta_; ++k) {
+      const double th = static_cast<double>(k) * std::numbers::pi / static_cast<double>(n_theta_);
+      cos_.push_back(static_cast<float>(std::cos(th) / c.rho_bin_px));
+      sin_.push_back(static_cast<float>(std::sin(th) / c.rho_bin_px));
+    }
+    counts_.assign(n_theta_ * n_rho_, 0);
+    step_rad_ = std::numbers::pi / static_cast<double>(n_theta_);
+  }
+  void clear() noexcept { std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t)); }
+  void vote(float u, float v) noexcept {
+    const float* c = cos_.data();
+    const float* s = sin_.data();
+    std::uint16_t* counts = counts_.data();
+    for (std::size_t k = 0; k < n_theta_; ++k) {
+      ++counts[k * n_rho_ + static_cast<std::size_t>(static_cast<int>(u * c[k] + v * s[k] + bias_))];
+    }
+  }
+  /// Returns (votes, θ [rad]) of the maximum.
+  std::pair<int, double> peak() const noexcept {
+    std::uint16_t m = 0;
+    for (auto x : counts_) m = std::max(m, x);
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < counts_.size(); ++i)
+      if (counts_[i] == m) {
+        at = i;
+        break;
+      }
+    return {m, static_cast<double>(at / n_rho_) * step_rad_};
+  }
+
+ private:
+  std::size_t n_theta_ = 0, n_rho_ = 0;
+  float bias_ = 0.0F;
+  double step_rad_ = 0.0;
+  std::vector<float> cos_, sin_;
+  std::vector<std::uint16_t> counts_;
+};
+
+// Args: window N, θ bin ×10, rate [°/s]. Paper pipeline, accumulator rebuilt per tick.
+void BM_NaiveTick(benchmark::State& state) {
+  const std::size_t n = static_cast<std::size_t>(state.range(0));
+  const Stream& s = stream_for(static_cast<int>(state.range(2)));
+  NaiveHough acc(hough(static_cast<double>(state.range(1)) / 10.0));
+  EventWindow w(n, 3000);
+  KalmanFilter kf(1.0 * kRadPerDeg * kRadPerDeg, 10000.0 * kRadPerDeg * kRadPerDeg, 10.0 * kRadPerDeg * kRadPerDeg);
+  const std::size_t ticks = s.tick_end.size() - 1;
+  auto none = [](std::size_t, const WindowEvent&) {};
+  std::size_t k = 1;
+  for (auto _ : state) {
+    if (k > ticks) {
+      state.PauseTiming();
+      w.clear();
+      kf.reset();
+      k = 1;
+      state.ResumeTiming();
+    }
+    const std::int64_t t = static_cast<std::int64_t>(k) * 1000;
+    // Only the newest N of the packet can survive: push just those (fair to the baseline).
+    std::size_t b = s.tick_end[k - 1];
+    const std::size_t e = s.tick_end[k];
+    if (e - b > n) b = e - n;
+    for (std::size_t i = b; i < e; ++i) {
+      const auto& ev = s.events[i];
+      WindowEvent we;
+      we.t_us = ev.t_us;
+      we.u_px = static_cast<float>(ev.x) - 119.5F;
+      we.v_px = 89.5F - static_cast<float>(ev.y);
+      we.polarity = ev.polarity;
+      w.push(we, none);
+    }
+    w.evict_expired(t, none);
+    acc.clear();
+    w.for_each([&](std::size_t, const WindowEvent& we) { acc.vote(we.u_px, we.v_px); });
+    const auto [votes, theta] = acc.peak();
+    if (kf.initialized()) kf.predict(0.001, 0.0);
+    if (votes >= 40) {
+      const double meas = 0.5 * kPi - theta;
+      if (kf.initialized()) {
+        kf.update(unwrap_to(meas, kf.angle(), kPi));
+      } else {
+        kf.initialize(meas, 0.0, 1e-2, 1.0);
+      }
+    }
+    benchmark::DoNotOptimize(kf.state());
+    ++k;
+  }
+  state.counters["new_events_per_tick"] = s.events_per_tick;
+}
+
+void naive_args(benchmark::internal::Benchmark* b) {
+  b->ArgNames({"N", "theta_bin_x10", "rate_dps"});
+  for (int rate : {360, 1600}) b->Args({80, 50, rate});
+  for (int n : {160, 320, 640}) b->Args({n, 50, 360});
+  for (int bin : {25, 10}) b->Args({80, bin, 360});
+  b->Args({640, 10, 360});
+  b->Args({80, 50, 100});
+  b->Args({640, 50, 100});
+}
+BENCHMARK(BM_NaiveTick)->Apply(naive_args);
+
+}  // namespace
+
+BENCHMARK_MAIN();
