@@ -143,7 +143,8 @@ BENCHMARK(BM_KalmanPredictUpdate);
 
 // --- the full tick ----------------------------------------------------------
 
-// Args: window N, θ bin ×10, rotation rate [°/s], mode (0 paper, 1 refined).
+// Args: window N, θ bin ×10, rotation rate [°/s], mode (0 paper, 1 refined),
+// packets per tick (the DAVIS flushes USB packets every 125 µs: 8 per tick).
 void BM_Tick(benchmark::State& state) {
   EstimatorConfig cfg;
   cfg.window_events = static_cast<std::size_t>(state.range(0));
@@ -151,6 +152,7 @@ void BM_Tick(benchmark::State& state) {
   cfg.mode = state.range(3) != 0 ? Mode::kRefined : Mode::kPaper;
   const Stream& s = stream_for(static_cast<int>(state.range(2)));
   HorizonEstimator est(cfg);
+  const std::size_t packets = static_cast<std::size_t>(state.range(4));
   const std::size_t ticks = s.tick_end.size() - 1;
   std::size_t k = 1;
   std::int64_t valid = 0;
@@ -161,9 +163,15 @@ void BM_Tick(benchmark::State& state) {
       k = 1;
       state.ResumeTiming();
     }
-    events::EventPacket p;
-    p.events = std::span<const events::Event>(s.events.data() + s.tick_end[k - 1], s.tick_end[k] - s.tick_end[k - 1]);
-    est.on_packet(p);
+    const std::size_t b = s.tick_end[k - 1];
+    const std::size_t n = s.tick_end[k] - b;
+    for (std::size_t q = 0; q < packets; ++q) {
+      events::EventPacket p;
+      const std::size_t lo = b + n * q / packets;
+      const std::size_t hi = b + n * (q + 1) / packets;
+      p.events = std::span<const events::Event>(s.events.data() + lo, hi - lo);
+      est.on_packet(p);
+    }
     const Estimate e = est.on_tick(static_cast<std::int64_t>(k) * 1000);
     valid += e.meas_valid ? 1 : 0;
     benchmark::DoNotOptimize(e);
@@ -174,15 +182,17 @@ void BM_Tick(benchmark::State& state) {
 }
 
 void tick_args(benchmark::internal::Benchmark* b) {
-  b->ArgNames({"N", "theta_bin_x10", "rate_dps", "refined"});
+  b->ArgNames({"N", "theta_bin_x10", "rate_dps", "refined", "packets"});
   for (int mode : {0, 1}) {
-    for (int rate : {360, 1600}) b->Args({80, 50, rate, mode});
-    for (int n : {160, 320, 640}) b->Args({n, 50, 360, mode});
-    for (int bin : {25, 10}) b->Args({80, bin, 360, mode});
+    for (int rate : {360, 1600}) b->Args({80, 50, rate, mode, 1});
+    for (int n : {160, 320, 640}) b->Args({n, 50, 360, mode, 1});
+    for (int bin : {25, 10}) b->Args({80, bin, 360, mode, 1});
   }
-  b->Args({640, 10, 360, 0});
-  b->Args({80, 50, 100, 0});
-  b->Args({640, 50, 100, 0});
+  b->Args({640, 10, 360, 0, 1});
+  b->Args({80, 50, 100, 0, 1});
+  b->Args({640, 50, 100, 0, 1});
+  b->Args({80, 50, 360, 0, 8});
+  b->Args({80, 50, 1600, 0, 8});
 }
 BENCHMARK(BM_Tick)->Apply(tick_args);
 
@@ -193,30 +203,36 @@ class NaiveHough {
  public:
   explicit NaiveHough(const HoughConfig& c) {
     n_theta_ = static_cast<std::size_t>(std::lround(180.0 / c.theta_bin_deg));
+    n_pad_ = (n_theta_ + kHoughColumnBlock - 1) / kHoughColumnBlock * kHoughColumnBlock;
     const int off = static_cast<int>(std::ceil(c.max_rho_px / c.rho_bin_px + 1e-3));
     n_rho_ = static_cast<std::size_t>(2 * off + 1);
     bias_ = static_cast<float>(off) + 0.5F;
+    cos_.assign(n_pad_, 0.0F);
+    sin_.assign(n_pad_, 0.0F);
     for (std::size_t k = 0; k < n_theta_; ++k) {
       const double th = static_cast<double>(k) * std::numbers::pi / static_cast<double>(n_theta_);
-      cos_.push_back(static_cast<float>(std::cos(th) / c.rho_bin_px));
-      sin_.push_back(static_cast<float>(std::sin(th) / c.rho_bin_px));
+      cos_[k] = static_cast<float>(std::cos(th) / c.rho_bin_px);
+      sin_[k] = static_cast<float>(std::sin(th) / c.rho_bin_px);
     }
     counts_.assign(n_theta_ * n_rho_, 0);
+    bins_.assign(n_pad_, 0);
     step_rad_ = std::numbers::pi / static_cast<double>(n_theta_);
   }
   void clear() noexcept { std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t)); }
   void vote(float u, float v) noexcept {
-    const float* c = cos_.data();
-    const float* s = sin_.data();
+    hough_rho_bins(cos_.data(), sin_.data(), n_pad_, u, v, bias_, bins_.data());
     std::uint16_t* counts = counts_.data();
-    for (std::size_t k = 0; k < n_theta_; ++k) {
-      ++counts[k * n_rho_ + static_cast<std::size_t>(static_cast<int>(u * c[k] + v * s[k] + bias_))];
-    }
+    for (std::size_t k = 0; k < n_theta_; ++k) ++counts[k * n_rho_ + bins_[k]];
   }
   /// Returns (votes, θ [rad]) of the maximum.
   std::pair<int, double> peak() const noexcept {
+    std::uint16_t lane[32] = {};
+    const std::size_t n = counts_.size() / 32 * 32;
+    for (std::size_t b = 0; b < n; b += 32)
+      for (std::size_t j = 0; j < 32; ++j) lane[j] = std::max(lane[j], counts_[b + j]);
     std::uint16_t m = 0;
-    for (auto x : counts_) m = std::max(m, x);
+    for (auto x : lane) m = std::max(m, x);
+    for (std::size_t i = n; i < counts_.size(); ++i) m = std::max(m, counts_[i]);
     std::size_t at = 0;
     for (std::size_t i = 0; i < counts_.size(); ++i)
       if (counts_[i] == m) {
@@ -227,11 +243,12 @@ class NaiveHough {
   }
 
  private:
-  std::size_t n_theta_ = 0, n_rho_ = 0;
+  std::size_t n_theta_ = 0, n_pad_ = 0, n_rho_ = 0;
   float bias_ = 0.0F;
   double step_rad_ = 0.0;
   std::vector<float> cos_, sin_;
   std::vector<std::uint16_t> counts_;
+  std::vector<std::uint16_t> bins_;
 };
 
 // Args: window N, θ bin ×10, rate [°/s]. Paper pipeline, accumulator rebuilt per tick.

@@ -123,6 +123,10 @@ struct HorizonEstimator::Impl {
   float cy;
 
   std::int64_t newest_seen_us = 0;
+  // Votes are deferred to the tick: the newest `unvoted` window events have not
+  // been voted yet, so events that arrive and leave between two ticks (several
+  // packets per tick) are never voted at all.
+  std::size_t unvoted = 0;
   bool seen_any = false;
   bool ticked = false;
   std::int64_t last_tick_us = 0;
@@ -135,6 +139,7 @@ struct HorizonEstimator::Impl {
   void reset_state() noexcept {
     window.clear();
     acc.clear();
+    unvoted = 0;
     kf.reset();
     newest_seen_us = 0;
     seen_any = false;
@@ -148,14 +153,42 @@ struct HorizonEstimator::Impl {
     return config.geometry.contains(e.x, e.y) && e.t_us >= newest;
   }
 
+  /// Eviction callback: un-vote the slot unless it was never voted. The window
+  /// is FIFO and the unvoted events are its newest, so the oldest event is
+  /// unvoted exactly when every stored event is.
+  void evict_one(std::size_t slot) noexcept {
+    if (unvoted == window.size()) {
+      --unvoted;
+    } else {
+      acc.remove(slot);
+    }
+  }
+  auto evictor() noexcept {
+    return [this](std::size_t s, const WindowEvent&) { evict_one(s); };
+  }
+
   void push(const events::Event& e) noexcept {
     WindowEvent w;
     w.t_us = e.t_us;
     w.u_px = static_cast<float>(e.x) - cx;
     w.v_px = cy - static_cast<float>(e.y);
     w.polarity = e.polarity != 0 ? 1 : 0;
-    const std::size_t slot = window.push(w, [this](std::size_t s, const WindowEvent&) { acc.remove(s); });
-    acc.add(slot, w.u_px, w.v_px);
+    window.push(w, evictor());
+    ++unvoted;
+  }
+
+  /// Votes the newest `unvoted` events (called by the tick).
+  void vote_pending() noexcept {
+    if (unvoted == 0) return;
+    std::size_t skip = window.size() - unvoted;
+    window.for_each([&](std::size_t slot, const WindowEvent& w) {
+      if (skip > 0) {
+        --skip;
+        return;
+      }
+      acc.add(slot, w.u_px, w.v_px);
+    });
+    unvoted = 0;
   }
 
   void on_packet(std::span<const events::Event> evs) noexcept {
@@ -185,10 +218,11 @@ struct HorizonEstimator::Impl {
     // accumulator instead of un-voting event by event.
     if (!window.empty()) {
       if (valid >= cap || window.newest_t_us() < cutoff) {
+        if (unvoted < window.size()) acc.clear();
         window.clear();
-        acc.clear();
+        unvoted = 0;
       } else {
-        window.evict_older_than(cutoff, [this](std::size_t s, const WindowEvent&) { acc.remove(s); });
+        window.evict_older_than(cutoff, evictor());
       }
     }
     // Pass 2: skip events that would be evicted before the packet ends.
@@ -276,7 +310,8 @@ struct HorizonEstimator::Impl {
   }
 
   Estimate on_tick(std::int64_t t_us, double input_accel) noexcept {
-    window.evict_expired(t_us, [this](std::size_t s, const WindowEvent&) { acc.remove(s); });
+    window.evict_expired(t_us, evictor());
+    vote_pending();
     const bool refined = config.mode == Mode::kRefined;
     Estimate out;
     out.t_us = t_us;

@@ -10,13 +10,32 @@
 
 namespace horizon::estimate {
 namespace {
-// The ρ-bin arithmetic runs over θ columns in blocks of fixed size so that
-// GCC's -O2 ("very cheap") vectoriser handles it without an epilogue; padding
-// columns have cos = sin = 0 and are never voted.
-constexpr std::size_t kBlock = 8;
+constexpr std::size_t kBlock = kHoughColumnBlock;
 // The maximum scan runs over blocks of this many counts (tail zero-padded).
 constexpr std::size_t kScanBlock = 32;
 }  // namespace
+
+void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
+                    float bias, std::uint16_t* out) noexcept {
+  // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
+  // GNU vector extensions (GCC, clang) keep this SIMD at -O2 on the x86-64/ARM
+  // baseline; GCC 12's -O2 vectoriser refuses the float→u16 narrowing loop.
+  using F8 = float __attribute__((vector_size(32)));
+  using I8 = std::int32_t __attribute__((vector_size(32)));
+  using U8 = std::uint16_t __attribute__((vector_size(16)));
+  const F8 uu = {u_px, u_px, u_px, u_px, u_px, u_px, u_px, u_px};
+  const F8 vv = {v_px, v_px, v_px, v_px, v_px, v_px, v_px, v_px};
+  const F8 bb = {bias, bias, bias, bias, bias, bias, bias, bias};
+  for (std::size_t k0 = 0; k0 < columns; k0 += kHoughColumnBlock) {
+    F8 cc;
+    F8 ss;
+    std::memcpy(&cc, cos_scaled + k0, sizeof cc);
+    std::memcpy(&ss, sin_scaled + k0, sizeof ss);
+    const I8 idx = __builtin_convertvector(uu * cc + vv * ss + bb, I8);
+    const U8 o = __builtin_convertvector(idx, U8);
+    std::memcpy(out + k0, &o, sizeof o);
+  }
+}
 
 HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots) : config_(config) {
   if (!(config.rho_bin_px > 0.0) || !std::isfinite(config.rho_bin_px)) {
@@ -63,12 +82,7 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
   const float* s = sin_.data();
   const float bias = rho_bias_;
   const std::size_t nt = n_theta_padded_;
-  // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
-  for (std::size_t k0 = 0; k0 < nt; k0 += kBlock) {
-    for (std::size_t k = k0; k < k0 + kBlock; ++k) {
-      bins[k] = static_cast<std::uint16_t>(static_cast<int>(u_px * c[k] + v_px * s[k] + bias));
-    }
-  }
+  hough_rho_bins(c, s, nt, u_px, v_px, bias, bins);
   // Padding columns are computed (harmless) but never voted.
   std::uint16_t* counts = counts_.data();
   const std::size_t nr = n_rho_;
@@ -112,7 +126,8 @@ void HoughAccumulator::clear() noexcept {
 
 void HoughAccumulator::rescan() noexcept {
   const std::uint16_t* counts = counts_.data();
-  // Fixed-size blocks vectorise at -O2; the padding up to scan_size_ is zero.
+  // Pass 1: the maximum, over fixed-size blocks (SIMD at -O2; the padding up to
+  // scan_size_ is zero). Pass 2: the first block that holds it, then the bin.
   std::uint16_t lane[kScanBlock] = {};
   for (std::size_t b = 0; b < scan_size_; b += kScanBlock) {
     for (std::size_t j = 0; j < kScanBlock; ++j) lane[j] = std::max(lane[j], counts[b + j]);
@@ -120,11 +135,17 @@ void HoughAccumulator::rescan() noexcept {
   std::uint16_t m = 0;
   for (std::size_t j = 0; j < kScanBlock; ++j) m = std::max(m, lane[j]);
   std::size_t at = 0;
-  for (std::size_t i = 0; i < scan_size_; ++i) {
-    if (counts[i] == m) {
-      at = i;
-      break;
+  for (std::size_t b = 0; b < scan_size_; b += kScanBlock) {
+    int hit = 0;
+    for (std::size_t j = 0; j < kScanBlock; ++j) hit |= counts[b + j] == m ? 1 : 0;
+    if (hit == 0) continue;
+    for (std::size_t j = 0; j < kScanBlock; ++j) {
+      if (counts[b + j] == m) {
+        at = b + j;
+        break;
+      }
     }
+    break;
   }
   max_votes_ = m;
   argmax_ = at;

@@ -15,6 +15,17 @@
 
 namespace horizon::estimate {
 
+/// θ columns are processed in blocks of this size (SIMD); padding columns have
+/// cos = sin = 0 and are never voted.
+inline constexpr std::size_t kHoughColumnBlock = 8;
+
+/// ρ-bin of one event in `columns` θ columns (a multiple of kHoughColumnBlock):
+/// out[k] = trunc(u·cos_scaled[k] + v·sin_scaled[k] + bias), where the tables
+/// are cos θ_k / Δρ and sin θ_k / Δρ and bias = ρ offset + 0.5. Shared by the
+/// accumulator and the naive baseline of bench/bench_estimator.cpp.
+void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
+                    float bias, std::uint16_t* out) noexcept;
+
 struct HoughConfig {
   double rho_bin_px = 5.0;     ///< ρ bin width [px], > 0
   double theta_bin_deg = 5.0;  ///< θ bin width [deg]; the column count is round(180/Δθ)
