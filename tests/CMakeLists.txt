@@ -25,3 +25,6 @@ foreach(layer cli integration)
     target_compile_definitions(test_${layer} PRIVATE HORIZON_EXE="$<TARGET_FILE:horizon>")
   endif()
 endforeach()
+
+# STM32F405 firmware ELF for the QEMU integration tests (see firmware/).
+include(${PROJECT_SOURCE_DIR}/firmware/cmake/HorizonFirmwareExternal.cmake)
