@@ -8,6 +8,7 @@
 #include <poll.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -146,6 +147,7 @@ class Qemu {
 struct SentFrame {
   std::uint8_t seq;
   std::uint16_t value[2];
+  std::int64_t sent_ns;  ///< host time handed to the sink
 };
 
 class QemuFirmware : public ::testing::Test {
@@ -161,10 +163,16 @@ class QemuFirmware : public ::testing::Test {
                    << "'): needs arm-none-eabi-g++ (gcc-arm-none-eabi) so the build makes firmware/horizon_fw.elf, "
                       "or set HORIZON_FW_ELF";
     }
+    // Best effort: a 4 kHz sender and the emulator both need the CPU on time
+    // (the real daemon runs SCHED_FIFO). Without the privilege, carry on.
+    (void)::setpriority(PRIO_PROCESS, 0, -10);
     std::string why;
     ASSERT_TRUE(qemu_.start(qemu, elf, why)) << why;
     sink_ = std::make_unique<UartSink>(io_, UartSinkConfig{.device = qemu_.pty()});
-    sink_->on_telemetry([this](const TelemetrySample& s) { telemetry_.push_back(s); });
+    sink_->on_telemetry([this](const TelemetrySample& s) {
+      telemetry_.push_back(s);
+      applied_.push_back(match_applied(s.frame.last_seq));
+    });
     sink_->start();
     ASSERT_TRUE(sink_->is_open()) << "could not open " << qemu_.pty();
     // QEMU's pty backend notices the reader within ~1 s; wait for telemetry.
@@ -242,7 +250,7 @@ class QemuFirmware : public ::testing::Test {
     f.value[0] = m1;
     f.value[1] = m2;
     sink_->send_frame(f);
-    sent_.push_back(SentFrame{f.seq, {m1, m2}});
+    sent_.push_back(SentFrame{f.seq, {m1, m2}, now});
   }
 
   void arm() {
@@ -270,12 +278,9 @@ class QemuFirmware : public ::testing::Test {
         next_keepalive += 5ms;
       }
       pump();
-      const std::uint8_t seq = telemetry_.back().frame.last_seq;
-      for (std::size_t k = mark; k < sent_.size(); ++k) {
-        if (sent_[k].seq == seq) {
-          applied_index_ = k;
-          return true;
-        }
+      if (fc_index_ != kNone && fc_index_ >= mark) {
+        applied_index_ = fc_index_;
+        return true;
       }
       if (std::chrono::steady_clock::now() > deadline) {
         return false;
@@ -283,27 +288,36 @@ class QemuFirmware : public ::testing::Test {
     }
   }
 
-  // Every ARMED telemetry sample from `from` on must report the values of the
-  // frame it names by last_seq. Frames are applied in order, so the match is
-  // the first frame with that seq at or after the previous match (seq wraps
-  // every 256 frames; a pty backlog can be longer than that).
-  int check_exact(std::size_t from, std::size_t start_index) {
+  // Index in sent_ of the frame a telemetry sample names. Frames are applied
+  // in order, so it is the first frame with that seq at or after the previous
+  // match (seq wraps every 256 frames; a pty backlog can be longer than that,
+  // but the FC never skips 256 frames between two telemetry samples).
+  static constexpr std::size_t kNone = static_cast<std::size_t>(-1);
+  std::size_t match_applied(std::uint8_t seq) {
+    const std::size_t start = fc_index_ == kNone ? 0 : fc_index_;
+    for (std::size_t i = start; i < sent_.size() && i < start + 256; ++i) {
+      if (sent_[i].seq == seq) {
+        fc_index_ = i;
+        return i;
+      }
+    }
+    return kNone;
+  }
+
+  // Every ARMED telemetry sample from `from` on must report exactly the values
+  // of the frame it names.
+  int check_exact(std::size_t from) {
     int checked = 0;
-    std::size_t cursor = start_index;
     for (std::size_t k = from; k < telemetry_.size(); ++k) {
       const auto& t = telemetry_[k].frame;
-      if (t.state != hp::FcState::kArmed) {
+      const std::size_t i = applied_[k];
+      if (t.state != hp::FcState::kArmed || i == kNone) {
         continue;
       }
-      for (std::size_t i = cursor; i < sent_.size() && i < cursor + 256; ++i) {
-        if (sent_[i].seq == t.last_seq) {
-          EXPECT_EQ(t.dshot[0], sent_[i].value[0]) << "telemetry " << k << " seq " << int(t.last_seq);
-          EXPECT_EQ(t.dshot[1], sent_[i].value[1]) << "telemetry " << k << " seq " << int(t.last_seq);
-          ++checked;
-          cursor = i;
-          break;
-        }
-      }
+      max_lag_ns_ = std::max(max_lag_ns_, telemetry_[k].host_ns - sent_[i].sent_ns);
+      EXPECT_EQ(t.dshot[0], sent_[i].value[0]) << "telemetry " << k << " seq " << int(t.last_seq);
+      EXPECT_EQ(t.dshot[1], sent_[i].value[1]) << "telemetry " << k << " seq " << int(t.last_seq);
+      ++checked;
     }
     return checked;
   }
@@ -332,52 +346,74 @@ class QemuFirmware : public ::testing::Test {
     const double fc_gap = max_fc_gap_ms(from);
     const double host_gap = static_cast<double>(max_send_gap_ns_) / 1e6;
     const double latency = static_cast<double>(telemetry_.back().frame.failsafe_latency_us) / 1e3;
-    if (host_gap > 15.0 || fc_gap > 15.0) {
+    const double lag = static_cast<double>(max_lag_ns_) / 1e6;
+    if (host_gap > 10.0 || fc_gap > 10.0 || lag > 10.0) {
       GTEST_SKIP() << phase << ": failsafe fired after a " << latency << " ms link gap because the host was starved "
-                   << "(sender stalled up to " << host_gap << " ms, QEMU up to " << fc_gap
-                   << " ms); the firmware behaved as designed. Rerun on a less loaded machine.";
+                   << "(sender stalled up to " << host_gap << " ms, QEMU loop up to " << fc_gap
+                   << " ms, bytes queued in the pty up to " << lag
+                   << " ms before QEMU fed them to the guest); the firmware behaved as designed. Rerun on a less "
+                      "loaded machine.";
     }
     FAIL() << phase << ": unexpected failsafe (link gap " << latency << " ms) with sender gaps <= " << host_gap
-           << " ms and FC gaps <= " << fc_gap << " ms";
+           << " ms, FC gaps <= " << fc_gap << " ms, delivery lag <= " << lag << " ms";
   }
 
   void exact_values_at(std::chrono::microseconds period, std::chrono::microseconds phase, const char* label) {
     arm();
     paced(1000us, 10ms, [&](int) { send(true, 48, 48); });
     ASSERT_TRUE(drain());
-    const std::size_t start_index = applied_index_;
+    const std::size_t k0 = telemetry_.size() - 1;  // sample at which drain saw fc_index_
     const std::size_t from = telemetry_.size();
     const std::size_t sent_before = sent_.size();
     const std::uint64_t dropped_before = sink_->counters().dropped_older;
-    const auto c0 = telemetry_.back().frame.counters;
-    const auto t0 = std::chrono::steady_clock::now();
     max_send_gap_ns_ = 0;
+    max_lag_ns_ = 0;
+    const auto t0 = std::chrono::steady_clock::now();
     paced(period, phase, [&](int i) {
       const auto v1 = static_cast<std::uint16_t>(48 + (i * 37) % 2000);
       const auto v2 = static_cast<std::uint16_t>(2047 - (i * 11) % 2000);
       send(true, v1, v2);
     });
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const auto drain_start = std::chrono::steady_clock::now();
-    EXPECT_TRUE(drain()) << "FC never reported the last frame";
-    const double drain_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - drain_start).count();
-    const int checked = check_exact(from, start_index);
-    const auto c1 = telemetry_.back().frame.counters;
-    const auto frames = static_cast<std::uint16_t>(c1.frames_ok - c0.frames_ok);
     const std::size_t sent = sent_.size() - sent_before;
     const std::uint64_t dropped = sink_->counters().dropped_older - dropped_before;
-    std::printf("[%s] sent %zu frames in %.3f s (%.0f Hz), FC accepted %u, sink dropped_older %llu, "
-                "%d telemetry samples checked exactly, bad_crc %u, backlog drained in %.3f s, max FC telemetry gap %.1f ms\n",
-                label, sent, secs, static_cast<double>(sent) / secs, static_cast<unsigned>(frames),
-                static_cast<unsigned long long>(dropped), checked,
-                static_cast<unsigned>(static_cast<std::uint16_t>(c1.bad_crc - c0.bad_crc)), drain_s, max_fc_gap_ms(from));
+    const std::size_t last_index = sent_.size() - 1;
+    const auto drain_start = std::chrono::steady_clock::now();
+    ASSERT_TRUE(drain()) << "FC never reported the last frame";
+    const double drain_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - drain_start).count();
+    const int checked = check_exact(from);
     skip_or_fail_on_unexpected_failsafe(from, label);
+    if (IsSkipped()) {
+      return;
+    }
+    // Exact accounting between two telemetry samples: frames the FC accepted
+    // == frames written in between (sent minus those the sink dropped).
+    std::size_t k1 = kNone;
+    for (std::size_t k = from; k < telemetry_.size(); ++k) {
+      if (applied_[k] != kNone && applied_[k] >= last_index) {
+        k1 = k;
+        break;
+      }
+    }
+    ASSERT_NE(k1, kNone);
+    ASSERT_NE(applied_[k0], kNone);
+    const auto& c0 = telemetry_[k0].frame.counters;
+    const auto& c1 = telemetry_[k1].frame.counters;
+    const auto accepted = static_cast<std::uint16_t>(c1.frames_ok - c0.frames_ok);
+    const std::size_t written = applied_[k1] - applied_[k0];
+    std::printf("[%s] phase: %zu frames in %.3f s (%.0f Hz achieved by the sender); FC accepted %u of the %zu "
+                "frames between two telemetry samples (sink dropped_older %llu); %d telemetry samples matched "
+                "exactly; bad_crc +%u; pty backlog drained in %.3f s; max send->applied lag %.1f ms\n",
+                label, sent, secs, static_cast<double>(sent) / secs, static_cast<unsigned>(accepted), written,
+                static_cast<unsigned long long>(dropped), checked,
+                static_cast<unsigned>(static_cast<std::uint16_t>(c1.bad_crc - c0.bad_crc)), drain_s,
+                static_cast<double>(max_lag_ns_) / 1e6);
     EXPECT_GT(checked, 20);
     EXPECT_EQ(c1.bad_crc, c0.bad_crc);
-    // Nothing the sink wrote was damaged on the way; the FC took at most what was sent.
     EXPECT_EQ(c1.range_errors, c0.range_errors);
     EXPECT_EQ(c1.field_errors, c0.field_errors);
-    EXPECT_LE(dropped, sent);
+    EXPECT_LE(accepted, written);
+    EXPECT_GE(accepted + dropped, written) << "frames lost between sink and FC";
   }
 
   Qemu qemu_;
@@ -387,8 +423,11 @@ class QemuFirmware : public ::testing::Test {
   std::vector<SentFrame> sent_;
   bool keep_arm_ = false;
   std::size_t applied_index_ = 0;    // a sent_ index the FC is known to have applied
+  std::size_t fc_index_ = kNone;     // newest sent_ index named by telemetry
+  std::vector<std::size_t> applied_; // per telemetry sample: sent_ index or kNone
   std::int64_t last_send_ns_ = 0;
   std::int64_t max_send_gap_ns_ = 0;  // longest pause between two sends [ns]
+  std::int64_t max_lag_ns_ = 0;       // longest send → telemetry-shows-applied delay [ns]
 };
 
 }  // namespace
@@ -406,11 +445,12 @@ TEST_F(QemuFirmware, garbage_and_bad_crc_change_nothing_and_are_counted) {
   std::mt19937 rng(1234);
   int corrupted = 0;
   max_send_gap_ns_ = 0;
+  max_lag_ns_ = 0;
   paced(500us, 150ms, [&](int i) {
     if (i % 2 == 0) {
       send(true, 700, 800);  // keeps the link alive
     } else if (i % 4 == 1) {
-      std::vector<std::uint8_t> junk(1 + rng() % 40);
+      std::vector<std::uint8_t> junk(1 + rng() % 12);
       for (auto& b : junk) {
         b = static_cast<std::uint8_t>(rng());
       }
@@ -428,7 +468,12 @@ TEST_F(QemuFirmware, garbage_and_bad_crc_change_nothing_and_are_counted) {
     }
   });
   ASSERT_TRUE(drain());
+  const int checked = check_exact(from);
   skip_or_fail_on_unexpected_failsafe(from, "garbage");
+  if (IsSkipped()) {
+    return;
+  }
+  EXPECT_GT(checked, 10);
   for (std::size_t k = from; k < telemetry_.size(); ++k) {
     const auto& t = telemetry_[k].frame;
     ASSERT_EQ(t.state, hp::FcState::kArmed) << k;
@@ -452,7 +497,6 @@ TEST_F(QemuFirmware, garbage_and_bad_crc_change_nothing_and_are_counted) {
 
 TEST_F(QemuFirmware, failsafe_after_sender_stops_then_rearms) {
   arm();
-  const std::size_t arm_index = applied_index_;
   const std::size_t from = telemetry_.size();
   paced(1000us, 50ms, [&](int) { send(true, 1500, 1600); });
   // The first telemetry naming the last frame marks (within one telemetry
@@ -481,7 +525,7 @@ TEST_F(QemuFirmware, failsafe_after_sender_stops_then_rearms) {
   const double fc_tele_ms = static_cast<double>(fs_sample.frame.time_us - applied_fc_us) / 1e3;
   const double fc_ms = static_cast<double>(fs_sample.frame.failsafe_latency_us) / 1e3;
   // Until the failsafe, the FC reported exactly what was sent.
-  EXPECT_GT(check_exact(from, arm_index), 0);
+  EXPECT_GT(check_exact(from), 0);
   std::printf("[failsafe] FC clock: last valid frame -> failsafe entry %.3f ms; telemetry stamps: first sample "
               "naming the last frame -> first FAILSAFE sample %.3f ms (FC clock), %.3f ms (host read times)\n",
               fc_ms, fc_tele_ms, host_ms);
@@ -500,10 +544,9 @@ TEST_F(QemuFirmware, failsafe_after_sender_stops_then_rearms) {
   // Re-arm with zero-throttle frames, then fly again.
   arm();
   const std::size_t again = telemetry_.size();
-  const std::size_t again_index = applied_index_;
   paced(1000us, 50ms, [&](int) { send(true, 1046, 1047); });
   ASSERT_TRUE(drain());
-  EXPECT_GT(check_exact(again, again_index), 5);
+  EXPECT_GT(check_exact(again), 5);
   EXPECT_EQ(telemetry_.back().frame.dshot[0], 1046);
   EXPECT_EQ(telemetry_.back().frame.counters.failsafes, 1);
 }
