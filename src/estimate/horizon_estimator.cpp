@@ -40,6 +40,7 @@ const EstimatorConfig& validated(const EstimatorConfig& c) {
   require(c.refine_candidate_fraction > 0.0 && c.refine_candidate_fraction <= 1.0, "refine_candidate_fraction",
           "must be in (0, 1]");
   require(c.refine_min_inliers >= 3, "refine_min_inliers", "must be >= 3");
+  require(c.refine_offset_gain >= 0.0 && c.refine_offset_gain <= 1.0, "refine_offset_gain", "must be in [0, 1]");
   require(c.reacquire_ticks >= 1, "reacquire_ticks", "must be >= 1");
   require(c.polarity_min_rate_dps >= 0.0, "polarity_min_rate_dps", "must be >= 0");
   require(c.polarity_flip_threshold > 0.0, "polarity_flip_threshold", "must be > 0");
@@ -65,34 +66,56 @@ constexpr double kDeg2ToRad2 = kRadPerDeg * kRadPerDeg;
 /// Total-least-squares line through the accumulated points.
 struct LineFit {
   bool ok = false;
-  double beta_rad = 0.0;  ///< line direction, in (−π/2, π/2]
-  double mu_u = 0.0;
+  double beta_rad = 0.0;     ///< line direction, in (−π/2, π/2]
+  double mu_u = 0.0;         ///< centroid [px]
   double mu_v = 0.0;
-  double var_perp = 0.0;  ///< px²
-  double var_along = 0.0;  ///< px²
+  double var_perp = 0.0;     ///< px²
+  double var_along = 0.0;    ///< px²
   int n = 0;
 };
 
 struct Moments {
-  double n = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0, st = 0;
-  void add(double u, double v, double t) noexcept {
+  double n = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0;
+  void add(double u, double v) noexcept {
     n += 1;
     su += u;
     sv += v;
     suu += u * u;
     suv += u * v;
     svv += v * v;
+  }
+  void merge(const Moments& o) noexcept {
+    n += o.n;
+    su += o.su;
+    sv += o.sv;
+    suu += o.suu;
+    suv += o.suv;
+    svv += o.svv;
+  }
+};
+
+struct PolarityMoments {
+  Moments g[2];
+  double st = 0.0;
+  void add(double u, double v, double t, int polarity) noexcept {
+    g[polarity].add(u, v);
     st += t;
   }
+  [[nodiscard]] double n() const noexcept { return g[0].n + g[1].n; }
   [[nodiscard]] LineFit fit() const noexcept {
     LineFit f;
-    if (n < 3) return f;
-    f.n = static_cast<int>(n);
-    f.mu_u = su / n;
-    f.mu_v = sv / n;
-    const double cuu = suu / n - f.mu_u * f.mu_u;
-    const double cvv = svv / n - f.mu_v * f.mu_v;
-    const double cuv = suv / n - f.mu_u * f.mu_v;
+    Moments all = g[0];
+    all.merge(g[1]);
+    if (all.n < 3) return f;
+    f.n = static_cast<int>(all.n);
+    f.mu_u = all.su / all.n;
+    f.mu_v = all.sv / all.n;
+    double cuu = all.suu - all.n * f.mu_u * f.mu_u;
+    double cvv = all.svv - all.n * f.mu_v * f.mu_v;
+    double cuv = all.suv - all.n * f.mu_u * f.mu_v;
+    cuu /= all.n;
+    cvv /= all.n;
+    cuv /= all.n;
     const double half_tr = 0.5 * (cuu + cvv);
     const double disc = std::sqrt(std::max(0.0, 0.25 * (cuu - cvv) * (cuu - cvv) + cuv * cuv));
     f.var_along = half_tr + disc;
@@ -132,6 +155,7 @@ struct HorizonEstimator::Impl {
   std::int64_t last_tick_us = 0;
   int gate_misses = 0;
   double side_evidence = 0.0;
+  double polarity_offset_px = 0.0;  ///< slow estimate of the ON/OFF line offset (n_ref frame)
   std::uint64_t dropped_sensor = 0;
   std::uint64_t dropped_order = 0;
   std::uint64_t flips = 0;
@@ -147,6 +171,7 @@ struct HorizonEstimator::Impl {
     last_tick_us = 0;
     gate_misses = 0;
     side_evidence = 0.0;
+    polarity_offset_px = 0.0;
   }
 
   [[nodiscard]] bool valid_event(const events::Event& e, std::int64_t newest) const noexcept {
@@ -252,28 +277,50 @@ struct HorizonEstimator::Impl {
     double t_mean_rel_us = 0.0;  ///< mean inlier time relative to the tick
     double polarity_sum = 0.0;   ///< Σ sign(r)·(ON ? +1 : −1) along direction β
     int polarity_n = 0;
+    bool offset_valid = false;        ///< both polarities well represented
+    double offset_residual_px = 0.0;  ///< remaining (ON − OFF)/2 normal offset, n_ref frame
     int inliers = 0;
   };
 
-  Refined refine(const HoughPeak& pk, std::int64_t t_us) const noexcept {
+  Refined refine(const HoughPeak& pk, std::int64_t t_us, double pred_angle, bool use_offset) const noexcept {
     Refined r;
     const int k = pk.theta_index;
     const int j = pk.rho_index;
-    Moments m1;
+    // ON/OFF offset correction along the predicted line's normal (β_ref = −α_pred):
+    // ON events are moved by −Δ̂·n_ref, OFF events by +Δ̂·n_ref.
+    const double shift = use_offset ? polarity_offset_px : 0.0;
+    const double nru = -std::sin(-pred_angle);
+    const double nrv = std::cos(-pred_angle);
+    auto pos = [&](const WindowEvent& e, double& u, double& v) {
+      const double sg = e.polarity != 0 ? -shift : shift;
+      u = e.u_px + sg * nru;
+      v = e.v_px + sg * nrv;
+    };
+    PolarityMoments m1;
     window.for_each([&](std::size_t slot, const WindowEvent& e) {
       const int b = acc.slot_rho_index(slot, k);
-      if (b >= j - 1 && b <= j + 1) m1.add(e.u_px, e.v_px, static_cast<double>(e.t_us - t_us));
+      if (b >= j - 1 && b <= j + 1) {
+        double u, v;
+        pos(e, u, v);
+        m1.add(u, v, static_cast<double>(e.t_us - t_us), e.polarity);
+      }
     });
     LineFit f = m1.fit();
     if (!f.ok) return r;
     const double tol = config.refine_inlier_px;
+    auto distance = [&](const LineFit& lf, const WindowEvent& e) {
+      double u, v;
+      pos(e, u, v);
+      return (u - lf.mu_u) * -std::sin(lf.beta_rad) + (v - lf.mu_v) * std::cos(lf.beta_rad);
+    };
     for (int pass = 0; pass < 2; ++pass) {
-      const double nu = -std::sin(f.beta_rad);
-      const double nv = std::cos(f.beta_rad);
-      Moments m2;
+      PolarityMoments m2;
       window.for_each([&](std::size_t, const WindowEvent& e) {
-        const double d = (e.u_px - f.mu_u) * nu + (e.v_px - f.mu_v) * nv;
-        if (std::abs(d) <= tol) m2.add(e.u_px, e.v_px, static_cast<double>(e.t_us - t_us));
+        if (std::abs(distance(f, e)) <= tol) {
+          double u, v;
+          pos(e, u, v);
+          m2.add(u, v, static_cast<double>(e.t_us - t_us), e.polarity);
+        }
       });
       const LineFit f2 = m2.fit();
       if (!f2.ok || f2.n < config.refine_min_inliers) break;
@@ -287,25 +334,34 @@ struct HorizonEstimator::Impl {
     r.residual_px = std::sqrt(f.var_perp);
     // Angle variance of a TLS fit: σ⊥² / (n · σ∥²); floor σ⊥ at the pixel
     // quantisation (1/12 px²) so a lucky perfect fit is not over-trusted.
-    r.var_angle = std::max(f.var_perp, 1.0 / 12.0) / (m1.n * f.var_along);
-    r.t_mean_rel_us = m1.st / m1.n;
+    r.var_angle = std::max(f.var_perp, 1.0 / 12.0) / (m1.n() * f.var_along);
+    r.t_mean_rel_us = m1.st / m1.n();
     const double du = std::cos(f.beta_rad);
     const double dv = std::sin(f.beta_rad);
-    const double nu = -dv;
-    const double nv = du;
+    // Fitted normal expressed in the n_ref frame (±1).
+    const double frame = (-dv * nru + du * nrv) >= 0.0 ? 1.0 : -1.0;
     double psum = 0.0;
     int pn = 0;
+    double res_sum[2] = {0.0, 0.0};
+    int res_n[2] = {0, 0};
     window.for_each([&](std::size_t, const WindowEvent& e) {
-      const double d = (e.u_px - f.mu_u) * nu + (e.v_px - f.mu_v) * nv;
+      const double d = distance(f, e);
       if (std::abs(d) > tol) return;
+      res_sum[e.polarity] += d * frame;
+      ++res_n[e.polarity];
       const double along = e.u_px * du + e.v_px * dv;  // position along the line from the image centre
       if (std::abs(along) < 3.0) return;
-      const double s = along > 0.0 ? 1.0 : -1.0;
-      psum += e.polarity != 0 ? s : -s;
+      const double sg = along > 0.0 ? 1.0 : -1.0;
+      psum += e.polarity != 0 ? sg : -sg;
       ++pn;
     });
     r.polarity_sum = psum;
     r.polarity_n = pn;
+    const double min_group = std::max(8.0, 0.2 * f.n);
+    if (res_n[0] >= min_group && res_n[1] >= min_group) {
+      r.offset_valid = true;
+      r.offset_residual_px = 0.5 * (res_sum[1] / res_n[1] - res_sum[0] / res_n[0]);
+    }
     return r;
   }
 
@@ -349,7 +405,14 @@ struct HorizonEstimator::Impl {
         meas = 0.5 * kPi - pk.theta_rad;  // α = −β = −(θ − 90°)
         have_meas = true;
       } else {
-        const Refined rf = refine(pk, t_us);
+        const bool moving = std::abs(pred_rate * kDegPerRad) >= config.polarity_min_rate_dps;
+        const bool use_offset = config.refine_split_polarity && kf.initialized();
+        const Refined rf = refine(pk, t_us, pred_angle, use_offset);
+        if (use_offset && moving && rf.ok && rf.offset_valid && rf.inliers >= config.refine_min_inliers) {
+          // Slow estimate: the offset is a property of the sensor (contrast, blur), not of one tick.
+          polarity_offset_px += config.refine_offset_gain * rf.offset_residual_px;
+          polarity_offset_px = std::clamp(polarity_offset_px, -2.0, 2.0);
+        }
         if (rf.ok && rf.inliers >= config.refine_min_inliers) {
           out.inliers = rf.inliers;
           out.fit_residual_px = rf.residual_px;
@@ -383,6 +446,7 @@ struct HorizonEstimator::Impl {
 
     out.locked = kf.initialized();
     out.side_evidence = side_evidence;
+    out.polarity_offset_px = polarity_offset_px;
     out.angle_rad = kf.angle();
     out.rate_rad_s = kf.rate();
     if (refined && out.locked) out.angle_rad += kf.rate() * config.latency_compensation_us * 1e-6;
@@ -409,6 +473,7 @@ struct HorizonEstimator::Impl {
       kf.shift_angle(shift);
       meas += shift;
       side_evidence = -side_evidence;
+      polarity_offset_px = -polarity_offset_px;
       ++flips;
     }
   }

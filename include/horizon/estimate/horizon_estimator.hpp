@@ -43,11 +43,13 @@ struct EstimatorConfig {
   double refine_inlier_px = 2.5;         ///< second-pass inlier distance of the line fit [px]
   double refine_candidate_fraction = 0.3;  ///< refined: a peak with ≥ this × min_votes is fitted
   int refine_min_inliers = 20;             ///< refined: the fit is accepted with ≥ this many inliers
+  bool refine_split_polarity = true;       ///< refined: correct the ON/OFF line offset (slowly estimated)
+  double refine_offset_gain = 0.05;        ///< refined: per-tick gain of that offset estimate
   int reacquire_ticks = 20;              ///< ticks without a gated line before a global search
   double polarity_min_rate_dps = 20.0;   ///< |rate| below which polarity gives no side evidence
   double polarity_flip_threshold = 6.0;  ///< accumulated evidence needed to flip the dark side
   double polarity_decay = 0.99;          ///< per-tick decay of the side evidence
-  double r_meas_min = 0.05;              ///< floor of the residual-scaled R [deg²]
+  double r_meas_min = 1.0;               ///< floor of the residual-scaled R [deg²]
   double r_fit_scale = 4.0;              ///< R = scale × fit angle variance, clamped to [r_meas_min, r_meas]
   // --- both modes
   std::int64_t nominal_dt_us = 1000;     ///< dt of the first step (no previous tick)
@@ -67,6 +69,7 @@ struct Estimate {
   int inliers = 0;               ///< events used by the line fit
   double fit_residual_px = 0.0;  ///< RMS perpendicular distance of the inliers [px]
   double side_evidence = 0.0;    ///< dark-side confidence (> 0: current side confirmed)
+  double polarity_offset_px = 0.0;  ///< estimated ON/OFF line offset (half the gap) [px]
   bool gated = false;            ///< the peak search was restricted around the prediction
 };
 
