@@ -214,7 +214,7 @@ class NaiveHough {
       cos_[k] = static_cast<float>(std::cos(th) / c.rho_bin_px);
       sin_[k] = static_cast<float>(std::sin(th) / c.rho_bin_px);
     }
-    counts_.assign(n_theta_ * n_rho_, 0);
+    counts_.assign((n_theta_ * n_rho_ + kHoughScanBlock - 1) / kHoughScanBlock * kHoughScanBlock, 0);
     bins_.assign(n_pad_, 0);
     step_rad_ = std::numbers::pi / static_cast<double>(n_theta_);
   }
@@ -226,19 +226,8 @@ class NaiveHough {
   }
   /// Returns (votes, θ [rad]) of the maximum.
   std::pair<int, double> peak() const noexcept {
-    std::uint16_t lane[32] = {};
-    const std::size_t n = counts_.size() / 32 * 32;
-    for (std::size_t b = 0; b < n; b += 32)
-      for (std::size_t j = 0; j < 32; ++j) lane[j] = std::max(lane[j], counts_[b + j]);
     std::uint16_t m = 0;
-    for (auto x : lane) m = std::max(m, x);
-    for (std::size_t i = n; i < counts_.size(); ++i) m = std::max(m, counts_[i]);
-    std::size_t at = 0;
-    for (std::size_t i = 0; i < counts_.size(); ++i)
-      if (counts_[i] == m) {
-        at = i;
-        break;
-      }
+    const std::size_t at = hough_max_scan(counts_.data(), counts_.size(), m);
     return {m, static_cast<double>(at / n_rho_) * step_rad_};
   }
 

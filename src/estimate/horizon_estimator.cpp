@@ -308,15 +308,18 @@ struct HorizonEstimator::Impl {
     LineFit f = m1.fit();
     if (!f.ok) return r;
     const double tol = config.refine_inlier_px;
-    auto distance = [&](const LineFit& lf, const WindowEvent& e) {
+    // Signed distance of the (offset-corrected) event to the line (normal nu, nv).
+    auto distance = [&](const LineFit& lf, double nu, double nv, const WindowEvent& e) {
       double u, v;
       pos(e, u, v);
-      return (u - lf.mu_u) * -std::sin(lf.beta_rad) + (v - lf.mu_v) * std::cos(lf.beta_rad);
+      return (u - lf.mu_u) * nu + (v - lf.mu_v) * nv;
     };
     for (int pass = 0; pass < 2; ++pass) {
       PolarityMoments m2;
+      const double nu = -std::sin(f.beta_rad);
+      const double nv = std::cos(f.beta_rad);
       window.for_each([&](std::size_t, const WindowEvent& e) {
-        if (std::abs(distance(f, e)) <= tol) {
+        if (std::abs(distance(f, nu, nv, e)) <= tol) {
           double u, v;
           pos(e, u, v);
           m2.add(u, v, static_cast<double>(e.t_us - t_us), e.polarity);
@@ -345,7 +348,7 @@ struct HorizonEstimator::Impl {
     double res_sum[2] = {0.0, 0.0};
     int res_n[2] = {0, 0};
     window.for_each([&](std::size_t, const WindowEvent& e) {
-      const double d = distance(f, e);
+      const double d = distance(f, -dv, du, e);
       if (std::abs(d) > tol) return;
       res_sum[e.polarity] += d * frame;
       ++res_n[e.polarity];

@@ -12,7 +12,7 @@ namespace horizon::estimate {
 namespace {
 constexpr std::size_t kBlock = kHoughColumnBlock;
 // The maximum scan runs over blocks of this many counts (tail zero-padded).
-constexpr std::size_t kScanBlock = 32;
+constexpr std::size_t kScanBlock = kHoughScanBlock;
 }  // namespace
 
 void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
@@ -124,22 +124,37 @@ void HoughAccumulator::clear() noexcept {
   dirty_ = false;
 }
 
-void HoughAccumulator::rescan() noexcept {
-  const std::uint16_t* counts = counts_.data();
-  // Pass 1: the maximum, over fixed-size blocks (SIMD at -O2; the padding up to
-  // scan_size_ is zero). Pass 2: the first block that holds it, then the bin.
-  std::uint16_t lane[kScanBlock] = {};
-  for (std::size_t b = 0; b < scan_size_; b += kScanBlock) {
-    for (std::size_t j = 0; j < kScanBlock; ++j) lane[j] = std::max(lane[j], counts[b + j]);
+std::size_t hough_max_scan(const std::uint16_t* counts, std::size_t n, std::uint16_t& max_count) noexcept {
+  // GNU vectors of 8 counts (one SSE2/NEON register): pass 1 finds the
+  // maximum, pass 2 the first vector holding it (then the bin inside).
+  // n is a multiple of kHoughScanBlock.
+  using V = std::uint16_t __attribute__((vector_size(16)));
+  using S = std::int16_t __attribute__((vector_size(16)));
+  constexpr std::size_t kLanes = sizeof(V) / sizeof(std::uint16_t);
+  V m0 = {};
+  V m1 = {};
+  for (std::size_t b = 0; b < n; b += 2 * kLanes) {
+    V x;
+    V y;
+    std::memcpy(&x, counts + b, sizeof x);
+    std::memcpy(&y, counts + b + kLanes, sizeof y);
+    m0 = m0 > x ? m0 : x;
+    m1 = m1 > y ? m1 : y;
   }
+  m0 = m0 > m1 ? m0 : m1;
   std::uint16_t m = 0;
-  for (std::size_t j = 0; j < kScanBlock; ++j) m = std::max(m, lane[j]);
+  for (std::size_t j = 0; j < kLanes; ++j) m = std::max(m, static_cast<std::uint16_t>(m0[j]));
+  V target;
+  for (std::size_t j = 0; j < kLanes; ++j) target[j] = m;
   std::size_t at = 0;
-  for (std::size_t b = 0; b < scan_size_; b += kScanBlock) {
-    int hit = 0;
-    for (std::size_t j = 0; j < kScanBlock; ++j) hit |= counts[b + j] == m ? 1 : 0;
-    if (hit == 0) continue;
-    for (std::size_t j = 0; j < kScanBlock; ++j) {
+  for (std::size_t b = 0; b < n; b += kLanes) {
+    V x;
+    std::memcpy(&x, counts + b, sizeof x);
+    const S eq = x == target;
+    std::uint64_t w[2];
+    std::memcpy(w, &eq, sizeof w);
+    if ((w[0] | w[1]) == 0) continue;
+    for (std::size_t j = 0; j < kLanes; ++j) {
       if (counts[b + j] == m) {
         at = b + j;
         break;
@@ -147,8 +162,14 @@ void HoughAccumulator::rescan() noexcept {
     }
     break;
   }
+  max_count = m;
+  return at;
+}
+
+void HoughAccumulator::rescan() noexcept {
+  std::uint16_t m = 0;
+  argmax_ = hough_max_scan(counts_.data(), scan_size_, m);
   max_votes_ = m;
-  argmax_ = at;
   dirty_ = false;
 }
 

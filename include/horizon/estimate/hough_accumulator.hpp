@@ -26,6 +26,13 @@ inline constexpr std::size_t kHoughColumnBlock = 8;
 void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
                     float bias, std::uint16_t* out) noexcept;
 
+/// Count arrays are scanned in blocks of this many bins (zero-padded).
+inline constexpr std::size_t kHoughScanBlock = 32;
+
+/// Maximum of counts[0, n) (n a multiple of kHoughScanBlock) into max_count;
+/// returns the first index holding it. Shared with the bench baseline.
+std::size_t hough_max_scan(const std::uint16_t* counts, std::size_t n, std::uint16_t& max_count) noexcept;
+
 struct HoughConfig {
   double rho_bin_px = 5.0;     ///< ρ bin width [px], > 0
   double theta_bin_deg = 5.0;  ///< θ bin width [deg]; the column count is round(180/Δθ)
