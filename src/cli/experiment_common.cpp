@@ -235,10 +235,14 @@ RmseSpeedResult rmse_speed_from_logs(const std::vector<TickLog>& logs, const Rms
   RmseSpeedResult res;
   res.samples = err.size();
   res.valid_fraction = total ? static_cast<double>(valid) / static_cast<double>(total) : 0.0;
-  const auto bins = analysis::rmse_per_speed_bin(err, rate, o.bin_dps * kDeg, o.min_samples);
+  // Errors times sign(rate): a lag gives a negative mean whichever way the disk turns.
+  std::vector<double> signed_err(err.size());
+  for (std::size_t i = 0; i < err.size(); ++i) signed_err[i] = rate[i] < 0 ? -err[i] : err[i];
+  const auto bins = analysis::rmse_per_speed_bin(signed_err, rate, o.bin_dps * kDeg, o.min_samples);
   for (const auto& b : bins) {
     res.points.push_back({b.speed_rms, b.rmse, b.n});
     res.point_n.push_back(b.n);
+    res.point_bias.push_back(b.bias);
   }
   analysis::DelayFitOptions lin;
   lin.floor_ratio = o.floor_ratio;
@@ -247,7 +251,22 @@ RmseSpeedResult rmse_speed_from_logs(const std::vector<TickLog>& logs, const Rms
   analysis::DelayFitOptions quad = lin;
   quad.model = analysis::DelayModel::kQuadrature;
   res.quadrature = analysis::fit_delay_from_rmse(res.points, quad);
+  fit_bias(res);
   return res;
+}
+
+void fit_bias(RmseSpeedResult& r) {
+  std::vector<double> x, y;
+  for (std::size_t i = 0; i < r.points.size() && i < r.point_bias.size(); ++i) {
+    x.push_back(r.points[i].speed);
+    y.push_back(-r.point_bias[i]);
+  }
+  r.bias_ok = false;
+  try {
+    r.bias_fit = analysis::fit_line(x, y);
+    r.bias_ok = true;
+  } catch (const std::invalid_argument&) {
+  }
 }
 
 namespace {
@@ -270,7 +289,16 @@ nlohmann::json to_json(const RmseSpeedResult& r) {
                    {"samples", r.points[i].n},
                    {"used", i < r.linear.used.size() && r.linear.used[i]}});
   }
+  for (std::size_t i = 0; i < r.points.size() && i < r.point_bias.size(); ++i) pts[i]["bias_deg"] = r.point_bias[i] / kDeg;
+  nlohmann::json bias = {{"ok", r.bias_ok}};
+  if (r.bias_ok) {
+    bias["delay_ms"] = r.bias_fit.b * 1e3;
+    bias["delay_stderr_ms"] = r.bias_fit.se_b * 1e3;
+    bias["intercept_deg"] = r.bias_fit.a / kDeg;
+    bias["r2"] = r.bias_fit.r2;
+  }
   return {{"points", pts},
+          {"bias", bias},
           {"linear", fit_json(r.linear)},
           {"quadrature", fit_json(r.quadrature)},
           {"samples", r.samples},

@@ -85,6 +85,9 @@ struct RmseSpeedResult {
   std::vector<std::size_t> point_n;
   analysis::DelayFit linear;                      ///< the paper's method
   analysis::DelayFit quadrature;                  ///< RMSE² = c² + τ²v²
+  std::vector<double> point_bias;                 ///< mean signed error per point, sign-corrected by the rate [rad]
+  analysis::LineFit bias_fit;                     ///< −bias = a + τ·v: the lag read off the mean error
+  bool bias_ok = false;
   double valid_fraction = 0.0;
   std::size_t samples = 0;
 };
@@ -102,6 +105,8 @@ struct RmseSpeedOptions {
 /// Throws std::runtime_error if a log has no truth columns.
 RmseSpeedResult rmse_speed_from_logs(const std::vector<TickLog>& logs, const RmseSpeedOptions& options);
 nlohmann::json to_json(const RmseSpeedResult& r);
+/// Fits −bias = a + τ·v over the points (sets bias_fit, bias_ok).
+void fit_bias(RmseSpeedResult& r);
 
 /// Error between estimate and truth for one log (NaN truth rows skipped).
 std::vector<double> angle_errors(const TickLog& log, double skip_s, bool wrap_180,
@@ -132,3 +137,4 @@ void setup_latency(CLI::App* parent, int& exit_code);
 void setup_all(CLI::App* parent, int& exit_code);
 
 }  // namespace horizon::cli::exp
+namespace horizon::cli::exp { nlohmann::json angle_plot_json(const TickLog& log, const std::string& label, double t_max_s); }

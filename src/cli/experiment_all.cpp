@@ -1,0 +1,265 @@
+// src/cli/experiment_all.cpp — `horizon experiment all --out DIR`: every experiment, one report.
+//
+// Runs the simulated default under horizon's low-latency driver settings and
+// the paper era's libcaer defaults, writes DIR/report.md with tables next to the
+// paper's numbers, DIR/results.json, and PNG plots (tools/plot_*.py).
+#include <chrono>
+#include <map>
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "experiment_common.hpp"
+#include "experiment_latency.hpp"
+#include "experiment_sim.hpp"
+#include "horizon/analysis/inertia.hpp"
+
+namespace horizon::cli::exp {
+
+BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOptions& sw, double noise_deg, std::uint64_t seed);
+
+namespace {
+
+std::string pct(double got, double want) { return fmt(100.0 * (got - want) / want, 2) + " %"; }
+
+struct Variant {
+  std::string key, label;
+  SimOptions sim;
+};
+
+}  // namespace
+
+void setup_all(CLI::App* parent, int& exit_code) {
+  struct Opts {
+    SimOptions sim;
+    std::string out = "experiment-report";
+    bool quick = false;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = parent->add_subcommand("all", "run every experiment in simulation and write DIR/report.md with tables and PNG plots");
+  c->add_option("--out", o->out, "output directory")->capture_default_str();
+  c->add_option("--seed", o->sim.seed, "simulation seed")->capture_default_str();
+  c->add_option("--mode", o->sim.mode, "estimator mode: paper | refined")->capture_default_str();
+  c->add_option("--config", o->sim.config, "`horizon sim` TOML config applied first");
+  c->add_flag("--quick", o->quick, "fewer rates and frequencies (smoke test, ~1 min)");
+  c->add_flag("--quiet", o->sim.quiet, "no progress lines on stderr");
+  c->add_flag("--json", o->json, "print results.json on stdout at the end");
+  c->callback([o, &exit_code] {
+    guarded("all", exit_code, [&] {
+      const auto wall0 = std::chrono::steady_clock::now();
+      namespace fs = std::filesystem;
+      const fs::path dir = o->out;
+      fs::create_directories(dir);
+      nlohmann::json res;
+      std::ostringstream md;
+
+      RmseSweepOptions sweep;
+      sweep.duration_s = 1.0;
+      if (o->quick) sweep.rates_dps = {100, 400, 700, 1000};
+      RmseSweepOptions lat_sweep = sweep;
+      lat_sweep.rates_dps = o->quick ? std::vector<double>{300, 700, 1000} : std::vector<double>{200, 400, 600, 800, 1000};
+      BodeSweepOptions bs;
+      bs.points = o->quick ? 6 : 12;
+      bs.min_periods = 2;
+      bs.settle_s = 1.0;
+
+      SimOptions ll = o->sim;
+      ll.driver = "low-latency";
+      SimOptions pe = o->sim;
+      pe.driver = "paper-era";
+      SimOptions pen = pe;
+      pen.window_ref = "newest";
+      // A host loop that consumes events in camera-time order at a fixed 1 kHz
+      // pace must run behind by the worst-case delivery delay: container interval
+      // + early-packet delay + USB latency. Modelled as that constant delay.
+      const auto pe_t = sim::TransportConfig::paper_era();
+      const double paced_ms = (pe_t.container_interval_us + 125.0 * pe_t.early_packet_slices + pe_t.usb_latency_us) / 1000.0;
+      SimOptions paced = ll;
+      paced.extra_delay_ms = paced_ms;
+      const std::vector<Variant> variants{
+          {"low_latency", "horizon low-latency (1 slice, 4 KiB, per-transfer packets)", ll},
+          {"paper_era", "paper-era libcaer defaults, horizon estimator (window cap from the tick)", pe},
+          {"paper_era_newest", "paper-era defaults, window cap from the newest event", pen},
+          {"paper_era_paced", "paper-era defaults, paced camera-time host loop (lag " + fmt(paced_ms, 2) + " ms)", paced},
+      };
+
+      // ---- 1. RMSE vs speed ------------------------------------------------
+      md << "# horizon experiment report\n\nSimulated default (seed " << o->sim.seed << ", estimator mode `" << o->sim.mode
+         << "`). Every number below was produced by this run of `horizon experiment all`.\n\n";
+      md << "## 1. RMSE vs angular speed → delay (paper Fig. 6: 2.0° floor, 12 ± 1 ms)\n\n";
+      md << "Constant-rate spins, estimation only. *Paper method*: line through the points above the floor (RMSE ≥ "
+         << fmt(sweep.floor_ratio, 1) << " × floor). *Mean-error method*: slope of −mean(error) vs speed (a pure lag τ gives "
+            "error −τ·v, noise averages out).\n\n";
+      md << "| setting | floor ° | RMSE-slope delay ms (paper method) | mean-error delay ms | valid fraction |\n|---|---|---|---|---|\n";
+      nlohmann::json rmse_plot = {{"series", nlohmann::json::array()},
+                                  {"paper", {{"floor_deg", Paper::floor_deg}, {"delay_ms", Paper::rmse_delay_ms}}}};
+      std::map<std::string, RmseSpeedResult> rmse;
+      std::vector<TickLog> angle_logs;
+      for (const auto& v : variants) {
+        std::vector<TickLog> logs;
+        rmse[v.key] = rmse_speed_sim(v.sim, sweep, &logs);
+        const auto& r = rmse[v.key];
+        res["rmse_speed"][v.key] = to_json(r);
+        res["rmse_speed"][v.key]["label"] = v.label;
+        md << "| " << v.label << " | " << fmt(r.linear.floor / kDeg, 2) << " | "
+           << (r.linear.ok ? fmt(r.linear.delay_s * 1e3, 2) + " ± " + fmt(r.linear.delay_stderr_s * 1e3, 2) : "n/a (" + std::to_string(r.linear.n_used) + " pts above floor)")
+           << " | " << (r.bias_ok ? fmt(r.bias_fit.b * 1e3, 2) + " ± " + fmt(r.bias_fit.se_b * 1e3, 2) : "n/a") << " | "
+           << fmt(r.valid_fraction, 3) << " |\n";
+        nlohmann::json s = to_json(r);
+        s["label"] = v.key;
+        rmse_plot["series"].push_back(s);
+        if (v.key == "paper_era_newest" || v.key == "low_latency") {
+          // The 400 °/s run shows the lag best.
+          for (std::size_t i = 0; i < sweep.rates_dps.size(); ++i) {
+            if (sweep.rates_dps[i] >= 400 || i + 1 == sweep.rates_dps.size()) {
+              angle_logs.push_back(logs[i]);
+              break;
+            }
+          }
+        }
+      }
+      md << "| paper (DAVIS240C, libcaer) | 2.0 | 12 ± 1 | — | — |\n\n";
+      auto plot = [&](const std::string& script, const std::string& stem, const nlohmann::json& data) {
+        const std::string err = make_plot(script, dir, stem, data);
+        if (err.empty()) return "![" + stem + "](" + stem + ".png)\n\n";
+        std::fprintf(stderr, "horizon experiment all: plot %s skipped: %s\n", stem.c_str(), err.c_str());
+        return "(plot " + stem + " skipped: " + err + ")\n\n";
+      };
+      md << plot("plot_rmse_speed.py", "rmse_speed", rmse_plot);
+
+      // Injected delays on the low-latency setting.
+      md << "### Injected delays (low-latency setting + extra transport delay)\n\n| injected ms | mean-error delay ms | recovered ms (− baseline) | error ms | RMSE-slope delay ms |\n|---|---|---|---|---|\n";
+      const double base = rmse["low_latency"].bias_fit.b * 1e3;
+      for (double d : {3.0, 6.0, 12.0}) {
+        SimOptions s = ll;
+        s.extra_delay_ms = d;
+        const auto r = rmse_speed_sim(s, sweep);
+        const double got = r.bias_fit.b * 1e3;
+        res["injected"].push_back({{"injected_ms", d}, {"mean_error_delay_ms", got}, {"recovered_ms", got - base},
+                                   {"rmse_slope_delay_ms", r.linear.ok ? r.linear.delay_s * 1e3 : -1.0}, {"rmse", to_json(r)}});
+        md << "| " << fmt(d, 1) << " | " << fmt(got, 2) << " | " << fmt(got - base, 2) << " | " << fmt(got - base - d, 2) << " | "
+           << (r.linear.ok ? fmt(r.linear.delay_s * 1e3, 2) + " ± " + fmt(r.linear.delay_stderr_s * 1e3, 2) : "n/a") << " |\n";
+      }
+      md << "\n";
+      for (std::size_t i = 0; i < angle_logs.size(); ++i) {
+        md << plot("plot_angle.py", "angle_" + std::to_string(i),
+                   angle_plot_json(angle_logs[i], i == 0 ? "low-latency, spin" : "paper-era (window from newest event), spin", 0.6));
+      }
+
+      // ---- 2. Step ------------------------------------------------------------
+      md << "## 2. 90° step, vision vs encoder feedback (paper Fig. 7)\n\n| driver | feedback | rise ms | overshoot % | settling (5 %) ms | fluctuation rms ° | p-p ° |\n|---|---|---|---|---|---|---|\n";
+      std::vector<StepRun> steps;
+      steps.push_back(step_sim(ll, runtime::SimFeedback::kEncoder, 90.0, 3.0));
+      steps.back().label = "encoder";
+      steps.push_back(step_sim(ll, runtime::SimFeedback::kVision, 90.0, 3.0));
+      steps.back().label = "vision, low-latency";
+      steps.push_back(step_sim(pen, runtime::SimFeedback::kVision, 90.0, 3.0));
+      steps.back().label = "vision, paper-era (newest)";
+      for (const auto& s : steps) {
+        const auto& m = s.metrics;
+        res["step"].push_back({{"label", s.label}, {"metrics", to_json(m)}});
+        md << "| " << (s.label.find("paper") != std::string::npos ? "paper-era" : "low-latency") << " | " << s.label << " | "
+           << fmt(m.rise_time_s * 1e3, 0) << " | " << fmt(m.overshoot_pct, 1) << " | "
+           << (m.settled ? fmt(m.settling_time_s * 1e3, 0) : std::string("never")) << " | " << fmt(m.steady_fluct_rms / kDeg, 3)
+           << " | " << fmt(m.steady_fluct_pp / kDeg, 3) << " |\n";
+      }
+      md << "\n" << plot("plot_step.py", "step", step_plot_json(steps, 90.0));
+
+      // ---- 3. Bode --------------------------------------------------------------
+      md << "## 3. Closed-loop Bode fit (paper Fig. 8: Td 13.8 ms vision, 5.9 ms encoder; ωn 6.69 rad/s)\n\n";
+      md << "Reference α_des = " << fmt(bs.amplitude_deg, 0) << "° sin(ωt), " << bs.points << " frequencies "
+         << fmt(bs.w_min, 1) << "–" << fmt(bs.w_max, 0) << " rad/s; output = true relative roll. Fit: L1 on gain dB + phase °, "
+         << bs.starts << " seeded restarts + 1 heuristic start.\n\n";
+      md << "| loop | K | ωn rad/s | ζ | T ms | Td ms | mean abs ΔdB | mean abs Δphase ° | paper Td ms |\n|---|---|---|---|---|---|---|---|---|\n";
+      std::vector<BodeResult> bodes;
+      bodes.push_back(bode_sim(ll, runtime::SimFeedback::kEncoder, bs));
+      bodes.back().label = "encoder";
+      bodes.push_back(bode_sim(ll, runtime::SimFeedback::kVision, bs));
+      bodes.back().label = "vision, low-latency";
+      bodes.push_back(bode_sim(pen, runtime::SimFeedback::kVision, bs));
+      bodes.back().label = "vision, paper-era (newest)";
+      if (!o->quick) {
+        bodes.push_back(bode_sim(paced, runtime::SimFeedback::kVision, bs));
+        bodes.back().label = "vision, paper-era paced loop";
+      }
+      nlohmann::json bode_plot = {{"series", nlohmann::json::array()}};
+      for (const auto& b : bodes) {
+        const auto& m = b.fit.model;
+        res["bode"].push_back(to_json(b));
+        bode_plot["series"].push_back(to_json(b));
+        md << "| " << b.label << " | " << fmt(m.gain, 3) << " | " << fmt(m.wn_rad_s, 3) << " | " << fmt(m.zeta, 3) << " | "
+           << fmt(m.t_pole_s * 1e3, 1) << " | " << fmt(m.delay_s * 1e3, 2) << " | " << fmt(b.fit.mean_abs_gain_db, 3) << " | "
+           << fmt(b.fit.mean_abs_phase_deg, 2) << " | " << (b.label == "encoder" ? "5.9" : "13.8") << " |\n";
+      }
+      md << "\n" << plot("plot_bode.py", "bode", bode_plot);
+
+      // Fit recovery on a plant with known parameters (the model itself, 0.05° noise).
+      const analysis::ThirdOrderDelay truth{1.0, 6.69, 0.7, 0.03, 0.0059};
+      BodeSweepOptions ms = bs;
+      ms.points = 16;
+      ms.w_max = 60.0;
+      const BodeResult mb = bode_model(truth, ms, 0.05, o->sim.seed);
+      const auto& fm = mb.fit.model;
+      res["bode_model_recovery"] = {{"true", to_json(truth)}, {"fit", to_json(mb.fit)}};
+      md << "Fit recovery on a known plant (time-domain sine sweeps of the model, 16 frequencies 0.5–60 rad/s, 0.05° noise): "
+         << "ωn " << fmt(fm.wn_rad_s, 3) << " (" << pct(fm.wn_rad_s, truth.wn_rad_s) << "), ζ " << fmt(fm.zeta, 3) << " ("
+         << pct(fm.zeta, truth.zeta) << "), T " << fmt(fm.t_pole_s * 1e3, 2) << " ms (" << pct(fm.t_pole_s, truth.t_pole_s)
+         << "), Td " << fmt(fm.delay_s * 1e3, 2) << " ms (" << pct(fm.delay_s, truth.delay_s) << ").\n\n";
+
+      // ---- 4. Inertia -----------------------------------------------------------
+      const auto base_cfg = base_sim_config(ll);
+      const double kp = base_cfg.pd.gains.kp, kd = base_cfg.pd.gains.kd, j_true = base_cfg.plant.inertia_kg_m2;
+      md << "## 4. Inertia from the Bode-fitted ωn (paper: 6.69 rad/s → τ 0.149 s → J 0.00788 kg·m²)\n\n| loop | ωn rad/s | τ s | J = kp/ωn² kg·m² | plant J | error |\n|---|---|---|---|---|---|\n";
+      for (const auto& b : bodes) {
+        const auto pi = analysis::inertia_from_pd(kp, kd, b.fit.model.wn_rad_s);
+        res["inertia"].push_back({{"label", b.label}, {"wn_rad_s", pi.wn_rad_s}, {"tau_s", pi.tau_s}, {"inertia_kg_m2", pi.inertia_kg_m2},
+                                  {"plant_inertia_kg_m2", j_true}, {"error_pct", 100 * (pi.inertia_kg_m2 - j_true) / j_true}});
+        md << "| " << b.label << " | " << fmt(pi.wn_rad_s, 3) << " | " << fmt(pi.tau_s, 4) << " | " << fmt(pi.inertia_kg_m2, 6) << " | "
+           << fmt(j_true, 5) << " | " << pct(pi.inertia_kg_m2, j_true) << " |\n";
+      }
+      md << "| paper | 6.69 | 0.149 | 0.00788 | — | — |\n\nkp = " << fmt(kp, 3) << " N·m/rad, kd = " << fmt(kd, 3) << " N·m·s/rad.\n\n";
+
+      // ---- 5. Latency budget ------------------------------------------------------
+      md << "## 5. Latency budget, stage by stage\n\nEach device/host stage is measured by ablation (delay with all stages on minus "
+            "the delay with that stage ideal); the estimator's share is the delay with every device stage ideal minus the sensor. "
+            "The sum is checked against the delay measured with everything on (tolerance 0.5 ms).\n\n";
+      std::vector<LatencyResult> lats;
+      for (const auto* v : {&variants[0], &variants[1], &variants[2]}) {
+        lats.push_back(latency_sim(v->sim, lat_sweep, ""));
+        lats.back().label = v->key;
+      }
+      for (const auto& l : lats) {
+        res["latency"].push_back(to_json(l));
+        md << "### " << l.label << "\n\n| stage | ms | source | how |\n|---|---|---|---|\n";
+        for (const auto& s : l.budget.stages) {
+          if (s.path == analysis::StagePath::kEstimation)
+            md << "| " << s.name << " | " << fmt(s.mean_ms, 3) << " | " << analysis::to_string(s.source) << " | " << s.note << " |\n";
+        }
+        md << "| **sum (estimation path)** | **" << fmt(l.estimation_ms, 3) << "** | | |\n| measured, all on | " << fmt(l.measured_ms, 3)
+           << " | simulator | difference " << fmt(l.check.difference_ms, 3) << " ms: " << (l.check.within ? "adds up" : "does NOT add up")
+           << " within 0.5 ms |\n";
+        for (const auto& s : l.budget.stages) {
+          if (s.path == analysis::StagePath::kActuation)
+            md << "| " << s.name << " (actuation) | " << fmt(s.mean_ms, 3) << " | " << analysis::to_string(s.source) << " | " << s.note << " |\n";
+        }
+        md << "| motor lag τm (actuation, first order) | " << fmt(l.motor_tau_ms, 1) << " | model | a pole, fitted as T |\n\n";
+      }
+      md << plot("plot_latency.py", "latency", latency_plot_json(lats));
+
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+      res["wall_s"] = wall;
+      md << "---\nWall time of this run: " << fmt(wall, 1) << " s.\n";
+      write_text(dir / "report.md", md.str());
+      write_text(dir / "results.json", res.dump(1) + "\n");
+      if (o->json) {
+        std::cout << res.dump(2) << "\n";
+      } else {
+        std::printf("wrote %s (%.1f s)\n", (dir / "report.md").string().c_str(), wall);
+      }
+      return 0;
+    });
+  });
+}
+
+}  // namespace horizon::cli::exp

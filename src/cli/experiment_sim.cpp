@@ -1,0 +1,238 @@
+// src/cli/experiment_sim.cpp — the experiments' simulation runs on runtime::SimLoop.
+#include "experiment_sim.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+#include "sim_config.hpp"
+
+namespace horizon::cli::exp {
+
+void add_sim_flags(CLI::App* sub, SimOptions& o) {
+  sub->add_option("--driver", o.driver, "camera driver settings: paper-era (libcaer defaults) | low-latency (horizon)")
+      ->capture_default_str();
+  sub->add_option("--extra-delay-ms", o.extra_delay_ms, "inject this extra camera→host delay [ms]")->capture_default_str();
+  sub->add_option("--mode", o.mode, "estimator mode: paper | refined")->capture_default_str();
+  sub->add_option("--seed", o.seed, "simulation seed")->capture_default_str();
+  sub->add_option("--config", o.config, "`horizon sim` TOML config applied before the flags");
+  sub->add_option("--window-ref", o.window_ref,
+                  "estimator window cap measured from the tick (horizon) or, emulated, from the newest event (paper-style)")
+      ->capture_default_str();
+  sub->add_flag("--quiet", o.quiet, "no progress lines on stderr");
+}
+
+sim::TransportConfig driver_preset(const std::string& name) {
+  if (name == "paper-era" || name == "paper") return sim::TransportConfig::paper_era();
+  if (name == "low-latency" || name == "horizon") return sim::TransportConfig::low_latency();
+  throw std::runtime_error("--driver: unknown preset '" + name + "' (expected paper-era or low-latency)");
+}
+
+runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
+  SimSettings s;
+  if (!o.config.empty()) load_sim_toml(o.config, s);
+  runtime::SimLoopConfig c = s.loop;
+  c.transport = driver_preset(o.driver);
+  if (!(o.extra_delay_ms >= 0.0)) throw std::runtime_error("--extra-delay-ms must be ≥ 0");
+  c.extra_delay_us = o.extra_delay_ms * 1000.0;
+  // The estimator caps its window at window_us before the tick. An injected
+  // transport delay d would push every event past that cap, so the cap moves by
+  // d: the estimator then holds the events it would hold without the delay.
+  std::int64_t widen_us = static_cast<std::int64_t>(std::llround(c.extra_delay_us));
+  if (o.window_ref == "newest") {
+    // Emulate a cap measured from the newest event: widen by the worst-case
+    // batching delay so a stale batch stays in the window until the next one.
+    widen_us += static_cast<std::int64_t>(std::llround(c.transport.container_interval_us +
+                                                       125.0 * c.transport.early_packet_slices));
+  } else if (o.window_ref != "tick") {
+    throw std::runtime_error("--window-ref: unknown value '" + o.window_ref + "' (expected tick or newest)");
+  }
+  c.estimator.window_us += widen_us;
+  if (o.mode == "paper") {
+    c.estimator.mode = estimate::Mode::kPaper;
+  } else if (o.mode == "refined") {
+    c.estimator.mode = estimate::Mode::kRefined;
+  } else {
+    throw std::runtime_error("--mode: unknown estimator mode '" + o.mode + "' (expected paper or refined)");
+  }
+  c.seed = o.seed;
+  return c;
+}
+
+void progress(const SimOptions& sim, const std::string& what) {
+  if (!sim.quiet) std::fprintf(stderr, "  %s\n", what.c_str());
+}
+
+TickLog run_sim(const runtime::SimLoopConfig& config, runtime::SimSummary* summary) {
+  runtime::SimLoop loop(config);
+  TickLog log;
+  log.source = "simulation";
+  const auto n = static_cast<std::size_t>(config.duration_s * config.tick_hz) + 2;
+  log.t_s.reserve(n);
+  const bool closed = config.loop == runtime::SimLoopKind::kClosed;
+  const runtime::SimSummary s = loop.run([&](const runtime::TickRecord& r) {
+    log.t_s.push_back(static_cast<double>(r.t_us) * 1e-6);
+    log.est_angle_rad.push_back(r.est_angle_deg * kDeg);
+    log.est_rate_rad_s.push_back(r.est_rate_dps * kDeg);
+    log.true_angle_rad.push_back(r.true_angle_deg * kDeg);
+    log.true_rate_rad_s.push_back(r.true_rate_dps * kDeg);
+    log.meas_valid.push_back(r.meas_valid ? 1 : 0);
+    if (closed) log.ref_angle_rad.push_back(r.angle_des_deg * kDeg);
+  });
+  if (summary) *summary = s;
+  return log;
+}
+
+RmseSpeedResult rmse_speed_sim(const SimOptions& sim, const RmseSweepOptions& sw, std::vector<TickLog>* logs) {
+  if (sw.rates_dps.size() < 3) throw std::runtime_error("--rates-dps: need at least 3 rates");
+  RmseSpeedResult res;
+  std::size_t valid = 0, total = 0;
+  const bool wrap180 = sim.mode == "paper";
+  for (std::size_t i = 0; i < sw.rates_dps.size(); ++i) {
+    const double rate = sw.rates_dps[i];
+    if (!(rate >= 0.0)) throw std::runtime_error("--rates-dps: rates must be ≥ 0");
+    runtime::SimLoopConfig c = base_sim_config(sim);
+    c.loop = runtime::SimLoopKind::kEstimate;
+    c.profile = {};
+    c.profile.kind = rate > 0 ? sim::ProfileKind::kSpin : sim::ProfileKind::kStatic;
+    c.profile.rate_rad_s = rate * kDeg;
+    c.duration_s = sw.duration_s;
+    c.seed = sim.seed * 1000 + i;
+    const TickLog log = run_sim(c);
+    const auto e = angle_errors(log, sw.skip_s, wrap180);
+    res.points.push_back({rate * kDeg, analysis::rmse(e), e.size()});
+    res.point_bias.push_back(analysis::error_stats(e).mean);
+    res.point_n.push_back(e.size());
+    res.samples += e.size();
+    for (auto v : log.meas_valid) valid += v;
+    total += log.meas_valid.size();
+    progress(sim, "rmse-speed [" + sim.driver + ", +" + fmt(sim.extra_delay_ms, 1) + " ms] " + fmt(rate, 0) +
+                      " °/s: RMSE " + fmt(res.points.back().rmse / kDeg, 3) + "°, mean error " +
+                      fmt(res.point_bias.back() / kDeg, 3) + "°");
+    if (logs) logs->push_back(log);
+  }
+  res.valid_fraction = total ? static_cast<double>(valid) / static_cast<double>(total) : 0.0;
+  analysis::DelayFitOptions lin;
+  lin.floor_ratio = sw.floor_ratio;
+  res.linear = analysis::fit_delay_from_rmse(res.points, lin);
+  analysis::DelayFitOptions quad;
+  quad.model = analysis::DelayModel::kQuadrature;
+  res.quadrature = analysis::fit_delay_from_rmse(res.points, quad);
+  fit_bias(res);
+  return res;
+}
+
+StepRun step_sim(const SimOptions& sim, runtime::SimFeedback feedback, double step_deg, double duration_s) {
+  runtime::SimLoopConfig c = base_sim_config(sim);
+  c.loop = runtime::SimLoopKind::kClosed;
+  c.feedback = feedback;
+  c.profile = {};  // disk still
+  c.reference = {};
+  c.reference.kind = sim::ProfileKind::kStep;
+  c.reference.step_rad = step_deg * kDeg;
+  c.reference.step_time_s = 0.5;
+  c.duration_s = duration_s;
+  StepRun r;
+  r.label = feedback == runtime::SimFeedback::kVision ? "vision" : "encoder";
+  r.log = run_sim(c);
+  analysis::StepOptions so;
+  so.t_step_s = 0.5;
+  so.y0 = 0.0;
+  so.y_ref = step_deg * kDeg;
+  so.settle_band = 0.05;
+  so.steady_window_s = std::min(1.0, duration_s - 1.5);
+  r.metrics = analysis::step_metrics(r.log.t_s, r.log.true_angle_rad, so);
+  progress(sim, "step [" + sim.driver + ", " + r.label + "]: rise " + fmt(r.metrics.rise_time_s * 1e3, 0) + " ms, overshoot " +
+                    fmt(r.metrics.overshoot_pct, 1) + " %");
+  return r;
+}
+
+std::vector<double> log_grid(double lo, double hi, int n) {
+  std::vector<double> w;
+  for (int i = 0; i < n; ++i) w.push_back(lo * std::pow(hi / lo, n > 1 ? static_cast<double>(i) / (n - 1) : 0.0));
+  return w;
+}
+
+analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& pts, int starts) {
+  std::vector<double> raw;
+  for (const auto& p : pts) raw.push_back(p.phase_deg);
+  const auto un = analysis::unwrap_phase_deg(raw);
+  for (std::size_t i = 0; i < pts.size(); ++i) pts[i].phase_deg = un[i];
+  analysis::BodeFitOptions bo;
+  bo.starts = starts;
+  return analysis::fit_bode(pts, bo);
+}
+
+BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const BodeSweepOptions& sw,
+                    const runtime::SimLoopConfig* override_config) {
+  if (!(sw.w_min > 0) || !(sw.w_max > sw.w_min) || sw.points < 4) {
+    throw std::runtime_error("bode: need 0 < --w-min < --w-max and --points ≥ 4");
+  }
+  BodeResult res;
+  res.label = feedback == runtime::SimFeedback::kVision ? "vision" : "encoder";
+  const auto grid = log_grid(sw.w_min, sw.w_max, sw.points);
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    const double w = grid[i];
+    runtime::SimLoopConfig c = override_config ? *override_config : base_sim_config(sim);
+    c.loop = runtime::SimLoopKind::kClosed;
+    c.feedback = feedback;
+    c.profile = {};
+    c.reference = {};
+    c.reference.kind = sim::ProfileKind::kSine;
+    c.reference.amplitude_rad = sw.amplitude_deg * kDeg;
+    c.reference.freq_hz = w / (2 * kPi);
+    const double period = 2 * kPi / w;
+    const int periods = std::max(sw.min_periods, static_cast<int>(std::ceil(2.0 / period)));
+    c.duration_s = sw.settle_s + periods * period;
+    c.seed = sim.seed * 1000 + 100 + i;
+    const TickLog log = run_sim(c);
+    res.sim_seconds += c.duration_s;
+    // Analyse whole periods after the settling time.
+    std::size_t first = 0;
+    while (first < log.size() && log.t_s[first] < sw.settle_s) ++first;
+    const std::span<const double> t(log.t_s), u(log.ref_angle_rad), y(log.true_angle_rad);
+    const std::size_t n = log.size() - first;
+    const analysis::FrequencyPoint fp = analysis::frequency_point(t.subspan(first, n), u.subspan(first, n),
+                                                                  y.subspan(first, n), w);
+    res.raw.push_back(fp);
+    res.points.push_back({w, fp.gain_db, fp.phase_deg});
+    progress(sim, "bode [" + sim.driver + ", " + res.label + "] ω = " + fmt(w, 2) + " rad/s: " + fmt(fp.gain_db, 2) +
+                      " dB, " + fmt(fp.phase_deg, 1) + "°");
+  }
+  res.fit = fit_points(res.points, sw.starts);
+  return res;
+}
+
+nlohmann::json to_json(const BodeResult& r) {
+  nlohmann::json pts = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.points.size(); ++i) {
+    pts.push_back({{"omega_rad_s", r.points[i].omega_rad_s},
+                   {"gain_db", r.points[i].gain_db},
+                   {"phase_deg", r.points[i].phase_deg},
+                   {"coherence", i < r.raw.size() ? r.raw[i].coherence : 1.0}});
+  }
+  return {{"label", r.label}, {"points", pts}, {"fit", to_json(r.fit)}, {"sim_seconds", r.sim_seconds}};
+}
+
+nlohmann::json step_plot_json(const std::vector<StepRun>& runs, double step_deg) {
+  nlohmann::json j = {{"ref_deg", step_deg}, {"series", nlohmann::json::array()}};
+  for (const auto& r : runs) {
+    nlohmann::json s = {{"label", r.label}, {"metrics", to_json(r.metrics)}};
+    // Every 5th tick keeps the JSON small and the curve smooth.
+    for (std::size_t i = 0; i < r.log.size(); i += 5) {
+      s["t_s"].push_back(r.log.t_s[i]);
+      s["angle_deg"].push_back(r.log.true_angle_rad[i] / kDeg);
+    }
+    j["series"].push_back(s);
+  }
+  if (!runs.empty() && runs.front().log.has_ref()) {
+    const auto& l = runs.front().log;
+    for (std::size_t i = 0; i < l.size(); i += 5) {
+      j["ref_t_s"].push_back(l.t_s[i]);
+      j["ref_angle_deg"].push_back(l.ref_angle_rad[i] / kDeg);
+    }
+  }
+  return j;
+}
+
+}  // namespace horizon::cli::exp

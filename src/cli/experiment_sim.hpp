@@ -1,0 +1,92 @@
+// src/cli/experiment_sim.hpp — running the experiments on runtime::SimLoop.
+//
+// SimOptions are the flags every simulated experiment shares (driver preset,
+// injected delay, estimator mode, seed, optional `horizon sim` TOML config).
+// The run_* functions build SimLoopConfigs, run them in virtual time and return
+// tick logs or results. CLI layer.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "experiment_common.hpp"
+#include "horizon/analysis/bode_fit.hpp"
+#include "horizon/analysis/sine_fit.hpp"
+#include "horizon/runtime/sim_loop.hpp"
+
+namespace horizon::cli::exp {
+
+struct SimOptions {
+  std::string driver = "low-latency";  ///< "paper-era" | "low-latency"
+  double extra_delay_ms = 0.0;         ///< injected camera→host delay
+  std::string mode = "paper";          ///< estimator mode: paper | refined
+  std::uint64_t seed = 1;
+  std::string config;                  ///< optional `horizon sim` TOML config applied first
+  std::string window_ref = "tick";     ///< "tick" | "newest" (see base_sim_config)
+  bool quiet = false;                  ///< no progress on stderr
+};
+void add_sim_flags(CLI::App* sub, SimOptions& options);
+
+/// The SimLoopConfig for these options (TOML, then driver preset, delay, mode).
+/// Throws std::runtime_error naming the bad flag.
+runtime::SimLoopConfig base_sim_config(const SimOptions& options);
+
+/// Transport preset by name; throws std::runtime_error on an unknown name.
+sim::TransportConfig driver_preset(const std::string& name);
+
+/// Runs one simulation and returns its ticks as a TickLog (SI units).
+TickLog run_sim(const runtime::SimLoopConfig& config, runtime::SimSummary* summary = nullptr);
+
+// --- RMSE vs speed ------------------------------------------------------------
+struct RmseSweepOptions {
+  std::vector<double> rates_dps{50, 100, 200, 300, 400, 500, 600, 800, 1000};
+  double duration_s = 1.2;   ///< per constant-rate run
+  double skip_s = 0.3;       ///< lock-on time not scored
+  double floor_ratio = 1.5;
+};
+/// Constant-rate spins, one RMSE point per rate, regression. Each run starts at
+/// a seed derived from options.seed and the rate index.
+RmseSpeedResult rmse_speed_sim(const SimOptions& sim, const RmseSweepOptions& sweep,
+                               std::vector<TickLog>* logs = nullptr);
+
+// --- step ---------------------------------------------------------------------
+struct StepRun {
+  std::string label;
+  TickLog log;
+  analysis::StepMetrics metrics;
+};
+/// Closed-loop step of `step_deg` at t = 0.5 s, duration_s total.
+StepRun step_sim(const SimOptions& sim, runtime::SimFeedback feedback, double step_deg, double duration_s);
+
+// --- Bode ---------------------------------------------------------------------
+struct BodeSweepOptions {
+  double w_min = 0.5, w_max = 30.0;  ///< [rad/s]
+  int points = 14;
+  double amplitude_deg = 10.0;
+  int min_periods = 3;
+  double settle_s = 1.5;             ///< discarded start of each run
+  int starts = 12;                   ///< fit restarts
+};
+struct BodeResult {
+  std::string label;
+  std::vector<analysis::FrequencyPoint> raw;
+  std::vector<analysis::BodePoint> points;  ///< unwrapped
+  analysis::BodeFit fit;
+  double sim_seconds = 0.0;
+};
+/// Closed-loop sinusoidal references, gain/phase of the true angle against the
+/// reference at each frequency, unwrapped, fitted.
+BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const BodeSweepOptions& sweep,
+                    const runtime::SimLoopConfig* override_config = nullptr);
+/// Fits Bode points (unwrapping their phase first) with `starts` restarts.
+analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& points, int starts);
+/// Log-spaced grid.
+std::vector<double> log_grid(double lo, double hi, int n);
+
+nlohmann::json to_json(const BodeResult& r);
+nlohmann::json step_plot_json(const std::vector<StepRun>& runs, double step_deg);
+
+/// Progress line on stderr (unless quiet).
+void progress(const SimOptions& sim, const std::string& what);
+
+}  // namespace horizon::cli::exp

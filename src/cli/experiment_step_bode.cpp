@@ -1,0 +1,281 @@
+// src/cli/experiment_step_bode.cpp — `horizon experiment step | bode | inertia`.
+//
+// step: a closed-loop 90° step with vision and encoder feedback (paper Fig. 7).
+// bode: sinusoidal references over a frequency grid, gain/phase of the true
+// angle against the reference, fit of K·ωn²/(s²+2ζωn s+ωn²)·1/(Ts+1)·e^(−sTd)
+// (paper Fig. 8: Td 13.8 ms vision, 5.9 ms encoder). `--plant model` replaces the
+// simulator by the model itself with known parameters (fit-recovery check).
+// inertia: J = kp/ωn² from a Bode fit (paper: 6.69 rad/s → 0.149 s → 0.00788 kg·m²).
+#include <cstdio>
+#include <iostream>
+#include <random>
+
+#include "experiment_common.hpp"
+#include "experiment_sim.hpp"
+#include "horizon/analysis/inertia.hpp"
+#include "horizon/analysis/sine_fit.hpp"
+#include "horizon/analysis/transfer_model.hpp"
+
+namespace horizon::cli::exp {
+
+std::vector<runtime::SimFeedback> parse_feedback(const std::string& f) {
+  if (f == "vision") return {runtime::SimFeedback::kVision};
+  if (f == "encoder") return {runtime::SimFeedback::kEncoder};
+  if (f == "both") return {runtime::SimFeedback::kVision, runtime::SimFeedback::kEncoder};
+  throw std::runtime_error("--feedback: unknown value '" + f + "' (expected vision, encoder or both)");
+}
+
+BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOptions& sw, double noise_deg,
+                      std::uint64_t seed) {
+  BodeResult res;
+  res.label = "model";
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, noise_deg * kDeg);
+  const double dt = 0.001;
+  for (double w : log_grid(sw.w_min, sw.w_max, sw.points)) {
+    const double period = 2 * kPi / w;
+    const int periods = std::max(sw.min_periods, static_cast<int>(std::ceil(2.0 / period)));
+    const double dur = sw.settle_s + periods * period;
+    const auto n = static_cast<std::size_t>(dur / dt);
+    std::vector<double> t(n), u(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      t[k] = static_cast<double>(k) * dt;
+      u[k] = sw.amplitude_deg * kDeg * std::sin(w * t[k]);
+    }
+    std::vector<double> y = analysis::simulate(truth, dt, u);
+    for (double& v : y) v += noise(rng);
+    const auto first = static_cast<std::size_t>(sw.settle_s / dt);
+    const std::span<const double> ts(t), us(u), ys(y);
+    const auto fp = analysis::frequency_point(ts.subspan(first), us.subspan(first), ys.subspan(first), w);
+    res.raw.push_back(fp);
+    res.points.push_back({w, fp.gain_db, fp.phase_deg});
+    res.sim_seconds += dur;
+  }
+  res.fit = fit_points(res.points, sw.starts);
+  return res;
+}
+
+namespace {
+
+void print_bode(const BodeResult& r) {
+  std::printf("Bode (%s): %zu frequencies, %.0f s simulated\n", r.label.c_str(), r.points.size(), r.sim_seconds);
+  std::printf("  %10s %9s %10s\n", "ω rad/s", "gain dB", "phase °");
+  for (const auto& p : r.points) std::printf("  %10.3f %9.3f %10.2f\n", p.omega_rad_s, p.gain_db, p.phase_deg);
+  const auto& m = r.fit.model;
+  std::printf("  fit: K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (cost %.3f, mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
+              m.gain, m.wn_rad_s, m.zeta, m.t_pole_s * 1e3, m.delay_s * 1e3, r.fit.cost, r.fit.mean_abs_gain_db,
+              r.fit.mean_abs_phase_deg);
+}
+
+struct BodeFlags {
+  std::string feedback = "both";
+  std::string plant = "sim";
+  BodeSweepOptions sweep;
+  analysis::ThirdOrderDelay model{1.0, 6.69, 0.7, 0.03, 0.0059};
+  double noise_deg = 0.05;
+  double plant_inertia = 0.0;
+};
+
+void add_bode_flags(CLI::App* c, BodeFlags& b) {
+  c->add_option("--feedback", b.feedback, "vision | encoder | both")->capture_default_str();
+  c->add_option("--plant", b.plant, "sim (closed-loop simulator) | model (the fitted model itself, known parameters)")
+      ->capture_default_str();
+  c->add_option("--w-min", b.sweep.w_min, "lowest frequency [rad/s]")->capture_default_str();
+  c->add_option("--w-max", b.sweep.w_max, "highest frequency [rad/s]")->capture_default_str();
+  c->add_option("--points", b.sweep.points, "log-spaced frequencies")->capture_default_str();
+  c->add_option("--amplitude-deg", b.sweep.amplitude_deg, "reference amplitude [°]")->capture_default_str();
+  c->add_option("--restarts", b.sweep.starts, "Nelder–Mead random restarts")->capture_default_str();
+  c->add_option("--model-wn", b.model.wn_rad_s, "--plant model: ωn [rad/s]")->capture_default_str();
+  c->add_option("--model-zeta", b.model.zeta, "--plant model: ζ")->capture_default_str();
+  c->add_option("--model-t-s", b.model.t_pole_s, "--plant model: T [s]")->capture_default_str();
+  c->add_option("--model-td-s", b.model.delay_s, "--plant model: Td [s]")->capture_default_str();
+  c->add_option("--model-noise-deg", b.noise_deg, "--plant model: output noise σ [°]")->capture_default_str();
+  c->add_option("--plant-inertia", b.plant_inertia, "sim: plant inertia [kg·m²] (gains stay at kp, kd)");
+}
+
+std::vector<BodeResult> run_bode(const SimOptions& sim, const BodeFlags& b) {
+  std::vector<BodeResult> out;
+  if (b.plant == "model") {
+    if (!(b.model.wn_rad_s > 0) || !(b.model.zeta > 0) || b.model.t_pole_s < 0 || b.model.delay_s < 0) {
+      throw std::runtime_error("--model-*: need ωn > 0, ζ > 0, T ≥ 0, Td ≥ 0");
+    }
+    out.push_back(bode_model(b.model, b.sweep, b.noise_deg, sim.seed));
+    return out;
+  }
+  if (b.plant != "sim") throw std::runtime_error("--plant: unknown value '" + b.plant + "' (expected sim or model)");
+  for (auto fb : parse_feedback(b.feedback)) {
+    runtime::SimLoopConfig c = base_sim_config(sim);
+    if (b.plant_inertia > 0) c.plant.inertia_kg_m2 = b.plant_inertia;
+    out.push_back(bode_sim(sim, fb, b.sweep, &c));
+  }
+  return out;
+}
+
+}  // namespace
+
+void setup_step(CLI::App* parent, int& exit_code) {
+  struct Opts {
+    SimOptions sim;
+    std::string feedback = "both";
+    double step_deg = 90.0, duration_s = 3.0;
+    std::vector<std::string> logs;
+    OutputFlags out;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = parent->add_subcommand("step", "closed-loop 90° step, vision vs encoder feedback: rise, overshoot, settling, fluctuation");
+  add_sim_flags(c, o->sim);
+  c->add_option("--feedback", o->feedback, "vision | encoder | both")->capture_default_str();
+  c->add_option("--step-deg", o->step_deg, "step height [°]")->capture_default_str();
+  c->add_option("--duration-s", o->duration_s, "run length [s] (step at 0.5 s)")->capture_default_str();
+  c->add_option("--log-in", o->logs, "analyse closed-loop logs with ref_angle_deg / angle_des_deg and true_angle_deg")
+      ->check(CLI::ExistingFile);
+  add_output_flags(c, o->out);
+  c->callback([o, &exit_code] {
+    guarded("step", exit_code, [&] {
+      if (!(o->duration_s > 1.5)) throw std::runtime_error("--duration-s must be > 1.5");
+      if (o->step_deg == 0.0) throw std::runtime_error("--step-deg must not be 0");
+      std::vector<StepRun> runs;
+      if (!o->logs.empty()) {
+        for (const auto& f : o->logs) {
+          StepRun r;
+          r.label = f;
+          r.log = read_tick_log(f);
+          if (!r.log.has_ref() || !r.log.has_truth()) throw std::runtime_error(f + ": needs ref_angle_deg and true_angle_deg columns");
+          // The step is where the reference first moves by half its final change.
+          const double y0 = r.log.ref_angle_rad.front(), y1 = r.log.ref_angle_rad.back();
+          if (y1 == y0) throw std::runtime_error(f + ": the reference never steps");
+          std::size_t k = 0;
+          while (k < r.log.size() && std::abs(r.log.ref_angle_rad[k] - y0) < 0.5 * std::abs(y1 - y0)) ++k;
+          analysis::StepOptions so;
+          so.t_step_s = r.log.t_s[k];
+          so.y0 = y0;
+          so.y_ref = y1;
+          so.steady_window_s = std::min(1.0, 0.3 * (r.log.t_s.back() - so.t_step_s));
+          r.metrics = analysis::step_metrics(r.log.t_s, r.log.true_angle_rad, so);
+          runs.push_back(std::move(r));
+        }
+      } else {
+        for (auto fb : parse_feedback(o->feedback)) runs.push_back(step_sim(o->sim, fb, o->step_deg, o->duration_s));
+      }
+      nlohmann::json j = {{"step_deg", o->step_deg}, {"driver", o->sim.driver}, {"runs", nlohmann::json::array()}};
+      for (const auto& r : runs) j["runs"].push_back({{"label", r.label}, {"metrics", to_json(r.metrics)}});
+      if (!o->out.plot_dir.empty()) {
+        if (auto err = make_plot("plot_step.py", o->out.plot_dir, "step", step_plot_json(runs, o->step_deg)); !err.empty()) {
+          std::fprintf(stderr, "horizon experiment step: plot skipped: %s\n", err.c_str());
+        }
+      }
+      if (o->out.json) {
+        std::cout << j.dump(2) << "\n";
+      } else {
+        std::printf("Step %.0f° (driver %s):\n  %-10s %9s %10s %11s %12s %12s\n", o->step_deg, o->sim.driver.c_str(), "feedback",
+                    "rise ms", "overshoot", "settle ms", "fluct rms °", "fluct p-p °");
+        for (const auto& r : runs) {
+          const auto& m = r.metrics;
+          std::printf("  %-10s %9.0f %9.1f%% %11s %12.3f %12.3f\n", r.label.c_str(), m.rise_time_s * 1e3, m.overshoot_pct,
+                      m.settled ? fmt(m.settling_time_s * 1e3, 0).c_str() : "never", m.steady_fluct_rms / kDeg,
+                      m.steady_fluct_pp / kDeg);
+        }
+      }
+      return 0;
+    });
+  });
+}
+
+void setup_bode(CLI::App* parent, int& exit_code) {
+  struct Opts {
+    SimOptions sim;
+    BodeFlags bode;
+    OutputFlags out;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* c = parent->add_subcommand(
+      "bode", "closed-loop Bode sweep and fit of K·ωn²/(s²+2ζωn s+ωn²)·1/(Ts+1)·e^(−sTd) (paper: Td 13.8 ms vision, 5.9 ms encoder)");
+  add_sim_flags(c, o->sim);
+  add_bode_flags(c, o->bode);
+  add_output_flags(c, o->out);
+  c->callback([o, &exit_code] {
+    guarded("bode", exit_code, [&] {
+      const auto results = run_bode(o->sim, o->bode);
+      nlohmann::json j = {{"driver", o->sim.driver}, {"plant", o->bode.plant}, {"series", nlohmann::json::array()}};
+      for (const auto& r : results) j["series"].push_back(to_json(r));
+      if (o->bode.plant == "model") j["true_model"] = to_json(o->bode.model);
+      j["paper"] = {{"vision_td_ms", Paper::bode_vision_td_ms}, {"encoder_td_ms", Paper::bode_encoder_td_ms}, {"wn_rad_s", Paper::wn_rad_s}};
+      if (!o->out.plot_dir.empty()) {
+        if (auto err = make_plot("plot_bode.py", o->out.plot_dir, "bode", j); !err.empty()) {
+          std::fprintf(stderr, "horizon experiment bode: plot skipped: %s\n", err.c_str());
+        }
+      }
+      if (o->out.json) {
+        std::cout << j.dump(2) << "\n";
+      } else {
+        for (const auto& r : results) print_bode(r);
+        if (o->bode.plant == "model") {
+          const auto& m = o->bode.model;
+          std::printf("  true model: ωn %.3f, ζ %.3f, T %.2f ms, Td %.2f ms\n", m.wn_rad_s, m.zeta, m.t_pole_s * 1e3, m.delay_s * 1e3);
+        }
+      }
+      return 0;
+    });
+  });
+}
+
+void setup_inertia(CLI::App* parent, int& exit_code) {
+  struct Opts {
+    SimOptions sim;
+    BodeFlags bode;
+    OutputFlags out;
+    double wn = 0.0, kp = Paper::kp, kd = Paper::kd;
+  };
+  auto o = std::make_shared<Opts>();
+  o->bode.feedback = "encoder";
+  CLI::App* c = parent->add_subcommand("inertia", "inertia from the Bode-fitted ωn of the PD loop: J = kp/ωn², τ = 1/ωn (paper: 6.69 rad/s → 0.00788 kg·m²)");
+  add_sim_flags(c, o->sim);
+  add_bode_flags(c, o->bode);
+  c->add_option("--wn", o->wn, "use this natural frequency [rad/s] instead of running a Bode sweep");
+  c->add_option("--kp", o->kp, "PD proportional gain [N·m/rad]")->capture_default_str();
+  c->add_option("--kd", o->kd, "PD derivative gain [N·m·s/rad]")->capture_default_str();
+  add_output_flags(c, o->out);
+  c->callback([o, &exit_code] {
+    guarded("inertia", exit_code, [&] {
+      nlohmann::json j;
+      double wn = o->wn;
+      double true_j = 0.0;
+      if (!(wn > 0.0)) {
+        if (o->bode.feedback == "both") o->bode.feedback = "encoder";
+        const auto results = run_bode(o->sim, o->bode);
+        wn = results.front().fit.model.wn_rad_s;
+        j["bode"] = to_json(results.front());
+        if (o->bode.plant == "sim") true_j = o->bode.plant_inertia > 0 ? o->bode.plant_inertia : base_sim_config(o->sim).plant.inertia_kg_m2;
+      }
+      const analysis::PdInertia pi = analysis::inertia_from_pd(o->kp, o->kd, wn);
+      j["wn_rad_s"] = pi.wn_rad_s;
+      j["tau_s"] = pi.tau_s;
+      j["inertia_kg_m2"] = pi.inertia_kg_m2;
+      j["zeta_implied"] = pi.zeta_implied;
+      j["kp"] = o->kp;
+      j["kd"] = o->kd;
+      if (true_j > 0) {
+        j["plant_inertia_kg_m2"] = true_j;
+        j["inertia_error_pct"] = 100.0 * (pi.inertia_kg_m2 - true_j) / true_j;
+      }
+      j["paper"] = {{"wn_rad_s", Paper::wn_rad_s}, {"tau_s", Paper::tau_s}, {"inertia_kg_m2", Paper::inertia_kg_m2}};
+      if (!o->out.plot_dir.empty() && j.contains("bode")) {
+        nlohmann::json pj = {{"series", nlohmann::json::array({j["bode"]})}};
+        if (auto err = make_plot("plot_bode.py", o->out.plot_dir, "inertia_bode", pj); !err.empty()) {
+          std::fprintf(stderr, "horizon experiment inertia: plot skipped: %s\n", err.c_str());
+        }
+      }
+      if (o->out.json) {
+        std::cout << j.dump(2) << "\n";
+      } else {
+        std::printf("Inertia from ωn: ωn %.3f rad/s → τ %.4f s → J = kp/ωn² = %.6f kg·m² (kp %.3f; implied ζ %.3f)\n", pi.wn_rad_s,
+                    pi.tau_s, pi.inertia_kg_m2, o->kp, pi.zeta_implied);
+        if (true_j > 0) std::printf("  plant inertia %.6f kg·m²: error %+.2f %%\n", true_j, 100.0 * (pi.inertia_kg_m2 - true_j) / true_j);
+        std::printf("  paper: %.2f rad/s → %.3f s → %.5f kg·m²\n", Paper::wn_rad_s, Paper::tau_s, Paper::inertia_kg_m2);
+      }
+      return 0;
+    });
+  });
+}
+
+}  // namespace horizon::cli::exp

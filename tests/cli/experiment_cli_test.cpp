@@ -1,0 +1,226 @@
+// tests/cli/experiment_cli_test.cpp — `horizon experiment` end to end: numbers, plots, errors.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int code = -1;
+  std::string out;
+};
+
+Result run(const std::string& args) {
+  Result r;
+  const std::string cmd = std::string(HORIZON_EXE) + " " + args + " 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+Result run_err(const std::string& args) {  // stderr captured instead of stdout
+  Result r;
+  const std::string cmd = std::string(HORIZON_EXE) + " " + args + " 2>&1 >/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int st = pclose(p);
+  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+bool have_matplotlib() { return std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0; }
+
+fs::path temp_dir(const std::string& name) {
+  fs::path d = fs::path(::testing::TempDir()) / ("horizon_experiment_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void expect_png(const fs::path& p) {
+  ASSERT_TRUE(fs::exists(p)) << p;
+  EXPECT_GT(fs::file_size(p), 1000u) << p;
+  std::ifstream in(p, std::ios::binary);
+  char sig[8] = {};
+  in.read(sig, 8);
+  EXPECT_EQ(std::string(sig + 1, 3), "PNG") << p;
+}
+
+TEST(ExperimentCli, help_lists_every_subcommand) {
+  const Result r = run("experiment --help");
+  EXPECT_EQ(r.code, 0);
+  for (const char* s : {"rmse-speed", "step", "bode", "inertia", "thrust-map", "latency", "all"}) {
+    EXPECT_NE(r.out.find(s), std::string::npos) << s;
+    EXPECT_EQ(run(std::string("experiment ") + s + " --help").code, 0) << s;
+  }
+}
+
+TEST(ExperimentCli, thrust_map_fits_and_writes_config_section) {
+  const fs::path d = temp_dir("thrust");
+  {
+    std::ofstream f(d / "lc.csv");
+    f << "# load cell\nrotor,duty,thrust_n\n";
+    for (int r = 0; r < 2; ++r) {
+      for (int k = 0; k <= 10; ++k) {
+        const double duty = k / 10.0;
+        f << r << "," << duty << "," << (r ? 3.0 : 2.5) * duty * duty + 0.8 * duty + 0.05 << "\n";
+      }
+    }
+  }
+  const Result r = run("experiment thrust-map --json --data " + (d / "lc.csv").string() + " --out " + (d / "map.toml").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["rotor0"]["a"].get<double>(), 2.5, 1e-6);
+  EXPECT_NEAR(j["rotor1"]["a"].get<double>(), 3.0, 1e-6);
+  EXPECT_NEAR(j["rotor1"]["b"].get<double>(), 0.8, 1e-6);
+  EXPECT_NEAR(j["rotor1"]["c"].get<double>(), 0.05, 1e-6);
+  std::ifstream toml(d / "map.toml");
+  const std::string text((std::istreambuf_iterator<char>(toml)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("[thrust_map]"), std::string::npos);
+  EXPECT_NE(text.find("rotor0 = [2.5, 0.8, 0.05]"), std::string::npos) << text;
+  {
+    std::ofstream f(d / "bad.csv");
+    f << "duty,thrust_n\n0.1,0.2\n1.5,3\n";
+  }
+  const Result bad = run_err("experiment thrust-map --data " + (d / "bad.csv").string());
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.out.find("bad.csv:3"), std::string::npos) << bad.out;
+}
+
+// A tick log whose estimate lags the truth by `lag_s` during a speed ramp.
+void write_lagged_log(const fs::path& p, double lag_s) {
+  std::ofstream f(p);
+  f << "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps\n";
+  std::mt19937_64 rng(4);
+  std::normal_distribution<double> n(0.0, 0.5);
+  const double accel = 400.0;  // °/s²
+  for (int k = 0; k < 3000; ++k) {
+    const double t = k * 1e-3;
+    const double truth = 0.5 * accel * t * t;
+    const double tl = std::max(0.0, t - lag_s);
+    f << k * 1000 << "," << 0.5 * accel * tl * tl + n(rng) << "," << accel * tl << ",1,60," << truth << "," << accel * t << "\n";
+  }
+}
+
+TEST(ExperimentCli, rmse_speed_on_a_log_recovers_the_lag_and_plots_it) {
+  const fs::path d = temp_dir("rmse");
+  write_lagged_log(d / "log.csv", 0.008);
+  const Result r = run("experiment rmse-speed --json --skip-s 0.1 --log-in " + (d / "log.csv").string() + " --plot " + d.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["bias"]["delay_ms"].get<double>(), 8.0, 0.3);
+  ASSERT_TRUE(j["linear"]["ok"].get<bool>());
+  EXPECT_NEAR(j["linear"]["delay_ms"].get<double>(), 8.0, 1.0);
+  // The JSON behind the plot carries the same numbers.
+  std::ifstream pj(d / "rmse_speed.json");
+  const auto plotted = nlohmann::json::parse(pj);
+  EXPECT_EQ(plotted["points"].size(), j["points"].size());
+  EXPECT_DOUBLE_EQ(plotted["linear"]["delay_ms"].get<double>(), j["linear"]["delay_ms"].get<double>());
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  expect_png(d / "rmse_speed.png");
+  expect_png(d / "angle.png");
+}
+
+TEST(ExperimentCli, rmse_speed_rejects_a_log_without_truth) {
+  const fs::path d = temp_dir("notruth");
+  {
+    std::ofstream f(d / "log.csv");
+    f << "t_us,est_angle_deg\n1000,1\n2000,2\n";
+  }
+  const Result r = run_err("experiment rmse-speed --log-in " + (d / "log.csv").string());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("true_angle_deg"), std::string::npos) << r.out;
+  {
+    std::ofstream f(d / "broken.csv");
+    f << "t_us,est_angle_deg,true_angle_deg\n1000,1,1\n2000,x,2\n";
+  }
+  const Result b = run_err("experiment rmse-speed --log-in " + (d / "broken.csv").string());
+  EXPECT_NE(b.code, 0);
+  EXPECT_NE(b.out.find("broken.csv:3"), std::string::npos) << b.out;
+}
+
+TEST(ExperimentCli, bode_on_a_known_model_recovers_parameters_within_5_percent) {
+  const fs::path d = temp_dir("bode");
+  const Result r = run("experiment bode --plant model --model-wn 8 --model-zeta 0.6 --model-t-s 0.02 --model-td-s 0.01 "
+                       "--w-min 0.5 --w-max 60 --points 16 --json --plot " + d.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& m = j["series"][0]["fit"]["model"];
+  EXPECT_NEAR(m["wn_rad_s"].get<double>(), 8.0, 0.4);
+  EXPECT_NEAR(m["zeta"].get<double>(), 0.6, 0.03);
+  EXPECT_NEAR(m["T_s"].get<double>(), 0.02, 0.001);
+  EXPECT_NEAR(m["Td_s"].get<double>(), 0.01, 0.0005);
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  expect_png(d / "bode.png");
+}
+
+TEST(ExperimentCli, inertia_from_paper_natural_frequency) {
+  const Result r = run("experiment inertia --wn 6.69 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["inertia_kg_m2"].get<double>(), 0.00788, 0.00001);
+  EXPECT_NEAR(j["tau_s"].get<double>(), 0.149, 0.001);
+}
+
+TEST(ExperimentCli, step_in_simulation_reports_metrics_and_plot) {
+  const fs::path d = temp_dir("step");
+  const Result r = run("experiment step --feedback encoder --duration-s 2.5 --quiet --json --plot " + d.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["runs"].size(), 1u);
+  const auto& m = j["runs"][0]["metrics"];
+  EXPECT_TRUE(m["rose"].get<bool>());
+  EXPECT_GT(m["rise_time_s"].get<double>(), 0.05);
+  EXPECT_LT(m["rise_time_s"].get<double>(), 1.0);
+  std::ifstream pj(d / "step.json");
+  const auto plotted = nlohmann::json::parse(pj);
+  EXPECT_DOUBLE_EQ(plotted["series"][0]["metrics"]["rise_time_s"].get<double>(), m["rise_time_s"].get<double>());
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  expect_png(d / "step.png");
+}
+
+TEST(ExperimentCli, latency_budget_sums_its_stages) {
+  const fs::path d = temp_dir("latency");
+  const Result r = run("experiment latency --rates-dps 300,600,900 --duration-s 0.6 --quiet --json --plot " + d.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& b = j["budgets"][0];
+  double sum = 0;
+  for (const auto& s : b["stages"]) {
+    if (s["path"] == "estimation") sum += s["mean_ms"].get<double>();
+  }
+  EXPECT_NEAR(sum, b["estimation_budget_ms"].get<double>(), 1e-9);
+  EXPECT_GE(b["stages"].size(), 5u);
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  expect_png(d / "latency.png");
+}
+
+TEST(ExperimentCli, bad_flags_give_clear_errors) {
+  Result r = run_err("experiment rmse-speed --driver warp-drive");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("warp-drive"), std::string::npos) << r.out;
+  r = run_err("experiment bode --plant sim --feedback telepathy");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("telepathy"), std::string::npos) << r.out;
+  r = run_err("experiment thrust-map --data /nonexistent/file.csv");
+  EXPECT_NE(r.code, 0);
+}
+
+}  // namespace
