@@ -1,0 +1,178 @@
+// src/cli/replay.cpp — `horizon replay FILE [--mode paper|refined] [--pace max|realtime]
+//                       [--log FILE.csv] [--json FILE]`.
+//
+// Runs the HorizonEstimator on a recording with 1 kHz ticks in recording time
+// (io_replay.hpp). --log writes the `horizon sim` tick columns
+// (t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps;
+// true_* empty without ground truth); with IMU data it appends gyro_z_dps and
+// gyro_z_angle_deg (rate about the IMU z axis ≈ the optical axis, integrated
+// per tick; raw IMU sign). --json writes events, ticks, valid_fraction, wall_s,
+// events_per_s. Ground truth: ECD groundtruth.txt poses → rotation about the
+// camera z axis, relative to the first pose, with the roll sign of
+// docs/conventions.md (α = −θz).
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "command.hpp"
+#include "horizon/estimate/horizon_estimator.hpp"
+#include "horizon/io/event_reader.hpp"
+#include "io_common.hpp"
+#include "io_replay.hpp"
+
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+struct ReplayOptions {
+  std::string file, mode = "paper", pace = "max", log, json, format;
+  double rate_hz = 1000.0;
+  bool keep_going = false;
+};
+
+// Ground-truth roll [deg] about the camera z axis at t, relative to the first pose.
+class TruthTrack {
+ public:
+  explicit TruthTrack(const std::vector<horizon::io::PoseSample>& p) : p_(p) {}
+  [[nodiscard]] bool empty() const { return p_.empty(); }
+  bool at(std::int64_t t, double& angle_deg, double& rate_dps) {
+    if (p_.size() < 2 || t < p_.front().t_us || t > p_.back().t_us) return false;
+    while (k_ + 1 < p_.size() && p_[k_ + 1].t_us < t) ++k_;
+    const double a0 = roll(k_), a1 = roll(k_ + 1);
+    const double dt = static_cast<double>(p_[k_ + 1].t_us - p_[k_].t_us) * 1e-6;
+    const double f = dt > 0 ? static_cast<double>(t - p_[k_].t_us) * 1e-6 / dt : 0.0;
+    angle_deg = a0 + f * (a1 - a0);
+    rate_dps = dt > 0 ? (a1 - a0) / dt : 0.0;
+    return true;
+  }
+
+ private:
+  double roll(std::size_t i) {
+    while (unwrapped_.size() <= i) {
+      const auto& q0 = p_.front().quat_xyzw;
+      const auto& q = p_[unwrapped_.size()].quat_xyzw;
+      // q_rel = conj(q0) * q; its twist about z gives θz.
+      const double w0 = q0[3], x0 = -q0[0], y0 = -q0[1], z0 = -q0[2];
+      const double w = w0 * q[3] - x0 * q[0] - y0 * q[1] - z0 * q[2];
+      const double z = w0 * q[2] + x0 * q[1] - y0 * q[0] + z0 * q[3];
+      double a = -2.0 * std::atan2(z, w) * kRadToDeg;
+      if (!unwrapped_.empty()) {
+        while (a - unwrapped_.back() > 180.0) a -= 360.0;
+        while (a - unwrapped_.back() < -180.0) a += 360.0;
+      }
+      unwrapped_.push_back(a);
+    }
+    return unwrapped_[i];
+  }
+  const std::vector<horizon::io::PoseSample>& p_;
+  std::vector<double> unwrapped_;
+  std::size_t k_ = 0;
+};
+
+int run(const ReplayOptions& o) {
+  using namespace horizon;
+  auto reader = io::open_reader(o.file, cli::reader_options(o.format, o.keep_going));
+  estimate::EstimatorConfig cfg;
+  if (o.mode == "paper") cfg.mode = estimate::Mode::kPaper;
+  else if (o.mode == "refined") cfg.mode = estimate::Mode::kRefined;
+  else throw std::runtime_error("--mode " + o.mode + ": expected paper or refined");
+  if (o.pace != "max" && o.pace != "realtime") throw std::runtime_error("--pace " + o.pace + ": expected max or realtime");
+  if (!(o.rate_hz > 0 && o.rate_hz <= 1e6)) throw std::runtime_error("--rate-hz: expected 0 < rate ≤ 1e6");
+  cfg.geometry = reader->info().geometry;
+  estimate::HorizonEstimator est(cfg);
+
+  std::FILE* log = nullptr;
+  if (!o.log.empty()) {
+    log = std::fopen(o.log.c_str(), "wb");
+    if (!log) throw std::runtime_error(o.log + ": cannot create");
+  }
+  TruthTrack truth(reader->ground_truth());
+  bool header_done = false;
+  bool imu_cols = false;
+  double gyro_angle = 0.0;
+  std::int64_t last_tick = INT64_MIN;
+  double rate_sum = 0.0;
+  std::uint64_t locked_ticks = 0;
+  auto on_tick = [&](const cli::ReplayTick& t) {
+    if (t.est.locked) {
+      rate_sum += t.est.rate_rad_s * kRadToDeg;
+      ++locked_ticks;
+    }
+    if (!log) return;
+    if (!header_done) {
+      // IMU columns appear when the first tick already has IMU data (IMU streams start with the events).
+      imu_cols = t.imu != nullptr;
+      std::fprintf(log, "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps%s\n",
+                   imu_cols ? ",gyro_z_dps,gyro_z_angle_deg" : "");
+      header_done = true;
+    }
+    std::fprintf(log, "%lld,%.6f,%.6f,%d,%d,", static_cast<long long>(t.est.t_us), t.est.angle_rad * kRadToDeg,
+                 t.est.rate_rad_s * kRadToDeg, t.est.meas_valid ? 1 : 0, t.est.votes);
+    double ta = 0, tr = 0;
+    if (!truth.empty() && truth.at(t.est.t_us, ta, tr)) std::fprintf(log, "%.6f,%.6f", ta, tr);
+    else std::fputc(',', log);
+    if (imu_cols) {
+      const double g = t.imu ? t.imu->gyro_dps[2] : 0.0;
+      if (last_tick != INT64_MIN) gyro_angle += g * static_cast<double>(t.est.t_us - last_tick) * 1e-6;
+      std::fprintf(log, ",%.6f,%.6f", g, gyro_angle);
+    }
+    last_tick = t.est.t_us;
+    std::fputc('\n', log);
+  };
+  const auto tick_us = static_cast<std::int64_t>(std::llround(1e6 / o.rate_hz));
+  const auto s = cli::run_replay(*reader, est, tick_us, o.pace == "realtime", on_tick);
+  if (log && std::fclose(log) != 0) throw std::runtime_error(o.log + ": write failed");
+  const double valid_fraction = s.ticks ? static_cast<double>(s.valid_ticks) / static_cast<double>(s.ticks) : 0.0;
+  const double eps = s.wall_s > 0 ? static_cast<double>(s.events) / s.wall_s : 0.0;
+  if (!o.json.empty()) {
+    nlohmann::json j;
+    j["file"] = reader->info().file;
+    j["format"] = std::string(io::to_string(reader->info().format));
+    j["mode"] = o.mode;
+    j["pace"] = o.pace;
+    j["events"] = s.events;
+    j["ticks"] = s.ticks;
+    j["valid_ticks"] = s.valid_ticks;
+    j["valid_fraction"] = valid_fraction;
+    j["imu_samples"] = s.imu_samples;
+    j["mean_est_rate_dps"] = locked_ticks ? rate_sum / static_cast<double>(locked_ticks) : 0.0;
+    j["wall_s"] = s.wall_s;
+    j["events_per_s"] = eps;
+    j["dropped_events"] = est.dropped_events();
+    j["complete"] = s.complete;
+    std::ofstream f(o.json);
+    f << j.dump(2) << "\n";
+    if (!f) throw std::runtime_error(o.json + ": write failed");
+  }
+  std::fprintf(stderr, "horizon replay: %llu events, %llu ticks, valid %.1f %%, %.3f s wall, %.2f M events/s\n",
+               static_cast<unsigned long long>(s.events), static_cast<unsigned long long>(s.ticks),
+               100.0 * valid_fraction, s.wall_s, eps * 1e-6);
+  for (const auto& e : reader->errors()) std::fprintf(stderr, "horizon replay: error: %s\n", e.message().c_str());
+  return s.complete ? 0 : 2;
+}
+
+void setup_replay(CLI::App& app, int& exit_code) {
+  auto o = std::make_shared<ReplayOptions>();
+  CLI::App* c = app.add_subcommand("replay", "run the horizon estimator on a recording with 1 kHz ticks in recording time");
+  c->add_option("file", o->file, "recording (any supported format)")->required();
+  c->add_option("--mode", o->mode, "estimator: paper (default) or refined");
+  c->add_option("--pace", o->pace, "max (default: as fast as possible) or realtime");
+  c->add_option("--log", o->log, "per-tick CSV (columns of `horizon sim --log`)");
+  c->add_option("--json", o->json, "summary JSON: events, ticks, valid_fraction, wall_s, events_per_s");
+  c->add_option("--rate-hz", o->rate_hz, "tick rate in recording time (default 1000)");
+  c->add_option("--format", o->format, "override input format detection");
+  c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
+  c->callback([o, &exit_code] {
+    try {
+      exit_code = run(*o);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "horizon replay: error: %s\n", e.what());
+      exit_code = 1;
+    }
+  });
+}
+
+HORIZON_REGISTER_COMMAND(setup_replay);
+
+}  // namespace
