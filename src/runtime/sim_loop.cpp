@@ -27,6 +27,7 @@ sim::TransportConfig with_delay(sim::TransportConfig t, double extra_us) {
 sim::PlantConfig plant_for(const SimLoopConfig& c) {
   sim::PlantConfig p = c.plant;
   p.arm_m = c.allocation.arm_m;  // one arm length for plant and allocation
+  p.seed = p.seed * 0x94D049BB133111EBULL + c.seed;
   return p;
 }
 double wrap(double x, double period) {
@@ -114,7 +115,8 @@ SimSummary SimLoop::run(const TickCallback& on_tick, const ProgressCallback& pro
 
   for (std::int64_t k = 1; k <= ticks_total; ++k) {
     const double t0 = static_cast<double>(k - 1) * tick_s;
-    // ---- world: plant, camera, transport in sub-steps
+    double rel = 0.0, rel_rate = 0.0;
+    // ---- world: plant (and FC output) in sub-steps
     for (int i = 1; i <= sub; ++i) {
       const double ta = t0 + (i - 1) * h;
       const double tb = t0 + i * h;
@@ -133,11 +135,18 @@ SimSummary SimLoop::run(const TickCallback& on_tick, const ProgressCallback& pro
         body = m.angle_rad;
         body_rate = m.rate_rad_s;
       }
-      camera_.advance(tb, body - disk, body_rate - disk_rate, buf);
-      transport_.push(buf);
-      buf.clear();
-      transport_.advance(static_cast<events::CameraTimeUs>(std::llround(tb * 1e6)));
+      (void)ta;
+      rel = body - disk;
+      rel_rate = body_rate - disk_rate;
     }
+    // One camera call per tick: the camera interpolates the (smooth) relative
+    // roll with a cubic Hermite and sub-steps by edge motion itself, so slow
+    // motion costs one band scan per tick. The transport commits at exact
+    // deadline / fill times, so feeding it per tick changes no arrival time.
+    camera_.advance(static_cast<double>(k) * tick_s, rel, rel_rate, buf);
+    transport_.push(buf);
+    buf.clear();
+    transport_.advance(static_cast<events::CameraTimeUs>(std::llround(static_cast<double>(k) * tick_s * 1e6)));
     const double t = static_cast<double>(k) * tick_s;
     const auto t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
     const double body = plant_.state().angle_rad;

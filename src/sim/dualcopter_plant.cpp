@@ -8,17 +8,21 @@
 namespace horizon::sim {
 
 DualcopterPlant::DualcopterPlant(const PlantConfig& config)
-    : config_(config), maps_{control::ThrustMap{config.rotor[0]}, control::ThrustMap{config.rotor[1]}} {
+    : config_(config),
+      maps_{control::ThrustMap{config.rotor[0]}, control::ThrustMap{config.rotor[1]}},
+      rng_(config.seed) {
   if (!(config.inertia_kg_m2 > 0.0)) throw std::invalid_argument("plant: inertia_kg_m2 must be > 0");
   if (!(config.arm_m > 0.0)) throw std::invalid_argument("plant: arm_m must be > 0");
   if (!(config.motor_tau_s >= 0.0)) throw std::invalid_argument("plant: motor_tau_s must be >= 0");
   if (!(config.viscous_friction_nm_s >= 0.0)) throw std::invalid_argument("plant: viscous_friction_nm_s must be >= 0");
   if (!(config.max_substep_s > 0.0)) throw std::invalid_argument("plant: max_substep_s must be > 0");
+  if (!(config.torque_noise_nm >= 0.0)) throw std::invalid_argument("plant: torque_noise_nm must be >= 0");
+  if (!(config.torque_noise_tau_s > 0.0)) throw std::invalid_argument("plant: torque_noise_tau_s must be > 0");
 }
 
 DualcopterPlant::Deriv DualcopterPlant::deriv(const PlantState& s) const noexcept {
   const PlantConfig& c = config_;
-  const double torque = c.arm_m * (s.thrust_n[1] - s.thrust_n[0]) + c.imbalance_torque_nm -
+  const double torque = c.arm_m * (s.thrust_n[1] - s.thrust_n[0]) + c.imbalance_torque_nm + noise_torque_nm_ -
                         c.viscous_friction_nm_s * s.rate_rad_s - c.pendulum_torque_nm * std::sin(s.angle_rad);
   Deriv d{s.rate_rad_s, torque / c.inertia_kg_m2, 0.0, 0.0};
   if (c.motor_tau_s > 0.0) {
@@ -54,6 +58,11 @@ void DualcopterPlant::step(double dt_s, double duty0, double duty1, bool armed) 
     return r;
   };
   for (int i = 0; i < n; ++i) {
+    if (config_.torque_noise_nm > 0.0) {
+      // Exact OU update over h, held constant within the RK4 step.
+      const double a = std::exp(-h / config_.torque_noise_tau_s);
+      noise_torque_nm_ = a * noise_torque_nm_ + config_.torque_noise_nm * std::sqrt(1.0 - a * a) * rng_.normal();
+    }
     const PlantState& s = state_;
     const Deriv k1 = deriv(s);
     const Deriv k2 = deriv(add(s, k1, 0.5 * h));

@@ -104,6 +104,7 @@ TEST(DualcopterPlant, constant_torque_with_friction_matches_analytic_response) {
   // GIVEN no motor lag, linear thrust maps and friction b
   PlantConfig cfg;
   cfg.motor_tau_s = 0.0;
+  cfg.torque_noise_nm = 0.0;
   cfg.viscous_friction_nm_s = 0.01;
   cfg.rotor[0] = cfg.rotor[1] = control::QuadraticThrust{0.0, 5.0, 0.0};
   DualcopterPlant plant(cfg);
@@ -119,6 +120,7 @@ TEST(DualcopterPlant, constant_torque_with_friction_matches_analytic_response) {
 TEST(DualcopterPlant, motor_lag_is_first_order) {
   PlantConfig cfg;
   cfg.motor_tau_s = 0.03;
+  cfg.torque_noise_nm = 0.0;
   cfg.rotor[0] = cfg.rotor[1] = control::QuadraticThrust{0.0, 5.0, 0.0};
   DualcopterPlant plant(cfg);
   plant.step(0.03, 0.5, 0.5);

@@ -1,0 +1,247 @@
+// src/cli/sim.cpp — `horizon sim`: run the simulated world against the estimator (+ PD).
+//
+// Defaults → --config TOML → flags; writes an optional per-tick CSV (--log) and a
+// JSON summary (--json), prints a human-readable summary on stdout and progress
+// on stderr for runs that take more than a couple of seconds of wall time.
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "command.hpp"
+#include "horizon/runtime/sim_loop.hpp"
+#include "horizon/runtime/sim_scenario.hpp"
+#include "sim_config.hpp"
+
+namespace horizon::cli {
+namespace {
+
+struct SimFlags {
+  std::string scenario = "step";
+  std::optional<std::string> mode, loop, feedback, transport;
+  std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
+  std::optional<std::uint64_t> seed;
+  std::string log_path, json_path, config_path;
+  bool quiet = false;
+};
+
+void write_csv_header(std::FILE* f) {
+  std::fputs(
+      "t_us,est_angle_deg,est_rate_dps,meas_valid,locked,votes,window_size,true_angle_deg,true_rate_dps,error_deg,"
+      "ref_angle_deg,torque_nm,duty0,duty1,encoder_angle_deg\n",
+      f);
+}
+
+void write_csv_row(std::FILE* f, const runtime::TickRecord& r) {
+  std::fprintf(f, "%lld,%.5f,%.4f,%d,%d,%d,%zu,%.5f,%.4f,%.5f,%.5f,%.6f,%.5f,%.5f,%.5f\n",
+               static_cast<long long>(r.t_us), r.est_angle_deg, r.est_rate_dps, r.meas_valid ? 1 : 0,
+               r.locked ? 1 : 0, r.votes, r.window_size, r.true_angle_deg, r.true_rate_dps, r.error_deg,
+               r.angle_des_deg, r.torque_nm, r.duty0, r.duty1, r.encoder_angle_deg);
+}
+
+nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg) {
+  nlohmann::json bins = nlohmann::json::array();
+  for (const auto& b : s.rmse_by_speed) bins.push_back({{"speed_dps", b.speed_dps}, {"rmse_deg", b.rmse_deg}, {"ticks", b.ticks}});
+  nlohmann::json j = {{"ticks", s.ticks},
+                      {"valid_fraction", s.valid_fraction},
+                      {"locked_fraction", s.locked_fraction},
+                      {"rmse_deg", s.rmse_deg},
+                      {"max_abs_error_deg", s.max_abs_error_deg},
+                      {"rmse_by_speed", bins},
+                      {"events", s.events},
+                      {"packets", s.packets},
+                      {"wall_s", s.wall_s},
+                      {"scenario", std::string(runtime::scenario_name(cfg.scenario.scenario))},
+                      {"mode", cfg.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined"},
+                      {"loop", cfg.loop.loop == runtime::SimLoopKind::kClosed ? "closed" : "estimate"},
+                      {"feedback", cfg.loop.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder"},
+                      {"duration_s", cfg.loop.duration_s},
+                      {"seed", cfg.loop.seed}};
+  if (cfg.loop.loop == runtime::SimLoopKind::kClosed) {
+    j["tracking_rmse_deg"] = s.tracking_rmse_deg;
+    j["final_error_deg"] = s.final_error_deg;
+    if (s.settling_time_s != -1.0 || cfg.loop.reference.kind == sim::ProfileKind::kStep) {
+      j["settling_time_s"] = s.settling_time_s;
+    }
+  }
+  return j;
+}
+
+int run_sim(const SimFlags& fl) {
+  SimSettings st;
+  try {
+    st.scenario.scenario = runtime::parse_scenario(fl.scenario);
+    if (!fl.config_path.empty()) load_sim_toml(fl.config_path, st);
+    if (fl.mode) {
+      if (*fl.mode == "paper") st.loop.estimator.mode = estimate::Mode::kPaper;
+      else if (*fl.mode == "refined") st.loop.estimator.mode = estimate::Mode::kRefined;
+      else throw std::runtime_error("--mode: expected paper or refined, got '" + *fl.mode + "'");
+    }
+    if (fl.loop) {
+      if (*fl.loop == "estimate") st.scenario.loop = runtime::SimLoopKind::kEstimate;
+      else if (*fl.loop == "closed") st.scenario.loop = runtime::SimLoopKind::kClosed;
+      else throw std::runtime_error("--loop: expected estimate or closed, got '" + *fl.loop + "'");
+    }
+    if (fl.feedback) {
+      if (*fl.feedback == "vision") st.loop.feedback = runtime::SimFeedback::kVision;
+      else if (*fl.feedback == "encoder") st.loop.feedback = runtime::SimFeedback::kEncoder;
+      else throw std::runtime_error("--feedback: expected vision or encoder, got '" + *fl.feedback + "'");
+    }
+    if (fl.transport) {
+      if (*fl.transport == "low_latency") st.loop.transport = sim::TransportConfig::low_latency();
+      else if (*fl.transport == "paper_era") st.loop.transport = sim::TransportConfig::paper_era();
+      else throw std::runtime_error("--transport: expected low_latency or paper_era, got '" + *fl.transport + "'");
+    }
+    if (fl.max_rate_dps) {
+      if (!(*fl.max_rate_dps >= 0.0)) throw std::runtime_error("--max-rate-dps must be >= 0, got " + std::to_string(*fl.max_rate_dps));
+      st.scenario.max_rate_dps = *fl.max_rate_dps;
+    }
+    if (fl.amplitude_deg) {
+      if (!(*fl.amplitude_deg >= 0.0)) throw std::runtime_error("--amplitude-deg must be >= 0, got " + std::to_string(*fl.amplitude_deg));
+      st.scenario.amplitude_deg = *fl.amplitude_deg;
+    }
+    if (fl.freq_hz) {
+      if (!(*fl.freq_hz >= 0.0)) throw std::runtime_error("--freq-hz must be >= 0, got " + std::to_string(*fl.freq_hz));
+      st.scenario.freq_hz = *fl.freq_hz;
+    }
+    if (fl.duration_s) {
+      if (!(*fl.duration_s > 0.0)) throw std::runtime_error("--duration-s must be > 0, got " + std::to_string(*fl.duration_s));
+      st.scenario.duration_s = *fl.duration_s;
+    }
+    if (fl.extra_delay_us) {
+      if (!(*fl.extra_delay_us >= 0.0)) throw std::runtime_error("--extra-delay-us must be >= 0, got " + std::to_string(*fl.extra_delay_us));
+      st.loop.extra_delay_us = *fl.extra_delay_us;
+    }
+    if (fl.speed_bin_dps) {
+      if (!(*fl.speed_bin_dps > 0.0)) throw std::runtime_error("--speed-bin-dps must be > 0");
+      st.loop.speed_bin_dps = *fl.speed_bin_dps;
+    }
+    if (fl.seed) st.loop.seed = *fl.seed;
+    finalize_sim_settings(st);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "horizon sim: error: %s\n", e.what());
+    return 2;
+  }
+
+  std::FILE* log = nullptr;
+  if (!fl.log_path.empty()) {
+    log = std::fopen(fl.log_path.c_str(), "w");
+    if (!log) {
+      std::fprintf(stderr, "horizon sim: error: %s: cannot open log file for writing\n", fl.log_path.c_str());
+      return 2;
+    }
+    std::setvbuf(log, nullptr, _IOFBF, 1 << 20);
+    write_csv_header(log);
+  }
+  // Check the JSON path before a long run, not after.
+  if (!fl.json_path.empty()) {
+    std::ofstream probe(fl.json_path, std::ios::app);
+    if (!probe) {
+      std::fprintf(stderr, "horizon sim: error: %s: cannot open JSON file for writing\n", fl.json_path.c_str());
+      if (log) std::fclose(log);
+      return 2;
+    }
+  }
+
+  runtime::SimSummary sum;
+  const auto wall0 = std::chrono::steady_clock::now();
+  try {
+    runtime::SimLoop loop(st.loop);
+    auto last_report = wall0;
+    bool reported = false;
+    sum = loop.run(
+        [log](const runtime::TickRecord& r) {
+          if (log) write_csv_row(log, r);
+        },
+        [&](double t, double total) {
+          if (fl.quiet) return;
+          const auto now = std::chrono::steady_clock::now();
+          if (now - last_report > std::chrono::seconds(2)) {
+            std::fprintf(stderr, "\rhorizon sim: %.1f / %.1f s simulated (%.0f%%)", t, total, 100.0 * t / total);
+            std::fflush(stderr);
+            last_report = now;
+            reported = true;
+          }
+        });
+    if (reported) std::fprintf(stderr, "\n");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "horizon sim: error: %s\n", e.what());
+    if (log) std::fclose(log);
+    return 2;
+  }
+  sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (log && std::fclose(log) != 0) {
+    std::fprintf(stderr, "horizon sim: error: %s: write failed\n", fl.log_path.c_str());
+    return 1;
+  }
+  const nlohmann::json j = summary_json(sum, st);
+  if (!fl.json_path.empty()) {
+    std::ofstream out(fl.json_path, std::ios::trunc);
+    out << j.dump(2) << "\n";
+    if (!out) {
+      std::fprintf(stderr, "horizon sim: error: %s: write failed\n", fl.json_path.c_str());
+      return 1;
+    }
+  }
+
+  const bool closed = st.loop.loop == runtime::SimLoopKind::kClosed;
+  std::printf("horizon sim: scenario %s, %s loop%s, %s estimator, %.2f s simulated in %.2f s wall (%.1fx real time)\n",
+              std::string(runtime::scenario_name(st.scenario.scenario)).c_str(), closed ? "closed" : "estimation-only",
+              closed ? (st.loop.feedback == runtime::SimFeedback::kVision ? " (vision feedback)" : " (encoder feedback)") : "",
+              st.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined", st.loop.duration_s, sum.wall_s,
+              sum.wall_s > 0 ? st.loop.duration_s / sum.wall_s : 0.0);
+  std::printf("  events %llu (%.2f Mev/s), packets %llu\n", static_cast<unsigned long long>(sum.events),
+              static_cast<double>(sum.events) / st.loop.duration_s * 1e-6, static_cast<unsigned long long>(sum.packets));
+  std::printf("  ticks %zu scored, valid %.1f%%, locked %.1f%%\n", sum.ticks, 100.0 * sum.valid_fraction,
+              100.0 * sum.locked_fraction);
+  std::printf("  estimate error: RMSE %.3f deg, max |error| %.3f deg\n", sum.rmse_deg, sum.max_abs_error_deg);
+  if (sum.rmse_by_speed.size() > 1) {
+    std::printf("  RMSE by speed:");
+    for (const auto& b : sum.rmse_by_speed) std::printf(" %.0f:%.2f", b.speed_dps, b.rmse_deg);
+    std::printf("  (deg/s centre: deg)\n");
+  }
+  if (closed) {
+    std::printf("  tracking: RMS(alpha - alpha_des) %.3f deg, final error %.3f deg", sum.tracking_rmse_deg,
+                sum.final_error_deg);
+    if (st.loop.reference.kind == sim::ProfileKind::kStep) {
+      if (sum.settling_time_s >= 0) std::printf(", settled within %.1f deg after %.3f s", st.loop.settle_band_deg, sum.settling_time_s);
+      else std::printf(", did not settle within %.1f deg", st.loop.settle_band_deg);
+    }
+    std::printf("\n");
+  }
+  return 0;
+}
+
+void setup_sim(CLI::App& app, int& exit_code) {
+  auto flags = std::make_shared<SimFlags>();
+  CLI::App* cmd = app.add_subcommand(
+      "sim",
+      "Simulate the disk, dualcopter, DAVIS240C and USB path in virtual time and run the estimator "
+      "(and, closed loop, the PD controller) against it. hold/step/sine default to --loop closed, "
+      "spin/ramp to --loop estimate.");
+  cmd->add_option("--scenario", flags->scenario, "hold | step | spin | ramp | sine")->capture_default_str();
+  cmd->add_option("--mode", flags->mode, "estimator: paper (default) | refined");
+  cmd->add_option("--loop", flags->loop, "estimate (body follows the profile) | closed (PD tracks the disk)");
+  cmd->add_option("--feedback", flags->feedback, "closed loop feedback: vision (default) | encoder");
+  cmd->add_option("--max-rate-dps", flags->max_rate_dps, "spin rate / ramp final rate [deg/s] (spin 360, ramp 1600)");
+  cmd->add_option("--amplitude-deg", flags->amplitude_deg, "step height / sine amplitude [deg] (step 90, sine 30)");
+  cmd->add_option("--freq-hz", flags->freq_hz, "sine frequency [Hz] (1)");
+  cmd->add_option("--duration-s", flags->duration_s, "simulated time [s] (hold/step 2, spin 3, ramp/sine 5)");
+  cmd->add_option("--seed", flags->seed, "random seed (1)");
+  cmd->add_option("--transport", flags->transport, "USB/driver preset: low_latency (default) | paper_era");
+  cmd->add_option("--extra-delay-us", flags->extra_delay_us, "extra injected camera->host delay [us] (0)");
+  cmd->add_option("--speed-bin-dps", flags->speed_bin_dps, "width of the RMSE-by-speed bins [deg/s] (100)");
+  cmd->add_option("--log", flags->log_path, "write one CSV row per tick to FILE");
+  cmd->add_option("--json", flags->json_path, "write the summary as JSON to FILE");
+  cmd->add_option("--config", flags->config_path, "TOML config (see tools/sim-default.toml); flags override it");
+  cmd->add_flag("--quiet", flags->quiet, "no progress output on stderr");
+  cmd->callback([flags, &exit_code]() { exit_code = run_sim(*flags); });
+}
+
+}  // namespace
+
+HORIZON_REGISTER_COMMAND(setup_sim);
+
+}  // namespace horizon::cli

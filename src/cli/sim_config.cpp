@@ -1,0 +1,272 @@
+// src/cli/sim_config.cpp — TOML → SimSettings with strict key checking.
+#include "sim_config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <toml++/toml.h>
+
+namespace horizon::cli {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+using Setter = std::function<void(const toml::node&, const std::string& key)>;
+
+[[noreturn]] void fail(const std::string& key, const std::string& what) { throw std::invalid_argument(key + ": " + what); }
+
+double as_number(const toml::node& n, const std::string& key) {
+  if (auto v = n.value<double>()) {
+    if (!std::isfinite(*v)) fail(key, "expected a finite number");
+    return *v;
+  }
+  fail(key, "expected a number");
+}
+
+Setter num(double& target, double lo = -INFINITY, bool lo_open = false) {
+  return [&target, lo, lo_open](const toml::node& n, const std::string& key) {
+    const double v = as_number(n, key);
+    if (lo_open ? !(v > lo) : !(v >= lo)) {
+      std::ostringstream os;
+      os << "must be " << (lo_open ? "> " : ">= ") << lo << ", got " << v;
+      fail(key, os.str());
+    }
+    target = v;
+  };
+}
+Setter deg(double& target_rad) {
+  return [&target_rad](const toml::node& n, const std::string& key) { target_rad = as_number(n, key) * kDeg; };
+}
+template <class Int>
+Setter integer(Int& target, long long lo, long long hi) {
+  return [&target, lo, hi](const toml::node& n, const std::string& key) {
+    auto v = n.value<long long>();
+    if (!n.is_integer() || !v) fail(key, "expected an integer");
+    if (*v < lo || *v > hi) fail(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(*v));
+    target = static_cast<Int>(*v);
+  };
+}
+Setter boolean(bool& target) {
+  return [&target](const toml::node& n, const std::string& key) {
+    if (!n.is_boolean()) fail(key, "expected true or false");
+    target = *n.value<bool>();
+  };
+}
+Setter text(std::function<void(const std::string&, const std::string&)> f) {
+  return [f = std::move(f)](const toml::node& n, const std::string& key) {
+    if (!n.is_string()) fail(key, "expected a string");
+    f(*n.value<std::string>(), key);
+  };
+}
+Setter quadratic(control::QuadraticThrust& q) {
+  return [&q](const toml::node& n, const std::string& key) {
+    const toml::array* a = n.as_array();
+    if (!a || a->size() != 3) fail(key, "expected [a, b, c] (thrust = a*d^2 + b*d + c, newtons)");
+    q.a = as_number(*a->get(0), key);
+    q.b = as_number(*a->get(1), key);
+    q.c = as_number(*a->get(2), key);
+  };
+}
+
+std::map<std::string, Setter> setters(SimSettings& s) {
+  runtime::SimLoopConfig& c = s.loop;
+  runtime::ScenarioOptions& o = s.scenario;
+  estimate::EstimatorConfig& e = c.estimator;
+  sim::CameraConfig& cam = c.camera;
+  sim::TransportConfig& tr = c.transport;
+  sim::PlantConfig& pl = c.plant;
+  std::map<std::string, Setter> m;
+  // [sim]
+  m["sim.scenario"] = text([&o](const std::string& v, const std::string& k) {
+    try {
+      o.scenario = runtime::parse_scenario(v);
+    } catch (const std::invalid_argument& ex) {
+      fail(k, ex.what());
+    }
+  });
+  m["sim.loop"] = text([&o](const std::string& v, const std::string& k) {
+    if (v == "estimate") o.loop = runtime::SimLoopKind::kEstimate;
+    else if (v == "closed") o.loop = runtime::SimLoopKind::kClosed;
+    else fail(k, "expected 'estimate' or 'closed', got '" + v + "'");
+  });
+  m["sim.feedback"] = text([&c](const std::string& v, const std::string& k) {
+    if (v == "vision") c.feedback = runtime::SimFeedback::kVision;
+    else if (v == "encoder") c.feedback = runtime::SimFeedback::kEncoder;
+    else fail(k, "expected 'vision' or 'encoder', got '" + v + "'");
+  });
+  m["sim.max_rate_dps"] = num(o.max_rate_dps, 0.0);
+  m["sim.amplitude_deg"] = num(o.amplitude_deg, 0.0);
+  m["sim.freq_hz"] = num(o.freq_hz, 0.0);
+  m["sim.duration_s"] = num(o.duration_s, 0.0, true);
+  m["sim.step_time_s"] = num(o.step_time_s, 0.0);
+  m["sim.seed"] = integer(c.seed, 0, std::numeric_limits<long long>::max());
+  m["sim.tick_hz"] = num(c.tick_hz, 0.0, true);
+  m["sim.world_step_s"] = num(c.world_step_s, 0.0, true);
+  m["sim.warmup_s"] = num(c.warmup_s, 0.0);
+  m["sim.speed_bin_dps"] = num(c.speed_bin_dps, 0.0, true);
+  m["sim.extra_delay_us"] = num(c.extra_delay_us, 0.0);
+  m["sim.kalman_input"] = boolean(c.kalman_input);
+  m["sim.encoder_rate_cutoff_hz"] = num(c.encoder_rate_cutoff_hz, 0.0, true);
+  m["sim.settle_band_deg"] = num(c.settle_band_deg, 0.0, true);
+  m["sim.initial_body_deg"] = deg(c.initial_body_rad);
+  m["sim.profile_csv"] = text([&s](const std::string& v, const std::string&) { s.profile_csv = v; });
+  // [estimator]
+  m["estimator.mode"] = text([&e](const std::string& v, const std::string& k) {
+    if (v == "paper") e.mode = estimate::Mode::kPaper;
+    else if (v == "refined") e.mode = estimate::Mode::kRefined;
+    else fail(k, "expected 'paper' or 'refined', got '" + v + "'");
+  });
+  m["estimator.window_events"] = integer(e.window_events, 1, 65534);
+  m["estimator.window_us"] = integer(e.window_us, 1, 10'000'000);
+  m["estimator.rho_bin_px"] = num(e.rho_bin_px, 0.0, true);
+  m["estimator.theta_bin_deg"] = num(e.theta_bin_deg, 0.0, true);
+  m["estimator.min_votes"] = integer(e.min_votes, 1, 65534);
+  m["estimator.q_angle"] = num(e.q_angle, 0.0);
+  m["estimator.q_rate"] = num(e.q_rate, 0.0);
+  m["estimator.r_meas"] = num(e.r_meas, 0.0, true);
+  m["estimator.gate_deg"] = num(e.gate_deg, 0.0, true);
+  m["estimator.latency_compensation_us"] = [&s](const toml::node& n, const std::string& k) {
+    s.latency_compensation_us = as_number(n, k);
+  };
+  m["estimator.polarity_disambiguation"] = boolean(e.polarity_disambiguation);
+  // [camera]
+  m["camera.contrast_on"] = num(cam.contrast_on, 0.0, true);
+  m["camera.contrast_off"] = num(cam.contrast_off, 0.0, true);
+  m["camera.contrast_sigma"] = num(cam.contrast_sigma, 0.0);
+  m["camera.min_contrast"] = num(cam.min_contrast, 0.0, true);
+  m["camera.blur_sigma_px"] = num(cam.blur_sigma_px, 0.0, true);
+  m["camera.white_dark_ratio"] = num(cam.white_dark_ratio, 1.0, true);
+  m["camera.refractory_us"] = num(cam.refractory_us, 0.0);
+  m["camera.noise_rate_hz"] = num(cam.noise_rate_hz, 0.0);
+  m["camera.noise_on_fraction"] = num(cam.noise_on_fraction, 0.0);
+  m["camera.latency_us"] = num(cam.latency_us, 0.0);
+  m["camera.jitter_mean_us"] = num(cam.jitter_mean_us, 0.0);
+  m["camera.max_step_px"] = num(cam.max_step_px, 0.0, true);
+  m["camera.band_sigmas"] = num(cam.band_sigmas, 0.0, true);
+  m["camera.random_initial_reference"] = boolean(cam.random_initial_reference);
+  m["camera.seed"] = integer(cam.seed, 0, std::numeric_limits<long long>::max());
+  // [transport]
+  m["transport.preset"] = text([&tr](const std::string& v, const std::string& k) {
+    if (v == "low_latency") tr = sim::TransportConfig::low_latency();
+    else if (v == "paper_era") tr = sim::TransportConfig::paper_era();
+    else fail(k, "expected 'low_latency' or 'paper_era', got '" + v + "'");
+  });
+  m["transport.early_packet_slices"] = integer(tr.early_packet_slices, 1, 8000);
+  m["transport.transfer_bytes"] = integer(tr.transfer_bytes, 16, 1 << 20);
+  m["transport.bytes_per_event"] = integer(tr.bytes_per_event, 1, 64);
+  m["transport.bytes_per_timestamp"] = integer(tr.bytes_per_timestamp, 0, 64);
+  m["transport.usb_latency_us"] = num(tr.usb_latency_us, 0.0);
+  m["transport.usb_bandwidth_mb_s"] = num(tr.usb_bandwidth_mb_s, 0.0, true);
+  m["transport.container_interval_us"] = num(tr.container_interval_us, 0.0);
+  m["transport.container_max_events"] = integer(tr.container_max_events, 0, 1 << 24);
+  m["transport.extra_delay_us"] = num(tr.extra_delay_us, 0.0);
+  // [plant]
+  m["plant.inertia_kg_m2"] = num(pl.inertia_kg_m2, 0.0, true);
+  m["plant.motor_tau_s"] = num(pl.motor_tau_s, 0.0);
+  m["plant.imbalance_torque_nm"] = num(pl.imbalance_torque_nm);
+  m["plant.viscous_friction_nm_s"] = num(pl.viscous_friction_nm_s, 0.0);
+  m["plant.pendulum_torque_nm"] = num(pl.pendulum_torque_nm);
+  m["plant.max_substep_s"] = num(pl.max_substep_s, 0.0, true);
+  m["plant.torque_noise_nm"] = num(pl.torque_noise_nm, 0.0);
+  m["plant.torque_noise_tau_s"] = num(pl.torque_noise_tau_s, 0.0, true);
+  m["plant.seed"] = integer(pl.seed, 0, std::numeric_limits<long long>::max());
+  m["plant.rotor0"] = quadratic(pl.rotor[0]);
+  m["plant.rotor1"] = quadratic(pl.rotor[1]);
+  // [encoder]
+  m["encoder.bits"] = integer(c.encoder.bits, 8, 16);
+  m["encoder.harmonic1_deg"] = num(c.encoder.harmonic1_deg, 0.0);
+  m["encoder.harmonic2_deg"] = num(c.encoder.harmonic2_deg, 0.0);
+  m["encoder.noise_deg"] = num(c.encoder.noise_deg, 0.0);
+  m["encoder.rate_hz"] = num(c.encoder.rate_hz, 0.0, true);
+  m["encoder.seed"] = integer(c.encoder.seed, 0, std::numeric_limits<long long>::max());
+  // [flight_controller]
+  m["flight_controller.uart_delay_us"] = num(c.flight_controller.uart_delay_us, 0.0);
+  m["flight_controller.dshot_delay_us"] = num(c.flight_controller.dshot_delay_us, 0.0);
+  // [control]
+  m["control.kp"] = num(c.pd.gains.kp, 0.0);
+  m["control.kd"] = num(c.pd.gains.kd, 0.0);
+  m["control.torque_limit_nm"] = num(c.pd.torque_limit_nm);
+  m["control.gains_from_inertia"] = boolean(s.control_from_inertia);
+  m["control.inertia_kg_m2"] = num(s.inertia_kg_m2, 0.0, true);
+  m["control.tau_s"] = num(s.tau_s, 0.0, true);
+  m["control.zeta"] = num(s.zeta, 0.0);
+  m["control.arm_m"] = num(c.allocation.arm_m, 0.0, true);
+  m["control.base_thrust_n"] = num(c.allocation.base_thrust_n, 0.0);
+  m["control.min_thrust_n"] = num(c.allocation.min_thrust_n, 0.0);
+  m["control.max_thrust_n"] = num(c.allocation.max_thrust_n, 0.0, true);
+  return m;
+}
+
+std::string read_file(const std::string& path, const char* what) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error(path + ": cannot open " + what);
+  std::ostringstream os;
+  os << in.rdbuf();
+  if (in.bad()) throw std::runtime_error(path + ": read error");
+  return os.str();
+}
+
+}  // namespace
+
+void load_sim_toml(const std::string& path, SimSettings& settings) {
+  const std::string text = read_file(path, "config file");
+  toml::table root;
+  try {
+    root = toml::parse(text, path);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream os;
+    os << path << ":" << e.source().begin.line << ":" << e.source().begin.column << ": " << e.description();
+    throw std::runtime_error(os.str());
+  }
+  auto m = setters(settings);
+  try {
+    // The preset goes first so individual transport keys refine it.
+    if (const toml::node* p = root.at_path("transport.preset").node()) m.at("transport.preset")(*p, "transport.preset");
+    for (const auto& [section, node] : root) {
+      const std::string sec(section.str());
+      const toml::table* t = node.as_table();
+      if (!t) fail(sec, "expected a [section] table");
+      for (const auto& [key, value] : *t) {
+        const std::string full = sec + "." + std::string(key.str());
+        if (full == "transport.preset") continue;
+        const auto it = m.find(full);
+        if (it == m.end()) fail(full, "unknown key");
+        it->second(value, full);
+      }
+    }
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(path + ": " + e.what());
+  }
+}
+
+void finalize_sim_settings(SimSettings& s) {
+  try {
+    runtime::apply_scenario(s.scenario, s.loop);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(e.what());
+  }
+  if (!s.profile_csv.empty()) {
+    const std::string text = read_file(s.profile_csv, "profile CSV");
+    try {
+      s.loop.recorded_profile = sim::MotionProfile::from_csv(text, s.profile_csv);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(e.what());
+    }
+  }
+  if (s.control_from_inertia) {
+    s.loop.pd.gains = control::gains_from_inertia(s.inertia_kg_m2, s.tau_s, s.zeta);
+  }
+  if (s.loop.estimator.mode == estimate::Mode::kRefined) {
+    s.loop.estimator.latency_compensation_us =
+        s.latency_compensation_us.value_or(runtime::nominal_pipeline_delay_us(s.loop));
+  } else if (s.latency_compensation_us) {
+    s.loop.estimator.latency_compensation_us = *s.latency_compensation_us;
+  }
+}
+
+}  // namespace horizon::cli

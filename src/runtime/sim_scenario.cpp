@@ -1,0 +1,98 @@
+// src/runtime/sim_scenario.cpp — scenario vocabulary → SimLoopConfig.
+#include "horizon/runtime/sim_scenario.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+#include <string>
+
+namespace horizon::runtime {
+namespace {
+constexpr double kDeg = std::numbers::pi / 180.0;
+}
+
+Scenario parse_scenario(std::string_view name) {
+  if (name == "hold") return Scenario::kHold;
+  if (name == "step") return Scenario::kStep;
+  if (name == "spin") return Scenario::kSpin;
+  if (name == "ramp") return Scenario::kRamp;
+  if (name == "sine") return Scenario::kSine;
+  throw std::invalid_argument("unknown scenario '" + std::string(name) + "' (expected hold, step, spin, ramp or sine)");
+}
+
+std::string_view scenario_name(Scenario s) noexcept {
+  switch (s) {
+    case Scenario::kHold: return "hold";
+    case Scenario::kStep: return "step";
+    case Scenario::kSpin: return "spin";
+    case Scenario::kRamp: return "ramp";
+    case Scenario::kSine: return "sine";
+  }
+  return "?";
+}
+
+void apply_scenario(const ScenarioOptions& o, SimLoopConfig& c) {
+  if (std::isnan(o.max_rate_dps) || (o.max_rate_dps < 0.0 && o.max_rate_dps != -1.0)) {
+    throw std::invalid_argument("--max-rate-dps must be >= 0, got " + std::to_string(o.max_rate_dps));
+  }
+  if (std::isnan(o.amplitude_deg) || (o.amplitude_deg < 0.0 && o.amplitude_deg != -1.0)) {
+    throw std::invalid_argument("--amplitude-deg must be >= 0, got " + std::to_string(o.amplitude_deg));
+  }
+  if (!(o.freq_hz >= 0.0)) throw std::invalid_argument("--freq-hz must be >= 0, got " + std::to_string(o.freq_hz));
+  if (std::isnan(o.duration_s) || (o.duration_s <= 0.0 && o.duration_s != -1.0)) {
+    throw std::invalid_argument("--duration-s must be > 0, got " + std::to_string(o.duration_s));
+  }
+  if (!(o.step_time_s >= 0.0)) throw std::invalid_argument("step_time_s must be >= 0");
+
+  const bool est_default = o.scenario == Scenario::kSpin || o.scenario == Scenario::kRamp;
+  c.loop = o.loop.value_or(est_default ? SimLoopKind::kEstimate : SimLoopKind::kClosed);
+  const bool closed = c.loop == SimLoopKind::kClosed;
+  c.profile = sim::ProfileSpec{};
+  c.reference = sim::ProfileSpec{};
+  double duration = 2.0;
+  switch (o.scenario) {
+    case Scenario::kHold:
+      c.profile.kind = sim::ProfileKind::kStatic;
+      break;
+    case Scenario::kStep: {
+      const double a = (o.amplitude_deg < 0.0 ? 90.0 : o.amplitude_deg) * kDeg;
+      sim::ProfileSpec step;
+      step.kind = sim::ProfileKind::kStep;
+      step.step_rad = a;
+      step.step_time_s = o.step_time_s;
+      if (closed) {
+        c.reference = step;  // ideal reference step, disk still
+        c.profile.kind = sim::ProfileKind::kStatic;
+      } else {
+        step.step_blend_s = 0.1;  // the body cannot jump: a 100 ms cosine blend
+        c.profile = step;
+      }
+      break;
+    }
+    case Scenario::kSpin:
+      c.profile.kind = sim::ProfileKind::kSpin;
+      c.profile.rate_rad_s = (o.max_rate_dps < 0.0 ? 360.0 : o.max_rate_dps) * kDeg;
+      duration = 3.0;
+      break;
+    case Scenario::kRamp:
+      c.profile.kind = sim::ProfileKind::kRamp;
+      c.profile.rate_rad_s = (o.max_rate_dps < 0.0 ? 1600.0 : o.max_rate_dps) * kDeg;
+      duration = 5.0;
+      break;
+    case Scenario::kSine:
+      c.profile.kind = sim::ProfileKind::kSine;
+      c.profile.amplitude_rad = (o.amplitude_deg < 0.0 ? 30.0 : o.amplitude_deg) * kDeg;
+      c.profile.freq_hz = o.freq_hz;
+      duration = 5.0;
+      break;
+  }
+  c.duration_s = o.duration_s > 0.0 ? o.duration_s : duration;
+  if (o.scenario == Scenario::kRamp) c.profile.ramp_s = c.duration_s;
+}
+
+double nominal_pipeline_delay_us(const SimLoopConfig& c) noexcept {
+  return c.camera.latency_us + c.camera.jitter_mean_us + 0.5 * c.transport.early_packet_slices * 125.0 +
+         c.transport.usb_latency_us + c.transport.extra_delay_us + c.extra_delay_us;
+}
+
+}  // namespace horizon::runtime
