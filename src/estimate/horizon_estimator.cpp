@@ -62,6 +62,7 @@ HoughConfig hough_config(const EstimatorConfig& c) {
 }
 
 constexpr double kDeg2ToRad2 = kRadPerDeg * kRadPerDeg;
+constexpr std::size_t kBulkVotes = 8;
 
 /// Total-least-squares line through the accumulated points.
 struct LineFit {
@@ -206,12 +207,19 @@ struct HorizonEstimator::Impl {
   void vote_pending() noexcept {
     if (unvoted == 0) return;
     std::size_t skip = window.size() - unvoted;
+    // Many votes at once: skip the per-vote maximum tracking and let the peak
+    // search rescan once (a rescan costs about as much as tracking 8 events).
+    const bool bulk = unvoted >= kBulkVotes;
     window.for_each([&](std::size_t slot, const WindowEvent& w) {
       if (skip > 0) {
         --skip;
         return;
       }
-      acc.add(slot, w.u_px, w.v_px);
+      if (bulk) {
+        acc.add_untracked(slot, w.u_px, w.v_px);
+      } else {
+        acc.add(slot, w.u_px, w.v_px);
+      }
     });
     unvoted = 0;
   }

@@ -83,27 +83,34 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
   const float bias = rho_bias_;
   const std::size_t nt = n_theta_padded_;
   hough_rho_bins(c, s, nt, u_px, v_px, bias, bins);
-  // Padding columns are computed (harmless) but never voted.
+  // Padding columns are computed (harmless) but never voted. The running
+  // maximum and its column are kept with conditional moves (no second pass).
   std::uint16_t* counts = counts_.data();
   const std::size_t nr = n_rho_;
   const std::size_t nreal = n_theta_;
   int m = 0;
+  std::size_t mk = 0;
   for (std::size_t k = 0; k < nreal; ++k) {
     const int cnt = ++counts[k * nr + bins[k]];
-    m = std::max(m, cnt);
+    const bool gt = cnt > m;
+    m = gt ? cnt : m;
+    mk = gt ? k : mk;
   }
   if (m > max_votes_) {
     // A new strict maximum is unique and exact even when the tracked one was stale.
-    for (std::size_t k = 0; k < nreal; ++k) {
-      const std::size_t flat = k * nr + bins[k];
-      if (counts[flat] == m) {
-        argmax_ = flat;
-        break;
-      }
-    }
+    argmax_ = mk * nr + bins[mk];
     max_votes_ = m;
     dirty_ = false;
   }
+}
+
+void HoughAccumulator::add_untracked(std::size_t slot, float u_px, float v_px) noexcept {
+  std::uint16_t* bins = slot_bins_.data() + slot * n_theta_padded_;
+  hough_rho_bins(cos_.data(), sin_.data(), n_theta_padded_, u_px, v_px, rho_bias_, bins);
+  std::uint16_t* counts = counts_.data();
+  const std::size_t nr = n_rho_;
+  for (std::size_t k = 0; k < n_theta_; ++k) ++counts[k * nr + bins[k]];
+  dirty_ = true;
 }
 
 void HoughAccumulator::remove(std::size_t slot) noexcept {

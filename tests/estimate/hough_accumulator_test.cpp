@@ -119,6 +119,27 @@ TEST(HoughAccumulator, GIVEN_a_gate_around_one_line_WHEN_another_line_is_stronge
   EXPECT_EQ(acc.peak().votes, 40);
 }
 
+TEST(HoughAccumulator, GIVEN_untracked_bulk_votes_WHEN_searching_THEN_the_peak_matches_tracked_votes) {
+  HoughAccumulator tracked(davis_config(), 80);
+  HoughAccumulator bulk(davis_config(), 80);
+  const auto pts = random_points(40, 5);
+  for (std::size_t s = 0; s < 40; ++s) {
+    tracked.add(s, pts[s].u, pts[s].v);
+    bulk.add_untracked(s, pts[s].u, pts[s].v);
+  }
+  for (int i = 0; i < 40; ++i) {
+    tracked.add(static_cast<std::size_t>(40 + i), -100.0F + 5.0F * static_cast<float>(i), 0.5F);
+    bulk.add_untracked(static_cast<std::size_t>(40 + i), -100.0F + 5.0F * static_cast<float>(i), 0.5F);
+  }
+  const HoughPeak a = tracked.peak();
+  const HoughPeak b = bulk.peak();
+  EXPECT_EQ(a.votes, b.votes);
+  EXPECT_EQ(bulk.count(b.theta_index, b.rho_index), b.votes);
+  EXPECT_GE(b.votes, 40);
+  for (std::size_t s = 0; s < 80; ++s) bulk.remove(s);
+  EXPECT_EQ(bulk.total_votes(), 0U);
+}
+
 TEST(HoughAccumulator, GIVEN_a_full_window_WHEN_cleared_THEN_all_counts_are_zero_and_slots_reusable) {
   HoughAccumulator acc(davis_config(), 80);
   add_horizontal_line(acc, 60);

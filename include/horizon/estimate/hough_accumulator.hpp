@@ -61,6 +61,9 @@ class HoughAccumulator {
   /// the bins under `slot`. Precondition: slot < slots(), slot not currently voted,
   /// |u|, |v| within the max_rho_px disk.
   void add(std::size_t slot, float u_px, float v_px) noexcept;
+  /// As add(), without maximum tracking: the next peak search rescans. Cheaper
+  /// when many events are voted at once (one scan instead of per-vote tracking).
+  void add_untracked(std::size_t slot, float u_px, float v_px) noexcept;
   /// Removes exactly the votes add() made for `slot`. Precondition: slot voted.
   void remove(std::size_t slot) noexcept;
   /// Zeroes all counts (every slot becomes un-voted). Cheaper than removing
