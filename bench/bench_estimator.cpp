@@ -220,7 +220,7 @@ class NaiveHough {
   }
   void clear() noexcept { std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t)); }
   void vote(float u, float v) noexcept {
-    hough_rho_bins(cos_.data(), sin_.data(), n_pad_, u, v, bias_, bins_.data());
+    hough_rho_bins(cos_.data(), sin_.data(), n_pad_, u, v, bias_, static_cast<int>(n_rho_) - 1, bins_.data());
     std::uint16_t* counts = counts_.data();
     for (std::size_t k = 0; k < n_theta_; ++k) ++counts[k * n_rho_ + bins_[k]];
   }

@@ -16,7 +16,7 @@ constexpr std::size_t kScanBlock = kHoughScanBlock;
 }  // namespace
 
 void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
-                    float bias, std::uint16_t* out) noexcept {
+                    float bias, int max_bin, std::uint16_t* out) noexcept {
   // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
   // GNU vector extensions (GCC, clang) keep this SIMD at -O2 on the x86-64/ARM
   // baseline; GCC 12's -O2 vectoriser refuses the float→u16 narrowing loop.
@@ -26,12 +26,18 @@ void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_
   const F8 uu = {u_px, u_px, u_px, u_px, u_px, u_px, u_px, u_px};
   const F8 vv = {v_px, v_px, v_px, v_px, v_px, v_px, v_px, v_px};
   const F8 bb = {bias, bias, bias, bias, bias, bias, bias, bias};
+  const I8 lo = {0, 0, 0, 0, 0, 0, 0, 0};
+  const I8 hi = {max_bin, max_bin, max_bin, max_bin, max_bin, max_bin, max_bin, max_bin};
   for (std::size_t k0 = 0; k0 < columns; k0 += kHoughColumnBlock) {
     F8 cc;
     F8 ss;
     std::memcpy(&cc, cos_scaled + k0, sizeof cc);
     std::memcpy(&ss, sin_scaled + k0, sizeof ss);
-    const I8 idx = __builtin_convertvector(uu * cc + vv * ss + bb, I8);
+    I8 idx = __builtin_convertvector(uu * cc + vv * ss + bb, I8);
+    // Clamp so a caller that breaks the |ρ| ≤ max_rho precondition cannot
+    // write outside the counts (two vector ops per 8 columns).
+    idx = idx < lo ? lo : idx;
+    idx = idx > hi ? hi : idx;
     const U8 o = __builtin_convertvector(idx, U8);
     std::memcpy(out + k0, &o, sizeof o);
   }
@@ -82,7 +88,7 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
   const float* s = sin_.data();
   const float bias = rho_bias_;
   const std::size_t nt = n_theta_padded_;
-  hough_rho_bins(c, s, nt, u_px, v_px, bias, bins);
+  hough_rho_bins(c, s, nt, u_px, v_px, bias, static_cast<int>(n_rho_) - 1, bins);
   // Padding columns are computed (harmless) but never voted. The running
   // maximum and its column are kept with conditional moves (no second pass).
   std::uint16_t* counts = counts_.data();
@@ -106,7 +112,7 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
 
 void HoughAccumulator::add_untracked(std::size_t slot, float u_px, float v_px) noexcept {
   std::uint16_t* bins = slot_bins_.data() + slot * n_theta_padded_;
-  hough_rho_bins(cos_.data(), sin_.data(), n_theta_padded_, u_px, v_px, rho_bias_, bins);
+  hough_rho_bins(cos_.data(), sin_.data(), n_theta_padded_, u_px, v_px, rho_bias_, static_cast<int>(n_rho_) - 1, bins);
   std::uint16_t* counts = counts_.data();
   const std::size_t nr = n_rho_;
   for (std::size_t k = 0; k < n_theta_; ++k) ++counts[k * nr + bins[k]];

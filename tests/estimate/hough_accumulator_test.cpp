@@ -68,8 +68,8 @@ TEST(HoughAccumulator, GIVEN_interleaved_adds_and_removes_WHEN_compared_with_a_f
 }
 
 std::size_t add_horizontal_line(HoughAccumulator& acc, int n) {
-  // Points on v = 0.5 (inside the ρ = 0 bin at θ = 90°), spread along u.
-  for (int i = 0; i < n; ++i) acc.add(static_cast<std::size_t>(i), -100.0F + 5.0F * static_cast<float>(i), 0.5F);
+  // Points on v = 0.5 (inside the ρ = 0 bin at θ = 90°), spread along u inside the sensor.
+  for (int i = 0; i < n; ++i) acc.add(static_cast<std::size_t>(i), -100.0F + 2.5F * static_cast<float>(i), 0.5F);
   return static_cast<std::size_t>(n);
 }
 
@@ -128,8 +128,8 @@ TEST(HoughAccumulator, GIVEN_untracked_bulk_votes_WHEN_searching_THEN_the_peak_m
     bulk.add_untracked(s, pts[s].u, pts[s].v);
   }
   for (int i = 0; i < 40; ++i) {
-    tracked.add(static_cast<std::size_t>(40 + i), -100.0F + 5.0F * static_cast<float>(i), 0.5F);
-    bulk.add_untracked(static_cast<std::size_t>(40 + i), -100.0F + 5.0F * static_cast<float>(i), 0.5F);
+    tracked.add(static_cast<std::size_t>(40 + i), -100.0F + 2.5F * static_cast<float>(i), 0.5F);
+    bulk.add_untracked(static_cast<std::size_t>(40 + i), -100.0F + 2.5F * static_cast<float>(i), 0.5F);
   }
   const HoughPeak a = tracked.peak();
   const HoughPeak b = bulk.peak();

@@ -20,11 +20,11 @@ namespace horizon::estimate {
 inline constexpr std::size_t kHoughColumnBlock = 8;
 
 /// ρ-bin of one event in `columns` θ columns (a multiple of kHoughColumnBlock):
-/// out[k] = trunc(u·cos_scaled[k] + v·sin_scaled[k] + bias), where the tables
-/// are cos θ_k / Δρ and sin θ_k / Δρ and bias = ρ offset + 0.5. Shared by the
-/// accumulator and the naive baseline of bench/bench_estimator.cpp.
+/// out[k] = clamp(trunc(u·cos_scaled[k] + v·sin_scaled[k] + bias), 0, max_bin),
+/// where the tables are cos θ_k / Δρ and sin θ_k / Δρ and bias = ρ offset + 0.5.
+/// Shared by the accumulator and the naive baseline of bench/bench_estimator.cpp.
 void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
-                    float bias, std::uint16_t* out) noexcept;
+                    float bias, int max_bin, std::uint16_t* out) noexcept;
 
 /// Count arrays are scanned in blocks of this many bins (zero-padded).
 inline constexpr std::size_t kHoughScanBlock = 32;
@@ -59,7 +59,7 @@ class HoughAccumulator {
 
   /// Votes the event at centred (u, v) [px] into every θ column and remembers
   /// the bins under `slot`. Precondition: slot < slots(), slot not currently voted,
-  /// |u|, |v| within the max_rho_px disk.
+  /// (u, v) within the max_rho_px disk (outside it, ρ is clamped to the edge bins).
   void add(std::size_t slot, float u_px, float v_px) noexcept;
   /// As add(), without maximum tracking: the next peak search rescans. Cheaper
   /// when many events are voted at once (one scan instead of per-vote tracking).
