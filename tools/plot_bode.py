@@ -14,9 +14,11 @@ data, out = load_args()
 def model(m, w):
     s = complex(0, w)
     wn = m["wn_rad_s"]
-    g = m["K"] * wn * wn / (s * s + 2 * m["zeta"] * wn * s + wn * wn) / (m["T_s"] * s + 1)
+    tz = m.get("tz_s", 0.0)
+    g = m["K"] * wn * wn / (s * s + 2 * m["zeta"] * wn * s + wn * wn) / (m["T_s"] * s + 1) * (1 + tz * s)
     gain = 20 * math.log10(abs(g))
-    phase = (-math.atan2(2 * m["zeta"] * wn * w, wn * wn - w * w) - math.atan(w * m["T_s"]) - w * m["Td_s"])
+    phase = (-math.atan2(2 * m["zeta"] * wn * w, wn * wn - w * w) - math.atan(w * m["T_s"]) - w * m["Td_s"]
+             + math.atan(w * tz))
     return gain, math.degrees(phase)
 
 
@@ -26,16 +28,17 @@ for i, s in enumerate(data["series"]):
     w = [p["omega_rad_s"] for p in s["points"]]
     ag.semilogx(w, [p["gain_db"] for p in s["points"]], "o", color=c, label=s["label"])
     ap.semilogx(w, [p["phase_deg"] for p in s["points"]], "o", color=c)
-    fit = s.get("fit")
-    if fit and w:
+    for key, ls in (("fit", "-"), ("fit_pd", "--")):
+      fit = s.get(key)
+      if fit and w:
         m = fit["model"]
         lo, hi = min(w), max(w)
         grid = [lo * (hi / lo) ** (k / 199) for k in range(200)]
         curve = [model(m, x) for x in grid]
-        lab = (f"fit: ωn {m['wn_rad_s']:.2f} rad/s, ζ {m['zeta']:.2f}, T {m['T_s']*1000:.1f} ms, "
+        lab = (f"{key}: ωn {m['wn_rad_s']:.2f} rad/s, ζ {m['zeta']:.2f}, T {m['T_s']*1000:.1f} ms, "
                f"Td {m['Td_s']*1000:.1f} ms")
-        ag.semilogx(grid, [g for g, _ in curve], "-", color=c, label=lab)
-        ap.semilogx(grid, [p for _, p in curve], "-", color=c)
+        ag.semilogx(grid, [g for g, _ in curve], ls, color=c, label=lab)
+        ap.semilogx(grid, [p for _, p in curve], ls, color=c)
 ag.set_ylabel("gain [dB]")
 ap.set_ylabel("phase [°]")
 ap.set_xlabel("ω [rad/s]")

@@ -45,6 +45,7 @@ namespace {
 struct Layout {
   bool pole, gain;
   double fixed_gain;
+  double zero_s;
   [[nodiscard]] Eigen::Index size() const { return 3 + (pole ? 1 : 0) + (gain ? 1 : 0); }
   [[nodiscard]] ThirdOrderDelay decode(const Eigen::VectorXd& x) const {
     ThirdOrderDelay m;
@@ -54,6 +55,7 @@ struct Layout {
     Eigen::Index i = 3;
     m.t_pole_s = pole ? std::exp(x(i++)) : 0.0;
     m.gain = gain ? std::exp(x(i)) : fixed_gain;
+    m.zero_s = zero_s;
     return m;
   }
   [[nodiscard]] Eigen::VectorXd encode(const ThirdOrderDelay& m) const {
@@ -81,7 +83,7 @@ BodeFit fit_bode(std::span<const BodePoint> pts, const BodeFitOptions& o) {
     wmin = std::min(wmin, p.omega_rad_s);
     wmax = std::max(wmax, p.omega_rad_s);
   }
-  const Layout layout{o.fit_pole, o.fit_gain, o.fixed_gain};
+  const Layout layout{o.fit_pole, o.fit_gain, o.fixed_gain, o.zero_s};
   const Objective cost = [&](const Eigen::VectorXd& x) {
     return bode_cost(layout.decode(x), pts, o.phase_weight);
   };

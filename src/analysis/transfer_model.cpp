@@ -12,20 +12,20 @@ std::complex<double> frequency_response(const ThirdOrderDelay& g, double w) {
   const std::complex<double> s{0.0, w};
   const double wn2 = g.wn_rad_s * g.wn_rad_s;
   return g.gain * wn2 / (s * s + 2.0 * g.zeta * g.wn_rad_s * s + wn2) / (g.t_pole_s * s + 1.0) *
-         std::exp(-s * g.delay_s);
+         std::exp(-s * g.delay_s) * (1.0 + g.zero_s * s);
 }
 
 double gain_db(const ThirdOrderDelay& g, double w) {
   const double wn2 = g.wn_rad_s * g.wn_rad_s;
   const double mag = std::abs(g.gain) * wn2 / std::hypot(wn2 - w * w, 2.0 * g.zeta * g.wn_rad_s * w) /
-                     std::hypot(1.0, w * g.t_pole_s);
+                     std::hypot(1.0, w * g.t_pole_s) * std::hypot(1.0, w * g.zero_s);
   return 20.0 * std::log10(mag);
 }
 
 double phase_deg(const ThirdOrderDelay& g, double w) {
   const double wn2 = g.wn_rad_s * g.wn_rad_s;
   const double rad = -std::atan2(2.0 * g.zeta * g.wn_rad_s * w, wn2 - w * w) - std::atan(w * g.t_pole_s) -
-                     w * g.delay_s;
+                     w * g.delay_s + std::atan(w * g.zero_s);
   return rad * 180.0 / std::numbers::pi + (g.gain < 0 ? -180.0 : 0.0);
 }
 
@@ -40,13 +40,13 @@ std::vector<double> simulate(const ThirdOrderDelay& g, double dt, std::span<cons
     State d;
     d[0] = x[1];
     d[1] = wn * wn * (g.gain * u - x[0]) - 2.0 * z * wn * x[1];
-    d[2] = tp > 0.0 ? (x[0] - x[2]) / tp : 0.0;
+    d[2] = tp > 0.0 ? (x[0] + g.zero_s * x[1] - x[2]) / tp : 0.0;
     return d;
   };
   std::vector<double> undelayed(input.size());
   State x{0.0, 0.0, 0.0};
   for (std::size_t k = 0; k < input.size(); ++k) {
-    undelayed[k] = tp > 0.0 ? x[2] : x[0];
+    undelayed[k] = tp > 0.0 ? x[2] : x[0] + g.zero_s * x[1];
     // The input is interpolated linearly between samples: a zero-order hold
     // would add a spurious half-sample delay.
     const double u0 = input[k], u1 = k + 1 < input.size() ? input[k + 1] : u0, um = 0.5 * (u0 + u1);

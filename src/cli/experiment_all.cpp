@@ -191,7 +191,15 @@ void setup_all(CLI::App* parent, int& exit_code) {
         md << "| " << b.label << " | " << fmt(m.gain, 3) << " | " << fmt(m.wn_rad_s, 3) << " | " << fmt(m.zeta, 3) << " | "
            << fmt(m.t_pole_s * 1e3, 1) << " | " << fmt(m.delay_s * 1e3, 2) << " | " << fmt(b.fit.mean_abs_gain_db, 3) << " | "
            << fmt(b.fit.mean_abs_phase_deg, 2) << " | " << (b.label == "encoder" ? "5.9" : "13.8") << " |\n";
+        if (b.has_pd_fit) {
+          const auto& p = b.fit_pd.model;
+          md << "| " << b.label << ", with PD zero | " << fmt(p.gain, 3) << " | " << fmt(p.wn_rad_s, 3) << " | " << fmt(p.zeta, 3) << " | "
+             << fmt(p.t_pole_s * 1e3, 1) << " | " << fmt(p.delay_s * 1e3, 2) << " | " << fmt(b.fit_pd.mean_abs_gain_db, 3) << " | "
+             << fmt(b.fit_pd.mean_abs_phase_deg, 2) << " | |\n";
+        }
       }
+      md << "\nRows *with PD zero* fit K·(1 + s·kd/kp)·ωn²/(s²+2ζωn s+ωn²)·1/(Ts+1)·e^(−sTd): the runner's PD feeds the reference "
+            "rate forward, so the closed loop has the zero of kd·s + kp, which the paper's model lacks.\n";
       md << "\n" << plot("plot_bode.py", "bode", bode_plot);
 
       // Fit recovery on a plant with known parameters (the model itself, 0.05° noise).
@@ -212,13 +220,13 @@ void setup_all(CLI::App* parent, int& exit_code) {
       const double kp = base_cfg.pd.gains.kp, kd = base_cfg.pd.gains.kd, j_true = base_cfg.plant.inertia_kg_m2;
       md << "## 4. Inertia from the Bode-fitted ωn (paper: 6.69 rad/s → τ 0.149 s → J 0.00788 kg·m²)\n\n| loop | ωn rad/s | τ s | J = kp/ωn² kg·m² | plant J | error |\n|---|---|---|---|---|---|\n";
       for (const auto& b : bodes) {
-        const auto pi = analysis::inertia_from_pd(kp, kd, b.fit.model.wn_rad_s);
+        const auto pi = analysis::inertia_from_pd(kp, kd, b.has_pd_fit ? b.fit_pd.model.wn_rad_s : b.fit.model.wn_rad_s);
         res["inertia"].push_back({{"label", b.label}, {"wn_rad_s", pi.wn_rad_s}, {"tau_s", pi.tau_s}, {"inertia_kg_m2", pi.inertia_kg_m2},
                                   {"plant_inertia_kg_m2", j_true}, {"error_pct", 100 * (pi.inertia_kg_m2 - j_true) / j_true}});
         md << "| " << b.label << " | " << fmt(pi.wn_rad_s, 3) << " | " << fmt(pi.tau_s, 4) << " | " << fmt(pi.inertia_kg_m2, 6) << " | "
            << fmt(j_true, 5) << " | " << pct(pi.inertia_kg_m2, j_true) << " |\n";
       }
-      md << "| paper | 6.69 | 0.149 | 0.00788 | — | — |\n\nkp = " << fmt(kp, 3) << " N·m/rad, kd = " << fmt(kd, 3) << " N·m·s/rad.\n\n";
+      md << "| paper | 6.69 | 0.149 | 0.00788 | — | — |\n\nωn from the fit with the PD zero. kp = " << fmt(kp, 3) << " N·m/rad, kd = " << fmt(kd, 3) << " N·m·s/rad.\n\n";
 
       // ---- 5. Latency budget ------------------------------------------------------
       md << "## 5. Latency budget, stage by stage\n\nEach device/host stage is measured by ablation (delay with all stages on minus "

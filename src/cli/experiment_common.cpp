@@ -319,7 +319,7 @@ nlohmann::json to_json(const analysis::StepMetrics& m) {
 }
 
 nlohmann::json to_json(const analysis::ThirdOrderDelay& m) {
-  return {{"K", m.gain}, {"wn_rad_s", m.wn_rad_s}, {"zeta", m.zeta}, {"T_s", m.t_pole_s}, {"Td_s", m.delay_s}};
+  return {{"K", m.gain}, {"wn_rad_s", m.wn_rad_s}, {"zeta", m.zeta}, {"T_s", m.t_pole_s}, {"Td_s", m.delay_s}, {"tz_s", m.zero_s}};
 }
 
 nlohmann::json to_json(const analysis::BodeFit& f) {

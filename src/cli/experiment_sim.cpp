@@ -153,13 +153,14 @@ std::vector<double> log_grid(double lo, double hi, int n) {
   return w;
 }
 
-analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& pts, int starts) {
+analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& pts, int starts, double zero_s) {
   std::vector<double> raw;
   for (const auto& p : pts) raw.push_back(p.phase_deg);
   const auto un = analysis::unwrap_phase_deg(raw);
   for (std::size_t i = 0; i < pts.size(); ++i) pts[i].phase_deg = un[i];
   analysis::BodeFitOptions bo;
   bo.starts = starts;
+  bo.zero_s = zero_s;
   return analysis::fit_bode(pts, bo);
 }
 
@@ -200,6 +201,13 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
                       " dB, " + fmt(fp.phase_deg, 1) + "°");
   }
   res.fit = fit_points(res.points, sw.starts);
+  // The runner's PD feeds the reference rate forward, so the closed loop is
+  // (kd·s + kp)/(J·s² + kd·s + kp): fit again with that known zero.
+  const auto& gains = (override_config ? *override_config : base_sim_config(sim)).pd.gains;
+  if (gains.kp > 0 && gains.kd > 0) {
+    res.fit_pd = fit_points(res.points, sw.starts, gains.kd / gains.kp);
+    res.has_pd_fit = true;
+  }
   return res;
 }
 
@@ -211,7 +219,9 @@ nlohmann::json to_json(const BodeResult& r) {
                    {"phase_deg", r.points[i].phase_deg},
                    {"coherence", i < r.raw.size() ? r.raw[i].coherence : 1.0}});
   }
-  return {{"label", r.label}, {"points", pts}, {"fit", to_json(r.fit)}, {"sim_seconds", r.sim_seconds}};
+  nlohmann::json j = {{"label", r.label}, {"points", pts}, {"fit", to_json(r.fit)}, {"sim_seconds", r.sim_seconds}};
+  if (r.has_pd_fit) j["fit_pd"] = to_json(r.fit_pd);
+  return j;
 }
 
 nlohmann::json step_plot_json(const std::vector<StepRun>& runs, double step_deg) {

@@ -71,7 +71,9 @@ struct BodeResult {
   std::string label;
   std::vector<analysis::FrequencyPoint> raw;
   std::vector<analysis::BodePoint> points;  ///< unwrapped
-  analysis::BodeFit fit;
+  analysis::BodeFit fit;      ///< the paper's model
+  analysis::BodeFit fit_pd;   ///< with the PD loop's known zero (1 + s·kd/kp); has_pd_fit
+  bool has_pd_fit = false;
   double sim_seconds = 0.0;
 };
 /// Closed-loop sinusoidal references, gain/phase of the true angle against the
@@ -79,7 +81,7 @@ struct BodeResult {
 BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const BodeSweepOptions& sweep,
                     const runtime::SimLoopConfig* override_config = nullptr);
 /// Fits Bode points (unwrapping their phase first) with `starts` restarts.
-analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& points, int starts);
+analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& points, int starts, double zero_s = 0.0);
 /// Log-spaced grid.
 std::vector<double> log_grid(double lo, double hi, int n);
 

@@ -65,6 +65,12 @@ void print_bode(const BodeResult& r) {
   std::printf("  fit: K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (cost %.3f, mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
               m.gain, m.wn_rad_s, m.zeta, m.t_pole_s * 1e3, m.delay_s * 1e3, r.fit.cost, r.fit.mean_abs_gain_db,
               r.fit.mean_abs_phase_deg);
+  if (r.has_pd_fit) {
+    const auto& p = r.fit_pd.model;
+    std::printf("  fit with the PD zero (1 + %.4f s·s): K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (cost %.3f, mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
+                p.zero_s, p.gain, p.wn_rad_s, p.zeta, p.t_pole_s * 1e3, p.delay_s * 1e3, r.fit_pd.cost, r.fit_pd.mean_abs_gain_db,
+                r.fit_pd.mean_abs_phase_deg);
+  }
 }
 
 struct BodeFlags {
@@ -243,7 +249,8 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
       if (!(wn > 0.0)) {
         if (o->bode.feedback == "both") o->bode.feedback = "encoder";
         const auto results = run_bode(o->sim, o->bode);
-        wn = results.front().fit.model.wn_rad_s;
+        wn = results.front().has_pd_fit ? results.front().fit_pd.model.wn_rad_s : results.front().fit.model.wn_rad_s;
+        j["wn_from"] = results.front().has_pd_fit ? "fit with the PD zero" : "paper model fit";
         j["bode"] = to_json(results.front());
         if (o->bode.plant == "sim") true_j = o->bode.plant_inertia > 0 ? o->bode.plant_inertia : base_sim_config(o->sim).plant.inertia_kg_m2;
       }

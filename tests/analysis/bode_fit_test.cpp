@@ -118,3 +118,38 @@ TEST(Inertia, paper_numbers_6_69_rad_s_give_0_00788) {
 
 }  // namespace
 }  // namespace horizon::analysis
+
+namespace horizon::analysis {
+namespace {
+
+TEST(BodeFit, recovers_pd_loop_with_known_zero) {
+  // Closed PD loop with rate feed-forward: (kd·s + kp)/(J·s² + kd·s + kp) → zero tz = kd/kp.
+  const double kp = 0.353, kd = 0.071, j = 0.00788;
+  ThirdOrderDelay truth{1.0, std::sqrt(kp / j), kd / (2.0 * std::sqrt(kp * j)), 0.03, 0.004, kd / kp};
+  std::vector<BodePoint> pts;
+  for (int i = 0; i < 20; ++i) {
+    const double w = 0.5 * std::pow(120.0, i / 19.0);
+    pts.push_back({w, gain_db(truth, w), phase_deg(truth, w)});
+  }
+  BodeFitOptions o;
+  o.zero_s = kd / kp;
+  const BodeFit fit = fit_bode(pts, o);
+  EXPECT_NEAR(fit.model.wn_rad_s, truth.wn_rad_s, 0.01 * truth.wn_rad_s);
+  EXPECT_NEAR(fit.model.delay_s, truth.delay_s, 0.05 * truth.delay_s);
+  EXPECT_NEAR(inertia_from_pd(kp, kd, fit.model.wn_rad_s).inertia_kg_m2, j, 0.02 * j);
+  // Simulating the zero in the time domain matches its frequency response.
+  std::vector<double> t, u;
+  const double w = 8.0, dt = 0.001;
+  for (int k = 0; k < 6000; ++k) {
+    t.push_back(k * dt);
+    u.push_back(std::sin(w * t.back()));
+  }
+  const auto y = simulate(truth, dt, u);
+  const std::span<const double> ts(t), us(u), ys(y);
+  const FrequencyPoint fp = frequency_point(ts.subspan(2000), us.subspan(2000), ys.subspan(2000), w);
+  EXPECT_NEAR(fp.gain_db, gain_db(truth, w), 0.02);
+  EXPECT_NEAR(fp.phase_deg, std::remainder(phase_deg(truth, w), 360.0), 0.2);
+}
+
+}  // namespace
+}  // namespace horizon::analysis

@@ -29,6 +29,7 @@ struct BodeFitOptions {
   bool fit_gain = true;             ///< false: K is held at fixed_gain
   double fixed_gain = 1.0;
   bool fit_pole = true;             ///< false: T is held at 0
+  double zero_s = 0.0;              ///< known zero (1 + tz·s) held fixed in the model (0 = none)
   int starts = 12;                  ///< seeded starting points (plus one heuristic start)
   std::uint64_t seed = 1;
 };

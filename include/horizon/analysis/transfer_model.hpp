@@ -1,7 +1,7 @@
 // horizon/analysis/transfer_model.hpp — third-order-plus-dead-time model.
 //
 // G(s) = K·ωn²/(s² + 2ζωn s + ωn²) · 1/(T s + 1) · e^(−s·Td), the model the
-// paper fits to its Bode data (hardware.md §9.1). Frequency response with a
+// paper fits to its Bode data (hardware.md §9.1), optionally times a known zero (1 + tz·s). Frequency response with a
 // continuous (already unwrapped) phase, and a fixed-step time simulation used
 // for synthetic sweeps. Pure.
 #pragma once
@@ -18,6 +18,8 @@ struct ThirdOrderDelay {
   double zeta = 0.7;      ///< ζ [-]
   double t_pole_s = 0.0;  ///< T [s] of the extra real pole (0 = none)
   double delay_s = 0.0;   ///< Td [s]
+  double zero_s = 0.0;    ///< tz [s] of an optional known zero (1 + tz·s) (0 = none; a PD loop with rate
+                          ///< feed-forward has tz = kd/kp)
 };
 
 /// G(jω).
