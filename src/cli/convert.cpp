@@ -44,6 +44,7 @@ int run_convert(const ConvertOptions& o) {
   } else if (o.to == "text") {
     std::FILE* f = std::fopen(o.out.c_str(), "wb");
     if (!f) throw std::runtime_error(o.out + ": cannot create");
+    std::fprintf(f, "# geometry %ux%u\n", info.geometry.width, info.geometry.height);
     while ((st = reader->next(b)) == io::ReadStatus::kOk) {
       for (const auto& e : b.events) {
         const long long s = e.t_us / 1000000, us = e.t_us % 1000000;

@@ -5,6 +5,7 @@
 // resolution is not stored; the dataset's DAVIS240C (240x180) is assumed.
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -119,7 +120,18 @@ class EcdReader final : public EventReader {
     while (out.events.size() < want) {
       const std::uint64_t at = in_.offset();
       if (!read_line(in_, line_)) break;
-      if (line_.empty() || line_[0] == '#') continue;
+      if (line_.empty()) continue;
+      if (line_[0] == '#') {
+        // "# geometry WxH" (written by `horizon convert --to text`) replaces the assumed size.
+        unsigned w = 0, h = 0;
+        if (std::sscanf(line_.c_str(), "# geometry %ux%u", &w, &h) == 2 && w > 0 && h > 0 && w < 65536 && h < 65536) {
+          info_.geometry = {static_cast<std::uint16_t>(w), static_cast<std::uint16_t>(h)};
+          info_.camera.clear();
+          assumed_ = false;
+          info_.attributes.erase("geometry");
+        }
+        continue;
+      }
       const auto f = split_ws(line_);
       std::int64_t ns = 0;
       int x = 0, y = 0, p = 0;
@@ -132,8 +144,11 @@ class EcdReader final : public EventReader {
         continue;
       }
       if (!info_.geometry.contains(x, y)) {
-        count("address_out_of_range");
-        continue;
+        if (x < 0 || y < 0 || x > 32767 || y > 32767 || !assumed_) {
+          count("address_out_of_range");
+          continue;
+        }
+        count("outside_assumed_geometry");  // kept: the 240x180 size was only assumed
       }
       const auto t = ns_to_us_round(ns);
       if (t < last_t_) count("non_monotonic_time");
@@ -220,6 +235,7 @@ class EcdReader final : public EventReader {
   std::string line_;
   std::int64_t last_t_ = INT64_MIN;
   bool failed_ = false;
+  bool assumed_ = true;
   std::unique_ptr<ByteSource> imu_src_;
   std::unique_ptr<BufferedInput> imu_in_;
   ImuSample pending_imu_;
