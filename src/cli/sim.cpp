@@ -228,7 +228,7 @@ void setup_sim(CLI::App& app, int& exit_code) {
   cmd->add_option("--max-rate-dps", flags->max_rate_dps, "spin rate / ramp final rate [deg/s] (spin 360, ramp 1600)");
   cmd->add_option("--amplitude-deg", flags->amplitude_deg, "step height / sine amplitude [deg] (step 90, sine 30)");
   cmd->add_option("--freq-hz", flags->freq_hz, "sine frequency [Hz] (1)");
-  cmd->add_option("--duration-s", flags->duration_s, "simulated time [s] (hold/step 2, spin 3, ramp/sine 5)");
+  cmd->add_option("--duration-s", flags->duration_s, "simulated time [s] (hold 2, step 2.5, spin 3, ramp/sine 5)");
   cmd->add_option("--seed", flags->seed, "random seed (1)");
   cmd->add_option("--transport", flags->transport, "USB/driver preset: low_latency (default) | paper_era");
   cmd->add_option("--extra-delay-us", flags->extra_delay_us, "extra injected camera->host delay [us] (0)");

@@ -56,6 +56,7 @@ void apply_scenario(const ScenarioOptions& o, SimLoopConfig& c) {
       break;
     case Scenario::kStep: {
       const double a = (o.amplitude_deg < 0.0 ? 90.0 : o.amplitude_deg) * kDeg;
+      duration = o.step_time_s + 1.5;
       sim::ProfileSpec step;
       step.kind = sim::ProfileKind::kStep;
       step.step_rad = a;

@@ -13,7 +13,7 @@ constexpr double kLutStepPx = 1.0 / 256.0;
 double normal_cdf(double z) { return 0.5 * std::erfc(-z / std::sqrt(2.0)); }
 
 // Inverse standard-normal CDF (P. J. Acklam's rational approximation, |rel err|
-// < 1.2e-9), refined by one Halley step.
+// < 1.2e-9 — far below the px-scale effects that matter here).
 double normal_quantile(double p) {
   static constexpr double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
                                  1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
@@ -39,9 +39,7 @@ double normal_quantile(double p) {
     x = (((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q /
         (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0);
   }
-  const double e = normal_cdf(x) - p;
-  const double u = e * std::sqrt(2.0 * 3.141592653589793) * std::exp(0.5 * x * x);
-  return x - u / (1.0 + 0.5 * x * u);
+  return x;
 }
 
 }  // namespace
@@ -105,7 +103,7 @@ double EventCamera::log_irradiance(double s_px) const noexcept {
   return std::log(dark_ + (white_ - dark_) * normal_cdf(s_px / config_.blur_sigma_px));
 }
 
-double EventCamera::lut(double s) const noexcept {
+inline double EventCamera::lut(double s) const noexcept {
   const double f = (s - lut_s0_) * lut_inv_step_;
   if (f <= 0.0) return lut_.front();
   const auto i = static_cast<std::size_t>(f);

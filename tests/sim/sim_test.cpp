@@ -105,6 +105,7 @@ TEST(DualcopterPlant, constant_torque_with_friction_matches_analytic_response) {
   PlantConfig cfg;
   cfg.motor_tau_s = 0.0;
   cfg.torque_noise_nm = 0.0;
+  cfg.imbalance_torque_nm = 0.0;
   cfg.viscous_friction_nm_s = 0.01;
   cfg.rotor[0] = cfg.rotor[1] = control::QuadraticThrust{0.0, 5.0, 0.0};
   DualcopterPlant plant(cfg);
@@ -121,6 +122,7 @@ TEST(DualcopterPlant, motor_lag_is_first_order) {
   PlantConfig cfg;
   cfg.motor_tau_s = 0.03;
   cfg.torque_noise_nm = 0.0;
+  cfg.imbalance_torque_nm = 0.0;
   cfg.rotor[0] = cfg.rotor[1] = control::QuadraticThrust{0.0, 5.0, 0.0};
   DualcopterPlant plant(cfg);
   plant.step(0.03, 0.5, 0.5);

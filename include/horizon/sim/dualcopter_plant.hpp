@@ -19,7 +19,7 @@ struct PlantConfig {
   double inertia_kg_m2 = 0.00788;     ///< roll inertia about the hinge (paper)
   double arm_m = 0.20;                ///< rotor axis to hinge [m]
   double motor_tau_s = 0.030;         ///< first-order rotor thrust lag [s]
-  double imbalance_torque_nm = 0.0;   ///< constant disturbance torque [N·m]
+  double imbalance_torque_nm = 0.002; ///< constant disturbance torque [N·m] (≈ 1 mm CG offset of a 0.2 kg body)
   double viscous_friction_nm_s = 0.0; ///< hinge friction b [N·m·s/rad]
   double pendulum_torque_nm = 0.0;    ///< m·g·l of an optional pendulum term [N·m] (0 = pure hinge)
   control::QuadraticThrust rotor[2]{};///< thrust(duty) per rotor (same map the controller inverts)

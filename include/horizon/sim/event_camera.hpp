@@ -38,7 +38,7 @@ struct CameraConfig {
   double noise_on_fraction = 0.5;    ///< share of noise events that are ON
   double latency_us = 100.0;         ///< pixel latency (photoreceptor + comparator) [µs]
   double jitter_mean_us = 1.0;       ///< mean exponential timestamp jitter (arbitration) [µs]
-  double max_step_px = 0.5;          ///< max edge motion at the image corner per sub-step [px]
+  double max_step_px = 1.0;          ///< max edge motion at the image corner per sub-step [px]
   double band_sigmas = 3.5;          ///< half-width of the evaluated band [σ]
   bool random_initial_reference = true;  ///< memorised levels start uniformly inside (−C_off, C_on)
   std::uint64_t seed = 1;

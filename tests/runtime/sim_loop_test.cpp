@@ -1,0 +1,121 @@
+// tests/runtime/sim_loop_test.cpp — short closed-loop and estimation-only simulations.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "horizon/runtime/sim_loop.hpp"
+#include "horizon/runtime/sim_scenario.hpp"
+
+using namespace horizon;
+using namespace horizon::runtime;
+
+namespace {
+
+SimLoopConfig scenario(Scenario s, std::optional<SimLoopKind> loop = std::nullopt, double duration_s = -1.0,
+                       double max_rate_dps = -1.0) {
+  SimLoopConfig c;
+  ScenarioOptions o;
+  o.scenario = s;
+  o.loop = loop;
+  o.duration_s = duration_s;
+  o.max_rate_dps = max_rate_dps;
+  apply_scenario(o, c);
+  return c;
+}
+
+struct StepResult {
+  double settle_s = -1.0;   // after the step, last exit from ±2°
+  double final_err = 0.0;
+};
+
+StepResult run_step(SimFeedback fb, estimate::Mode mode) {
+  SimLoopConfig c = scenario(Scenario::kStep);
+  c.feedback = fb;
+  c.estimator.mode = mode;
+  if (mode == estimate::Mode::kRefined) c.estimator.latency_compensation_us = nominal_pipeline_delay_us(c);
+  SimLoop loop(c);
+  const SimSummary s = loop.run();
+  return StepResult{s.settling_time_s, s.final_error_deg};
+}
+
+}  // namespace
+
+TEST(SimLoop, closed_loop_step_to_90_deg_settles_within_2_deg_in_under_1_s_with_encoder_feedback) {
+  const StepResult r = run_step(SimFeedback::kEncoder, estimate::Mode::kPaper);
+  EXPECT_GE(r.settle_s, 0.0);
+  EXPECT_LT(r.settle_s, 1.0);
+  EXPECT_LT(std::abs(r.final_err), 2.0);
+}
+
+TEST(SimLoop, closed_loop_step_to_90_deg_with_vision_feedback_reaches_the_target) {
+  // Refined estimator: vision feedback tracks the 90° step; see docs/simulator.md
+  // for the measured settling times (paper mode limit-cycles on its 5° θ bins).
+  SimLoopConfig c = scenario(Scenario::kStep);
+  c.feedback = SimFeedback::kVision;
+  c.estimator.mode = estimate::Mode::kRefined;
+  c.estimator.latency_compensation_us = nominal_pipeline_delay_us(c);
+  SimLoop loop(c);
+  double max_true = 0.0;
+  std::vector<double> tail;
+  const SimSummary s = loop.run([&](const TickRecord& r) {
+    max_true = std::max(max_true, r.true_angle_deg);
+    if (r.t_us >= 2'000'000) tail.push_back(r.true_angle_deg - r.angle_des_deg);
+  });
+  EXPECT_GT(max_true, 85.0);
+  ASSERT_FALSE(tail.empty());
+  double worst = 0.0;
+  for (double e : tail) worst = std::max(worst, std::abs(e));
+  EXPECT_LT(worst, 5.0);  // last 0.5 s within ±5° of the reference
+  EXPECT_GT(s.locked_fraction, 0.5);
+}
+
+TEST(SimLoop, estimation_only_spin_is_tracked_and_locked) {
+  SimLoopConfig c = scenario(Scenario::kSpin, SimLoopKind::kEstimate, 1.0, 360.0);
+  SimLoop loop(c);
+  const SimSummary s = loop.run();
+  EXPECT_EQ(s.ticks, 901U);
+  EXPECT_GT(s.valid_fraction, 0.9);
+  EXPECT_DOUBLE_EQ(s.locked_fraction, 1.0);
+  EXPECT_LT(s.rmse_deg, 3.0);
+  ASSERT_FALSE(s.rmse_by_speed.empty());
+  EXPECT_DOUBLE_EQ(s.rmse_by_speed.back().speed_dps, 350.0);
+  EXPECT_GT(s.events, 100000U);
+}
+
+TEST(SimLoop, same_seed_same_run_different_seed_different) {
+  auto once = [](std::uint64_t seed) {
+    SimLoopConfig c = scenario(Scenario::kSpin, SimLoopKind::kEstimate, 0.3, 200.0);
+    c.seed = seed;
+    SimLoop loop(c);
+    std::vector<double> est;
+    const SimSummary s = loop.run([&](const TickRecord& r) { est.push_back(r.est_angle_deg); });
+    return std::make_pair(s.events, est);
+  };
+  const auto a = once(3), b = once(3), d = once(4);
+  EXPECT_EQ(a.first, b.first);
+  EXPECT_EQ(a.second, b.second);
+  EXPECT_NE(a.first, d.first);
+}
+
+TEST(SimLoop, injected_delay_raises_error_at_speed) {
+  auto rmse = [](double extra_us) {
+    SimLoopConfig c = scenario(Scenario::kSpin, SimLoopKind::kEstimate, 0.5, 400.0);
+    c.extra_delay_us = extra_us;
+    SimLoop loop(c);
+    return loop.run().rmse_deg;
+  };
+  const double base = rmse(0.0);
+  const double delayed = rmse(10000.0);  // 10 ms at 400°/s ≈ 4° of lag
+  EXPECT_GT(delayed, base + 2.5);
+}
+
+TEST(SimLoop, rejects_bad_config) {
+  SimLoopConfig c;
+  c.duration_s = 0.0;
+  EXPECT_THROW(SimLoop{c}, std::invalid_argument);
+  ScenarioOptions o;
+  o.max_rate_dps = -5.0;
+  EXPECT_THROW(apply_scenario(o, c), std::invalid_argument);
+  EXPECT_THROW((void)parse_scenario("twirl"), std::invalid_argument);
+}
