@@ -88,7 +88,7 @@ struct SimCameraSection {
   int early_packet_slices = 1;
   int transfer_bytes = 4096;
   double usb_latency_us = 50.0;
-  double step_us = 125.0;           ///< real-time step of the simulated world
+  double step_us = 97.0;            ///< real-time world step (not a divisor of 1 ms, so its phase walks against the tick)
 };
 
 struct SceneSection {              ///< disk motion (simulated camera only)

@@ -1,0 +1,154 @@
+// horizon/runtime/daemon.hpp — `horizon run`: devices + control pipeline on one reactor.
+//
+// The Daemon builds the devices its config names (camera: sim / davis /
+// replay; motors: sim / uart / both / none; encoder: sim / amt22 / none),
+// then runs everything on the Reactor's single thread: camera packets feed
+// the estimator as they land; the 1 kHz timerfd (tick trigger) or each packet
+// (packet trigger, rate-limited) runs estimate + PD and sends the motor
+// command. Every stage is traced. SIGINT/SIGTERM: motors to zero first, then
+// trace flush and exit; SIGUSR1: trace dump without stopping. A missing or
+// unplugged camera disarms the motors and waits for it. Once-per-second
+// status line and a final summary on stdout; logs on stderr.
+#pragma once
+
+#include <boost/asio/signal_set.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "horizon/runtime/clock_mapping.hpp"
+#include "horizon/runtime/config.hpp"
+#include "horizon/runtime/control_pipeline.hpp"
+#include "horizon/runtime/devices.hpp"
+#include "horizon/runtime/latency_histogram.hpp"
+#include "horizon/runtime/lifecycle.hpp"
+#include "horizon/runtime/reactor.hpp"
+#include "horizon/runtime/tick_timer.hpp"
+#include "horizon/runtime/trace.hpp"
+
+namespace horizon::runtime {
+
+class SimulatedWorld;
+class UartMotorSink;
+
+struct DaemonSummary {
+  double wall_s = 0.0;
+  std::uint64_t ticks = 0;
+  std::uint64_t missed_ticks = 0;
+  std::uint64_t packets = 0;
+  std::uint64_t events = 0;
+  std::uint64_t commands = 0;
+  std::uint64_t armed_commands = 0;
+  std::uint64_t sink_drops = 0;
+  std::uint64_t estimator_drops = 0;
+  std::uint64_t decode_violations = 0;
+  std::uint64_t device_drops = 0;
+  std::uint64_t encoder_failures = 0;
+  double latency_p50_us = 0.0;   ///< USB arrival → motor command submitted
+  double latency_p99_us = 0.0;
+  double latency_max_us = 0.0;
+  double locked_fraction = 0.0;
+  double est_rmse_deg = 0.0;     ///< estimate vs encoder relative roll (wrapped), after 1 s
+  double track_rmse_deg = 0.0;   ///< simulated truth: |α − α_des| RMS after 1 s (sim only, else -1)
+  double final_angle_deg = 0.0;
+  std::string stop_reason;
+  std::string trace_file;
+  long rss_kb = 0;
+};
+
+class Daemon {
+ public:
+  /// Builds devices and pipeline; throws ConfigError / std::runtime_error
+  /// naming the key or device on bad config.
+  Daemon(DaemonConfig config, Reactor& reactor);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  /// Runs until the duration elapses, a signal arrives or a replay ends.
+  /// Returns the process exit code (0 = clean stop).
+  int run();
+  /// Stops cleanly from inside the loop (motors to zero first).
+  void request_stop(const std::string& reason);
+
+  [[nodiscard]] const DaemonSummary& summary() const noexcept { return summary_; }
+  [[nodiscard]] std::string summary_text() const;
+  [[nodiscard]] std::string summary_json() const;
+  [[nodiscard]] TraceRing& trace() noexcept { return trace_; }
+  [[nodiscard]] const DaemonConfig& config() const noexcept { return config_; }
+  [[nodiscard]] CameraSource& camera() noexcept { return *camera_; }
+  /// Writes the trace to config.trace.file now (off the tick path).
+  bool dump_trace(const std::string& why);
+
+  /// Test hook: called with true/false around every tick handler.
+  void set_tick_probe(std::function<void(bool)> probe) { tick_probe_ = std::move(probe); }
+  /// Status lines to stdout (default true).
+  void set_status_output(bool on) noexcept { status_output_ = on; }
+
+ private:
+  void build_devices();
+  void on_packet(const events::EventPacket& packet);
+  void on_camera_state(bool connected, const std::string& message);
+  void on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64_t expirations);
+  void control_and_send(std::int64_t t_us, std::int64_t now_ns);
+  [[nodiscard]] bool armed_now(std::int64_t now_ns) const noexcept;
+  void send_safe();
+  void on_status();
+  void arm_signals();
+  void finish_stop();
+  void fill_summary();
+
+  DaemonConfig config_;
+  Reactor& reactor_;
+  TraceRing trace_;
+  ControlPipeline pipeline_;
+  std::unique_ptr<SimulatedWorld> world_;
+  std::unique_ptr<CameraSource> camera_;
+  std::unique_ptr<MotorSink> sim_sink_;
+  std::unique_ptr<UartMotorSink> uart_sink_;
+  std::unique_ptr<EncoderSource> encoder_;
+  TickTimer tick_;
+  boost::asio::steady_timer status_timer_;
+  boost::asio::steady_timer stop_timer_;
+  boost::asio::steady_timer duration_timer_;
+  boost::asio::steady_timer watchdog_timer_;
+  boost::asio::signal_set signals_;
+  SystemdNotifier notifier_;
+  ClockMapping mapping_;
+  LatencyHistogram period_latency_;
+  LatencyHistogram total_latency_;
+  std::function<void(bool)> tick_probe_;
+  std::thread dump_thread_;
+
+  // loop state
+  std::int64_t start_ns_ = 0;
+  std::int64_t arm_after_ns_ = 0;
+  std::int64_t last_cmd_ns_ = 0;
+  std::int64_t min_cmd_interval_ns_ = 0;
+  std::uint64_t newest_packet_ = 0;
+  std::int64_t newest_arrival_ns_ = 0;
+  std::int64_t newest_t_us_ = 0;
+  std::uint64_t commanded_packet_ = 0;
+  bool commanded_since_tick_ = false;
+  bool have_events_ = false;
+  bool stopping_ = false;
+  bool camera_connected_ = false;
+  bool status_output_ = true;
+  int exit_code_ = 0;
+  ControlOutput last_;
+  EncoderReading last_encoder_;
+  std::uint64_t period_events_ = 0;
+  std::int64_t period_start_ns_ = 0;
+  std::uint64_t watchdog_last_ticks_ = 0;
+  // accumulators
+  std::uint64_t ticks_ = 0, commands_ = 0, armed_commands_ = 0, locked_ticks_ = 0;
+  double est_sq_ = 0.0, track_sq_ = 0.0;
+  std::uint64_t est_n_ = 0, track_n_ = 0;
+  DaemonSummary summary_;
+};
+
+}  // namespace horizon::runtime

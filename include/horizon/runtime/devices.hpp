@@ -1,0 +1,93 @@
+// horizon/runtime/devices.hpp — the daemon's device interfaces: camera, motors, encoders.
+//
+// Each has hardware, simulated and (camera) replay implementations chosen by
+// the config; the daemon only sees these interfaces. All callbacks run on the
+// reactor thread. A CameraSource stamps each packet with its host arrival time
+// (CLOCK_MONOTONIC ns, taken when the transfer landed) and a unique,
+// increasing packet id that tracing follows to the motor command.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "horizon/events/event_packet.hpp"
+#include "horizon/protocol/motor_command.hpp"
+
+namespace horizon::runtime {
+
+struct CameraCounters {
+  std::uint64_t packets = 0;
+  std::uint64_t events = 0;
+  std::uint64_t bytes = 0;
+  std::uint64_t decode_violations = 0;  ///< wire-format violations (all kinds)
+  std::uint64_t device_drops = 0;       ///< events the device reports dropped (DAVIS statistics)
+  std::uint64_t disconnects = 0;
+};
+
+class CameraSource {
+ public:
+  using PacketHandler = std::function<void(const events::EventPacket&)>;
+  /// connected = false: camera missing/unplugged (message says which and why).
+  using StateHandler = std::function<void(bool connected, const std::string& message)>;
+  /// Raw bytes of one transfer as the host received it (for `horizon record`).
+  using RawHandler = std::function<void(events::HostTimeNs arrival_ns, std::span<const std::byte> bytes)>;
+
+  virtual ~CameraSource() = default;
+  /// Starts delivering packets; never throws for a missing device (reports it).
+  virtual void start(PacketHandler on_packet, StateHandler on_state) = 0;
+  virtual void stop() = 0;
+  /// True when a finite source (replay) has delivered everything.
+  [[nodiscard]] virtual bool finished() const noexcept { return false; }
+  [[nodiscard]] virtual bool connected() const noexcept = 0;
+  [[nodiscard]] virtual CameraCounters counters() const noexcept = 0;
+  [[nodiscard]] virtual std::string_view kind() const noexcept = 0;
+  /// Installs a tap for raw transfers; sources without wire bytes ignore it.
+  virtual void set_raw_tap(RawHandler tap) { (void)tap; }
+};
+
+struct SinkCounters {
+  std::uint64_t commands = 0;
+  std::uint64_t dropped = 0;         ///< older frames replaced, or sent while closed
+  std::uint64_t writes_completed = 0;
+  std::uint64_t disconnects = 0;
+  std::uint64_t telemetry = 0;
+};
+
+class MotorSink {
+ public:
+  virtual ~MotorSink() = default;
+  virtual void start() = 0;
+  virtual void stop() = 0;
+  /// Hands a command to the device without blocking. packet_id = newest event
+  /// packet the command depends on (tracing).
+  virtual void send(const protocol::MotorCommand& cmd, std::uint64_t packet_id) noexcept = 0;
+  [[nodiscard]] virtual bool link_up() const noexcept = 0;
+  [[nodiscard]] virtual SinkCounters counters() const noexcept = 0;
+  [[nodiscard]] virtual std::string_view kind() const noexcept = 0;
+};
+
+struct EncoderReading {
+  bool valid = false;     ///< false: read failed or check bits wrong (never use as truth)
+  double body_rad = 0.0;  ///< body roll, zero removed, unwrapped
+  double disk_rad = 0.0;  ///< disk roll (0 when no disk encoder)
+};
+
+struct EncoderCounters {
+  std::uint64_t reads = 0;
+  std::uint64_t failures = 0;       ///< ioctl errors
+  std::uint64_t bad_check_bits = 0; ///< K1/K0 mismatch
+};
+
+class EncoderSource {
+ public:
+  virtual ~EncoderSource() = default;
+  /// One synchronous read (≈ tens of µs on spidev); never throws.
+  virtual EncoderReading read() noexcept = 0;
+  [[nodiscard]] virtual EncoderCounters counters() const noexcept = 0;
+  [[nodiscard]] virtual std::string_view kind() const noexcept = 0;
+};
+
+}  // namespace horizon::runtime

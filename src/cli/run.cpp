@@ -1,0 +1,104 @@
+// src/cli/run.cpp — `horizon run`: the daemon (simulated devices unless a config says otherwise).
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "command.hpp"
+#include "horizon/runtime/config.hpp"
+#include "horizon/runtime/daemon.hpp"
+#include "horizon/runtime/reactor.hpp"
+
+namespace horizon::cli {
+namespace {
+
+struct RunOptions {
+  std::string config;
+  double duration_s = -1.0;
+  std::string trace;
+  std::string trigger;
+  std::string json;
+  std::string uart;
+  std::string motors;
+  bool print_config = false;
+  bool no_rt = false;
+  bool quiet = false;
+};
+
+int run_daemon(const RunOptions& o) {
+  using namespace horizon::runtime;
+  DaemonConfig cfg;
+  try {
+    cfg = o.config.empty() ? parse_config("", "") : load_config(o.config);
+    if (o.duration_s >= 0) cfg.daemon.duration_s = o.duration_s;
+    if (!o.trace.empty()) cfg.trace.file = o.trace;
+    if (!o.trigger.empty()) {
+      if (o.trigger == "tick") cfg.daemon.trigger = Trigger::kTick;
+      else if (o.trigger == "packet") cfg.daemon.trigger = Trigger::kPacket;
+      else throw ConfigError("--trigger", fmt::format("--trigger: '{}' is not one of: tick, packet", o.trigger));
+    }
+    if (!o.uart.empty()) cfg.uart.device = o.uart;
+    if (!o.motors.empty()) {
+      if (o.motors == "sim") cfg.motors = SinkKind::kSim;
+      else if (o.motors == "uart") cfg.motors = SinkKind::kUart;
+      else if (o.motors == "both") cfg.motors = SinkKind::kBoth;
+      else if (o.motors == "none") cfg.motors = SinkKind::kNone;
+      else throw ConfigError("--motors", fmt::format("--motors: '{}' is not one of: sim, uart, both, none", o.motors));
+    }
+    if (o.no_rt) cfg.rt.enabled = false;
+    validate_config(cfg);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "horizon run: %s\n", e.what());
+    return 2;
+  }
+  if (o.print_config) {
+    std::fputs(to_toml(cfg).c_str(), stdout);
+    return 0;
+  }
+  try {
+    Reactor reactor;
+    Daemon daemon(cfg, reactor);
+    daemon.set_status_output(!o.quiet);
+    const int rc = daemon.run();
+    std::fputs(daemon.summary_text().c_str(), stdout);
+    if (!o.json.empty()) {
+      std::ofstream out(o.json);
+      out << daemon.summary_json() << "\n";
+      if (!out) {
+        std::fprintf(stderr, "horizon run: cannot write summary '%s'\n", o.json.c_str());
+        return 1;
+      }
+    }
+    return rc;
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "horizon run: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "horizon run: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+void setup_run(CLI::App& app, int& exit_code) {
+  auto opts = std::make_shared<RunOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "run", "Run the daemon: camera -> estimator -> PD -> motors on one reactor (simulated devices by default)");
+  cmd->add_option("-c,--config", opts->config, "TOML config (default: the simulated closed loop, tools/horizon-sim.toml)");
+  cmd->add_option("--duration-s", opts->duration_s, "Stop after this many seconds (0 = until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--trace", opts->trace, "Write a Chrome Trace Event JSON file (Perfetto) at exit and on SIGUSR1");
+  cmd->add_option("--trigger", opts->trigger, "Control trigger: tick (every 1 ms) or packet (per USB packet)");
+  cmd->add_option("--motors", opts->motors, "Motor sink: sim, uart, both, none (overrides motors.sink)");
+  cmd->add_option("--uart", opts->uart, "UART device (overrides uart.device)");
+  cmd->add_option("--json", opts->json, "Write the final summary as JSON");
+  cmd->add_flag("--print-config", opts->print_config, "Print the effective configuration as TOML and exit");
+  cmd->add_flag("--no-rt", opts->no_rt, "Skip SCHED_FIFO / affinity / mlockall");
+  cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");
+  cmd->callback([opts, &exit_code] { exit_code = run_daemon(*opts); });
+}
+
+}  // namespace
+
+HORIZON_REGISTER_COMMAND(setup_run);
+
+}  // namespace horizon::cli

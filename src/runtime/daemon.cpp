@@ -1,0 +1,443 @@
+// src/runtime/daemon.cpp — wiring, triggers, status, stop sequence.
+#include "horizon/runtime/daemon.hpp"
+
+#include <fmt/format.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "horizon/runtime/clock.hpp"
+#include "horizon/runtime/daemon_devices.hpp"
+#include "horizon/runtime/simulated_world.hpp"
+#include "horizon/runtime/trace_export.hpp"
+#include "horizon/runtime/uart_motor_sink.hpp"
+
+namespace horizon::runtime {
+namespace {
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+std::shared_ptr<spdlog::logger> logger() {
+  auto l = spdlog::get("daemon");
+  if (!l) l = spdlog::stderr_color_mt("daemon");
+  return l;
+}
+
+double wrap_deg(double d, double period) {
+  const double half = period / 2.0;
+  d = std::fmod(d + half, period);
+  if (d < 0) d += period;
+  return d - half;
+}
+
+long rss_kb() {
+  std::ifstream in("/proc/self/status");
+  std::string line;
+  while (std::getline(in, line))
+    if (line.rfind("VmRSS:", 0) == 0) return std::atol(line.c_str() + 6);
+  return 0;
+}
+}  // namespace
+
+Daemon::Daemon(DaemonConfig config, Reactor& reactor)
+    : config_(std::move(config)),
+      reactor_(reactor),
+      trace_(config_.trace.capacity),
+      pipeline_(config_, trace_),
+      tick_(reactor.io(), static_cast<std::int64_t>(std::llround(1e9 / config_.daemon.tick_hz))),
+      status_timer_(reactor.io()),
+      stop_timer_(reactor.io()),
+      duration_timer_(reactor.io()),
+      watchdog_timer_(reactor.io()),
+      signals_(reactor.io()) {
+  trace_.set_enabled(config_.trace.enabled);
+  min_cmd_interval_ns_ = static_cast<std::int64_t>(std::llround(1e9 / config_.daemon.packet_max_rate_hz));
+  build_devices();
+}
+
+Daemon::~Daemon() {
+  if (dump_thread_.joinable()) dump_thread_.join();
+}
+
+void Daemon::build_devices() {
+  DeviceSet d = make_devices(config_, reactor_.io(), trace_);
+  world_ = std::move(d.world);
+  camera_ = std::move(d.camera);
+  sim_sink_ = std::move(d.sim_sink);
+  uart_sink_ = std::move(d.uart_sink);
+  encoder_ = std::move(d.encoder);
+  if (uart_sink_) {
+    uart_sink_->on_link([this](bool up, std::error_code ec) {
+      if (up) {
+        logger()->info("uart {}: link up ({} baud); sending disarmed frames for {:.0f} ms before arming",
+                       config_.uart.device, config_.uart.baud, config_.daemon.arm_delay_s * 1e3);
+        arm_after_ns_ = std::max(arm_after_ns_, monotonic_ns() + static_cast<std::int64_t>(config_.daemon.arm_delay_s * 1e9));
+      } else {
+        logger()->warn("uart {}: link down ({}); the flight controller fails safe on its own; reopening with back-off",
+                       config_.uart.device, ec ? ec.message() : "closed");
+      }
+    });
+  }
+}
+
+bool Daemon::armed_now(std::int64_t now_ns) const noexcept {
+  return config_.daemon.arm && !stopping_ && camera_connected_ && now_ns >= arm_after_ns_;
+}
+
+void Daemon::on_camera_state(bool connected, const std::string& message) {
+  const bool was = camera_connected_;
+  camera_connected_ = connected;
+  if (connected) {
+    logger()->info("camera {}: {}", camera_->kind(), message);
+    if (!was) {
+      pipeline_.reset();
+      mapping_.reset();
+      have_events_ = false;
+      arm_after_ns_ = std::max(arm_after_ns_, monotonic_ns() + static_cast<std::int64_t>(config_.daemon.arm_delay_s * 1e9));
+    }
+  } else {
+    logger()->warn("camera {}: {} — motors disarmed until it is back", camera_->kind(), message);
+    send_safe();
+  }
+}
+
+void Daemon::send_safe() {
+  protocol::MotorCommand zero;  // disarmed, zero duty
+  if (sim_sink_) sim_sink_->send(zero, newest_packet_);
+  if (uart_sink_) uart_sink_->send(zero, newest_packet_);
+}
+
+void Daemon::on_packet(const events::EventPacket& packet) {
+  const std::int64_t arrival = packet.arrival_ns;
+  newest_packet_ = packet.id;
+  newest_arrival_ns_ = arrival;
+  if (!packet.empty()) {
+    newest_t_us_ = packet.last_t_us();
+    have_events_ = true;
+    mapping_.add(newest_t_us_, arrival);
+  }
+  period_events_ += packet.size();
+  pipeline_.on_packet(packet);
+  if (config_.daemon.trigger == Trigger::kPacket && !stopping_) {
+    const std::int64_t now = monotonic_ns();
+    if (now - last_cmd_ns_ >= min_cmd_interval_ns_) control_and_send(newest_t_us_, now);
+  }
+  if (uart_sink_) uart_sink_->check_completion();
+  trace_.record(Stage::kUsbComplete, packet.id, arrival, monotonic_ns(),
+                packet.empty() ? events::kUnknownHostTime : packet.last_t_us());
+  if (camera_->finished() && !stopping_) request_stop("replay finished");
+}
+
+void Daemon::control_and_send(std::int64_t t_us, std::int64_t now_ns) {
+  const bool armed = armed_now(now_ns);
+  std::optional<double> enc_rel;
+  if (last_encoder_.valid) enc_rel = last_encoder_.body_rad - last_encoder_.disk_rad;
+  last_ = pipeline_.step(t_us, newest_packet_, armed, enc_rel);
+  if (sim_sink_) sim_sink_->send(last_.command, newest_packet_);
+  if (uart_sink_) uart_sink_->send(last_.command, newest_packet_);
+  last_cmd_ns_ = now_ns;
+  commanded_since_tick_ = true;
+  ++commands_;
+  if (armed) ++armed_commands_;
+  if (newest_packet_ != commanded_packet_ && newest_packet_ != 0) {
+    commanded_packet_ = newest_packet_;
+    const std::int64_t lat = monotonic_ns() - newest_arrival_ns_;
+    period_latency_.add(lat);
+    total_latency_.add(lat);
+  }
+}
+
+void Daemon::on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64_t expirations) {
+  if (tick_probe_) tick_probe_(true);
+  trace_.record(Stage::kTickWake, newest_packet_, deadline_ns, wake_ns, static_cast<std::int64_t>(expirations));
+  ++ticks_;
+  if (encoder_) {
+    ScopedSpan span(trace_, Stage::kEncoderRead, 0);
+    const EncoderReading r = encoder_->read();
+    if (r.valid) last_encoder_ = r;  // an invalid read is never used as truth
+  }
+  if (!stopping_) {
+    const bool run_control = config_.daemon.trigger == Trigger::kTick || !commanded_since_tick_;
+    if (run_control) {
+      std::int64_t t_us = newest_t_us_;
+      if (mapping_.valid()) t_us = std::max(t_us, mapping_.to_camera_us(wake_ns));
+      if (have_events_ || last_encoder_.valid) {
+        control_and_send(t_us, wake_ns);
+      } else {
+        send_safe();  // nothing to estimate from yet: keep the FC fed with disarmed frames
+      }
+    }
+    commanded_since_tick_ = false;
+    // Scoring (no formatting here): estimate vs encoder, truth in simulation.
+    const double now_s = static_cast<double>(wake_ns - start_ns_) * 1e-9;
+    if (last_.estimate.locked) ++locked_ticks_;
+    if (now_s > 1.0) {
+      const double period = config_.estimator.mode == estimate::Mode::kPaper ? 180.0 : 360.0;
+      if (last_encoder_.valid && last_.estimate.locked) {
+        const double e = wrap_deg((last_.estimate.angle_rad - (last_encoder_.body_rad - last_encoder_.disk_rad)) * kRadToDeg, period);
+        est_sq_ += e * e;
+        ++est_n_;
+      }
+      if (world_) {
+        const double a = wrap_deg(world_->truth().relative_rad() * kRadToDeg - config_.control.angle_des_deg, 360.0);
+        track_sq_ += a * a;
+        ++track_n_;
+      }
+    }
+  }
+  if (uart_sink_) uart_sink_->check_completion();
+  if (camera_->finished() && !stopping_) request_stop("replay finished");
+  if (tick_probe_) tick_probe_(false);
+}
+
+void Daemon::on_status() {
+  const std::int64_t now = monotonic_ns();
+  const double dt = static_cast<double>(now - period_start_ns_) * 1e-9;
+  const double rate = dt > 0 ? static_cast<double>(period_events_) / dt : 0.0;
+  std::uint64_t drops = pipeline_.estimator().dropped_events();
+  if (uart_sink_) drops += uart_sink_->counters().dropped;
+  drops += camera_->counters().device_drops;
+  trace_.counter(Counter::kEventRate, now, static_cast<std::int64_t>(rate));
+  trace_.counter(Counter::kDrops, now, static_cast<std::int64_t>(drops));
+  trace_.counter(Counter::kMissedTicks, now, static_cast<std::int64_t>(tick_.missed()));
+  trace_.counter(Counter::kQueueDepth, now, uart_sink_ && uart_sink_->sink().write_in_flight() ? 1 : 0);
+  if (status_output_) {
+    std::string err = "n/a";
+    if (last_encoder_.valid && last_.estimate.locked) {
+      const double period = config_.estimator.mode == estimate::Mode::kPaper ? 180.0 : 360.0;
+      err = fmt::format("{:+6.2f}°", wrap_deg((last_.estimate.angle_rad - (last_encoder_.body_rad - last_encoder_.disk_rad)) * kRadToDeg, period));
+    }
+    fmt::print("[{:7.1f} s] angle {:+8.2f}° rate {:+8.1f}°/s err vs enc {} events {:7.1f}k/s lat p50 {:6.1f} µs p99 {:6.1f} µs drops {} missed {} {}{}\n",
+               static_cast<double>(now - start_ns_) * 1e-9, last_.estimate.angle_rad * kRadToDeg,
+               last_.estimate.rate_rad_s * kRadToDeg, err, rate / 1e3, period_latency_.quantile_ns(0.5) / 1e3,
+               period_latency_.quantile_ns(0.99) / 1e3, drops, tick_.missed(),
+               camera_connected_ ? (last_.command.armed ? "armed" : "disarmed") : "NO CAMERA",
+               uart_sink_ ? (uart_sink_->link_up() ? " uart up" : " UART DOWN") : "");
+    std::fflush(stdout);
+  }
+  period_latency_.clear();
+  period_events_ = 0;
+  period_start_ns_ = now;
+  if (config_.daemon.status_period_s > 0 && !stopping_) {
+    status_timer_.expires_after(std::chrono::nanoseconds(static_cast<std::int64_t>(config_.daemon.status_period_s * 1e9)));
+    status_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (!ec) on_status();
+    });
+  }
+}
+
+void Daemon::arm_signals() {
+  signals_.async_wait([this](const boost::system::error_code& ec, int sig) {
+    if (ec) return;
+    if (sig == SIGUSR1) {
+      dump_trace("SIGUSR1");
+      arm_signals();
+      return;
+    }
+    request_stop(sig == SIGINT ? "SIGINT" : "SIGTERM");
+  });
+}
+
+void Daemon::request_stop(const std::string& reason) {
+  if (stopping_) return;
+  summary_.stop_reason = reason;
+  // Motors to zero first: a disarmed frame now, before anything else is torn down.
+  send_safe();
+  stopping_ = true;
+  logger()->info("stopping ({}): motors commanded to zero", reason);
+  notifier_.stopping();
+  // Give the zero frame time to leave the UART (and the sim FC to apply it).
+  stop_timer_.expires_after(std::chrono::milliseconds(uart_sink_ ? 20 : 1));
+  stop_timer_.async_wait([this](const boost::system::error_code&) { finish_stop(); });
+}
+
+void Daemon::finish_stop() {
+  send_safe();
+  fill_summary();
+  tick_.stop();
+  camera_->stop();
+  if (uart_sink_) uart_sink_->stop();
+  if (sim_sink_) sim_sink_->stop();
+  status_timer_.cancel();
+  duration_timer_.cancel();
+  watchdog_timer_.cancel();
+  signals_.cancel();
+  reactor_.stop();
+}
+
+int Daemon::run() {
+  if (config_.rt.enabled) {
+    const RtReport rt = setup_realtime(config_.rt.priority, config_.rt.cpu, config_.rt.mlockall);
+    for (const auto& w : rt.warnings) logger()->warn("real-time: {}", w);
+    if (rt.fifo) logger()->info("real-time: SCHED_FIFO priority {}", config_.rt.priority);
+  }
+  signals_.add(SIGINT);
+  signals_.add(SIGTERM);
+  signals_.add(SIGUSR1);
+  arm_signals();
+
+  start_ns_ = monotonic_ns();
+  period_start_ns_ = start_ns_;
+  arm_after_ns_ = start_ns_ + static_cast<std::int64_t>(config_.daemon.arm_delay_s * 1e9);
+  if (world_) world_->start(start_ns_);
+  if (sim_sink_) sim_sink_->start();
+  if (uart_sink_) uart_sink_->start();
+  camera_->start([this](const events::EventPacket& p) { on_packet(p); },
+                 [this](bool up, const std::string& msg) { on_camera_state(up, msg); });
+  const std::int64_t period = tick_.period_ns();
+  tick_.start([this](std::int64_t d, std::int64_t w, std::uint64_t n) { on_tick(d, w, n); },
+              (start_ns_ / period + 1) * period);
+  if (config_.daemon.status_period_s > 0) {
+    status_timer_.expires_after(std::chrono::nanoseconds(static_cast<std::int64_t>(config_.daemon.status_period_s * 1e9)));
+    status_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (!ec) on_status();
+    });
+  }
+  if (config_.daemon.duration_s > 0) {
+    duration_timer_.expires_after(std::chrono::nanoseconds(static_cast<std::int64_t>(config_.daemon.duration_s * 1e9)));
+    duration_timer_.async_wait([this](const boost::system::error_code& ec) {
+      if (!ec) request_stop("duration reached");
+    });
+  }
+  if (notifier_.watchdog_usec() > 0) {
+    const auto period_us = std::chrono::microseconds(notifier_.watchdog_usec() / 2);
+    std::function<void()> ping;
+    auto ping_ptr = std::make_shared<std::function<void()>>();
+    *ping_ptr = [this, period_us, ping_ptr] {
+      watchdog_timer_.expires_after(period_us);
+      watchdog_timer_.async_wait([this, ping_ptr](const boost::system::error_code& ec) {
+        if (ec) return;
+        if (ticks_ != watchdog_last_ticks_) notifier_.watchdog();  // only while the tick is alive
+        watchdog_last_ticks_ = ticks_;
+        (*ping_ptr)();
+      });
+    };
+    (*ping_ptr)();
+  }
+  notifier_.ready(fmt::format("horizon: camera {}, motors {}, trigger {}, backend {}", camera_->kind(),
+                              to_string(config_.motors), to_string(config_.daemon.trigger), Reactor::backend_name()));
+  logger()->info("running: camera {}, motors {}, encoder {}, trigger {}, backend {}{}", camera_->kind(),
+                 to_string(config_.motors), encoder_ ? encoder_->kind() : "none", to_string(config_.daemon.trigger),
+                 Reactor::backend_name(),
+                 config_.daemon.duration_s > 0 ? fmt::format(", for {} s", config_.daemon.duration_s) : std::string());
+  reactor_.run();
+  if (!stopping_) fill_summary();
+  if (!config_.trace.file.empty()) {
+    if (dump_thread_.joinable()) dump_thread_.join();
+    if (!dump_trace("exit")) exit_code_ = 1;
+    if (dump_thread_.joinable()) dump_thread_.join();
+  }
+  return exit_code_;
+}
+
+bool Daemon::dump_trace(const std::string& why) {
+  if (config_.trace.file.empty()) {
+    logger()->warn("trace dump ({}) requested but no trace file is configured (--trace FILE)", why);
+    return false;
+  }
+  if (dump_thread_.joinable()) dump_thread_.join();
+  // Snapshot on the loop (a memcpy of the ring), write on a helper thread.
+  auto spans = std::make_shared<std::vector<Span>>();
+  trace_.snapshot(*spans);
+  TraceMeta meta{std::string(Reactor::backend_name()), std::string(to_string(config_.daemon.trigger)),
+                 std::string(camera_->kind()), trace_.overwritten()};
+  const std::string path = config_.trace.file;
+  auto ok = std::make_shared<bool>(false);
+  dump_thread_ = std::thread([spans, meta, path, why, ok] {
+    std::string err;
+    if (write_chrome_trace(path, *spans, meta, err)) {
+      logger()->error("trace: {}", err);
+    } else {
+      *ok = true;
+      logger()->info("trace ({}): {} spans written to {}", why, spans->size(), path);
+    }
+  });
+  if (why == "exit") {
+    dump_thread_.join();
+    return *ok;
+  }
+  return true;
+}
+
+void Daemon::fill_summary() {
+  DaemonSummary& s = summary_;
+  s.wall_s = static_cast<double>(monotonic_ns() - start_ns_) * 1e-9;
+  s.ticks = ticks_;
+  s.missed_ticks = tick_.missed();
+  const CameraCounters cc = camera_->counters();
+  s.packets = cc.packets;
+  s.events = cc.events;
+  s.decode_violations = cc.decode_violations;
+  s.device_drops = cc.device_drops;
+  s.commands = commands_;
+  s.armed_commands = armed_commands_;
+  s.sink_drops = uart_sink_ ? uart_sink_->counters().dropped : 0;
+  s.estimator_drops = pipeline_.estimator().dropped_events();
+  s.encoder_failures = encoder_ ? encoder_->counters().failures + encoder_->counters().bad_check_bits : 0;
+  s.latency_p50_us = total_latency_.quantile_ns(0.5) / 1e3;
+  s.latency_p99_us = total_latency_.quantile_ns(0.99) / 1e3;
+  s.latency_max_us = static_cast<double>(total_latency_.max_ns()) / 1e3;
+  s.locked_fraction = ticks_ > 0 ? static_cast<double>(locked_ticks_) / static_cast<double>(ticks_) : 0.0;
+  s.est_rmse_deg = est_n_ > 0 ? std::sqrt(est_sq_ / static_cast<double>(est_n_)) : -1.0;
+  s.track_rmse_deg = track_n_ > 0 ? std::sqrt(track_sq_ / static_cast<double>(track_n_)) : -1.0;
+  s.final_angle_deg = last_.estimate.angle_rad * kRadToDeg;
+  s.trace_file = config_.trace.file;
+  s.rss_kb = rss_kb();
+}
+
+std::string Daemon::summary_text() const {
+  const DaemonSummary& s = summary_;
+  std::string o = fmt::format(
+      "horizon run: stopped ({}) after {:.2f} s\n"
+      "  backend {}, trigger {}, camera {}, motors {}\n"
+      "  ticks {} (missed {}), packets {}, events {}, commands {} ({} armed)\n"
+      "  USB arrival -> command: p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n"
+      "  estimator locked {:.1f}% of ticks; estimate vs encoder RMS {}\n"
+      "  drops: uart {}, estimator {}, device {}, decode violations {}, encoder failures {}\n"
+      "  RSS {} kB",
+      s.stop_reason, s.wall_s, Reactor::backend_name(), to_string(config_.daemon.trigger), camera_->kind(),
+      to_string(config_.motors), s.ticks, s.missed_ticks, s.packets, s.events, s.commands, s.armed_commands,
+      s.latency_p50_us, s.latency_p99_us, s.latency_max_us, 100.0 * s.locked_fraction,
+      s.est_rmse_deg >= 0 ? fmt::format("{:.2f}°", s.est_rmse_deg) : std::string("n/a"), s.sink_drops,
+      s.estimator_drops, s.device_drops, s.decode_violations, s.encoder_failures, s.rss_kb);
+  if (s.track_rmse_deg >= 0) o += fmt::format("\n  simulated tracking error (relative roll vs target) RMS {:.2f}°", s.track_rmse_deg);
+  if (!s.trace_file.empty()) o += fmt::format("\n  trace: {}", s.trace_file);
+  return o + "\n";
+}
+
+std::string Daemon::summary_json() const {
+  const DaemonSummary& s = summary_;
+  nlohmann::json j{{"wall_s", s.wall_s},
+                   {"stop_reason", s.stop_reason},
+                   {"backend", Reactor::backend_name()},
+                   {"trigger", to_string(config_.daemon.trigger)},
+                   {"camera", camera_->kind()},
+                   {"motors", to_string(config_.motors)},
+                   {"ticks", s.ticks},
+                   {"missed_ticks", s.missed_ticks},
+                   {"packets", s.packets},
+                   {"events", s.events},
+                   {"commands", s.commands},
+                   {"armed_commands", s.armed_commands},
+                   {"latency_p50_us", s.latency_p50_us},
+                   {"latency_p99_us", s.latency_p99_us},
+                   {"latency_max_us", s.latency_max_us},
+                   {"locked_fraction", s.locked_fraction},
+                   {"est_rmse_deg", s.est_rmse_deg},
+                   {"track_rmse_deg", s.track_rmse_deg},
+                   {"sink_drops", s.sink_drops},
+                   {"estimator_drops", s.estimator_drops},
+                   {"device_drops", s.device_drops},
+                   {"decode_violations", s.decode_violations},
+                   {"encoder_failures", s.encoder_failures},
+                   {"rss_kb", s.rss_kb},
+                   {"trace_file", s.trace_file}};
+  return j.dump(2);
+}
+
+}  // namespace horizon::runtime

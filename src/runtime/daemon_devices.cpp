@@ -1,0 +1,36 @@
+// src/runtime/daemon_devices.cpp — config kinds → device implementations.
+#include "horizon/runtime/daemon_devices.hpp"
+
+#include "horizon/runtime/simulated_world.hpp"
+#include "horizon/runtime/uart_motor_sink.hpp"
+
+namespace horizon::runtime {
+
+DeviceSet::DeviceSet() = default;
+DeviceSet::~DeviceSet() = default;
+DeviceSet::DeviceSet(DeviceSet&&) noexcept = default;
+DeviceSet& DeviceSet::operator=(DeviceSet&&) noexcept = default;
+
+DeviceSet make_devices(const DaemonConfig& c, boost::asio::io_context& io, TraceRing& trace) {
+  DeviceSet d;
+  switch (c.camera) {
+    case CameraKind::kSim:
+      d.world = std::make_unique<SimulatedWorld>(c);
+      d.camera = std::make_unique<SimCamera>(io, *d.world, c, trace);
+      break;
+    case CameraKind::kReplay:
+    case CameraKind::kDavis:
+      throw ConfigError("camera.kind", "config: key 'camera.kind': not available in this build yet");
+  }
+  if (c.motors == SinkKind::kSim || c.motors == SinkKind::kBoth) d.sim_sink = std::make_unique<SimMotorSink>(*d.world);
+  if (c.motors == SinkKind::kUart || c.motors == SinkKind::kBoth)
+    d.uart_sink = std::make_unique<UartMotorSink>(io, c.uart, trace);
+  switch (c.encoder.kind) {
+    case EncoderKind::kSim: d.encoder = std::make_unique<SimEncoder>(*d.world); break;
+    case EncoderKind::kAmt22: throw ConfigError("encoder.kind", "config: key 'encoder.kind': amt22 not available yet");
+    case EncoderKind::kNone: break;
+  }
+  return d;
+}
+
+}  // namespace horizon::runtime

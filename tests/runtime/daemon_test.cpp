@@ -1,0 +1,191 @@
+// tests/runtime/daemon_test.cpp — the daemon in-process: sim closed loop, trace, no allocation per tick.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <pty.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <new>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "horizon/runtime/config.hpp"
+#include "horizon/runtime/daemon.hpp"
+#include "horizon/runtime/reactor.hpp"
+#include "horizon/runtime/trace_export.hpp"
+
+// Counting allocator: counts operator new calls while g_counting is set.
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<std::uint64_t> g_allocs{0};
+}  // namespace
+
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace horizon::runtime {
+namespace {
+
+DaemonConfig sim_config(double duration_s) {
+  DaemonConfig c = parse_config("", "");
+  c.daemon.duration_s = duration_s;
+  c.daemon.status_period_s = 0;
+  c.rt.enabled = false;
+  return c;
+}
+
+TEST(Daemon, simulated_closed_loop_runs_locks_and_stops_cleanly) {
+  DaemonConfig c = sim_config(1.5);
+  Reactor r;
+  Daemon d(c, r);
+  d.set_status_output(false);
+  EXPECT_EQ(d.run(), 0);
+  const auto& s = d.summary();
+  EXPECT_EQ(s.stop_reason, "duration reached");
+  EXPECT_GT(s.ticks, 1000U);
+  EXPECT_GT(s.packets, 100U);
+  EXPECT_GT(s.events, 10'000U);
+  EXPECT_GT(s.armed_commands, 500U);
+  EXPECT_GT(s.locked_fraction, 0.5);
+  EXPECT_GE(s.est_rmse_deg, 0.0);
+  EXPECT_LT(s.est_rmse_deg, 10.0);
+  EXPECT_NE(d.summary_text().find("horizon run: stopped (duration reached)"), std::string::npos);
+  EXPECT_TRUE(nlohmann::json::accept(d.summary_json()));
+}
+
+TEST(Daemon, trace_file_has_every_hot_path_stage_and_a_budget) {
+  DaemonConfig c = sim_config(0.8);
+  c.daemon.trigger = Trigger::kPacket;
+  const auto path = std::filesystem::temp_directory_path() / ("horizon_daemon_trace_" + std::to_string(::getpid()) + ".json");
+  c.trace.file = path.string();
+  Reactor r;
+  Daemon d(c, r);
+  d.set_status_output(false);
+  ASSERT_EQ(d.run(), 0);
+  const auto spans = read_chrome_trace(path);
+  const LatencyBudget b = compute_budget(spans);
+  for (Stage st : {Stage::kUsbComplete, Stage::kDecode, Stage::kWindowHough, Stage::kTickWake, Stage::kPeakKalman,
+                   Stage::kPdAlloc, Stage::kEncoderRead})
+    EXPECT_GT(b.stages[static_cast<std::size_t>(st)].count, 0U) << stage_name(st);
+  EXPECT_GT(b.packets, 100U);
+  EXPECT_TRUE(b.mapping_valid);
+  std::filesystem::remove(path);
+}
+
+TEST(Daemon, sigint_mid_run_stops_cleanly_with_valid_trace) {
+  DaemonConfig c = sim_config(30.0);
+  const auto path = std::filesystem::temp_directory_path() / ("horizon_daemon_sigint_" + std::to_string(::getpid()) + ".json");
+  c.trace.file = path.string();
+  Reactor r;
+  Daemon d(c, r);
+  d.set_status_output(false);
+  std::thread killer([] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(600));
+    ::kill(::getpid(), SIGINT);
+  });
+  const int rc = d.run();
+  killer.join();
+  EXPECT_EQ(rc, 0);
+  EXPECT_EQ(d.summary().stop_reason, "SIGINT");
+  EXPECT_LT(d.summary().wall_s, 10.0);
+  std::ifstream in(path);
+  ASSERT_TRUE(in.good());
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_GT(j["traceEvents"].size(), 100U);
+  std::filesystem::remove(path);
+}
+
+TEST(Daemon, sigusr1_dumps_the_trace_without_stopping) {
+  DaemonConfig c = sim_config(1.2);
+  const auto path = std::filesystem::temp_directory_path() / ("horizon_daemon_usr1_" + std::to_string(::getpid()) + ".json");
+  c.trace.file = path.string();
+  Reactor r;
+  Daemon d(c, r);
+  d.set_status_output(false);
+  std::atomic<bool> existed_mid_run{false};
+  std::thread poker([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    ::kill(::getpid(), SIGUSR1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    existed_mid_run = std::filesystem::exists(path);
+  });
+  EXPECT_EQ(d.run(), 0);
+  poker.join();
+  EXPECT_TRUE(existed_mid_run.load());
+  EXPECT_EQ(d.summary().stop_reason, "duration reached");
+  std::filesystem::remove(path);
+}
+
+TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
+  // Real-robot tick path: encoder read, estimator tick, PD, frame encode, UART submit (to a pty).
+  int master = -1, slave = -1;
+  char name[256] = {};
+  if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) GTEST_SKIP() << "no pty";
+  termios t{};
+  ::tcgetattr(slave, &t);
+  ::cfmakeraw(&t);
+  ::tcsetattr(slave, TCSANOW, &t);
+  ::fcntl(master, F_SETFL, O_NONBLOCK);
+  std::atomic<bool> draining{true};
+  std::thread drain([&] {
+    char buf[4096];
+    while (draining) {
+      if (::read(master, buf, sizeof buf) <= 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+  });
+  DaemonConfig c = sim_config(1.2);
+  c.motors = SinkKind::kUart;
+  c.uart.device = name;
+  Reactor r;
+  Daemon d(c, r);
+  d.set_status_output(false);
+  std::uint64_t ticks = 0, counted_ticks = 0;
+  d.set_tick_probe([&](bool entering) {
+    if (entering) {
+      ++ticks;
+      if (ticks > 300) {  // after start-up: filter locked, queues and asio handler memory warmed
+        ++counted_ticks;
+        g_counting = true;
+      }
+    } else {
+      g_counting = false;
+    }
+  });
+  EXPECT_EQ(d.run(), 0);
+  g_counting = false;
+  draining = false;
+  drain.join();
+  ::close(master);
+  ::close(slave);
+  EXPECT_GT(counted_ticks, 500U);
+  EXPECT_GT(d.summary().armed_commands, 500U);
+  EXPECT_EQ(g_allocs.load(), 0U) << "operator new called on the tick path";
+}
+
+TEST(Daemon, bad_replay_config_names_the_key) {
+  try {
+    (void)parse_config("[camera]\nkind = \"replay\"\n[motors]\nsink = \"none\"\n[encoder]\nkind = \"none\"\n", "x.toml");
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.key(), "camera.replay.file");
+  }
+}
+
+}  // namespace
+}  // namespace horizon::runtime
