@@ -4,6 +4,7 @@ Input JSON: {"series": [{"label", "points": [{"omega_rad_s", "gain_db", "phase_d
 "fit": {"model": {"K", "wn_rad_s", "zeta", "T_s", "Td_s"}}}]}. The model curve is
 evaluated here from the fitted parameters.
 """
+import cmath
 import math
 
 from plot_common import load_args, plt, save
@@ -39,6 +40,27 @@ for i, s in enumerate(data["series"]):
                f"Td {m['Td_s']*1000:.1f} ms")
         ag.semilogx(grid, [g for g, _ in curve], ls, color=c, label=lab)
         ap.semilogx(grid, [p for _, p in curve], ls, color=c)
+    lf = s.get("fit_loop")
+    if lf and w:
+        lo, hi = min(w), max(w)
+        grid = [lo * (hi / lo) ** (k / 199) for k in range(200)]
+        gains, phases, prev = [], [], None
+        for x in grid:
+            sj = complex(0, x)
+            lval = (lf["kd"] * sj + lf["kp"]) * cmath.exp(-sj * lf["Td_s"]) / (lf["J_kg_m2"] * sj * sj * (lf["tau_m_s"] * sj + 1))
+            h = lval / (1 + lval)
+            p = math.degrees(cmath.phase(h))
+            if prev is not None:
+                while p - prev > 180:
+                    p -= 360
+                while p - prev <= -180:
+                    p += 360
+            prev = p
+            gains.append(20 * math.log10(abs(h)))
+            phases.append(p)
+        lab = f"PD loop: J {lf['J_kg_m2']:.5f}, τm {lf['tau_m_s']*1000:.0f} ms, Td {lf['Td_s']*1000:.1f} ms"
+        ag.semilogx(grid, gains, ":", color=c, label=lab)
+        ap.semilogx(grid, phases, ":", color=c)
 ag.set_ylabel("gain [dB]")
 ap.set_ylabel("phase [°]")
 ap.set_xlabel("ω [rad/s]")

@@ -140,4 +140,76 @@ BodeFit fit_bode(std::span<const BodePoint> pts, const BodeFitOptions& o) {
   return fit;
 }
 
+std::complex<double> pd_loop_response(const PdLoopModel& m, double w) {
+  const std::complex<double> s{0.0, w};
+  const std::complex<double> l =
+      (m.kd * s + m.kp) * std::exp(-s * m.delay_s) / (m.inertia_kg_m2 * s * s * (m.motor_tau_s * s + 1.0));
+  return l / (1.0 + l);
+}
+
+namespace {
+
+// Model gain [dB] and unwrapped phase [deg] at the points' frequencies.
+void pd_loop_curve(const PdLoopModel& m, std::span<const BodePoint> pts, std::vector<double>& g,
+                   std::vector<double>& ph) {
+  g.resize(pts.size());
+  std::vector<double> raw(pts.size());
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const auto h = pd_loop_response(m, pts[i].omega_rad_s);
+    g[i] = 20.0 * std::log10(std::abs(h));
+    raw[i] = std::arg(h) * 180.0 / 3.14159265358979323846;
+  }
+  ph = unwrap_phase_deg(raw);
+}
+
+}  // namespace
+
+PdLoopFit fit_pd_loop(std::span<const BodePoint> pts, double kp, double kd, const BodeFitOptions& o) {
+  if (pts.size() < 4) throw std::invalid_argument("fit_pd_loop: need at least 4 Bode points");
+  if (!(kp > 0.0) || !(kd > 0.0)) throw std::invalid_argument("fit_pd_loop: kp and kd must be > 0");
+  double wmin = pts[0].omega_rad_s, wmax = wmin;
+  for (const auto& p : pts) {
+    if (!(p.omega_rad_s > 0.0)) throw std::invalid_argument("fit_pd_loop: frequencies must be > 0");
+    wmin = std::min(wmin, p.omega_rad_s);
+    wmax = std::max(wmax, p.omega_rad_s);
+  }
+  auto decode = [&](const Eigen::VectorXd& x) {
+    PdLoopModel m;
+    m.kp = kp;
+    m.kd = kd;
+    m.inertia_kg_m2 = std::exp(x(0));
+    m.motor_tau_s = std::exp(x(1));
+    m.delay_s = std::exp(x(2));
+    return m;
+  };
+  std::vector<double> g, ph;
+  const Objective cost = [&](const Eigen::VectorXd& x) {
+    pd_loop_curve(decode(x), pts, g, ph);
+    double c = 0.0;
+    for (std::size_t i = 0; i < pts.size(); ++i) c += std::abs(g[i] - pts[i].gain_db) + o.phase_weight * std::abs(ph[i] - pts[i].phase_deg);
+    return c;
+  };
+  // ωn² ≈ kp/J: the grid brackets ωn, so J is bracketed by kp/wmax² … kp/wmin².
+  Eigen::Vector3d lo(std::log(kp / (wmax * wmax)), std::log(1e-3), std::log(1e-4));
+  Eigen::Vector3d hi(std::log(kp / (wmin * wmin)), std::log(std::max(2e-3, 3.0 / wmin)), std::log(std::max(2e-4, 3.0 / wmax)));
+  std::vector<Eigen::VectorXd> starts{Eigen::Vector3d(0.5 * (lo(0) + hi(0)), std::log(0.2 / wmax), std::log(0.2 / wmax))};
+  for (auto& s : random_starts(lo, hi, o.starts, o.seed)) starts.push_back(std::move(s));
+  NelderMeadOptions nm;
+  nm.initial_step = 0.3;
+  nm.x_tol = 1e-7;
+  nm.f_tol = 1e-9;
+  nm.max_evals = 4000;
+  const NelderMeadResult r = nelder_mead_multistart(cost, starts, nm);
+  PdLoopFit fit;
+  fit.model = decode(r.x);
+  fit.cost = r.f;
+  fit.evals = r.evals;
+  pd_loop_curve(fit.model, pts, g, ph);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    fit.mean_abs_gain_db += std::abs(g[i] - pts[i].gain_db) / static_cast<double>(pts.size());
+    fit.mean_abs_phase_deg += std::abs(ph[i] - pts[i].phase_deg) / static_cast<double>(pts.size());
+  }
+  return fit;
+}
+
 }  // namespace horizon::analysis

@@ -198,6 +198,15 @@ void setup_all(CLI::App* parent, int& exit_code) {
              << fmt(b.fit_pd.mean_abs_phase_deg, 2) << " | |\n";
         }
       }
+      md << "\n| loop | PD-loop fit: J kg·m² | motor lag τm ms | Td ms | mean abs ΔdB | mean abs Δphase ° |\n|---|---|---|---|---|---|\n";
+      for (const auto& b : bodes) {
+        if (!b.has_loop_fit) continue;
+        const auto& p = b.loop_fit.model;
+        md << "| " << b.label << " | " << fmt(p.inertia_kg_m2, 6) << " | " << fmt(p.motor_tau_s * 1e3, 1) << " | " << fmt(p.delay_s * 1e3, 2)
+           << " | " << fmt(b.loop_fit.mean_abs_gain_db, 3) << " | " << fmt(b.loop_fit.mean_abs_phase_deg, 2) << " |\n";
+      }
+      md << "\nThe PD-loop fit models the closed loop as L/(1+L), L = (kd·s + kp)·e^(−s·Td)/(J·s²·(τm·s + 1)) with the known gains "
+            "and fits J, τm, Td (plant: J " << fmt(base_sim_config(ll).plant.inertia_kg_m2, 5) << ", τm " << fmt(base_sim_config(ll).plant.motor_tau_s * 1e3, 0) << " ms).\n";
       md << "\nRows *with PD zero* fit K·(1 + s·kd/kp)·ωn²/(s²+2ζωn s+ωn²)·1/(Ts+1)·e^(−sTd): the runner's PD feeds the reference "
             "rate forward, so the closed loop has the zero of kd·s + kp, which the paper's model lacks.\n";
       md << "\n" << plot("plot_bode.py", "bode", bode_plot);
@@ -218,22 +227,24 @@ void setup_all(CLI::App* parent, int& exit_code) {
       // ---- 4. Inertia -----------------------------------------------------------
       const auto base_cfg = base_sim_config(ll);
       const double kp = base_cfg.pd.gains.kp, kd = base_cfg.pd.gains.kd, j_true = base_cfg.plant.inertia_kg_m2;
-      md << "## 4. Inertia from the Bode-fitted ωn (paper: 6.69 rad/s → τ 0.149 s → J 0.00788 kg·m²)\n\n| loop | ωn rad/s | τ s | J = kp/ωn² kg·m² | plant J | error |\n|---|---|---|---|---|---|\n";
+      md << "## 4. Inertia from the Bode-fitted ωn (paper: 6.69 rad/s → τ 0.149 s → J 0.00788 kg·m²)\n\n| loop | ωn rad/s | τ s | J = kp/ωn² kg·m² | plant J | error | PD-loop fit J | error |\n|---|---|---|---|---|---|---|---|\n";
       for (const auto& b : bodes) {
         const auto pi = analysis::inertia_from_pd(kp, kd, b.has_pd_fit ? b.fit_pd.model.wn_rad_s : b.fit.model.wn_rad_s);
         res["inertia"].push_back({{"label", b.label}, {"wn_rad_s", pi.wn_rad_s}, {"tau_s", pi.tau_s}, {"inertia_kg_m2", pi.inertia_kg_m2},
                                   {"plant_inertia_kg_m2", j_true}, {"error_pct", 100 * (pi.inertia_kg_m2 - j_true) / j_true}});
         md << "| " << b.label << " | " << fmt(pi.wn_rad_s, 3) << " | " << fmt(pi.tau_s, 4) << " | " << fmt(pi.inertia_kg_m2, 6) << " | "
-           << fmt(j_true, 5) << " | " << pct(pi.inertia_kg_m2, j_true) << " |\n";
+           << fmt(j_true, 5) << " | " << pct(pi.inertia_kg_m2, j_true) << " | "
+           << (b.has_loop_fit ? fmt(b.loop_fit.model.inertia_kg_m2, 6) + " | " + pct(b.loop_fit.model.inertia_kg_m2, j_true) : std::string("— | —")) << " |\n";
+        res["inertia"].back()["loop_fit_inertia_kg_m2"] = b.has_loop_fit ? b.loop_fit.model.inertia_kg_m2 : 0.0;
       }
-      md << "| paper | 6.69 | 0.149 | 0.00788 | — | — |\n\nωn from the fit with the PD zero. kp = " << fmt(kp, 3) << " N·m/rad, kd = " << fmt(kd, 3) << " N·m·s/rad.\n\n";
+      md << "| paper | 6.69 | 0.149 | 0.00788 | — | — | — | — |\n\nωn from the fit with the PD zero. kp = " << fmt(kp, 3) << " N·m/rad, kd = " << fmt(kd, 3) << " N·m·s/rad.\n\n";
 
       // ---- 5. Latency budget ------------------------------------------------------
       md << "## 5. Latency budget, stage by stage\n\nEach device/host stage is measured by ablation (delay with all stages on minus "
             "the delay with that stage ideal); the estimator's share is the delay with every device stage ideal minus the sensor. "
             "The sum is checked against the delay measured with everything on (tolerance 0.5 ms).\n\n";
       std::vector<LatencyResult> lats;
-      for (const auto* v : {&variants[0], &variants[1], &variants[2]}) {
+      for (const auto* v : {&variants[0], &variants[1], &variants[2], &variants[3]}) {
         lats.push_back(latency_sim(v->sim, lat_sweep, ""));
         lats.back().label = v->key;
       }

@@ -207,6 +207,10 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
   if (gains.kp > 0 && gains.kd > 0) {
     res.fit_pd = fit_points(res.points, sw.starts, gains.kd / gains.kp);
     res.has_pd_fit = true;
+    analysis::BodeFitOptions lo;
+    lo.starts = sw.starts;
+    res.loop_fit = analysis::fit_pd_loop(res.points, gains.kp, gains.kd, lo);
+    res.has_loop_fit = true;
   }
   return res;
 }
@@ -221,6 +225,12 @@ nlohmann::json to_json(const BodeResult& r) {
   }
   nlohmann::json j = {{"label", r.label}, {"points", pts}, {"fit", to_json(r.fit)}, {"sim_seconds", r.sim_seconds}};
   if (r.has_pd_fit) j["fit_pd"] = to_json(r.fit_pd);
+  if (r.has_loop_fit) {
+    const auto& m = r.loop_fit.model;
+    j["fit_loop"] = {{"kp", m.kp}, {"kd", m.kd}, {"J_kg_m2", m.inertia_kg_m2}, {"tau_m_s", m.motor_tau_s}, {"Td_s", m.delay_s},
+                     {"cost", r.loop_fit.cost}, {"mean_abs_gain_db", r.loop_fit.mean_abs_gain_db},
+                     {"mean_abs_phase_deg", r.loop_fit.mean_abs_phase_deg}};
+  }
   return j;
 }
 

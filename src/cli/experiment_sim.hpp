@@ -74,6 +74,8 @@ struct BodeResult {
   analysis::BodeFit fit;      ///< the paper's model
   analysis::BodeFit fit_pd;   ///< with the PD loop's known zero (1 + s·kd/kp); has_pd_fit
   bool has_pd_fit = false;
+  analysis::PdLoopFit loop_fit;  ///< J, τm, Td of the PD loop with known gains (has_loop_fit)
+  bool has_loop_fit = false;
   double sim_seconds = 0.0;
 };
 /// Closed-loop sinusoidal references, gain/phase of the true angle against the

@@ -71,6 +71,12 @@ void print_bode(const BodeResult& r) {
                 p.zero_s, p.gain, p.wn_rad_s, p.zeta, p.t_pole_s * 1e3, p.delay_s * 1e3, r.fit_pd.cost, r.fit_pd.mean_abs_gain_db,
                 r.fit_pd.mean_abs_phase_deg);
   }
+  if (r.has_loop_fit) {
+    const auto& p = r.loop_fit.model;
+    std::printf("  PD-loop fit (kp %.3f, kd %.3f known): J %.6f kg·m², motor lag %.2f ms, Td %.2f ms (mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
+                p.kp, p.kd, p.inertia_kg_m2, p.motor_tau_s * 1e3, p.delay_s * 1e3, r.loop_fit.mean_abs_gain_db,
+                r.loop_fit.mean_abs_phase_deg);
+  }
 }
 
 struct BodeFlags {
@@ -255,6 +261,12 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
         if (o->bode.plant == "sim") true_j = o->bode.plant_inertia > 0 ? o->bode.plant_inertia : base_sim_config(o->sim).plant.inertia_kg_m2;
       }
       const analysis::PdInertia pi = analysis::inertia_from_pd(o->kp, o->kd, wn);
+      double loop_j = 0.0;
+      if (j.contains("bode") && j["bode"].contains("fit_loop")) loop_j = j["bode"]["fit_loop"]["J_kg_m2"].get<double>();
+      if (loop_j > 0) {
+        j["loop_fit_inertia_kg_m2"] = loop_j;
+        if (true_j > 0) j["loop_fit_inertia_error_pct"] = 100.0 * (loop_j - true_j) / true_j;
+      }
       j["wn_rad_s"] = pi.wn_rad_s;
       j["tau_s"] = pi.tau_s;
       j["inertia_kg_m2"] = pi.inertia_kg_m2;
@@ -278,6 +290,11 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
         std::printf("Inertia from ωn: ωn %.3f rad/s → τ %.4f s → J = kp/ωn² = %.6f kg·m² (kp %.3f; implied ζ %.3f)\n", pi.wn_rad_s,
                     pi.tau_s, pi.inertia_kg_m2, o->kp, pi.zeta_implied);
         if (true_j > 0) std::printf("  plant inertia %.6f kg·m²: error %+.2f %%\n", true_j, 100.0 * (pi.inertia_kg_m2 - true_j) / true_j);
+        if (loop_j > 0) {
+          std::printf("  PD-loop fit (J, motor lag, Td free; kp, kd known): J %.6f kg·m²", loop_j);
+          if (true_j > 0) std::printf(", error %+.2f %%", 100.0 * (loop_j - true_j) / true_j);
+          std::printf("\n");
+        }
         std::printf("  paper: %.2f rad/s → %.3f s → %.5f kg·m²\n", Paper::wn_rad_s, Paper::tau_s, Paper::inertia_kg_m2);
       }
       return 0;

@@ -153,3 +153,33 @@ TEST(BodeFit, recovers_pd_loop_with_known_zero) {
 
 }  // namespace
 }  // namespace horizon::analysis
+
+namespace horizon::analysis {
+namespace {
+
+TEST(PdLoopFit, recovers_inertia_motor_lag_and_delay_of_a_pd_loop) {
+  PdLoopModel truth;
+  truth.inertia_kg_m2 = 0.0105;
+  truth.motor_tau_s = 0.03;
+  truth.delay_s = 0.004;
+  std::mt19937_64 rng(21);
+  std::normal_distribution<double> gn(0.0, 0.03), pn(0.0, 0.2);
+  std::vector<BodePoint> pts;
+  std::vector<double> raw;
+  for (int i = 0; i < 14; ++i) {
+    const double w = 0.5 * std::pow(60.0, i / 13.0);
+    const auto h = pd_loop_response(truth, w);
+    pts.push_back({w, 20 * std::log10(std::abs(h)) + gn(rng), 0.0});
+    raw.push_back(std::arg(h) * 180 / std::numbers::pi + pn(rng));
+  }
+  const auto un = unwrap_phase_deg(raw);
+  for (std::size_t i = 0; i < pts.size(); ++i) pts[i].phase_deg = un[i];
+  const PdLoopFit fit = fit_pd_loop(pts, truth.kp, truth.kd);
+  EXPECT_NEAR(fit.model.inertia_kg_m2, truth.inertia_kg_m2, 0.02 * truth.inertia_kg_m2);
+  EXPECT_NEAR(fit.model.motor_tau_s, truth.motor_tau_s, 0.05 * truth.motor_tau_s);
+  EXPECT_NEAR(fit.model.delay_s, truth.delay_s, 0.1 * truth.delay_s);
+  EXPECT_THROW((void)fit_pd_loop(std::span<const BodePoint>(pts).first(3), 1.0, 1.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace horizon::analysis

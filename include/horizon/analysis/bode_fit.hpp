@@ -5,6 +5,7 @@
 // Nelder–Mead on log-parameters from several seeded starts. Pure.
 #pragma once
 
+#include <complex>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -48,5 +49,32 @@ struct BodeFit {
 /// The L1 cost of `model` on `points` (what fit_bode minimises).
 [[nodiscard]] double bode_cost(const ThirdOrderDelay& model, std::span<const BodePoint> points,
                                double phase_weight);
+
+/// A PD loop on a pure inertia with first-order actuator lag and dead time:
+/// L(s) = (kd·s + kp)·e^(−s·Td) / (J·s²·(τm·s + 1)), reference rate fed
+/// forward, so the closed loop α/α_des = L/(1 + L).
+struct PdLoopModel {
+  double kp = 0.353, kd = 0.071;  ///< known gains [N·m/rad, N·m·s/rad]
+  double inertia_kg_m2 = 0.00788;
+  double motor_tau_s = 0.03;
+  double delay_s = 0.0;
+};
+
+/// α/α_des at jω.
+[[nodiscard]] std::complex<double> pd_loop_response(const PdLoopModel& m, double omega_rad_s);
+
+struct PdLoopFit {
+  PdLoopModel model;
+  double cost = 0.0;
+  double mean_abs_gain_db = 0.0;
+  double mean_abs_phase_deg = 0.0;
+  int evals = 0;
+};
+
+/// Fits J, τm and Td of the PD loop (kp, kd known) to Bode points (ordered by
+/// frequency, phase unwrapped) with the same L1 cost and restarts as fit_bode.
+/// Throws std::invalid_argument on fewer than 4 points or kp, kd ≤ 0.
+[[nodiscard]] PdLoopFit fit_pd_loop(std::span<const BodePoint> points, double kp, double kd,
+                                    const BodeFitOptions& options = {});
 
 }  // namespace horizon::analysis
