@@ -91,6 +91,11 @@ Format detect_format(ByteSource& src) {
       return Format::kEvt2;
     return Format::kUnknown;
   }
+  // ECD text written by `horizon convert --to text` starts with "# geometry WxH".
+  if (starts_with(s, "# geometry ")) {
+    const auto nl = s.find('\n');
+    if (nl != std::string_view::npos && looks_like_ecd_line(s.substr(nl + 1))) return Format::kEcdText;
+  }
   // jAER files without a version line but with a '#' header: AEDAT 2.0 layout.
   if (starts_with(s, "#") && s.find("AEDAT") == std::string_view::npos && s.find("\r\n") != std::string_view::npos)
     return Format::kAedat2;
