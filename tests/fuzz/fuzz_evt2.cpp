@@ -1,0 +1,7 @@
+// tests/fuzz/fuzz_evt2.cpp — libFuzzer target: the evt2 reader on arbitrary bytes.
+#include "fuzz_reader_common.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  horizon::fuzz::run_reader(data, size, horizon::io::Format::kEvt2);
+  return 0;
+}

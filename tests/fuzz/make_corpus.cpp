@@ -1,0 +1,225 @@
+// tests/fuzz/make_corpus.cpp — builds the fuzz seed corpora in the build tree.
+//
+// Usage: make_corpus OUT_DIR [SHARED_DATA_DIR]. Writes OUT_DIR/<target>/ seeds:
+// prefixes (≤ 256 KiB) of the real recordings in ../shared/data (never copied
+// into the repository) plus small generated files for every format. Runs at
+// test time (ctest fixture), so nothing third-party is committed.
+#include <lz4frame.h>
+#include <sqlite3.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "horizon/io/aedat4_writer.hpp"
+#include "horizon/io/capture.hpp"
+#include "horizon/protocol/davis_wire.hpp"
+
+namespace fs = std::filesystem;
+using horizon::events::Event;
+
+namespace {
+
+std::vector<Event> events(std::size_t n, int w, int h, std::int64_t t0, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::vector<Event> v;
+  std::int64_t t = t0;
+  for (std::size_t i = 0; i < n; ++i) {
+    t += rng() % 3;
+    v.push_back({t, static_cast<std::int16_t>(rng() % static_cast<unsigned>(w)),
+                 static_cast<std::int16_t>(rng() % static_cast<unsigned>(h)), static_cast<std::uint8_t>(rng() & 1)});
+  }
+  return v;
+}
+
+struct B {
+  std::vector<std::byte> b;
+  template <class T>
+  B& le(T v) {
+    const auto at = b.size();
+    b.resize(at + sizeof(T));
+    std::memcpy(b.data() + at, &v, sizeof(T));
+    return *this;
+  }
+  B& str(std::string_view s) {
+    for (char c : s) b.push_back(static_cast<std::byte>(c));
+    return *this;
+  }
+  B& raw(const std::vector<std::byte>& o) {
+    b.insert(b.end(), o.begin(), o.end());
+    return *this;
+  }
+};
+
+void put(const fs::path& p, const std::vector<std::byte>& b) {
+  std::ofstream f(p, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+}
+
+void prefix(const fs::path& src, const fs::path& dst, std::size_t max) {
+  if (!fs::exists(src)) return;
+  std::ifstream f(src, std::ios::binary);
+  std::vector<char> c(max);
+  f.read(c.data(), static_cast<std::streamsize>(max));
+  c.resize(static_cast<std::size_t>(f.gcount()));
+  std::ofstream o(dst, std::ios::binary);
+  o.write(c.data(), static_cast<std::streamsize>(c.size()));
+}
+
+std::vector<std::byte> wire(const std::vector<Event>& ev) {
+  horizon::protocol::DavisWireEncoder enc;
+  std::vector<std::byte> out(ev.size() * 12 + 4096);
+  const auto r = enc.encode(std::span<const Event>(ev), std::span<std::byte>(out));
+  out.resize(r.bytes_written);
+  return out;
+}
+
+B fields(std::initializer_list<std::pair<std::string, std::vector<std::byte>>> kv) {
+  B h;
+  for (const auto& [k, v] : kv) h.le<std::uint32_t>(static_cast<std::uint32_t>(k.size() + 1 + v.size())).str(k).str("=").raw(v);
+  return h;
+}
+std::vector<std::byte> u8(std::uint8_t v) { return {std::byte{v}}; }
+std::vector<std::byte> u32(std::uint32_t v) { return B{}.le(v).b; }
+std::vector<std::byte> s(std::string_view v) { return B{}.str(v).b; }
+void record(B& out, const B& h, const std::vector<std::byte>& d) {
+  out.le<std::uint32_t>(static_cast<std::uint32_t>(h.b.size())).raw(h.b).le<std::uint32_t>(static_cast<std::uint32_t>(d.size())).raw(d);
+}
+
+std::vector<std::byte> bag(bool lz4) {
+  B inner;
+  record(inner, fields({{"op", u8(7)}, {"conn", u32(0)}, {"topic", s("/dvs/events")}}),
+         fields({{"topic", s("/dvs/events")}, {"type", s("dvs_msgs/EventArray")}, {"md5sum", s("5e8beee5a6c107e504c2e78903c224b8")}}).b);
+  const auto ev = events(40, 240, 180, 1'000'000, 5);
+  B m;
+  m.le<std::uint32_t>(1).le<std::uint32_t>(1).le<std::uint32_t>(0).le<std::uint32_t>(0);
+  m.le<std::uint32_t>(180).le<std::uint32_t>(240).le<std::uint32_t>(static_cast<std::uint32_t>(ev.size()));
+  for (const auto& e : ev)
+    m.le<std::uint16_t>(static_cast<std::uint16_t>(e.x)).le<std::uint16_t>(static_cast<std::uint16_t>(e.y))
+        .le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us / 1000000)).le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000))
+        .le<std::uint8_t>(e.polarity);
+  record(inner, fields({{"op", u8(2)}, {"conn", u32(0)}, {"time", B{}.le<std::uint64_t>(1).b}}), m.b);
+  std::vector<std::byte> data = inner.b;
+  if (lz4) {
+    LZ4F_preferences_t prefs{};
+    data.resize(LZ4F_compressFrameBound(inner.b.size(), &prefs));
+    data.resize(LZ4F_compressFrame(data.data(), data.size(), inner.b.data(), inner.b.size(), &prefs));
+  }
+  B out;
+  out.str("#ROSBAG V2.0\n");
+  record(out, fields({{"op", u8(3)}, {"index_pos", B{}.le<std::uint64_t>(0).b}}), {});
+  record(out, fields({{"op", u8(5)}, {"compression", s(lz4 ? "lz4" : "none")}, {"size", u32(static_cast<std::uint32_t>(inner.b.size()))}}), data);
+  return out.b;
+}
+
+std::vector<std::byte> aedat31() {
+  B f;
+  f.str("#!AER-DAT3.1\r\n#Format: RAW\r\n#Source 1: DAVIS240C\r\n#!END-HEADER\r\n");
+  const auto ev = events(30, 240, 180, 100, 6);
+  f.le<std::int16_t>(1).le<std::int16_t>(1).le<std::int32_t>(8).le<std::int32_t>(4).le<std::int32_t>(0);
+  f.le<std::int32_t>(30).le<std::int32_t>(30).le<std::int32_t>(30);
+  for (const auto& e : ev)
+    f.le<std::uint32_t>((static_cast<std::uint32_t>(e.x) << 17) | (static_cast<std::uint32_t>(e.y) << 2) | (e.polarity << 1) | 1u)
+        .le<std::int32_t>(static_cast<std::int32_t>(e.t_us));
+  f.le<std::int16_t>(3).le<std::int16_t>(1).le<std::int32_t>(36).le<std::int32_t>(4).le<std::int32_t>(0);
+  f.le<std::int32_t>(1).le<std::int32_t>(1).le<std::int32_t>(1).le<std::uint32_t>(1).le<std::int32_t>(200);
+  for (int i = 0; i < 7; ++i) f.le<float>(1.0f);
+  return f.b;
+}
+
+void ros2(const fs::path& p) {
+  fs::remove(p);
+  sqlite3* db = nullptr;
+  if (sqlite3_open(p.string().c_str(), &db) != SQLITE_OK) return;
+  sqlite3_exec(db,
+               "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT, type TEXT, serialization_format TEXT, offered_qos_profiles TEXT);"
+               "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER, timestamp INTEGER, data BLOB);"
+               "INSERT INTO topics VALUES(1,'/event_camera/events','event_camera_msgs/msg/EventPacket','cdr','');",
+               nullptr, nullptr, nullptr);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(db, "INSERT INTO messages(topic_id, timestamp, data) VALUES(1, ?, ?)", -1, &st, nullptr);
+  for (int k = 0; k < 3; ++k) {
+    const auto ev = events(20, 640, 480, 1000 * k, static_cast<unsigned>(k));
+    B m;
+    m.le<std::uint32_t>(0x00000100);  // 00 01 00 00
+    m.le<std::int32_t>(1).le<std::uint32_t>(0).le<std::uint32_t>(4).str("cam").le<std::uint8_t>(0);
+    m.le<std::uint32_t>(480).le<std::uint32_t>(640).le<std::uint64_t>(static_cast<std::uint64_t>(k)).le<std::uint64_t>(1'000'000'000);
+    m.le<std::uint32_t>(8).str("libcaer").le<std::uint8_t>(0).le<std::uint8_t>(0);
+    while (m.b.size() % 4) m.b.push_back(std::byte{0});
+    m.le<std::uint32_t>(static_cast<std::uint32_t>(ev.size() * 8));
+    for (const auto& e : ev)
+      m.le<std::uint32_t>((static_cast<std::uint32_t>(e.x) << 17) | (static_cast<std::uint32_t>(e.y) << 2) | (e.polarity << 1) | 1u)
+          .le<std::int32_t>(static_cast<std::int32_t>(e.t_us));
+    sqlite3_bind_int64(st, 1, k);
+    sqlite3_bind_blob(st, 2, m.b.data(), static_cast<int>(m.b.size()), SQLITE_TRANSIENT);
+    sqlite3_step(st);
+    sqlite3_reset(st);
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: make_corpus OUT_DIR [SHARED_DATA_DIR]\n");
+    return 2;
+  }
+  const fs::path out = argv[1];
+  const fs::path data = argc > 2 ? fs::path(argv[2]) : fs::path();
+  for (const char* d : {"davis_wire", "aedat2", "aedat31", "aedat4", "ecd", "rosbag1", "rosbag2", "evt2", "evt3", "capture"})
+    fs::create_directories(out / d);
+  constexpr std::size_t kMax = 256 * 1024;
+  // Real recordings (prefixes) when available.
+  if (!data.empty() && fs::exists(data)) {
+    prefix(data / "davis240c/IMU_translBoxes.aedat", out / "aedat2/davis240c", kMax);
+    prefix(data / "synthetic/RotatingBar.aedat", out / "aedat2/rotatingbar", 4096);
+    prefix(data / "dvs128/DVS128-2017-03-21-short.aedat", out / "aedat2/dvs128", 64 * 1024);
+    prefix(data / "dvxplorer/sample.aedat4", out / "aedat4/dvxplorer", 64 * 1024);
+    prefix(data / "ecd-text/boxes_rotation/events.txt", out / "ecd/boxes_rotation", 8192);
+    prefix(data / "prophesee/evt2_sample.raw", out / "evt2/evt2", 32 * 1024);
+    prefix(data / "prophesee/evt3_sample.raw", out / "evt3/evt3", 32 * 1024);
+  }
+  // Generated seeds.
+  const auto ev = events(500, 240, 180, 5'000'000, 1);
+  put(out / "davis_wire/stream", [&] {
+    auto w = wire(ev);
+    w.insert(w.begin(), std::byte{7});
+    return w;
+  }());
+  for (auto codec : {horizon::io::Aedat4Codec::kNone, horizon::io::Aedat4Codec::kLz4, horizon::io::Aedat4Codec::kZstd}) {
+    horizon::io::Aedat4WriterOptions o;
+    o.codec = codec;
+    o.packet_events = 100;
+    horizon::io::Aedat4Writer w(out / "aedat4" / ("gen" + std::to_string(static_cast<int>(codec))), o);
+    w.write(ev);
+    w.close();
+  }
+  {
+    horizon::io::CaptureHeader h;
+    h.config = {{"bias.DiffBn", "N(4,39)"}};
+    horizon::io::CaptureWriter w(out / "capture/gen", h, {false, 3, 2048});
+    const auto s = wire(ev);
+    for (std::size_t at = 0, i = 0; at < s.size(); at += 777, ++i)
+      w.write_transfer(static_cast<std::int64_t>(i * 1000), std::span<const std::byte>(s).subspan(at, std::min<std::size_t>(777, s.size() - at)));
+    w.close();
+    horizon::io::CaptureWriter z(out / "capture/genz", h, {true, 3, 2048});
+    z.write_transfer(1, s);
+    z.close();
+  }
+  put(out / "aedat31/gen", aedat31());
+  put(out / "rosbag1/plain", bag(false));
+  put(out / "rosbag1/lz4", bag(true));
+  ros2(out / "rosbag2/gen.db3");
+  put(out / "ecd/gen", B{}.str("0.000001000 1 2 1\r\n0.000002500 3 4 0\n1.5 239 179 1\n").b);
+  put(out / "evt2/gen", B{}.str("% evt 2.0\n% geometry 640x480\n").le<std::uint32_t>(0x80000001u).le<std::uint32_t>(0x10C00814u).b);
+  put(out / "evt3/gen", B{}.str("% evt 3.0\n% format EVT3;height=720;width=1280\n")
+                            .le<std::uint16_t>(0x8001).le<std::uint16_t>(0x6005).le<std::uint16_t>(0x0010)
+                            .le<std::uint16_t>(0x2807).le<std::uint16_t>(0x3064).le<std::uint16_t>(0x4005).le<std::uint16_t>(0x5081).b);
+  return 0;
+}
