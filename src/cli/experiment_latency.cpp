@@ -141,14 +141,18 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
       const auto spans = runtime::read_chrome_trace(trace_path);
       const auto b = runtime::compute_budget(spans);
       for (const auto& s : b.stages) stage_us.emplace_back(s.name, s.count ? s.mean_ns / 1e3 : -1.0);
-      for (const auto& s : b.end_to_end) r.trace_end_to_end_us[s.name] = s.mean_ns / 1e3;
+      for (const auto& s : b.end_to_end) {
+        if (s.count > 0) r.trace_end_to_end_us[s.name] = s.mean_ns / 1e3;
+      }
     } else if (tj.contains("stages") && tj["stages"].is_array()) {
       for (const auto& s : tj["stages"]) {
         if (!s.contains("name") || !s.contains("mean_us")) throw std::runtime_error(trace_path + ": stage without name/mean_us");
         stage_us.emplace_back(s["name"].get<std::string>(), s.value("count", 1) ? s["mean_us"].get<double>() : -1.0);
       }
       if (tj.contains("end_to_end")) {
-        for (const auto& s : tj["end_to_end"]) r.trace_end_to_end_us[s.value("name", "?")] = s.value("mean_us", 0.0);
+        for (const auto& s : tj["end_to_end"]) {
+          if (s.value("count", 0) > 0) r.trace_end_to_end_us[s.value("name", "?")] = s.value("mean_us", 0.0);
+        }
       }
     } else {
       throw std::runtime_error(trace_path + ": neither a Chrome trace (traceEvents) nor `horizon trace --json` output (stages)");
