@@ -1,0 +1,150 @@
+// bench/bench_baselines.cpp — horizon's tick against what a user would reach for.
+//
+// Both sides see the same synthetic rotating horizon (tests/estimate/
+// synthetic_horizon.hpp, ~1 event per pixel crossing, 240 × 180), the same
+// window (N = 80 newest, ≤ 3 ms) and the same bins (5 px × 5°, ≥ 40 votes):
+//  * BM_HorizonTickSameStream — horizon's incremental estimator (paper mode);
+//  * BM_OpenCvHoughLinesTick — the window drawn into a 240 × 180 8-bit image
+//    and cv::HoughLines on it every tick (OpenCV from Debian; built only when
+//    found). Image clearing + drawing + HoughLines are all timed, as a user's
+//    loop would pay them.
+// Each reports the mean |angle error| (mod 180°) of its raw line measurement
+// so the comparison is at equal accuracy, and the fraction of ticks with a line.
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <vector>
+
+#include "../tests/estimate/synthetic_horizon.hpp"
+#include "horizon/estimate/horizon_estimator.hpp"
+
+#ifdef HORIZON_HAVE_OPENCV
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+#endif
+
+namespace {
+
+using namespace horizon;
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+struct Stream {
+  std::vector<events::Event> events;
+  std::vector<std::size_t> tick_end;
+  double rate_dps = 0;
+};
+
+const Stream& stream(int rate_dps) {
+  static std::vector<std::unique_ptr<Stream>> cache;
+  for (auto& s : cache)
+    if (static_cast<int>(s->rate_dps) == rate_dps) return *s;
+  auto s = std::make_unique<Stream>();
+  s->rate_dps = rate_dps;
+  estimate::testing::SyntheticHorizon scene;
+  scene.jitter_us = 20.0;
+  scene.noise_rate_hz = 5000.0;
+  scene.seed = 7;
+  const double r = rate_dps;
+  s->events = estimate::testing::generate_horizon(scene, [r](double t) { return (10.0 + r * t) * kDeg; }, 0, 1000000);
+  std::size_t i = 0;
+  s->tick_end.push_back(0);
+  for (std::int64_t t = 1000; t <= 1000000; t += 1000) {
+    while (i < s->events.size() && s->events[i].t_us <= t) ++i;
+    s->tick_end.push_back(i);
+  }
+  cache.push_back(std::move(s));
+  return *cache.back();
+}
+
+/// True line angle β at tick k [rad].
+double beta_at(const Stream& s, std::size_t k) { return (10.0 + s.rate_dps * static_cast<double>(k) * 1e-3) * kDeg; }
+
+/// |a − b| for line angles modulo 180° [deg].
+double line_err_deg(double a_rad, double b_rad) {
+  double d = std::fmod(a_rad - b_rad, 3.14159265358979323846);
+  if (d > 3.14159265358979323846 / 2) d -= 3.14159265358979323846;
+  if (d < -3.14159265358979323846 / 2) d += 3.14159265358979323846;
+  return std::abs(d) / kDeg;
+}
+
+void BM_HorizonTickSameStream(benchmark::State& state) {
+  const Stream& s = stream(static_cast<int>(state.range(0)));
+  estimate::EstimatorConfig cfg;  // paper mode: N 80, 3 ms, 5 px × 5°, 40 votes
+  estimate::HorizonEstimator est(cfg);
+  const std::size_t ticks = s.tick_end.size() - 1;
+  std::size_t k = 1;
+  double err_sum = 0;
+  std::int64_t lines = 0, n = 0;
+  for (auto _ : state) {
+    if (k > ticks) {
+      state.PauseTiming();
+      est.reset();
+      k = 1;
+      state.ResumeTiming();
+    }
+    events::EventPacket p;
+    p.events = std::span<const events::Event>(s.events.data() + s.tick_end[k - 1], s.tick_end[k] - s.tick_end[k - 1]);
+    est.on_packet(p);
+    const estimate::Estimate e = est.on_tick(static_cast<std::int64_t>(k) * 1000);
+    benchmark::DoNotOptimize(e);
+    if (e.meas_valid) {
+      err_sum += line_err_deg(-e.meas_angle_rad, beta_at(s, k));  // roll = −β
+      ++lines;
+    }
+    ++n;
+    ++k;
+  }
+  state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
+  state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(n);
+}
+BENCHMARK(BM_HorizonTickSameStream)->Arg(360)->Arg(1600)->ArgName("rate_dps");
+
+#ifdef HORIZON_HAVE_OPENCV
+void BM_OpenCvHoughLinesTick(benchmark::State& state) {
+  const Stream& s = stream(static_cast<int>(state.range(0)));
+  const int w = 240, h = 180;
+  cv::Mat img(h, w, CV_8UC1, cv::Scalar(0));
+  std::vector<cv::Vec2f> lines_out;
+  std::deque<events::Event> window;
+  const std::size_t ticks = s.tick_end.size() - 1;
+  std::size_t k = 1;
+  double err_sum = 0;
+  std::int64_t lines = 0, n = 0;
+  for (auto _ : state) {
+    if (k > ticks) {
+      state.PauseTiming();
+      window.clear();
+      k = 1;
+      state.ResumeTiming();
+    }
+    const std::int64_t t_us = static_cast<std::int64_t>(k) * 1000;
+    for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) {
+      window.push_back(s.events[i]);
+      if (window.size() > 80) window.pop_front();
+    }
+    while (!window.empty() && window.front().t_us < t_us - 3000) window.pop_front();
+    img.setTo(cv::Scalar(0));
+    for (const auto& e : window) img.at<std::uint8_t>(e.y, e.x) = 255;
+    cv::HoughLines(img, lines_out, 5.0, 5.0 * kDeg, 40);
+    benchmark::DoNotOptimize(lines_out.data());
+    if (!lines_out.empty()) {
+      // OpenCV's θ is the normal angle in image coordinates (y down); the line
+      // direction in the (u right, v up) frame is β = 90° − θ.
+      const double beta = 90.0 * kDeg - static_cast<double>(lines_out[0][1]);
+      err_sum += line_err_deg(beta, beta_at(s, k));
+      ++lines;
+    }
+    ++n;
+    ++k;
+  }
+  state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
+  state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(n);
+}
+BENCHMARK(BM_OpenCvHoughLinesTick)->Arg(360)->Arg(1600)->ArgName("rate_dps");
+#endif
+
+}  // namespace
+
+BENCHMARK_MAIN();
