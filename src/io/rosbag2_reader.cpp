@@ -87,6 +87,11 @@ class Rosbag2Reader final : public EventReader {
 
  private:
   [[noreturn]] void fail_open(const std::string& what) {
+    // The destructor does not run when the constructor throws: release sqlite here.
+    sqlite3_finalize(stmt_);
+    stmt_ = nullptr;
+    sqlite3_close(db_);
+    db_ = nullptr;
     throw std::runtime_error(ReadError{info_.file, 0, what}.message());
   }
 
@@ -108,7 +113,10 @@ class Rosbag2Reader final : public EventReader {
                                  SQLITE_DESERIALIZE_FREEONCLOSE | SQLITE_DESERIALIZE_READONLY);
       }
     }
-    if (rc != SQLITE_OK) fail_open(std::string("an sqlite3 database (") + (db_ ? sqlite3_errmsg(db_) : "open failed") + ")");
+    if (rc != SQLITE_OK) {
+      const std::string why = db_ ? sqlite3_errmsg(db_) : "open failed";
+      fail_open("an sqlite3 database (" + why + ")");
+    }
   }
 
   void prepare() {
@@ -116,7 +124,7 @@ class Rosbag2Reader final : public EventReader {
     sqlite3_stmt* t = nullptr;
     if (sqlite3_prepare_v2(db_, "SELECT id, name FROM topics WHERE type = 'event_camera_msgs/msg/EventPacket'", -1, &t,
                            nullptr) != SQLITE_OK)
-      fail_open(std::string("a rosbag2 'topics' table (sqlite: ") + sqlite3_errmsg(db_) + ")");
+      fail_open(std::string("a rosbag2 'topics' table (sqlite: ") + std::string(sqlite3_errmsg(db_)) + ")");
     std::string ids;
     while (sqlite3_step(t) == SQLITE_ROW) {
       if (!ids.empty()) ids += ",";

@@ -29,7 +29,10 @@ inline void run_reader(const std::uint8_t* data, std::size_t size, io::Format fo
         if (st != io::ReadStatus::kOk) break;
         if (r->info().geometry_known)
           for (const auto& e : b.events)
-            if (!r->info().geometry.contains(e.x, e.y) && format != io::Format::kAedat2) __builtin_trap();
+            // AEDAT 2.0 and ECD text may only assume their size; they keep such events by design.
+            if (!r->info().geometry.contains(e.x, e.y) && format != io::Format::kAedat2 &&
+                format != io::Format::kEcdText)
+              __builtin_trap();
       }
       for (const auto& e : r->errors())
         if (e.offset > size) __builtin_trap();  // an error must point inside the input
