@@ -48,6 +48,7 @@ struct Pty {
     ::close(slave);  // the daemon opens it by name
     slave_name = name;
     ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
+    ::fcntl(master, F_SETFD, FD_CLOEXEC);  // the daemon must not inherit the FC end
   }
   ~Pty() {
     if (master >= 0) ::close(master);
@@ -182,7 +183,9 @@ TEST_F(DaemonPty, writes_valid_frames_arms_after_zero_frames_and_stops_at_zero_o
   ASSERT_LT(first_armed, r.frames.size()) << "never armed";
   EXPECT_GE(first_armed, 20U);
   for (std::size_t i = first_armed; i < r.frames.size(); ++i)
-    if (r.frames[i].arm) EXPECT_GE(r.frames[i].value[0], 48) << i;
+    if (r.frames[i].arm) {
+      EXPECT_GE(r.frames[i].value[0], 48) << i;
+    }
   // Rate over the armed second: 1 kHz tick, loose bounds.
   const double span = r.t_s.back() - r.t_s[first_armed];
   const double rate = static_cast<double>(r.frames.size() - first_armed) / span;

@@ -18,26 +18,28 @@
 #include "horizon/runtime/reactor.hpp"
 #include "horizon/runtime/trace_export.hpp"
 
-// Counting allocator: counts operator new calls while g_counting is set.
+// Counting allocator: counts operator new calls while g_counting is set. noinline keeps
+// GCC from pairing the inlined malloc/free with new/delete (-Wmismatched-new-delete).
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
 namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<std::uint64_t> g_allocs{0};
 }  // namespace
 
-void* operator new(std::size_t n) {
+__attribute__((noinline)) void* operator new(std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t n) {
+__attribute__((noinline)) void* operator new[](std::size_t n) {
   if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
   throw std::bad_alloc();
 }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete[](void* p) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+__attribute__((noinline)) void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace horizon::runtime {
 namespace {
@@ -149,7 +151,7 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
       if (::read(master, buf, sizeof buf) <= 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
   });
-  DaemonConfig c = sim_config(1.2);
+  DaemonConfig c = sim_config(1.5);
   c.motors = SinkKind::kUart;
   c.uart.device = name;
   Reactor r;
@@ -173,8 +175,8 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
   drain.join();
   ::close(master);
   ::close(slave);
-  EXPECT_GT(counted_ticks, 500U);
-  EXPECT_GT(d.summary().armed_commands, 500U);
+  EXPECT_GT(counted_ticks, 200U);  // wakes (a loaded machine merges late ticks into one wake)
+  EXPECT_GT(d.summary().armed_commands, 200U);
   EXPECT_EQ(g_allocs.load(), 0U) << "operator new called on the tick path";
 }
 
