@@ -1,6 +1,7 @@
 // src/runtime/daemon_devices.cpp — config kinds → device implementations.
 #include "horizon/runtime/daemon_devices.hpp"
 
+#include "horizon/runtime/amt22_spi.hpp"
 #include "horizon/runtime/simulated_world.hpp"
 #include "horizon/runtime/uart_motor_sink.hpp"
 
@@ -27,7 +28,7 @@ DeviceSet make_devices(const DaemonConfig& c, boost::asio::io_context& io, Trace
     d.uart_sink = std::make_unique<UartMotorSink>(io, c.uart, trace);
   switch (c.encoder.kind) {
     case EncoderKind::kSim: d.encoder = std::make_unique<SimEncoder>(*d.world); break;
-    case EncoderKind::kAmt22: throw ConfigError("encoder.kind", "config: key 'encoder.kind': amt22 not available yet");
+    case EncoderKind::kAmt22: d.encoder = std::make_unique<Amt22Encoder>(c.encoder); break;
     case EncoderKind::kNone: break;
   }
   return d;
