@@ -20,7 +20,7 @@ namespace {
 
 struct SimFlags {
   std::string scenario = "step";
-  std::optional<std::string> mode, loop, feedback, transport;
+  std::optional<std::string> mode, loop, feedback, transport, fc;
   std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
   std::optional<std::uint64_t> seed;
   std::string log_path, json_path, config_path;
@@ -88,6 +88,11 @@ int run_sim(const SimFlags& fl) {
       if (*fl.feedback == "vision") st.loop.feedback = runtime::SimFeedback::kVision;
       else if (*fl.feedback == "encoder") st.loop.feedback = runtime::SimFeedback::kEncoder;
       else throw std::runtime_error("--feedback: expected vision or encoder, got '" + *fl.feedback + "'");
+    }
+    if (fl.fc) {
+      if (*fl.fc == "firmware") st.loop.firmware_in_loop = true;
+      else if (*fl.fc == "delayed") st.loop.firmware_in_loop = false;
+      else throw std::runtime_error("--fc: expected delayed or firmware, got '" + *fl.fc + "'");
     }
     if (fl.transport) {
       if (*fl.transport == "low_latency") st.loop.transport = sim::TransportConfig::low_latency();
@@ -230,6 +235,7 @@ void setup_sim(CLI::App& app, int& exit_code) {
   cmd->add_option("--freq-hz", flags->freq_hz, "sine frequency [Hz] (1)");
   cmd->add_option("--duration-s", flags->duration_s, "simulated time [s] (hold 2, step 2.5, spin 3, ramp/sine 5)");
   cmd->add_option("--seed", flags->seed, "random seed (1)");
+  cmd->add_option("--fc", flags->fc, "flight-controller model: delayed (default) | firmware (firmware/core in the loop)");
   cmd->add_option("--transport", flags->transport, "USB/driver preset: low_latency (default) | paper_era");
   cmd->add_option("--extra-delay-us", flags->extra_delay_us, "extra injected camera->host delay [us] (0)");
   cmd->add_option("--speed-bin-dps", flags->speed_bin_dps, "width of the RMSE-by-speed bins [deg/s] (100)");

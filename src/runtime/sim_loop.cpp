@@ -1,6 +1,8 @@
 // src/runtime/sim_loop.cpp — the virtual-time closed-loop / estimation-only runner.
 #include "horizon/runtime/sim_loop.hpp"
 
+#include "horizon/sim/firmware_flight_controller.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -54,6 +56,17 @@ const SimLoopConfig& validated(const SimLoopConfig& c) {
 
 }  // namespace
 
+namespace {
+std::unique_ptr<sim::FlightControllerModel> make_flight_controller(const SimLoopConfig& c) {
+  if (c.firmware_in_loop) {
+    sim::FirmwareFlightControllerConfig f;
+    f.uart_delay_us = c.flight_controller.uart_delay_us;
+    return std::make_unique<sim::FirmwareFlightController>(f);
+  }
+  return std::make_unique<sim::DelayedFlightController>(c.flight_controller);
+}
+}  // namespace
+
 SimLoop::SimLoop(SimLoopConfig config, std::unique_ptr<sim::FlightControllerModel> fc)
     : config_(validated(std::move(config))),
       profile_(config_.recorded_profile ? *config_.recorded_profile : sim::MotionProfile(config_.profile)),
@@ -63,7 +76,7 @@ SimLoop::SimLoop(SimLoopConfig config, std::unique_ptr<sim::FlightControllerMode
       transport_(with_delay(config_.transport, config_.extra_delay_us)),
       body_encoder_(seeded(config_.encoder, config_.seed, 1)),
       disk_encoder_(seeded(config_.encoder, config_.seed, 2)),
-      fc_(fc ? std::move(fc) : std::make_unique<sim::DelayedFlightController>(config_.flight_controller)),
+      fc_(fc ? std::move(fc) : make_flight_controller(config_)),
       estimator_(config_.estimator),
       pd_(config_.pd),
       maps_{control::ThrustMap{config_.plant.rotor[0]}, control::ThrustMap{config_.plant.rotor[1]}} {}

@@ -49,6 +49,9 @@ struct SimLoopConfig {
   sim::PlantConfig plant{};
   sim::EncoderConfig encoder{};
   sim::FlightControllerConfig flight_controller{};
+  /// Run firmware/core's FlightController (UART frames, arming, failsafe, rate
+  /// limit) as the flight-controller model instead of the fixed-delay model.
+  bool firmware_in_loop = false;
   control::AttitudePdConfig pd{};
   control::AllocationConfig allocation{};
   bool kalman_input = true;             ///< feed the commanded acceleration T*/J as the Kalman input u_k
