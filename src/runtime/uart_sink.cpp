@@ -10,6 +10,14 @@
 #include "horizon/runtime/serial_error.hpp"
 
 namespace horizon::runtime {
+namespace {
+/// Errors after which the same operation can simply be issued again.
+bool is_transient(const boost::system::error_code& ec) {
+  return ec == boost::asio::error::interrupted || ec == boost::asio::error::try_again ||
+         ec == boost::asio::error::would_block;
+}
+}  // namespace
+
 
 namespace asio = boost::asio;
 
@@ -162,7 +170,15 @@ void UartSink::start_write() {
                         return;
                       }
                       writing_ = false;
-                      if (ec) {
+                      if (ec && is_transient(ec)) {
+                        // EINTR/EAGAIN (seen on io_uring with ptys): not a link
+                        // failure; write the rest of the frame again.
+                        in_flight_.erase(in_flight_.begin(), in_flight_.begin() + static_cast<std::ptrdiff_t>(n));
+                        if (!in_flight_.empty()) {
+                          start_write();
+                          return;
+                        }
+                      } else if (ec) {
                         fail(static_cast<std::error_code>(ec));
                         return;
                       }
@@ -182,6 +198,10 @@ void UartSink::start_read() {
   port_.async_read_some(asio::buffer(rx_buf_), [this, alive, epoch](const boost::system::error_code& ec,
                                                                     std::size_t n) {
     if (alive.expired() || epoch != epoch_) {
+      return;
+    }
+    if (ec && is_transient(ec)) {
+      start_read();
       return;
     }
     if (ec) {
