@@ -142,9 +142,10 @@ BodeFit fit_bode(std::span<const BodePoint> pts, const BodeFitOptions& o) {
 
 std::complex<double> pd_loop_response(const PdLoopModel& m, double w) {
   const std::complex<double> s{0.0, w};
-  const std::complex<double> l =
-      (m.kd * s + m.kp) * std::exp(-s * m.delay_s) / (m.inertia_kg_m2 * s * s * (m.motor_tau_s * s + 1.0));
-  return l / (1.0 + l);
+  const std::complex<double> p = std::exp(-s * m.delay_s) / (m.inertia_kg_m2 * s * s * (m.motor_tau_s * s + 1.0));
+  const std::complex<double> c = m.kd * s + m.kp;
+  const std::complex<double> forward = m.rate_feedforward ? c * p : m.kp * p;
+  return forward / (1.0 + c * p * std::exp(-s * m.feedback_delay_s));
 }
 
 namespace {
@@ -164,7 +165,8 @@ void pd_loop_curve(const PdLoopModel& m, std::span<const BodePoint> pts, std::ve
 
 }  // namespace
 
-PdLoopFit fit_pd_loop(std::span<const BodePoint> pts, double kp, double kd, const BodeFitOptions& o) {
+PdLoopFit fit_pd_loop(std::span<const BodePoint> pts, double kp, double kd, const BodeFitOptions& o,
+                      bool rate_feedforward) {
   if (pts.size() < 4) throw std::invalid_argument("fit_pd_loop: need at least 4 Bode points");
   if (!(kp > 0.0) || !(kd > 0.0)) throw std::invalid_argument("fit_pd_loop: kp and kd must be > 0");
   double wmin = pts[0].omega_rad_s, wmax = wmin;
@@ -177,6 +179,7 @@ PdLoopFit fit_pd_loop(std::span<const BodePoint> pts, double kp, double kd, cons
     PdLoopModel m;
     m.kp = kp;
     m.kd = kd;
+    m.rate_feedforward = rate_feedforward;
     m.inertia_kg_m2 = std::exp(x(0));
     m.motor_tau_s = std::exp(x(1));
     m.delay_s = std::exp(x(2));

@@ -50,14 +50,18 @@ struct BodeFit {
 [[nodiscard]] double bode_cost(const ThirdOrderDelay& model, std::span<const BodePoint> points,
                                double phase_weight);
 
-/// A PD loop on a pure inertia with first-order actuator lag and dead time:
-/// L(s) = (kd·s + kp)·e^(−s·Td) / (J·s²·(τm·s + 1)), reference rate fed
-/// forward, so the closed loop α/α_des = L/(1 + L).
+/// A PD loop on a pure inertia with first-order actuator lag and forward dead
+/// time: L(s) = (kd·s + kp)·e^(−s·Td) / (J·s²·(τm·s + 1)). With the reference
+/// rate fed forward the closed loop is α/α_des = L/(1 + L); without it (α̇_des = 0,
+/// the paper's identification loop) it is kp·P/(1 + L), P = e^(−s·Td)/(J·s²·(τm·s + 1)).
+/// feedback_delay_s (held, not fitted) delays only the measured angle and rate.
 struct PdLoopModel {
   double kp = 0.353, kd = 0.071;  ///< known gains [N·m/rad, N·m·s/rad]
   double inertia_kg_m2 = 0.00788;
   double motor_tau_s = 0.03;
-  double delay_s = 0.0;
+  double delay_s = 0.0;           ///< forward (actuation) dead time [s]
+  bool rate_feedforward = true;
+  double feedback_delay_s = 0.0;  ///< measurement dead time [s]
 };
 
 /// α/α_des at jω.
@@ -75,6 +79,6 @@ struct PdLoopFit {
 /// frequency, phase unwrapped) with the same L1 cost and restarts as fit_bode.
 /// Throws std::invalid_argument on fewer than 4 points or kp, kd ≤ 0.
 [[nodiscard]] PdLoopFit fit_pd_loop(std::span<const BodePoint> points, double kp, double kd,
-                                    const BodeFitOptions& options = {});
+                                    const BodeFitOptions& options = {}, bool rate_feedforward = true);
 
 }  // namespace horizon::analysis
