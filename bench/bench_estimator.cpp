@@ -198,7 +198,8 @@ BENCHMARK(BM_Tick)->Apply(tick_args);
 
 // --- naive baseline: rebuild the accumulator from the window every tick -----
 
-/// The same vote arithmetic as HoughAccumulator::add, without per-slot storage.
+/// The same vote arithmetic and kernels as HoughAccumulator::add (flat bin
+/// indices, AVX2 when available), without per-slot storage.
 class NaiveHough {
  public:
   explicit NaiveHough(const HoughConfig& c) {
@@ -216,13 +217,16 @@ class NaiveHough {
     }
     counts_.assign((n_theta_ * n_rho_ + kHoughScanBlock - 1) / kHoughScanBlock * kHoughScanBlock, 0);
     bins_.assign(n_pad_, 0);
+    base_.assign(n_pad_, 0);
+    for (std::size_t k = 0; k < n_theta_; ++k) base_[k] = static_cast<std::int32_t>(k * n_rho_);
     step_rad_ = std::numbers::pi / static_cast<double>(n_theta_);
   }
   void clear() noexcept { std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t)); }
   void vote(float u, float v) noexcept {
-    hough_rho_bins(cos_.data(), sin_.data(), n_pad_, u, v, bias_, static_cast<int>(n_rho_) - 1, bins_.data());
+    hough_flat_bins(cos_.data(), sin_.data(), base_.data(), n_pad_, u, v, bias_, static_cast<int>(n_rho_) - 1,
+                    bins_.data());
     std::uint16_t* counts = counts_.data();
-    for (std::size_t k = 0; k < n_theta_; ++k) ++counts[k * n_rho_ + bins_[k]];
+    for (std::size_t k = 0; k < n_theta_; ++k) ++counts[bins_[k]];
   }
   /// Returns (votes, θ [rad]) of the maximum.
   std::pair<int, double> peak() const noexcept {
@@ -238,6 +242,7 @@ class NaiveHough {
   std::vector<float> cos_, sin_;
   std::vector<std::uint16_t> counts_;
   std::vector<std::uint16_t> bins_;
+  std::vector<std::int32_t> base_;
 };
 
 // Args: window N, θ bin ×10, rate [°/s]. Paper pipeline, accumulator rebuilt per tick.

@@ -15,11 +15,27 @@ constexpr std::size_t kBlock = kHoughColumnBlock;
 constexpr std::size_t kScanBlock = kHoughScanBlock;
 }  // namespace
 
-void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
-                    float bias, int max_bin, std::uint16_t* out) noexcept {
+// The two hot kernels are written once with GNU vector extensions (GCC,
+// clang) and compiled twice on x86-64: for the baseline ISA and for AVX2,
+// chosen at run time. AVX2 gives native 8-float arithmetic, the u16 narrowing
+// in one pack and an unsigned 16-bit max (vpmaxuw); SSE2 has neither of the
+// last two. No FMA is enabled, so both builds round every product and sum
+// exactly alike: the bins are bit-identical whichever kernel runs.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define HORIZON_HOUGH_AVX2 1
+#define HORIZON_TARGET_AVX2 __attribute__((target("avx2")))
+#else
+#define HORIZON_HOUGH_AVX2 0
+#endif
+#define HORIZON_ALWAYS_INLINE inline __attribute__((always_inline))
+
+namespace {
+
+template <bool kWithBase>
+HORIZON_ALWAYS_INLINE void rho_bins_kernel(const float* cos_scaled, const float* sin_scaled,
+                                           const std::int32_t* column_base, std::size_t columns, float u_px,
+                                           float v_px, float bias, int max_bin, std::uint16_t* out) noexcept {
   // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
-  // GNU vector extensions (GCC, clang) keep this SIMD at -O2 on the x86-64/ARM
-  // baseline; GCC 12's -O2 vectoriser refuses the float→u16 narrowing loop.
   using F8 = float __attribute__((vector_size(32)));
   using I8 = std::int32_t __attribute__((vector_size(32)));
   using U8 = std::uint16_t __attribute__((vector_size(16)));
@@ -38,9 +54,113 @@ void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_
     // write outside the counts (two vector ops per 8 columns).
     idx = idx < lo ? lo : idx;
     idx = idx > hi ? hi : idx;
+    if constexpr (kWithBase) {
+      I8 base;
+      std::memcpy(&base, column_base + k0, sizeof base);
+      idx += base;  // flat index k·n_rho + bin (< 65536 by construction)
+    }
     const U8 o = __builtin_convertvector(idx, U8);
     std::memcpy(out + k0, &o, sizeof o);
   }
+}
+
+HORIZON_ALWAYS_INLINE std::size_t max_scan_kernel(const std::uint16_t* counts, std::size_t n,
+                                                  std::uint16_t& max_count) noexcept {
+  // Vectors of 16 counts: pass 1 finds the maximum, pass 2 the first vector
+  // holding it (then the bin inside). n is a multiple of kHoughScanBlock (32).
+  using V = std::uint16_t __attribute__((vector_size(32)));
+  using S = std::int16_t __attribute__((vector_size(32)));
+  constexpr std::size_t kLanes = sizeof(V) / sizeof(std::uint16_t);
+  static_assert(kHoughScanBlock % (2 * kLanes) == 0);
+  V m0 = {};
+  V m1 = {};
+  for (std::size_t b = 0; b < n; b += 2 * kLanes) {
+    V x;
+    V y;
+    std::memcpy(&x, counts + b, sizeof x);
+    std::memcpy(&y, counts + b + kLanes, sizeof y);
+    m0 = m0 > x ? m0 : x;
+    m1 = m1 > y ? m1 : y;
+  }
+  m0 = m0 > m1 ? m0 : m1;
+  std::uint16_t m = 0;
+  for (std::size_t j = 0; j < kLanes; ++j) m = std::max(m, static_cast<std::uint16_t>(m0[j]));
+  V target;
+  for (std::size_t j = 0; j < kLanes; ++j) target[j] = m;
+  std::size_t at = 0;
+  for (std::size_t b = 0; b < n; b += kLanes) {
+    V x;
+    std::memcpy(&x, counts + b, sizeof x);
+    const S eq = x == target;
+    std::uint64_t w[4];
+    std::memcpy(w, &eq, sizeof w);
+    if ((w[0] | w[1] | w[2] | w[3]) == 0) continue;
+    for (std::size_t j = 0; j < kLanes; ++j) {
+      if (counts[b + j] == m) {
+        at = b + j;
+        break;
+      }
+    }
+    break;
+  }
+  max_count = m;
+  return at;
+}
+
+template <bool kWithBase>
+void rho_bins_generic(const float* c, const float* s, const std::int32_t* base, std::size_t columns, float u, float v,
+                      float bias, int max_bin, std::uint16_t* out) noexcept {
+  rho_bins_kernel<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
+}
+std::size_t max_scan_generic(const std::uint16_t* counts, std::size_t n, std::uint16_t& m) noexcept {
+  return max_scan_kernel(counts, n, m);
+}
+#if HORIZON_HOUGH_AVX2
+template <bool kWithBase>
+HORIZON_TARGET_AVX2 void rho_bins_avx2(const float* c, const float* s, const std::int32_t* base, std::size_t columns,
+                                       float u, float v, float bias, int max_bin, std::uint16_t* out) noexcept {
+  rho_bins_kernel<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
+}
+HORIZON_TARGET_AVX2 std::size_t max_scan_avx2(const std::uint16_t* counts, std::size_t n, std::uint16_t& m) noexcept {
+  return max_scan_kernel(counts, n, m);
+}
+#endif
+
+bool cpu_has_avx2() noexcept {
+#if HORIZON_HOUGH_AVX2
+  static const bool has = __builtin_cpu_supports("avx2") != 0;
+  return has;
+#else
+  return false;
+#endif
+}
+
+}  // namespace
+
+void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
+                    float bias, int max_bin, std::uint16_t* out) noexcept {
+#if HORIZON_HOUGH_AVX2
+  if (cpu_has_avx2()) return rho_bins_avx2<false>(cos_scaled, sin_scaled, nullptr, columns, u_px, v_px, bias, max_bin, out);
+#endif
+  rho_bins_generic<false>(cos_scaled, sin_scaled, nullptr, columns, u_px, v_px, bias, max_bin, out);
+}
+
+void hough_flat_bins(const float* cos_scaled, const float* sin_scaled, const std::int32_t* column_base,
+                     std::size_t columns, float u_px, float v_px, float bias, int max_bin,
+                     std::uint16_t* out) noexcept {
+#if HORIZON_HOUGH_AVX2
+  if (cpu_has_avx2()) {
+    return rho_bins_avx2<true>(cos_scaled, sin_scaled, column_base, columns, u_px, v_px, bias, max_bin, out);
+  }
+#endif
+  rho_bins_generic<true>(cos_scaled, sin_scaled, column_base, columns, u_px, v_px, bias, max_bin, out);
+}
+
+std::size_t hough_max_scan(const std::uint16_t* counts, std::size_t n, std::uint16_t& max_count) noexcept {
+#if HORIZON_HOUGH_AVX2
+  if (cpu_has_avx2()) return max_scan_avx2(counts, n, max_count);
+#endif
+  return max_scan_generic(counts, n, max_count);
 }
 
 HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots) : config_(config) {
@@ -62,8 +182,9 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   theta_step_rad_ = std::numbers::pi / static_cast<double>(n_theta_);
   rho_offset_ = static_cast<int>(std::ceil(config.max_rho_px / config.rho_bin_px + 1e-3));
   n_rho_ = static_cast<std::size_t>(2 * rho_offset_ + 1);
-  if (n_rho_ > 65535) {
-    throw std::invalid_argument("HoughConfig.rho_bin_px too fine: more than 65535 rho bins");
+  if (n_theta_ * n_rho_ > 65535) {
+    throw std::invalid_argument("HoughConfig: " + std::to_string(n_theta_) + " theta columns x " +
+                                std::to_string(n_rho_) + " rho bins is more than 65535 bins (bins too fine)");
   }
   inv_rho_bin_ = static_cast<float>(1.0 / config.rho_bin_px);
   rho_bias_ = static_cast<float>(rho_offset_) + 0.5F;
@@ -77,56 +198,64 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
     cos_[k] = static_cast<float>(std::cos(th) / config.rho_bin_px);
     sin_[k] = static_cast<float>(std::sin(th) / config.rho_bin_px);
   }
+  column_base_.assign(n_theta_padded_, 0);  // padding columns are never voted
+  for (std::size_t k = 0; k < n_theta_; ++k) column_base_[k] = static_cast<std::int32_t>(k * n_rho_);
   scan_size_ = (n_theta_ * n_rho_ + kScanBlock - 1) / kScanBlock * kScanBlock;
   counts_.assign(scan_size_, 0);  // real bins, then zero padding for the scan
   slot_bins_.assign(slots * n_theta_padded_, 0);
 }
 
+#if defined(__clang__)
+#define HORIZON_UNROLL4 _Pragma("unroll 4")
+#else
+#define HORIZON_UNROLL4 _Pragma("GCC unroll 4")
+#endif
+
+void HoughAccumulator::vote_bins(std::size_t slot, float u_px, float v_px) noexcept {
+  hough_flat_bins(cos_.data(), sin_.data(), column_base_.data(), n_theta_padded_, u_px, v_px, rho_bias_,
+                  static_cast<int>(n_rho_) - 1, slot_bins_.data() + slot * n_theta_padded_);
+}
+
 void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
-  std::uint16_t* bins = slot_bins_.data() + slot * n_theta_padded_;
-  const float* c = cos_.data();
-  const float* s = sin_.data();
-  const float bias = rho_bias_;
-  const std::size_t nt = n_theta_padded_;
-  hough_rho_bins(c, s, nt, u_px, v_px, bias, static_cast<int>(n_rho_) - 1, bins);
+  vote_bins(slot, u_px, v_px);
   // Padding columns are computed (harmless) but never voted. The running
-  // maximum and its column are kept with conditional moves (no second pass).
+  // maximum and its bin are kept with conditional moves (no second pass).
+  const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
   std::uint16_t* counts = counts_.data();
-  const std::size_t nr = n_rho_;
   const std::size_t nreal = n_theta_;
   int m = 0;
-  std::size_t mk = 0;
+  std::size_t mf = 0;
   for (std::size_t k = 0; k < nreal; ++k) {
-    const int cnt = ++counts[k * nr + bins[k]];
+    const std::size_t f = flat[k];
+    const int cnt = ++counts[f];
     const bool gt = cnt > m;
     m = gt ? cnt : m;
-    mk = gt ? k : mk;
+    mf = gt ? f : mf;
   }
   if (m > max_votes_) {
     // A new strict maximum is unique and exact even when the tracked one was stale.
-    argmax_ = mk * nr + bins[mk];
+    argmax_ = mf;
     max_votes_ = m;
     dirty_ = false;
   }
 }
 
 void HoughAccumulator::add_untracked(std::size_t slot, float u_px, float v_px) noexcept {
-  std::uint16_t* bins = slot_bins_.data() + slot * n_theta_padded_;
-  hough_rho_bins(cos_.data(), sin_.data(), n_theta_padded_, u_px, v_px, rho_bias_, static_cast<int>(n_rho_) - 1, bins);
+  vote_bins(slot, u_px, v_px);
+  const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
   std::uint16_t* counts = counts_.data();
-  const std::size_t nr = n_rho_;
-  for (std::size_t k = 0; k < n_theta_; ++k) ++counts[k * nr + bins[k]];
+  const std::size_t nreal = n_theta_;
+  HORIZON_UNROLL4
+  for (std::size_t k = 0; k < nreal; ++k) ++counts[flat[k]];
   dirty_ = true;
 }
 
 void HoughAccumulator::remove(std::size_t slot) noexcept {
-  const std::uint16_t* bins = slot_bins_.data() + slot * n_theta_padded_;
+  const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
   std::uint16_t* counts = counts_.data();
-  const std::size_t nr = n_rho_;
   const std::size_t nreal = n_theta_;
-  for (std::size_t k = 0; k < nreal; ++k) {
-    --counts[k * nr + bins[k]];
-  }
+  HORIZON_UNROLL4
+  for (std::size_t k = 0; k < nreal; ++k) --counts[flat[k]];
   if (counts[argmax_] < max_votes_) dirty_ = true;
 }
 
@@ -135,48 +264,6 @@ void HoughAccumulator::clear() noexcept {
   max_votes_ = 0;
   argmax_ = 0;
   dirty_ = false;
-}
-
-std::size_t hough_max_scan(const std::uint16_t* counts, std::size_t n, std::uint16_t& max_count) noexcept {
-  // GNU vectors of 8 counts (one SSE2/NEON register): pass 1 finds the
-  // maximum, pass 2 the first vector holding it (then the bin inside).
-  // n is a multiple of kHoughScanBlock.
-  using V = std::uint16_t __attribute__((vector_size(16)));
-  using S = std::int16_t __attribute__((vector_size(16)));
-  constexpr std::size_t kLanes = sizeof(V) / sizeof(std::uint16_t);
-  V m0 = {};
-  V m1 = {};
-  for (std::size_t b = 0; b < n; b += 2 * kLanes) {
-    V x;
-    V y;
-    std::memcpy(&x, counts + b, sizeof x);
-    std::memcpy(&y, counts + b + kLanes, sizeof y);
-    m0 = m0 > x ? m0 : x;
-    m1 = m1 > y ? m1 : y;
-  }
-  m0 = m0 > m1 ? m0 : m1;
-  std::uint16_t m = 0;
-  for (std::size_t j = 0; j < kLanes; ++j) m = std::max(m, static_cast<std::uint16_t>(m0[j]));
-  V target;
-  for (std::size_t j = 0; j < kLanes; ++j) target[j] = m;
-  std::size_t at = 0;
-  for (std::size_t b = 0; b < n; b += kLanes) {
-    V x;
-    std::memcpy(&x, counts + b, sizeof x);
-    const S eq = x == target;
-    std::uint64_t w[2];
-    std::memcpy(w, &eq, sizeof w);
-    if ((w[0] | w[1]) == 0) continue;
-    for (std::size_t j = 0; j < kLanes; ++j) {
-      if (counts[b + j] == m) {
-        at = b + j;
-        break;
-      }
-    }
-    break;
-  }
-  max_count = m;
-  return at;
 }
 
 void HoughAccumulator::rescan() noexcept {

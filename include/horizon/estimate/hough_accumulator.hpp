@@ -26,6 +26,12 @@ inline constexpr std::size_t kHoughColumnBlock = 8;
 void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
                     float bias, int max_bin, std::uint16_t* out) noexcept;
 
+/// As hough_rho_bins, then adds column_base[k] (θ column k's offset k·n_rho in
+/// a θ-major count array): out[k] is the flat bin index. Requires the sums < 65536.
+void hough_flat_bins(const float* cos_scaled, const float* sin_scaled, const std::int32_t* column_base,
+                     std::size_t columns, float u_px, float v_px, float bias, int max_bin,
+                     std::uint16_t* out) noexcept;
+
 /// Count arrays are scanned in blocks of this many bins (zero-padded).
 inline constexpr std::size_t kHoughScanBlock = 32;
 
@@ -53,8 +59,8 @@ struct HoughPeak {
 class HoughAccumulator {
  public:
   /// Allocates counts for all bins and ρ-bin storage for `slots` window slots.
-  /// Throws std::invalid_argument on non-positive bins, bins finer than 65535
-  /// per column, slots ≥ 65535 or slots == 0.
+  /// Throws std::invalid_argument on non-positive bins, more than 65535 bins in
+  /// all (θ columns × ρ bins), slots ≥ 65535 or slots == 0.
   HoughAccumulator(const HoughConfig& config, std::size_t slots);
 
   /// Votes the event at centred (u, v) [px] into every θ column and remembers
@@ -83,7 +89,7 @@ class HoughAccumulator {
   }
   /// ρ-bin of `slot` in θ column k (valid while the slot is voted).
   [[nodiscard]] int slot_rho_index(std::size_t slot, int theta_index) const noexcept {
-    return slot_bins_[slot * n_theta_padded_ + static_cast<std::size_t>(theta_index)];
+    return slot_bins_[slot * n_theta_padded_ + static_cast<std::size_t>(theta_index)] - theta_index * static_cast<int>(n_rho_);
   }
   [[nodiscard]] int theta_columns() const noexcept { return static_cast<int>(n_theta_); }
   [[nodiscard]] int rho_bins() const noexcept { return static_cast<int>(n_rho_); }
@@ -103,6 +109,8 @@ class HoughAccumulator {
  private:
   HoughPeak make_peak(std::size_t flat, int votes) const noexcept;
   void rescan() noexcept;
+  /// Computes the slot's flat bin indices into slot_bins_ (all padded columns).
+  void vote_bins(std::size_t slot, float u_px, float v_px) noexcept;
 
   HoughConfig config_;
   std::size_t n_theta_ = 0;
@@ -117,7 +125,8 @@ class HoughAccumulator {
   std::vector<float> cos_;
   std::vector<float> sin_;
   std::vector<std::uint16_t> counts_;     ///< [θ column][ρ bin]
-  std::vector<std::uint16_t> slot_bins_;  ///< [slot][θ column] → ρ bin
+  std::vector<std::int32_t> column_base_;  ///< k·n_rho per θ column (0 for padding)
+  std::vector<std::uint16_t> slot_bins_;  ///< [slot][θ column] → flat bin index k·n_rho + ρ bin
   int max_votes_ = 0;
   std::size_t argmax_ = 0;
   bool dirty_ = false;  ///< max_votes_/argmax_ may be stale (a removal hit the max)
