@@ -2,6 +2,7 @@
 #include "horizon/runtime/daemon_devices.hpp"
 
 #include "horizon/runtime/amt22_spi.hpp"
+#include "horizon/runtime/davis_camera.hpp"
 #include "horizon/runtime/simulated_world.hpp"
 #include "horizon/runtime/uart_motor_sink.hpp"
 
@@ -20,8 +21,10 @@ DeviceSet make_devices(const DaemonConfig& c, boost::asio::io_context& io, Trace
       d.camera = std::make_unique<SimCamera>(io, *d.world, c, trace);
       break;
     case CameraKind::kReplay:
-    case CameraKind::kDavis:
       throw ConfigError("camera.kind", "config: key 'camera.kind': not available in this build yet");
+    case CameraKind::kDavis:  // libusb; a missing camera is a state, not an error (motors uart / none)
+      d.camera = std::make_unique<DavisCamera>(io, c.davis, trace);
+      break;
   }
   if (c.motors == SinkKind::kSim || c.motors == SinkKind::kBoth) d.sim_sink = std::make_unique<SimMotorSink>(*d.world);
   if (c.motors == SinkKind::kUart || c.motors == SinkKind::kBoth)
