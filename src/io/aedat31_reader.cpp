@@ -3,6 +3,7 @@
 // special (type 0) and other packet types are skipped by size. Full time =
 // eventTSOverflow << 31 | timestamp.
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -93,10 +94,15 @@ class Aedat31Reader final : public EventReader {
       return;
     }
     const std::int64_t hi = static_cast<std::int64_t>(overflow) << 31;
-    std::vector<std::byte> rec(static_cast<std::size_t>(size));
-    for (std::int32_t i = 0; i < capacity; ++i) {
-      in_.read(rec.data(), rec.size());
-      if (i >= number) continue;
+    // Only the first 8 (polarity) or 36 (IMU6) bytes of a record are used; the rest is
+    // skipped, so a hostile eventSize (up to 2 GiB, legal when eventCapacity is 0) costs no
+    // allocation. The whole payload was checked to lie within the file above.
+    std::array<std::byte, 36> rec{};
+    const std::size_t used = polarity ? 8 : 36;
+    const std::uint64_t rest = static_cast<std::uint64_t>(size) - used;
+    for (std::int32_t i = 0; i < number; ++i) {
+      in_.read(rec.data(), used);
+      in_.skip(rest);
       const auto data = load_le<std::uint32_t>(rec.data());
       const auto ts = load_le<std::int32_t>(rec.data() + 4);
       if (!(data & 1u)) continue;  // invalid (filtered) event
@@ -122,6 +128,7 @@ class Aedat31Reader final : public EventReader {
         out.imu.push_back(s);
       }
     }
+    in_.skip(static_cast<std::uint64_t>(capacity - number) * static_cast<std::uint64_t>(size));  // unused slots
   }
 
   std::unique_ptr<ByteSource> src_;

@@ -85,6 +85,7 @@ bool BufferedInput::fill(std::size_t want) {
 }
 
 bool BufferedInput::read(void* dst, std::size_t n) {
+  if (n == 0) return true;  // dst may be an empty vector's null data(): no memcpy(nullptr, ...)
   if (n <= buf_.size()) {
     if (!fill(n)) return false;
     std::memcpy(dst, buf_.data() + pos_, n);

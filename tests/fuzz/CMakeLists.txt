@@ -6,6 +6,18 @@ if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   return()
 endif()
 
+# The code under test lives in the libraries, not in the fuzz_*.cpp harnesses: give them
+# libFuzzer's coverage instrumentation too (without it the fuzzer only sees the harness's
+# own edges and mutates blindly). Only in this fuzz-only build tree.
+foreach(lib horizon_events horizon_protocol horizon_io)
+  if(TARGET ${lib})
+    get_target_property(lib_type ${lib} TYPE)
+    if(lib_type STREQUAL "STATIC_LIBRARY")
+      target_compile_options(${lib} PRIVATE -fsanitize=fuzzer-no-link)
+    endif()
+  endif()
+endforeach()
+
 set(HORIZON_FUZZ_SECONDS 3 CACHE STRING "seconds per fuzz target in the short ctest run")
 set(corpus_dir ${CMAKE_CURRENT_BINARY_DIR}/corpus)
 
