@@ -10,6 +10,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include <Eigen/Cholesky>
 #include <string>
 
 #include "horizon/estimate/angles.hpp"
@@ -47,6 +49,13 @@ const EstimatorConfig& validated(const EstimatorConfig& c) {
   require(c.polarity_decay > 0.0 && c.polarity_decay <= 1.0, "polarity_decay", "must be in (0, 1]");
   require(c.r_meas_min > 0.0 && c.r_meas_min <= c.r_meas, "r_meas_min", "must be in (0, r_meas]");
   require(c.r_fit_scale > 0.0, "r_fit_scale", "must be > 0");
+  require(c.line_band_px > 0.0 && std::isfinite(c.line_band_px), "line_band_px", "must be > 0");
+  require(c.line_memory_events >= 8 && c.line_memory_events < 65535, "line_memory_events",
+          "must be in [8, 65534], got " + std::to_string(c.line_memory_events));
+  require(c.line_memory_us > 0, "line_memory_us", "must be > 0, got " + std::to_string(c.line_memory_us));
+  require(c.rate_floor_dps > 0.0 && std::isfinite(c.rate_floor_dps), "rate_floor_dps", "must be > 0");
+  require(c.subthreshold_motion_px >= 0.0 && std::isfinite(c.subthreshold_motion_px), "subthreshold_motion_px",
+          "must be >= 0");
   require(c.nominal_dt_us > 0, "nominal_dt_us", "must be > 0");
   require(c.max_dt_us >= c.nominal_dt_us, "max_dt_us", "must be >= nominal_dt_us");
   return c;
@@ -136,6 +145,7 @@ struct HorizonEstimator::Impl {
         window(c.window_events, c.window_us),
         acc(hough_config(c), c.window_events),
         kf(c.q_angle * kDeg2ToRad2, c.q_rate * kDeg2ToRad2, c.r_meas * kDeg2ToRad2),
+        memory(c.line_memory_events, c.line_memory_us),
         cx(static_cast<float>(c.geometry.cx())),
         cy(static_cast<float>(c.geometry.cy())) {}
 
@@ -143,8 +153,13 @@ struct HorizonEstimator::Impl {
   EventWindow window;
   HoughAccumulator acc;
   KalmanFilter kf;
+  /// Refined: the events that arrived within line_band_px of the estimated line
+  /// (docs/estimator.md, "Line memory"). Noise elsewhere in the image never enters,
+  /// so at slow motion it keeps line events the 3 ms / N window has long dropped.
+  EventWindow memory;
   float cx;
   float cy;
+  float band_px = static_cast<float>(config.line_band_px);
 
   std::int64_t newest_seen_us = 0;
   // Votes are deferred to the tick: the newest `unvoted` window events have not
@@ -160,6 +175,14 @@ struct HorizonEstimator::Impl {
   std::uint64_t dropped_sensor = 0;
   std::uint64_t dropped_order = 0;
   std::uint64_t flips = 0;
+  // Line the memory collects around: n·p = c with n = (nu, nv) (set after each locked tick).
+  bool memory_active = false;
+  float memory_nu = 0.0F;
+  float memory_nv = 1.0F;
+  float memory_c = 0.0F;
+  double line_mu_u = 0.0;        ///< centroid of the last accepted fit [px]
+  double line_mu_v = 0.0;
+  double half_length_px = 0.0;   ///< half length of the last accepted fit's line [px]
 
   void reset_state() noexcept {
     window.clear();
@@ -173,6 +196,11 @@ struct HorizonEstimator::Impl {
     gate_misses = 0;
     side_evidence = 0.0;
     polarity_offset_px = 0.0;
+    memory.clear();
+    memory_active = false;
+    line_mu_u = 0.0;
+    line_mu_v = 0.0;
+    half_length_px = 0.0;
   }
 
   [[nodiscard]] bool valid_event(const events::Event& e, std::int64_t newest) const noexcept {
@@ -201,6 +229,9 @@ struct HorizonEstimator::Impl {
     w.polarity = e.polarity != 0 ? 1 : 0;
     window.push(w, evictor());
     ++unvoted;
+    if (memory_active && std::abs(w.u_px * memory_nu + w.v_px * memory_nv - memory_c) <= band_px) {
+      memory.push(w, [](std::size_t, const WindowEvent&) {});
+    }
   }
 
   /// Votes the newest `unvoted` events (called by the tick).
@@ -288,6 +319,9 @@ struct HorizonEstimator::Impl {
     bool offset_valid = false;        ///< both polarities well represented
     double offset_residual_px = 0.0;  ///< remaining (ON − OFF)/2 normal offset, n_ref frame
     int inliers = 0;
+    double mu_u = 0.0;  ///< inlier centroid [px]
+    double mu_v = 0.0;
+    double var_along = 0.0;  ///< px²
   };
 
   Refined refine(const HoughPeak& pk, std::int64_t t_us, double pred_angle, bool use_offset) const noexcept {
@@ -343,6 +377,9 @@ struct HorizonEstimator::Impl {
     r.alpha_raw = -f.beta_rad;
     r.inliers = f.n;
     r.residual_px = std::sqrt(f.var_perp);
+    r.mu_u = f.mu_u;
+    r.mu_v = f.mu_v;
+    r.var_along = f.var_along;
     // Angle variance of a TLS fit: σ⊥² / (n · σ∥²); floor σ⊥ at the pixel
     // quantisation (1/12 px²) so a lucky perfect fit is not over-trusted.
     r.var_angle = std::max(f.var_perp, 1.0 / 12.0) / (m1.n() * f.var_along);
@@ -376,8 +413,123 @@ struct HorizonEstimator::Impl {
     return r;
   }
 
+  /// Fit over the line memory (refined, slow motion): a TLS line through the
+  /// remembered events (two inlier passes, as refine()), then the rate from the
+  /// event times. An event at along-line position s and time τ (from the inliers'
+  /// mean time) lies at d = a + b·s + c·τ + β̇·s·τ from the fitted line when the
+  /// image line turns at β̇ (small angles), so β̇ is a linear least-squares
+  /// coefficient with variance σ²·(AᵀA)⁻¹ — a rate measured from the events
+  /// themselves, not differenced from angles.
+  struct MemoryFit {
+    bool ok = false;
+    double alpha_raw = 0.0;      ///< −β of the fitted line [rad], modulo π, at the mean time
+    double var_angle = 0.0;      ///< rad²
+    double t_mean_rel_us = 0.0;  ///< mean inlier time relative to the tick
+    bool rate_ok = false;
+    double rate = 0.0;           ///< α̇ = −β̇ [rad/s]
+    double var_rate = 0.0;       ///< (rad/s)²
+    double mu_u = 0.0;
+    double mu_v = 0.0;
+    double var_along = 0.0;
+    double residual_px = 0.0;
+    int inliers = 0;
+  };
+
+  MemoryFit fit_memory(std::int64_t t_us, double pred_angle) const noexcept {
+    MemoryFit r;
+    // Same ON/OFF offset correction as refine(): ON by −Δ̂·n_ref, OFF by +Δ̂·n_ref.
+    const double shift = config.refine_split_polarity ? polarity_offset_px : 0.0;
+    const double nru = -std::sin(-pred_angle);
+    const double nrv = std::cos(-pred_angle);
+    auto pu_of = [&](const WindowEvent& e) { return e.u_px + (e.polarity != 0 ? -shift : shift) * nru; };
+    auto pv_of = [&](const WindowEvent& e) { return e.v_px + (e.polarity != 0 ? -shift : shift) * nrv; };
+    const auto min_n = static_cast<std::size_t>(config.refine_min_inliers);
+    if (memory.size() < min_n) return r;
+    PolarityMoments m;
+    memory.for_each([&](std::size_t, const WindowEvent& e) { m.add(pu_of(e), pv_of(e), 0.0, e.polarity); });
+    LineFit f = m.fit();
+    if (!f.ok) return r;
+    const double tol = config.refine_inlier_px;
+    auto inlier = [&](const LineFit& lf, const WindowEvent& e) {
+      return std::abs((pu_of(e) - lf.mu_u) * -std::sin(lf.beta_rad) + (pv_of(e) - lf.mu_v) * std::cos(lf.beta_rad)) <=
+             tol;
+    };
+    for (int pass = 0; pass < 2; ++pass) {
+      PolarityMoments m2;
+      memory.for_each([&](std::size_t, const WindowEvent& e) {
+        if (inlier(f, e)) m2.add(pu_of(e), pv_of(e), 0.0, e.polarity);
+      });
+      const LineFit f2 = m2.fit();
+      if (!f2.ok || f2.n < config.refine_min_inliers) return r;
+      f = f2;
+    }
+    const double du = std::cos(f.beta_rad);
+    const double dv = std::sin(f.beta_rad);
+    const double nu = -dv;
+    const double nv = du;
+    double st = 0.0;
+    int n = 0;
+    memory.for_each([&](std::size_t, const WindowEvent& e) {
+      if (std::abs((pu_of(e) - f.mu_u) * nu + (pv_of(e) - f.mu_v) * nv) > tol) return;
+      st += static_cast<double>(e.t_us - t_us);
+      ++n;
+    });
+    if (n < config.refine_min_inliers) return r;
+    const double t_mean_rel_us = st / n;
+    // Regressors scaled to O(1): s/100 px, τ/10 ms, s·τ/(1 px·s) (so its coefficient is β̇ in rad/s).
+    Eigen::Matrix4d a = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d b = Eigen::Vector4d::Zero();
+    double dd = 0.0, tt = 0.0;
+    memory.for_each([&](std::size_t, const WindowEvent& e) {
+      const double pu = pu_of(e) - f.mu_u;
+      const double pv = pv_of(e) - f.mu_v;
+      const double d = pu * nu + pv * nv;
+      if (std::abs(d) > tol) return;
+      const double sa = pu * du + pv * dv;
+      const double tau = (static_cast<double>(e.t_us - t_us) - t_mean_rel_us) * 1e-6;
+      const Eigen::Vector4d phi(1.0, sa * 1e-2, tau * 1e2, sa * tau);
+      a.noalias() += phi * phi.transpose();
+      b += phi * d;
+      dd += d * d;
+      tt += tau * tau;
+    });
+    r.ok = true;
+    r.alpha_raw = -f.beta_rad;
+    r.inliers = n;
+    r.residual_px = std::sqrt(f.var_perp);
+    r.var_angle = std::max(f.var_perp, 1.0 / 12.0) / (n * f.var_along);
+    r.t_mean_rel_us = t_mean_rel_us;
+    r.mu_u = f.mu_u;
+    r.mu_v = f.mu_v;
+    r.var_along = f.var_along;
+    // The rate needs events spread in time (≥ 1 ms RMS); otherwise only the angle is used.
+    if (n > 8 && tt / n >= 1e-6) {
+      const Eigen::LDLT<Eigen::Matrix4d> ldlt(a);
+      if (ldlt.info() == Eigen::Success) {
+        const Eigen::Vector4d theta = ldlt.solve(b);
+        const Eigen::Vector4d col = ldlt.solve(Eigen::Vector4d(0.0, 0.0, 0.0, 1.0));
+        const double rss = std::max(0.0, dd - theta.dot(b));
+        const double sigma2 = std::max(rss / (n - 4), 1.0 / 12.0);
+        const double var = sigma2 * col(3);
+        if (std::isfinite(theta(3)) && std::isfinite(var) && var > 0.0) {
+          r.rate_ok = true;
+          r.rate = -theta(3);  // α̇ = −β̇
+          r.var_rate = var;
+        }
+      }
+    }
+    return r;
+  }
+
+  void remember_line(double mu_u, double mu_v, double var_along) noexcept {
+    line_mu_u = mu_u;
+    line_mu_v = mu_v;
+    half_length_px = std::sqrt(3.0 * var_along);  // uniform along a segment: var = L²/12
+  }
+
   Estimate on_tick(std::int64_t t_us, double input_accel) noexcept {
     window.evict_expired(t_us, evictor());
+    memory.evict_expired(t_us, [](std::size_t, const WindowEvent&) {});
     vote_pending();
     const bool refined = config.mode == Mode::kRefined;
     Estimate out;
@@ -425,6 +577,7 @@ struct HorizonEstimator::Impl {
           polarity_offset_px = std::clamp(polarity_offset_px, -2.0, 2.0);
         }
         if (rf.ok && rf.inliers >= config.refine_min_inliers) {
+          remember_line(rf.mu_u, rf.mu_v, rf.var_along);
           out.inliers = rf.inliers;
           out.fit_residual_px = rf.residual_px;
           meas = rf.alpha_raw;
@@ -440,6 +593,50 @@ struct HorizonEstimator::Impl {
         }
       }
     }
+    const double rate_floor = config.rate_floor_dps * kRadPerDeg;
+    if (refined && config.line_memory && kf.initialized() && !have_meas) {
+      // Slow motion or rest: the 3 ms / N window is starved (or full of noise).
+      const MemoryFit mf = fit_memory(t_us, pred_angle);
+      // (1) Absence of events is information. Had the line turned by δ within the
+      // span T of the memory, it would have swept ≈ h²·δ pixels next to itself
+      // (h = half length; both halves), each firing at least once, after a
+      // sub-threshold motion m that may fire nothing. n remembered events thus
+      // bound |α̇| ≤ (m/h + n/h²)/T: a rate ≈ 0 pseudo-measurement with that σ.
+      // It stops the predict-only drift of a stale rate at rest, and it comes
+      // first so that the angle below is not read as rate (P_rate is huge after
+      // the paper's Q).
+      const double h = half_length_px > 10.0 ? half_length_px : 0.5 * config.geometry.height;
+      const double n_ev = static_cast<double>(mf.ok ? mf.inliers : static_cast<int>(memory.size()));
+      const double span_s =
+          std::max(memory.empty() ? static_cast<double>(config.line_memory_us) * 1e-6
+                                  : static_cast<double>(t_us - memory.oldest().t_us) * 1e-6,
+                   1e-3);
+      const double bound = (config.subthreshold_motion_px / h + n_ev / (h * h)) / std::min(
+                               span_s, static_cast<double>(config.line_memory_us) * 1e-6);
+      const double sigma = std::max(bound, rate_floor);
+      kf.update_rate(0.0, sigma * sigma);
+      out.rate_bounded = true;
+      if (mf.ok) {
+        remember_line(mf.mu_u, mf.mu_v, mf.var_along);
+        if (mf.rate_ok && config.line_memory_fit_rate) {
+          kf.update_rate(mf.rate, std::max(config.r_fit_scale * mf.var_rate, rate_floor * rate_floor));
+          out.meas_rate_rad_s = mf.rate;
+        }
+        // (2) The fit is the line at the remembered events' mean time t̄ (tens of ms
+        // ago at rest): a measurement of α(t̄) = α − (t − t̄)·α̇, H = [1, −age].
+        const double age_s = -mf.t_mean_rel_us * 1e-6;
+        const double z = unwrap_to(mf.alpha_raw, kf.angle() - age_s * kf.rate(), kPi);
+        const double r_mem = std::clamp(config.r_fit_scale * mf.var_angle, config.r_meas_min * kDeg2ToRad2,
+                                        config.r_meas * kDeg2ToRad2);
+        kf.update_linear(1.0, -age_s, z, r_mem);
+        out.inliers = mf.inliers;
+        out.fit_residual_px = mf.residual_px;
+        out.from_line_memory = true;
+        out.meas_valid = true;
+        out.meas_angle_rad = z;
+        gate_misses = 0;
+      }
+    }
     if (have_meas) {
       if (!kf.initialized()) {
         meas = wrap_centered(meas, kPi);
@@ -451,11 +648,20 @@ struct HorizonEstimator::Impl {
       gate_misses = 0;
       out.meas_valid = true;
       out.meas_angle_rad = meas;
-    } else if (gated) {
+    } else if (gated && !out.from_line_memory) {
       ++gate_misses;
     }
 
     out.locked = kf.initialized();
+    out.line_memory_size = memory.size();
+    if (refined && config.line_memory && out.locked) {
+      // Remember the events near the line as now estimated: n = (−sin β, cos β), β = −α.
+      const double alpha = kf.angle();
+      memory_nu = static_cast<float>(std::sin(alpha));
+      memory_nv = static_cast<float>(std::cos(alpha));
+      memory_c = static_cast<float>(line_mu_u * std::sin(alpha) + line_mu_v * std::cos(alpha));
+      memory_active = true;
+    }
     out.side_evidence = side_evidence;
     out.polarity_offset_px = polarity_offset_px;
     out.angle_rad = kf.angle();

@@ -36,6 +36,19 @@ double KalmanFilter::update(double measured_angle, double r) noexcept {
   return innovation;
 }
 
+double KalmanFilter::update_linear(double h_angle, double h_rate, double z, double r) noexcept {
+  Vector h;
+  h << h_angle, h_rate;
+  const double innovation = z - h.dot(x_);
+  const Vector ph = p_ * h;
+  const double s = h.dot(ph) + r;
+  const Vector k = ph / s;
+  x_ += k * innovation;
+  const Matrix i_kh = Matrix::Identity() - k * h.transpose();
+  p_ = i_kh * p_ * i_kh.transpose() + (k * k.transpose()) * r;
+  return innovation;
+}
+
 void KalmanFilter::reset() noexcept {
   x_.setZero();
   p_.setZero();

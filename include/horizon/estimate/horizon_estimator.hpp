@@ -51,6 +51,14 @@ struct EstimatorConfig {
   double polarity_decay = 0.99;          ///< per-tick decay of the side evidence
   double r_meas_min = 1.0;               ///< floor of the residual-scaled R [deg²]
   double r_fit_scale = 4.0;              ///< R = scale × fit angle variance, clamped to [r_meas_min, r_meas]
+  // --- refined mode: slow motion and rest (docs/estimator.md, "Line memory")
+  bool line_memory = true;                 ///< keep the events near the estimated line for slow motion / rest
+  double line_band_px = 3.0;               ///< an event within this distance of the estimated line is remembered
+  std::size_t line_memory_events = 256;    ///< newest remembered events (bounds the angle they span)
+  std::int64_t line_memory_us = 60000;     ///< max age of a remembered event
+  bool line_memory_fit_rate = true;        ///< also measure the rate from the remembered events' times
+  double rate_floor_dps = 2.0;             ///< floor of the σ of a rate measurement / bound
+  double subthreshold_motion_px = 0.5;     ///< edge motion that may fire no event at all (contrast threshold)
   // --- both modes
   std::int64_t nominal_dt_us = 1000;     ///< dt of the first step (no previous tick)
   std::int64_t max_dt_us = 50000;        ///< Kalman dt clamp [µs]
@@ -71,6 +79,10 @@ struct Estimate {
   double side_evidence = 0.0;    ///< dark-side confidence (> 0: current side confirmed)
   double polarity_offset_px = 0.0;  ///< estimated ON/OFF line offset (half the gap) [px]
   bool gated = false;            ///< the peak search was restricted around the prediction
+  bool from_line_memory = false; ///< the measurement is a fit over the line memory (slow motion)
+  bool rate_bounded = false;     ///< starved: a rate ≈ 0 pseudo-measurement bounded by the event count was used
+  double meas_rate_rad_s = 0.0;  ///< rate measured (or bound centre 0) this tick when from_line_memory / rate_bounded
+  std::size_t line_memory_size = 0;  ///< events in the line memory at this tick
 };
 
 class HorizonEstimator {

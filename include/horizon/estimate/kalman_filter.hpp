@@ -29,6 +29,13 @@ class KalmanFilter {
   double update(double measured_angle) noexcept { return update(measured_angle, r_); }
   /// Update with an explicit measurement variance (refined mode scales R).
   double update(double measured_angle, double r) noexcept;
+  /// Scalar rate measurement (H = [0, 1]) with variance r_rate (refined mode:
+  /// rate from the event times of a line fit, or the bound that an event-starved
+  /// window puts on |rate|). Returns the innovation.
+  double update_rate(double measured_rate, double r_rate) noexcept { return update_linear(0.0, 1.0, measured_rate, r_rate); }
+  /// General scalar measurement z = h_angle·α + h_rate·α̇ + noise(r). An angle seen
+  /// `age` seconds ago under the constant-rate model is h = (1, −age).
+  double update_linear(double h_angle, double h_rate, double z, double r) noexcept;
   /// Adds `delta` to the angle state (e.g. a 180° side flip); covariance unchanged.
   void shift_angle(double delta) noexcept { x_(0) += delta; }
   void reset() noexcept;
