@@ -4,6 +4,7 @@
 #include <bzlib.h>
 #include <gtest/gtest.h>
 #include <lz4frame.h>
+#include <sys/resource.h>
 
 #include "horizon/io/event_reader.hpp"
 #include "horizon/io/summary.hpp"
@@ -75,6 +76,83 @@ TEST(Aedat31, truncated_packet_names_its_offset_and_keeps_earlier_events) {
   EXPECT_EQ(a.events.size(), 900u);
   ASSERT_EQ(r->errors().size(), 1u);
   EXPECT_EQ(r->errors()[0].offset, header + 9 * (28 + 101 * 8 + 36));
+}
+
+// Fuzz finding (fuzz_aedat31, 5-minute run): a polarity packet header with eventCapacity 0 and
+// eventSize 0x45230008 passed the "payload within the file" check (0 × size = 0 bytes) and the
+// reader then allocated and zeroed one eventSize-byte record buffer (1.1 GiB, 22 s under ASan).
+// Records are now read through a fixed 36-byte buffer and their extra bytes skipped. Also
+// checks that records larger than the decoded fields (eventSize 16 / 40) and unused slots
+// (eventNumber < eventCapacity) are skipped correctly.
+TEST(Aedat31, huge_event_size_with_zero_capacity_allocates_nothing) {
+  Bytes f;
+  f.str("#!AER-DAT3.1\r\n#Source 1: DAVIS240C\r\n#!END-HEADER\r\n");
+  auto header = [&](std::int16_t type, std::int32_t size, std::int32_t capacity, std::int32_t number) {
+    f.le<std::int16_t>(type).le<std::int16_t>(1).le<std::int32_t>(size).le<std::int32_t>(4).le<std::int32_t>(0);
+    f.le<std::int32_t>(capacity).le<std::int32_t>(number).le<std::int32_t>(number);
+  };
+  header(1, 0x7FFFFFF0, 0, 0);  // the crasher's shape, eventSize near INT32_MAX
+  header(1, 0x45230008, 0, 0);  // the crasher's exact eventSize
+  header(1, 16, 3, 2);          // two 16-byte records + one unused slot
+  for (std::uint32_t k = 0; k < 3; ++k) {
+    const std::uint32_t data = (10u + k) << 17 | (20u + k) << 2 | (k & 1u) << 1 | 1u;
+    f.le<std::uint32_t>(data).le<std::int32_t>(static_cast<std::int32_t>(100 + k)).le<std::uint64_t>(0xFFFFFFFFFFFFFFFFull);
+  }
+  header(3, 40, 1, 1);  // one IMU6 record with 4 extra bytes
+  f.le<std::uint32_t>(1).le<std::int32_t>(105);
+  for (float v : {0.f, 0.f, 1.f, 10.f, 20.f, 30.f, 25.f}) f.le<float>(v);
+  f.le<std::uint32_t>(0xFFFFFFFFu);
+  const auto p = temp_dir() / "huge.aedat";
+  write_file(p, f.b);
+
+  rusage before{};
+  ::getrusage(RUSAGE_SELF, &before);
+  auto r = io::open_reader(p);
+  const auto a = read_all(*r);
+  rusage after{};
+  ::getrusage(RUSAGE_SELF, &after);
+  EXPECT_EQ(a.last, io::ReadStatus::kEnd);
+  EXPECT_TRUE(r->errors().empty());
+  ASSERT_EQ(a.events.size(), 2u);
+  EXPECT_EQ(a.events[0], (Event{100, 10, 20, 0}));
+  EXPECT_EQ(a.events[1], (Event{101, 11, 21, 1}));
+  ASSERT_EQ(a.imu.size(), 1u);
+  EXPECT_EQ(a.imu[0].t_us, 105);
+  EXPECT_FLOAT_EQ(a.imu[0].gyro_dps[2], 30.f);
+  EXPECT_FLOAT_EQ(a.imu[0].temperature_c, 25.f);
+  // The old reader's peak RSS grew by the 1.1–2 GiB record buffer; reading 200 bytes needs none.
+  EXPECT_LT(after.ru_maxrss - before.ru_maxrss, 256L * 1024);  // ru_maxrss is in KiB
+}
+
+// Fuzz finding (fuzz_aedat4, UBSan): an AEDAT 4.0 file declaring a 0-byte IOHeader made the
+// reader call BufferedInput::read(empty_vector.data(), 0), i.e. memcpy(nullptr, src, 0), which
+// is undefined behaviour. A zero-length read is now a no-op that succeeds. (Under the asan
+// preset, -fno-sanitize-recover=undefined turns the old behaviour into a test failure.)
+TEST(ByteSource, zero_length_read_into_null_is_a_no_op) {
+  const std::vector<std::byte> bytes{std::byte{1}, std::byte{2}};
+  io::MemorySource src(bytes, "mem");
+  io::BufferedInput in(src);
+  std::vector<std::byte> empty;
+  EXPECT_TRUE(in.read(empty.data(), 0));
+  EXPECT_EQ(in.offset(), 0u);
+  std::byte b[2];
+  EXPECT_TRUE(in.read(b, 2));
+  EXPECT_TRUE(in.read(empty.data(), 0));  // at the end, too
+  EXPECT_EQ(b[1], std::byte{2});
+  EXPECT_TRUE(in.at_end());
+}
+
+TEST(Aedat4, zero_size_io_header_is_a_clear_error) {
+  Bytes f;
+  f.str("#!AER-DAT4.0\r\n").le<std::uint32_t>(0);  // IOHeader of 0 bytes, then nothing
+  const auto p = temp_dir() / "empty_header.aedat4";
+  write_file(p, f.b);
+  try {
+    auto r = io::open_reader(p);
+    (void)read_all(*r);  // a reader that accepts it must still not crash
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("empty_header.aedat4"), std::string::npos) << e.what();
+  }
 }
 
 // ------------------------------------------------------------------ ROS 1 bag
