@@ -268,8 +268,12 @@ TEST(DavisStream, decodes_across_transfer_boundaries_stamps_arrival_and_numbers_
   EXPECT_EQ(st.counters().events, ev.size());
   EXPECT_EQ(st.counters().bytes, wire.size());
   EXPECT_EQ(st.counters().packets, transfers);
-  const std::size_t last = wire.size() % 1023 == 0 ? 1023 : wire.size() % 1023;
-  EXPECT_EQ(st.wire()[protocol::WireViolation::kOddLength], transfers - 1 + (last % 2));
+  // The carried byte completes the next transfer's first word: a transfer leaves an odd
+  // byte pending exactly when the stream so far has an odd length.
+  std::uint64_t odd = 0;
+  for (std::size_t end = 1023; end < wire.size() + 1023; end += 1023) odd += std::min(end, wire.size()) % 2;
+  EXPECT_EQ(st.wire()[protocol::WireViolation::kOddLength], odd);
+  EXPECT_GT(odd, 0U);
   EXPECT_EQ(st.counters().decode_violations, st.wire()[protocol::WireViolation::kOddLength]);  // odd lengths only
   for (std::size_t i = 0; i < ids.size(); ++i) {
     EXPECT_EQ(ids[i].first, i + 1);                                           // unique, increasing
