@@ -19,8 +19,10 @@ constexpr std::size_t kScanBlock = kHoughScanBlock;
 // clang) and compiled twice on x86-64: for the baseline ISA and for AVX2,
 // chosen at run time. AVX2 gives native 8-float arithmetic, the u16 narrowing
 // in one pack and an unsigned 16-bit max (vpmaxuw); SSE2 has neither of the
-// last two. No FMA is enabled, so both builds round every product and sum
-// exactly alike: the bins are bit-identical whichever kernel runs.
+// last two. FMA must stay disabled (an AVX-512 build, which implies FMA, let
+// the compiler contract u·cos + v·sin and changed bins): both builds round
+// every product and sum alike, so the bins are bit-identical whichever runs
+// (tests/estimate/hough_accumulator_test.cpp checks against scalar floats).
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define HORIZON_HOUGH_AVX2 1
 #define HORIZON_TARGET_AVX2 __attribute__((target("avx2")))
@@ -108,7 +110,7 @@ HORIZON_ALWAYS_INLINE std::size_t max_scan_kernel(const std::uint16_t* counts, s
 }
 
 template <bool kWithBase>
-void rho_bins_generic(const float* c, const float* s, const std::int32_t* base, std::size_t columns, float u, float v,
+__attribute__((noinline)) void rho_bins_generic(const float* c, const float* s, const std::int32_t* base, std::size_t columns, float u, float v,
                       float bias, int max_bin, std::uint16_t* out) noexcept {
   rho_bins_kernel<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
 }
@@ -126,34 +128,40 @@ HORIZON_TARGET_AVX2 std::size_t max_scan_avx2(const std::uint16_t* counts, std::
 }
 #endif
 
-bool cpu_has_avx2() noexcept {
+enum class Isa : std::uint8_t { kBaseline, kAvx2 };
+
+Isa detect_isa() noexcept {
 #if HORIZON_HOUGH_AVX2
-  static const bool has = __builtin_cpu_supports("avx2") != 0;
-  return has;
-#else
-  return false;
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2")) return Isa::kAvx2;
 #endif
+  return Isa::kBaseline;
+}
+
+const Isa kIsa = detect_isa();
+
+bool cpu_has_avx2() noexcept { return kIsa != Isa::kBaseline; }
+
+template <bool kWithBase>
+void rho_bins_dispatch(const float* c, const float* s, const std::int32_t* base, std::size_t columns, float u,
+                       float v, float bias, int max_bin, std::uint16_t* out) noexcept {
+#if HORIZON_HOUGH_AVX2
+  if (kIsa == Isa::kAvx2) return rho_bins_avx2<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
+#endif
+  rho_bins_generic<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
 }
 
 }  // namespace
 
 void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
                     float bias, int max_bin, std::uint16_t* out) noexcept {
-#if HORIZON_HOUGH_AVX2
-  if (cpu_has_avx2()) return rho_bins_avx2<false>(cos_scaled, sin_scaled, nullptr, columns, u_px, v_px, bias, max_bin, out);
-#endif
-  rho_bins_generic<false>(cos_scaled, sin_scaled, nullptr, columns, u_px, v_px, bias, max_bin, out);
+  rho_bins_dispatch<false>(cos_scaled, sin_scaled, nullptr, columns, u_px, v_px, bias, max_bin, out);
 }
 
 void hough_flat_bins(const float* cos_scaled, const float* sin_scaled, const std::int32_t* column_base,
                      std::size_t columns, float u_px, float v_px, float bias, int max_bin,
                      std::uint16_t* out) noexcept {
-#if HORIZON_HOUGH_AVX2
-  if (cpu_has_avx2()) {
-    return rho_bins_avx2<true>(cos_scaled, sin_scaled, column_base, columns, u_px, v_px, bias, max_bin, out);
-  }
-#endif
-  rho_bins_generic<true>(cos_scaled, sin_scaled, column_base, columns, u_px, v_px, bias, max_bin, out);
+  rho_bins_dispatch<true>(cos_scaled, sin_scaled, column_base, columns, u_px, v_px, bias, max_bin, out);
 }
 
 std::size_t hough_max_scan(const std::uint16_t* counts, std::size_t n, std::uint16_t& max_count) noexcept {
@@ -203,6 +211,13 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   scan_size_ = (n_theta_ * n_rho_ + kScanBlock - 1) / kScanBlock * kScanBlock;
   counts_.assign(scan_size_, 0);  // real bins, then zero padding for the scan
   slot_bins_.assign(slots * n_theta_padded_, 0);
+  slot_state_.assign(slots, kEmpty);
+  in_add_list_.assign(slots, 0);
+  add_list_.assign(slots, 0);
+  removed_bins_.assign(slots * n_theta_padded_, 0);
+  // Zeroing the counts costs about as much as this many votes (memset at ~16
+  // counts per vote-equivalent per column).
+  rebuild_overhead_ = scan_size_ / (16 * n_theta_) + 1;
 }
 
 #if defined(__clang__)
@@ -212,12 +227,15 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
 #endif
 
 void HoughAccumulator::vote_bins(std::size_t slot, float u_px, float v_px) noexcept {
-  hough_flat_bins(cos_.data(), sin_.data(), column_base_.data(), n_theta_padded_, u_px, v_px, rho_bias_,
+  rho_bins_dispatch<true>(cos_.data(), sin_.data(), column_base_.data(), n_theta_padded_, u_px, v_px, rho_bias_,
                   static_cast<int>(n_rho_) - 1, slot_bins_.data() + slot * n_theta_padded_);
 }
 
 void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
+  flush();
   vote_bins(slot, u_px, v_px);
+  slot_state_[slot] = kApplied;
+  ++live_;
   // Padding columns are computed (harmless) but never voted. The running
   // maximum and its bin are kept with conditional moves (no second pass).
   const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
@@ -242,25 +260,89 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
 
 void HoughAccumulator::add_untracked(std::size_t slot, float u_px, float v_px) noexcept {
   vote_bins(slot, u_px, v_px);
-  const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
-  std::uint16_t* counts = counts_.data();
-  const std::size_t nreal = n_theta_;
-  HORIZON_UNROLL4
-  for (std::size_t k = 0; k < nreal; ++k) ++counts[flat[k]];
-  dirty_ = true;
+  slot_state_[slot] = kPending;
+  ++pending_adds_;
+  untracked_ = true;
+  ++live_;
+  if (in_add_list_[slot] == 0) {
+    in_add_list_[slot] = 1;
+    add_list_[n_add_list_++] = static_cast<std::uint16_t>(slot);
+  }
 }
 
 void HoughAccumulator::remove(std::size_t slot) noexcept {
-  const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
-  std::uint16_t* counts = counts_.data();
-  const std::size_t nreal = n_theta_;
+  --live_;
+  if (slot_state_[slot] == kPending) {  // never counted: just forget it
+    slot_state_[slot] = kEmpty;
+    --pending_adds_;
+    return;
+  }
+  slot_state_[slot] = kEmpty;
+  std::memcpy(removed_bins_.data() + n_removed_ * n_theta_padded_, slot_bins_.data() + slot * n_theta_padded_,
+              n_theta_padded_ * sizeof(std::uint16_t));
+  ++n_removed_;
+}
+
+namespace {
+HORIZON_ALWAYS_INLINE void apply_votes(std::uint16_t* counts, const std::uint16_t* flat, std::size_t n,
+                                       int delta) noexcept {
+  const auto d = static_cast<std::uint16_t>(delta);
   HORIZON_UNROLL4
-  for (std::size_t k = 0; k < nreal; ++k) --counts[flat[k]];
-  if (counts[argmax_] < max_votes_) dirty_ = true;
+  for (std::size_t k = 0; k < n; ++k) counts[flat[k]] = static_cast<std::uint16_t>(counts[flat[k]] + d);
+}
+}  // namespace
+
+void HoughAccumulator::flush() noexcept {
+  if (n_removed_ == 0 && pending_adds_ == 0) {
+    for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;  // cancelled adds
+    n_add_list_ = 0;
+    if (untracked_) dirty_ = true;  // as if the cancelled adds had been counted
+    untracked_ = false;
+    return;
+  }
+  const std::size_t pad = n_theta_padded_;
+  // The peak the one-by-one sequence would give: any untracked add, or a removal
+  // of a vote in the tracked maximum's bin, leaves it for a rescan.
+  bool stale = dirty_ || untracked_;
+  if (!stale) {
+    const std::size_t col = argmax_ / n_rho_;
+    for (std::size_t r = 0; r < n_removed_ && !stale; ++r) stale = removed_bins_[r * pad + col] == argmax_;
+  }
+  std::uint16_t* counts = counts_.data();
+  if (n_removed_ + pending_adds_ > live_ + rebuild_overhead_) {
+    // Cheaper to zero and re-vote the survivors (their bins are kept per slot).
+    std::memset(counts, 0, counts_.size() * sizeof(std::uint16_t));
+    for (std::size_t s = 0; s < slots_; ++s) {
+      if (slot_state_[s] == kEmpty) continue;
+      apply_votes(counts, slot_bins_.data() + s * pad, n_theta_, 1);
+      slot_state_[s] = kApplied;
+    }
+  } else {
+    for (std::size_t r = 0; r < n_removed_; ++r) apply_votes(counts, removed_bins_.data() + r * pad, n_theta_, -1);
+    for (std::size_t i = 0; i < n_add_list_; ++i) {
+      const std::size_t s = add_list_[i];
+      if (slot_state_[s] != kPending) continue;
+      apply_votes(counts, slot_bins_.data() + s * pad, n_theta_, 1);
+      slot_state_[s] = kApplied;
+    }
+  }
+  for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;
+  n_add_list_ = 0;
+  n_removed_ = 0;
+  pending_adds_ = 0;
+  untracked_ = false;
+  dirty_ = stale;
 }
 
 void HoughAccumulator::clear() noexcept {
   std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t));
+  std::memset(slot_state_.data(), kEmpty, slot_state_.size());
+  std::memset(in_add_list_.data(), 0, in_add_list_.size());
+  n_add_list_ = 0;
+  n_removed_ = 0;
+  pending_adds_ = 0;
+  untracked_ = false;
+  live_ = 0;
   max_votes_ = 0;
   argmax_ = 0;
   dirty_ = false;
@@ -285,6 +367,7 @@ HoughPeak HoughAccumulator::make_peak(std::size_t flat, int votes) const noexcep
 }
 
 HoughPeak HoughAccumulator::peak() noexcept {
+  flush();
   if (dirty_) rescan();
   return make_peak(argmax_, max_votes_);
 }
@@ -292,6 +375,7 @@ HoughPeak HoughAccumulator::peak() noexcept {
 HoughPeak HoughAccumulator::peak_near(int center_column, int half_width) noexcept {
   const int nt = static_cast<int>(n_theta_);
   if (2 * half_width + 1 >= nt) return peak();
+  flush();
   auto column_distance = [nt](int a, int b) {
     int d = std::abs(a - b) % nt;
     return std::min(d, nt - d);
@@ -333,7 +417,22 @@ int HoughAccumulator::column_of(double theta_rad) const noexcept {
 std::uint64_t HoughAccumulator::total_votes() const noexcept {
   std::uint64_t s = 0;
   for (std::size_t i = 0; i < n_theta_ * n_rho_; ++i) s += counts_[i];
+  // Deferred work not yet applied to the counts.
+  s += static_cast<std::uint64_t>(pending_adds_) * n_theta_;
+  s -= static_cast<std::uint64_t>(n_removed_) * n_theta_;
   return s;
+}
+
+int HoughAccumulator::count(int theta_index, int rho_index) const noexcept {
+  const std::size_t k = static_cast<std::size_t>(theta_index);
+  const std::size_t f = k * n_rho_ + static_cast<std::size_t>(rho_index);
+  int c = counts_[f];
+  for (std::size_t r = 0; r < n_removed_; ++r) c -= removed_bins_[r * n_theta_padded_ + k] == f ? 1 : 0;
+  for (std::size_t i = 0; i < n_add_list_; ++i) {
+    const std::size_t s = add_list_[i];
+    if (slot_state_[s] == kPending && slot_bins_[s * n_theta_padded_ + k] == f) ++c;
+  }
+  return c;
 }
 
 }  // namespace horizon::estimate

@@ -3,6 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -167,6 +170,180 @@ TEST(HoughAccumulator, GIVEN_bad_bins_WHEN_constructed_THEN_it_throws) {
   c.theta_bin_deg = -1.0;
   EXPECT_THROW(HoughAccumulator(c, 10), std::invalid_argument);
   EXPECT_THROW(HoughAccumulator(davis_config(), 0), std::invalid_argument);
+}
+
+
+// --- the optimised accumulator against a plain reference ---------------------
+
+/// The accumulator as specified, one call at a time: immediate counts in plain
+/// ints, ρ-bins from scalar float arithmetic (no FMA), and the documented peak
+/// rule (a tracked add that makes a new strict maximum keeps it; any untracked
+/// add, or a removal from the tracked maximum's bin, leaves a rescan that takes
+/// the lowest flat index of the maximum).
+class ReferenceHough {
+ public:
+  ReferenceHough(const HoughConfig& c, std::size_t slots) : cfg_(c) {
+    nt_ = static_cast<int>(std::lround(180.0 / c.theta_bin_deg));
+    off_ = static_cast<int>(std::ceil(c.max_rho_px / c.rho_bin_px + 1e-3));
+    nr_ = 2 * off_ + 1;
+    for (int k = 0; k < nt_; ++k) {
+      const double th = static_cast<double>(k) * (std::numbers::pi / static_cast<double>(nt_));
+      cos_.push_back(static_cast<float>(std::cos(th) / c.rho_bin_px));
+      sin_.push_back(static_cast<float>(std::sin(th) / c.rho_bin_px));
+    }
+    counts_.assign(static_cast<std::size_t>(nt_ * nr_), 0);
+    bins_.assign(slots * static_cast<std::size_t>(nt_), 0);
+  }
+  [[nodiscard]] int bin(int k, float u, float v) const {
+    volatile float pu = u * cos_[static_cast<std::size_t>(k)];  // volatile: rounded to float, never fused
+    volatile float pv = v * sin_[static_cast<std::size_t>(k)];
+    volatile float sum = pu + pv;
+    volatile float r = sum + (static_cast<float>(off_) + 0.5F);
+    return std::clamp(static_cast<int>(r), 0, nr_ - 1);
+  }
+  void add(std::size_t s, float u, float v, bool tracked) {
+    int m = 0;
+    int mf = 0;
+    for (int k = 0; k < nt_; ++k) {
+      const int f = k * nr_ + bin(k, u, v);
+      bins_[s * static_cast<std::size_t>(nt_) + static_cast<std::size_t>(k)] = f;
+      const int c = ++counts_[static_cast<std::size_t>(f)];
+      if (c > m) {
+        m = c;
+        mf = f;
+      }
+    }
+    if (!tracked) {
+      dirty_ = true;
+    } else if (m > max_) {
+      max_ = m;
+      argmax_ = mf;
+      dirty_ = false;
+    }
+  }
+  void remove(std::size_t s) {
+    for (int k = 0; k < nt_; ++k) --counts_[static_cast<std::size_t>(bins_[s * static_cast<std::size_t>(nt_) + static_cast<std::size_t>(k)])];
+    if (counts_[static_cast<std::size_t>(argmax_)] < max_) dirty_ = true;
+  }
+  void clear() {
+    std::fill(counts_.begin(), counts_.end(), 0);
+    max_ = argmax_ = 0;
+    dirty_ = false;
+  }
+  /// (votes, flat index) of the peak.
+  std::pair<int, int> peak() {
+    if (dirty_) {
+      const auto it = std::max_element(counts_.begin(), counts_.end());  // first maximum
+      max_ = *it;
+      argmax_ = static_cast<int>(it - counts_.begin());
+      dirty_ = false;
+    }
+    return {max_, argmax_};
+  }
+  [[nodiscard]] int brute_max() const { return *std::max_element(counts_.begin(), counts_.end()); }
+  [[nodiscard]] int count(int f) const { return counts_[static_cast<std::size_t>(f)]; }
+  [[nodiscard]] int rho_bins() const { return nr_; }
+
+ private:
+  HoughConfig cfg_;
+  int nt_ = 0, nr_ = 0, off_ = 0;
+  std::vector<float> cos_, sin_;
+  std::vector<int> counts_, bins_;
+  int max_ = 0, argmax_ = 0;
+  bool dirty_ = false;
+};
+
+TEST(HoughAccumulator, GIVEN_random_points_WHEN_voted_THEN_every_bin_equals_scalar_float_arithmetic) {
+  for (double theta_bin : {5.0, 2.5, 1.0}) {
+    HoughConfig c = davis_config();
+    c.theta_bin_deg = theta_bin;
+    HoughAccumulator acc(c, 1);
+    ReferenceHough ref(c, 1);
+    std::mt19937_64 rng(17);
+    std::uniform_real_distribution<float> uu(-119.5F, 119.5F), vv(-89.5F, 89.5F);
+    for (int i = 0; i < 3000; ++i) {
+      // Half on the pixel grid (what the estimator feeds), half anywhere.
+      float u = uu(rng), v = vv(rng);
+      if (i % 2 == 0) {
+        u = std::floor(u) + 0.5F;
+        v = std::floor(v) + 0.5F;
+      }
+      acc.add(0, u, v);
+      for (int k = 0; k < acc.theta_columns(); ++k) ASSERT_EQ(acc.slot_rho_index(0, k), ref.bin(k, u, v)) << u << "," << v << " k " << k;
+      acc.remove(0);
+    }
+  }
+}
+
+TEST(HoughAccumulator, GIVEN_random_streams_WHEN_compared_with_the_reference_THEN_counts_and_peaks_are_identical) {
+  // Window-like streams (FIFO slots, bursts of untracked votes, age evictions,
+  // clears) mixing random points and a line, so ties, deferred removals, the
+  // rebuild path and tracked maxima are all exercised.
+  std::mt19937_64 rng(2024);
+  for (int trial = 0; trial < 60; ++trial) {
+    HoughConfig c = davis_config();
+    c.theta_bin_deg = trial % 3 == 0 ? 2.5 : 5.0;
+    const std::size_t slots = 8 + rng() % 120;
+    HoughAccumulator acc(c, slots);
+    ReferenceHough ref(c, slots);
+    std::vector<bool> used(slots, false);
+    std::size_t head = 0, size = 0;  // FIFO of slots, like EventWindow
+    const float line_v = static_cast<float>(static_cast<int>(rng() % 60)) - 29.5F;
+    for (int step = 0; step < 400; ++step) {
+      const int burst = static_cast<int>(rng() % (rng() % 4 == 0 ? 2 * slots : 10));
+      const bool tracked = burst < 8;
+      for (int e = 0; e < burst; ++e) {
+        float u = static_cast<float>(static_cast<int>(rng() % 240)) - 119.5F;
+        float v = 89.5F - static_cast<float>(static_cast<int>(rng() % 180));
+        if (rng() % 2 == 0) v = line_v;
+        if (size == slots) {  // evict the oldest
+          acc.remove(head);
+          ref.remove(head);
+          head = (head + 1) % slots;
+          --size;
+        }
+        const std::size_t s = (head + size) % slots;
+        acc.add_untracked(s, u, v);
+        if (tracked) {
+          acc.remove(s);  // re-add tracked: exercises cancelling a deferred add
+          acc.add(s, u, v);
+        }
+        ref.add(s, u, v, false);
+        if (tracked) {
+          ref.remove(s);
+          ref.add(s, u, v, true);
+        }
+        ++size;
+      }
+      const int evict = size > 0 ? static_cast<int>(rng() % (size + 1)) / (rng() % 3 == 0 ? 1 : 4) : 0;
+      for (int e = 0; e < evict; ++e) {
+        acc.remove(head);
+        ref.remove(head);
+        head = (head + 1) % slots;
+        --size;
+      }
+      if (rng() % 50 == 0) {
+        acc.clear();
+        ref.clear();
+        head = size = 0;
+      }
+      if (step % 5 == 4) {
+        const int center = static_cast<int>(rng() % static_cast<unsigned>(acc.theta_columns()));
+        const HoughPeak g = acc.peak_near(center, 3);
+        ASSERT_EQ(acc.count(g.theta_index, g.rho_index), g.votes);
+      }
+      const HoughPeak p = acc.peak();
+      const auto [votes, flat] = ref.peak();
+      ASSERT_EQ(p.votes, votes) << "trial " << trial << " step " << step;
+      ASSERT_EQ(p.votes, ref.brute_max());
+      ASSERT_EQ(p.theta_index * acc.rho_bins() + p.rho_index, flat) << "trial " << trial << " step " << step;
+      if (step % 50 == 0) {
+        for (int f = 0; f < acc.theta_columns() * acc.rho_bins(); ++f)
+          ASSERT_EQ(acc.count(f / acc.rho_bins(), f % acc.rho_bins()), ref.count(f));
+        EXPECT_EQ(acc.total_votes(), size * static_cast<std::uint64_t>(acc.theta_columns()));
+      }
+    }
+  }
 }
 
 }  // namespace

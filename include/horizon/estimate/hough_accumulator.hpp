@@ -69,8 +69,14 @@ class HoughAccumulator {
   void add(std::size_t slot, float u_px, float v_px) noexcept;
   /// As add(), without maximum tracking: the next peak search rescans. Cheaper
   /// when many events are voted at once (one scan instead of per-vote tracking).
+  /// The counting itself is deferred to the next peak search (see remove()).
   void add_untracked(std::size_t slot, float u_px, float v_px) noexcept;
   /// Removes exactly the votes add() made for `slot`. Precondition: slot voted.
+  /// Deferred: removals and untracked adds are applied at the next peak search
+  /// (or tracked add) either one by one or, when that is more work than
+  /// re-voting the survivors, by zeroing and re-voting them from their stored
+  /// bins. Both give the same counts and the same peak (ties included) as
+  /// applying every call at once.
   void remove(std::size_t slot) noexcept;
   /// Zeroes all counts (every slot becomes un-voted). Cheaper than removing
   /// every event when the whole window is replaced at once.
@@ -84,9 +90,8 @@ class HoughAccumulator {
   /// (wrapping modulo 180°).
   [[nodiscard]] HoughPeak peak_near(int center_column, int half_width) noexcept;
 
-  [[nodiscard]] int count(int theta_index, int rho_index) const noexcept {
-    return counts_[static_cast<std::size_t>(theta_index) * n_rho_ + static_cast<std::size_t>(rho_index)];
-  }
+  /// Votes in one bin, including deferred work (O(deferred events); for tests).
+  [[nodiscard]] int count(int theta_index, int rho_index) const noexcept;
   /// ρ-bin of `slot` in θ column k (valid while the slot is voted).
   [[nodiscard]] int slot_rho_index(std::size_t slot, int theta_index) const noexcept {
     return slot_bins_[slot * n_theta_padded_ + static_cast<std::size_t>(theta_index)] - theta_index * static_cast<int>(n_rho_);
@@ -102,7 +107,7 @@ class HoughAccumulator {
   }
   /// θ column closest to an angle [rad] (any value; reduced modulo π).
   [[nodiscard]] int column_of(double theta_rad) const noexcept;
-  /// Sum of all counts (= voted events × θ columns); for tests.
+  /// Sum of all counts (= voted events × θ columns), deferred work included; for tests.
   [[nodiscard]] std::uint64_t total_votes() const noexcept;
   [[nodiscard]] const HoughConfig& config() const noexcept { return config_; }
 
@@ -111,6 +116,10 @@ class HoughAccumulator {
   void rescan() noexcept;
   /// Computes the slot's flat bin indices into slot_bins_ (all padded columns).
   void vote_bins(std::size_t slot, float u_px, float v_px) noexcept;
+  /// Applies deferred removals and untracked adds (incrementally or by rebuild).
+  void flush() noexcept;
+
+  enum SlotState : std::uint8_t { kEmpty = 0, kApplied = 1, kPending = 2 };
 
   HoughConfig config_;
   std::size_t n_theta_ = 0;
@@ -127,6 +136,16 @@ class HoughAccumulator {
   std::vector<std::uint16_t> counts_;     ///< [θ column][ρ bin]
   std::vector<std::int32_t> column_base_;  ///< k·n_rho per θ column (0 for padding)
   std::vector<std::uint16_t> slot_bins_;  ///< [slot][θ column] → flat bin index k·n_rho + ρ bin
+  std::vector<std::uint8_t> slot_state_;     ///< SlotState per slot
+  std::vector<std::uint8_t> in_add_list_;    ///< slot already listed in add_list_
+  std::vector<std::uint16_t> add_list_;      ///< slots added untracked since the last flush
+  std::size_t n_add_list_ = 0;
+  std::vector<std::uint16_t> removed_bins_;  ///< flat bins of removed counted slots, pending
+  std::size_t n_removed_ = 0;
+  std::size_t pending_adds_ = 0;             ///< slots in kPending
+  bool untracked_ = false;                   ///< add_untracked() since the last flush
+  std::size_t live_ = 0;                     ///< slots voted (kApplied or kPending)
+  std::size_t rebuild_overhead_ = 1;         ///< zeroing cost in vote equivalents
   int max_votes_ = 0;
   std::size_t argmax_ = 0;
   bool dirty_ = false;  ///< max_votes_/argmax_ may be stale (a removal hit the max)
