@@ -53,6 +53,8 @@ const EstimatorConfig& validated(const EstimatorConfig& c) {
   require(c.line_memory_events >= 8 && c.line_memory_events < 65535, "line_memory_events",
           "must be in [8, 65534], got " + std::to_string(c.line_memory_events));
   require(c.line_memory_us > 0, "line_memory_us", "must be > 0, got " + std::to_string(c.line_memory_us));
+  require(c.line_memory_after_misses >= 1, "line_memory_after_misses", "must be >= 1");
+  require(c.rate_bound_us > 0, "rate_bound_us", "must be > 0, got " + std::to_string(c.rate_bound_us));
   require(c.rate_floor_dps > 0.0 && std::isfinite(c.rate_floor_dps), "rate_floor_dps", "must be > 0");
   require(c.subthreshold_motion_px >= 0.0 && std::isfinite(c.subthreshold_motion_px), "subthreshold_motion_px",
           "must be >= 0");
@@ -177,6 +179,7 @@ struct HorizonEstimator::Impl {
   std::uint64_t flips = 0;
   // Line the memory collects around: n·p = c with n = (nu, nv) (set after each locked tick).
   bool memory_active = false;
+  int main_misses = 0;  ///< consecutive ticks without a line from the main window
   float memory_nu = 0.0F;
   float memory_nv = 1.0F;
   float memory_c = 0.0F;
@@ -198,6 +201,7 @@ struct HorizonEstimator::Impl {
     polarity_offset_px = 0.0;
     memory.clear();
     memory_active = false;
+    main_misses = 0;
     line_mu_u = 0.0;
     line_mu_v = 0.0;
     half_length_px = 0.0;
@@ -576,7 +580,11 @@ struct HorizonEstimator::Impl {
           polarity_offset_px += config.refine_offset_gain * rf.offset_residual_px;
           polarity_offset_px = std::clamp(polarity_offset_px, -2.0, 2.0);
         }
-        if (rf.ok && rf.inliers >= config.refine_min_inliers) {
+        // A thin main fit at slow motion (few inliers, window mostly noise) is left
+        // to the line memory when that is on and holds more evidence.
+        const bool thin = config.line_memory && kf.initialized() && rf.inliers < config.line_memory_below_inliers &&
+                          memory.size() > static_cast<std::size_t>(rf.inliers);
+        if (rf.ok && rf.inliers >= config.refine_min_inliers && !thin) {
           remember_line(rf.mu_u, rf.mu_v, rf.var_along);
           out.inliers = rf.inliers;
           out.fit_residual_px = rf.residual_px;
@@ -594,35 +602,40 @@ struct HorizonEstimator::Impl {
       }
     }
     const double rate_floor = config.rate_floor_dps * kRadPerDeg;
-    if (refined && config.line_memory && kf.initialized() && !have_meas) {
+    main_misses = have_meas ? 0 : main_misses + 1;
+    if (refined && config.line_memory && kf.initialized() && !have_meas &&
+        main_misses >= config.line_memory_after_misses) {
       // Slow motion or rest: the 3 ms / N window is starved (or full of noise).
       const MemoryFit mf = fit_memory(t_us, pred_angle);
       // (1) Absence of events is information. Had the line turned by δ within the
-      // span T of the memory, it would have swept ≈ h²·δ pixels next to itself
+      // last T (rate_bound_us), it would have swept ≈ h²·δ pixels next to itself
       // (h = half length; both halves), each firing at least once, after a
-      // sub-threshold motion m that may fire nothing. n remembered events thus
-      // bound |α̇| ≤ (m/h + n/h²)/T: a rate ≈ 0 pseudo-measurement with that σ.
-      // It stops the predict-only drift of a stale rate at rest, and it comes
-      // first so that the angle below is not read as rate (P_rate is huge after
-      // the paper's Q).
+      // sub-threshold motion m that may fire nothing. The n remembered events of
+      // the last T thus bound |α̇| ≤ (m/h + n/h²)/T.
       const double h = half_length_px > 10.0 ? half_length_px : 0.5 * config.geometry.height;
-      const double n_ev = static_cast<double>(mf.ok ? mf.inliers : static_cast<int>(memory.size()));
-      const double span_s =
-          std::max(memory.empty() ? static_cast<double>(config.line_memory_us) * 1e-6
-                                  : static_cast<double>(t_us - memory.oldest().t_us) * 1e-6,
-                   1e-3);
-      const double bound = (config.subthreshold_motion_px / h + n_ev / (h * h)) / std::min(
-                               span_s, static_cast<double>(config.line_memory_us) * 1e-6);
-      const double sigma = std::max(bound, rate_floor);
-      kf.update_rate(0.0, sigma * sigma);
-      out.rate_bounded = true;
+      const std::int64_t recent_from = t_us - config.rate_bound_us;
+      std::size_t n_recent = 0;
+      memory.for_each([&](std::size_t, const WindowEvent& e) { n_recent += e.t_us >= recent_from ? 1U : 0U; });
+      const double bound = (config.subthreshold_motion_px / h + static_cast<double>(n_recent) / (h * h)) /
+                           (static_cast<double>(config.rate_bound_us) * 1e-6);
+      // (2) The rate fitted to the remembered events' times is their mean rate over
+      // up to line_memory_us; it is used only if the recent inflow could have come
+      // from it (a decelerating or reversing line leaves a stale, too fast fit).
+      // Otherwise the bound is a rate ≈ 0 pseudo-measurement with σ = bound, which
+      // stops the predict-only drift of a stale rate at rest. Either comes before
+      // the angle below, so that the angle is not read as rate (P_rate is huge
+      // after the paper's Q).
+      if (mf.ok && mf.rate_ok && config.line_memory_fit_rate && std::abs(mf.rate) <= bound) {
+        kf.update_rate(mf.rate, std::max(config.r_fit_scale * mf.var_rate, rate_floor * rate_floor));
+        out.meas_rate_rad_s = mf.rate;
+      } else {
+        const double sigma = std::max(bound, rate_floor);
+        kf.update_rate(0.0, sigma * sigma);
+        out.rate_bounded = true;
+      }
       if (mf.ok) {
         remember_line(mf.mu_u, mf.mu_v, mf.var_along);
-        if (mf.rate_ok && config.line_memory_fit_rate) {
-          kf.update_rate(mf.rate, std::max(config.r_fit_scale * mf.var_rate, rate_floor * rate_floor));
-          out.meas_rate_rad_s = mf.rate;
-        }
-        // (2) The fit is the line at the remembered events' mean time t̄ (tens of ms
+        // (3) The fit is the line at the remembered events' mean time t̄ (tens of ms
         // ago at rest): a measurement of α(t̄) = α − (t − t̄)·α̇, H = [1, −age].
         const double age_s = -mf.t_mean_rel_us * 1e-6;
         const double z = unwrap_to(mf.alpha_raw, kf.angle() - age_s * kf.rate(), kPi);

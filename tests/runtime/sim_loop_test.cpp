@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <numbers>
 #include <vector>
 
 #include "horizon/runtime/sim_loop.hpp"
@@ -68,6 +70,59 @@ TEST(SimLoop, closed_loop_step_to_90_deg_with_vision_feedback_reaches_the_target
   for (double e : tail) worst = std::max(worst, std::abs(e));
   EXPECT_LT(worst, 5.0);  // last 0.5 s within ±5° of the reference
   EXPECT_GT(s.locked_fraction, 0.5);
+}
+
+namespace {
+struct StepResponse {
+  double rise_s = -1.0;       // 10 % → 90 % of the step
+  double overshoot_deg = 0.0;
+  double settle_s = -1.0;     // after the step, last exit from ±2°
+  double tail_max_deg = 0.0;  // max |α − α_des| over the last 0.5 s
+};
+
+StepResponse step_response(SimFeedback fb, std::uint64_t seed) {
+  SimLoopConfig c = scenario(Scenario::kStep);
+  c.feedback = fb;
+  c.seed = seed;
+  c.estimator.mode = estimate::Mode::kRefined;
+  c.estimator.latency_compensation_us = nominal_pipeline_delay_us(c);
+  SimLoop loop(c);
+  StepResponse r;
+  const double step_s = c.reference.step_time_s;
+  const double amp = c.reference.step_rad * 180.0 / std::numbers::pi;
+  double t10 = -1.0, t90 = -1.0, peak = -1e9;
+  const SimSummary s = loop.run([&](const TickRecord& k) {
+    const double t = static_cast<double>(k.t_us) * 1e-6;
+    if (t < step_s) return;
+    if (t10 < 0.0 && k.true_angle_deg >= 0.1 * amp) t10 = t;
+    if (t90 < 0.0 && k.true_angle_deg >= 0.9 * amp) t90 = t;
+    peak = std::max(peak, k.true_angle_deg);
+    if (t >= c.duration_s - 0.5) r.tail_max_deg = std::max(r.tail_max_deg, std::abs(k.true_angle_deg - k.angle_des_deg));
+  });
+  r.rise_s = (t10 >= 0.0 && t90 >= 0.0) ? t90 - t10 : -1.0;
+  r.overshoot_deg = peak - amp;
+  r.settle_s = s.settling_time_s;
+  return r;
+}
+}  // namespace
+
+// Seeds 3 and 7 never settled inside ±2° before the refined estimator kept a line
+// memory (the 3 ms window starves near rest and the estimate drifted 2–4°).
+TEST(SimLoop, closed_loop_step_with_refined_vision_settles_within_2_deg_in_under_1_s_like_the_encoder_loop) {
+  for (const std::uint64_t seed : {3U, 7U}) {
+    SCOPED_TRACE(seed);
+    const StepResponse v = step_response(SimFeedback::kVision, seed);
+    const StepResponse e = step_response(SimFeedback::kEncoder, seed);
+    std::printf("seed %llu vision: rise %.3f s overshoot %.2f° settle %.3f s tail %.2f° | encoder: %.3f s %.2f° %.3f s %.2f°\n",
+                static_cast<unsigned long long>(seed), v.rise_s, v.overshoot_deg, v.settle_s, v.tail_max_deg, e.rise_s,
+                e.overshoot_deg, e.settle_s, e.tail_max_deg);
+    EXPECT_GE(v.settle_s, 0.0);
+    EXPECT_LT(v.settle_s, 1.0);
+    EXPECT_LT(v.tail_max_deg, 2.0);
+    // Similar responses (tolerances of docs/estimator.md): rise ±20 ms, overshoot ±2°.
+    EXPECT_NEAR(v.rise_s, e.rise_s, 0.02);
+    EXPECT_NEAR(v.overshoot_deg, e.overshoot_deg, 2.0);
+  }
 }
 
 TEST(SimLoop, estimation_only_spin_is_tracked_and_locked) {

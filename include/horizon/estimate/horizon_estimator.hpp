@@ -56,6 +56,9 @@ struct EstimatorConfig {
   double line_band_px = 3.0;               ///< an event within this distance of the estimated line is remembered
   std::size_t line_memory_events = 256;    ///< newest remembered events (bounds the angle they span)
   std::int64_t line_memory_us = 60000;     ///< max age of a remembered event
+  int line_memory_below_inliers = 0;       ///< main fits with fewer inliers yield to a fuller line memory (0: off)
+  int line_memory_after_misses = 5;        ///< consecutive ticks without a main-window line before the memory is used
+  std::int64_t rate_bound_us = 20000;      ///< span of the event-count bound on |rate|
   bool line_memory_fit_rate = true;        ///< also measure the rate from the remembered events' times
   double rate_floor_dps = 2.0;             ///< floor of the σ of a rate measurement / bound
   double subthreshold_motion_px = 0.5;     ///< edge motion that may fire no event at all (contrast threshold)
