@@ -3,6 +3,7 @@
 
 #include "horizon/runtime/amt22_spi.hpp"
 #include "horizon/runtime/davis_camera.hpp"
+#include "horizon/runtime/replay_camera.hpp"
 #include "horizon/runtime/simulated_world.hpp"
 #include "horizon/runtime/uart_motor_sink.hpp"
 
@@ -20,8 +21,9 @@ DeviceSet make_devices(const DaemonConfig& c, boost::asio::io_context& io, Trace
       d.world = std::make_unique<SimulatedWorld>(c);
       d.camera = std::make_unique<SimCamera>(io, *d.world, c, trace);
       break;
-    case CameraKind::kReplay:
-      throw ConfigError("camera.kind", "config: key 'camera.kind': not available in this build yet");
+    case CameraKind::kReplay:  // motors uart / none, encoder none (no simulated world)
+      d.camera = std::make_unique<ReplayCamera>(io, c.replay, trace);
+      break;
     case CameraKind::kDavis:  // libusb; a missing camera is a state, not an error (motors uart / none)
       d.camera = std::make_unique<DavisCamera>(io, c.davis, trace);
       break;
