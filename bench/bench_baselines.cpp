@@ -7,7 +7,11 @@
 //  * BM_OpenCvHoughLinesTick — the window drawn into a 240 × 180 8-bit image
 //    and cv::HoughLines on it every tick (OpenCV from Debian; built only when
 //    found). Image clearing + drawing + HoughLines are all timed, as a user's
-//    loop would pay them.
+//    loop would pay them. Arg bin_px_deg 5 is the like-for-like comparison
+//    (5 px × 5°, threshold 40: OpenCV's accumulator is then 38 × 170 bins, so
+//    most of its time is the per-call set-up and the 43 200-pixel image scan);
+//    bin 1 (1 px × 1°, OpenCV's usual setting, 182 × 843 bins) shows what a
+//    user's default costs. The points per tick are counted (points_per_tick).
 // Each reports the mean |angle error| (mod 180°) of its raw line measurement
 // so the comparison is at equal accuracy, and the fraction of ticks with a line.
 #include <benchmark/benchmark.h>
@@ -104,6 +108,7 @@ BENCHMARK(BM_HorizonTickSameStream)->Arg(360)->Arg(1600)->ArgName("rate_dps");
 #ifdef HORIZON_HAVE_OPENCV
 void BM_OpenCvHoughLinesTick(benchmark::State& state) {
   const Stream& s = stream(static_cast<int>(state.range(0)));
+  const double bin = static_cast<double>(state.range(1));
   const int w = 240, h = 180;
   cv::Mat img(h, w, CV_8UC1, cv::Scalar(0));
   std::vector<cv::Vec2f> lines_out;
@@ -111,6 +116,7 @@ void BM_OpenCvHoughLinesTick(benchmark::State& state) {
   const std::size_t ticks = s.tick_end.size() - 1;
   std::size_t k = 1;
   double err_sum = 0;
+  double points = 0;
   std::int64_t lines = 0, n = 0;
   for (auto _ : state) {
     if (k > ticks) {
@@ -127,7 +133,8 @@ void BM_OpenCvHoughLinesTick(benchmark::State& state) {
     while (!window.empty() && window.front().t_us < t_us - 3000) window.pop_front();
     img.setTo(cv::Scalar(0));
     for (const auto& e : window) img.at<std::uint8_t>(e.y, e.x) = 255;
-    cv::HoughLines(img, lines_out, 5.0, 5.0 * kDeg, 40);
+    points += static_cast<double>(window.size());
+    cv::HoughLines(img, lines_out, bin, bin * kDeg, 40);
     benchmark::DoNotOptimize(lines_out.data());
     if (!lines_out.empty()) {
       // OpenCV's θ is the normal angle in image coordinates (y down); the line
@@ -141,8 +148,13 @@ void BM_OpenCvHoughLinesTick(benchmark::State& state) {
   }
   state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
   state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(n);
+  state.counters["points_per_tick"] = points / static_cast<double>(n);
 }
-BENCHMARK(BM_OpenCvHoughLinesTick)->Arg(360)->Arg(1600)->ArgName("rate_dps");
+BENCHMARK(BM_OpenCvHoughLinesTick)
+    ->ArgNames({"rate_dps", "bin_px_deg"})
+    ->Args({360, 5})
+    ->Args({1600, 5})
+    ->Args({360, 1});
 #endif
 
 }  // namespace
