@@ -437,77 +437,77 @@ struct HorizonEstimator::Impl {
     double var_along = 0.0;
     double residual_px = 0.0;
     int inliers = 0;
+    std::size_t recent = 0;      ///< remembered events of the last rate_bound_us (all, not only inliers)
   };
 
   MemoryFit fit_memory(std::int64_t t_us, double pred_angle) const noexcept {
     MemoryFit r;
     // Same ON/OFF offset correction as refine(): ON by −Δ̂·n_ref, OFF by +Δ̂·n_ref.
     const double shift = config.refine_split_polarity ? polarity_offset_px : 0.0;
-    const double nru = -std::sin(-pred_angle);
-    const double nrv = std::cos(-pred_angle);
-    auto pu_of = [&](const WindowEvent& e) { return e.u_px + (e.polarity != 0 ? -shift : shift) * nru; };
-    auto pv_of = [&](const WindowEvent& e) { return e.v_px + (e.polarity != 0 ? -shift : shift) * nrv; };
-    const auto min_n = static_cast<std::size_t>(config.refine_min_inliers);
-    if (memory.size() < min_n) return r;
+    const double su = shift * std::sin(pred_angle);  // n_ref = (−sin β, cos β), β = −α
+    const double sv = shift * std::cos(pred_angle);
+    auto pu_of = [&](const WindowEvent& e) { return e.u_px + (e.polarity != 0 ? -su : su); };
+    auto pv_of = [&](const WindowEvent& e) { return e.v_px + (e.polarity != 0 ? -sv : sv); };
+    const std::int64_t recent_from = t_us - config.rate_bound_us;
     PolarityMoments m;
-    memory.for_each([&](std::size_t, const WindowEvent& e) { m.add(pu_of(e), pv_of(e), 0.0, e.polarity); });
+    std::size_t n_recent = 0;
+    memory.for_each([&](std::size_t, const WindowEvent& e) {
+      m.add(pu_of(e), pv_of(e), 0.0, e.polarity);
+      n_recent += e.t_us >= recent_from ? 1U : 0U;
+    });
+    r.recent = n_recent;
+    if (memory.size() < static_cast<std::size_t>(config.refine_min_inliers)) return r;
     LineFit f = m.fit();
     if (!f.ok) return r;
     const double tol = config.refine_inlier_px;
-    auto inlier = [&](const LineFit& lf, const WindowEvent& e) {
-      return std::abs((pu_of(e) - lf.mu_u) * -std::sin(lf.beta_rad) + (pv_of(e) - lf.mu_v) * std::cos(lf.beta_rad)) <=
-             tol;
-    };
     for (int pass = 0; pass < 2; ++pass) {
+      const double nu = -std::sin(f.beta_rad);
+      const double nv = std::cos(f.beta_rad);
       PolarityMoments m2;
       memory.for_each([&](std::size_t, const WindowEvent& e) {
-        if (inlier(f, e)) m2.add(pu_of(e), pv_of(e), 0.0, e.polarity);
+        const double u = pu_of(e);
+        const double v = pv_of(e);
+        if (std::abs((u - f.mu_u) * nu + (v - f.mu_v) * nv) <= tol) m2.add(u, v, 0.0, e.polarity);
       });
       const LineFit f2 = m2.fit();
       if (!f2.ok || f2.n < config.refine_min_inliers) return r;
       f = f2;
     }
+    // One pass over the inliers of the final line: d = a + b·s + c·τ + β̇·s·τ with
+    // τ = t − t_tick (centring τ on the mean time only re-mixes a, b, c: β̇ is the
+    // same). Regressors scaled to O(1): s/100 px, τ/10 ms, s·τ in px·s.
     const double du = std::cos(f.beta_rad);
     const double dv = std::sin(f.beta_rad);
-    const double nu = -dv;
-    const double nv = du;
-    double st = 0.0;
-    int n = 0;
-    memory.for_each([&](std::size_t, const WindowEvent& e) {
-      if (std::abs((pu_of(e) - f.mu_u) * nu + (pv_of(e) - f.mu_v) * nv) > tol) return;
-      st += static_cast<double>(e.t_us - t_us);
-      ++n;
-    });
-    if (n < config.refine_min_inliers) return r;
-    const double t_mean_rel_us = st / n;
-    // Regressors scaled to O(1): s/100 px, τ/10 ms, s·τ/(1 px·s) (so its coefficient is β̇ in rad/s).
     Eigen::Matrix4d a = Eigen::Matrix4d::Zero();
     Eigen::Vector4d b = Eigen::Vector4d::Zero();
-    double dd = 0.0, tt = 0.0;
+    double dd = 0.0;
     memory.for_each([&](std::size_t, const WindowEvent& e) {
       const double pu = pu_of(e) - f.mu_u;
       const double pv = pv_of(e) - f.mu_v;
-      const double d = pu * nu + pv * nv;
+      const double d = -pu * dv + pv * du;
       if (std::abs(d) > tol) return;
       const double sa = pu * du + pv * dv;
-      const double tau = (static_cast<double>(e.t_us - t_us) - t_mean_rel_us) * 1e-6;
+      const double tau = static_cast<double>(e.t_us - t_us) * 1e-6;
       const Eigen::Vector4d phi(1.0, sa * 1e-2, tau * 1e2, sa * tau);
       a.noalias() += phi * phi.transpose();
       b += phi * d;
       dd += d * d;
-      tt += tau * tau;
     });
+    const int n = static_cast<int>(a(0, 0));
+    if (n < config.refine_min_inliers) return r;
+    const double t_mean_s = a(0, 2) * 1e-2 / n;
+    const double var_tau = a(2, 2) * 1e-4 / n - t_mean_s * t_mean_s;
     r.ok = true;
     r.alpha_raw = -f.beta_rad;
     r.inliers = n;
     r.residual_px = std::sqrt(f.var_perp);
     r.var_angle = std::max(f.var_perp, 1.0 / 12.0) / (n * f.var_along);
-    r.t_mean_rel_us = t_mean_rel_us;
+    r.t_mean_rel_us = t_mean_s * 1e6;
     r.mu_u = f.mu_u;
     r.mu_v = f.mu_v;
     r.var_along = f.var_along;
     // The rate needs events spread in time (≥ 1 ms RMS); otherwise only the angle is used.
-    if (n > 8 && tt / n >= 1e-6) {
+    if (n > 8 && var_tau >= 1e-6) {
       const Eigen::LDLT<Eigen::Matrix4d> ldlt(a);
       if (ldlt.info() == Eigen::Success) {
         const Eigen::Vector4d theta = ldlt.solve(b);
@@ -613,10 +613,7 @@ struct HorizonEstimator::Impl {
       // sub-threshold motion m that may fire nothing. The n remembered events of
       // the last T thus bound |α̇| ≤ (m/h + n/h²)/T.
       const double h = half_length_px > 10.0 ? half_length_px : 0.5 * config.geometry.height;
-      const std::int64_t recent_from = t_us - config.rate_bound_us;
-      std::size_t n_recent = 0;
-      memory.for_each([&](std::size_t, const WindowEvent& e) { n_recent += e.t_us >= recent_from ? 1U : 0U; });
-      const double bound = (config.subthreshold_motion_px / h + static_cast<double>(n_recent) / (h * h)) /
+      const double bound = (config.subthreshold_motion_px / h + static_cast<double>(mf.recent) / (h * h)) /
                            (static_cast<double>(config.rate_bound_us) * 1e-6);
       // (2) The rate fitted to the remembered events' times is their mean rate over
       // up to line_memory_us; it is used only if the recent inflow could have come
