@@ -58,8 +58,9 @@ def load_micro(raw_dir):
             if b.get("run_type") == "aggregate":
                 continue
             name = b.get("run_name", b["name"])
-            entry = results.setdefault(name, {"program": fn[:-5], "samples_ns": [], "counters": {}})
+            entry = results.setdefault(name, {"program": fn[:-5], "samples_ns": [], "cpu_ns": [], "counters": {}})
             entry["samples_ns"].append(to_ns(b["real_time"], b.get("time_unit", "ns")))
+            entry["cpu_ns"].append(to_ns(b["cpu_time"], b.get("time_unit", "ns")))
             for k, v in b.items():
                 if k in ("name", "run_name", "run_type", "repetitions", "repetition_index",
                          "threads", "iterations", "real_time", "cpu_time", "time_unit",
@@ -74,7 +75,12 @@ def load_micro(raw_dir):
     for name, e in results.items():
         s = sorted(e["samples_ns"])
         q = statistics.quantiles(s, n=4) if len(s) >= 2 else [s[0], s[0], s[0]]
+        c = sorted(e["cpu_ns"])
+        qc = statistics.quantiles(c, n=4) if len(c) >= 2 else [c[0], c[0], c[0]]
         out[name] = {
+            "cpu_median_ns": statistics.median(c),
+            "cpu_min_ns": c[0],
+            "cpu_iqr_ns": qc[2] - qc[0],
             "program": e["program"],
             "repetitions": len(s),
             "median_ns": statistics.median(s),
@@ -117,12 +123,25 @@ def main():
     if os.path.exists(a.ratios):
         with open(a.ratios) as f:
             for r in json.load(f):
-                ours, base = find(micro, r["ours"]), find(micro, r["baseline"])
+                ours = find(micro, r["ours"])
+                base = find(micro, r["baseline"]) if "baseline" in r else None
                 item = {"name": r["name"], "ours": ours, "baseline": base}
                 if ours and base:
                     item["ratio"] = micro[base]["median_ns"] / micro[ours]["median_ns"]
+                    item["ratio_cpu"] = micro[base]["cpu_median_ns"] / micro[ours]["cpu_median_ns"]
                     item["ours_median_ns"] = micro[ours]["median_ns"]
                     item["baseline_median_ns"] = micro[base]["median_ns"]
+                    item["ours_cpu_median_ns"] = micro[ours]["cpu_median_ns"]
+                    item["baseline_cpu_median_ns"] = micro[base]["cpu_median_ns"]
+                    m = re.fullmatch(r">=\s*([0-9.]+)x", r.get("target", ""))
+                    if m:
+                        item["met"] = item["ratio"] >= float(m.group(1))
+                        item["met_cpu"] = item["ratio_cpu"] >= float(m.group(1))
+                if ours and "max_ns" in r:  # absolute target on the median
+                    item["ours_median_ns"] = micro[ours]["median_ns"]
+                    item["ours_cpu_median_ns"] = micro[ours]["cpu_median_ns"]
+                    item["met"] = micro[ours]["median_ns"] <= r["max_ns"]
+                    item["met_cpu"] = micro[ours]["cpu_median_ns"] <= r["max_ns"]
                 if "target" in r:
                     item["target"] = r["target"]
                 ratios.append(item)
@@ -135,28 +154,44 @@ def main():
             except (OSError, json.JSONDecodeError) as err:
                 e2e[fn[4:-5]] = {"error": str(err)}
 
-    report = {"machine": machine(), "micro": micro, "ratios": ratios, "e2e": e2e}
+    load = {}
+    load_file = os.path.join(a.raw, "load.json")
+    if os.path.exists(load_file):
+        with open(load_file) as f:
+            load = json.load(f)
+    report = {"machine": machine(), "load": load, "micro": micro, "ratios": ratios, "e2e": e2e}
     with open(a.json, "w") as f:
         json.dump(report, f, indent=2, sort_keys=True)
 
     m = report["machine"]
     lines = ["# horizon benchmark results", "",
              f"Machine: {m['cpu']}, {m['cores']} cores, {m['memory_gib']} GiB, kernel {m['kernel']}, commit {m['commit']}.",
-             "Times are the median real time per iteration over repetitions; spread is the IQR and [min, max].", "",
-             "## Micro benchmarks", "",
-             "| benchmark | median | IQR | min | max | counters |", "|---|---|---|---|---|---|"]
+             "Times are the median real (wall) time per iteration over repetitions; spread is the IQR and [min, max]; "
+             "CPU is the median CPU time of the benchmark thread (less sensitive to other load on a shared machine).",
+             ""]
+    if load:
+        lines += [f"Load average (1/5/15 min) at start: {load.get('start', '?')}; at end: {load.get('end', '?')}.", ""]
+    lines += ["## Micro benchmarks", "",
+              "| benchmark | median | IQR | min | max | CPU median | counters |", "|---|---|---|---|---|---|---|"]
     for name, r in micro.items():
         counters = ", ".join(f"{k}={v:.4g}" for k, v in sorted(r["counters"].items()))
         lines.append(f"| `{name}` | {fmt_ns(r['median_ns'])} | {fmt_ns(r['iqr_ns'])} | {fmt_ns(r['min_ns'])} | "
-                     f"{fmt_ns(r['max_ns'])} | {counters} |")
-    lines += ["", "## Ratios against baselines (same run)", "",
-              "| comparison | ours | baseline | ratio (baseline / ours) | target |", "|---|---|---|---|---|"]
+                     f"{fmt_ns(r['max_ns'])} | {fmt_ns(r['cpu_median_ns'])} | {counters} |")
+    yes = {True: "yes", False: "no"}
+    lines += ["", "## Ratios against baselines and targets (same run)", "",
+              "| comparison | ours | baseline | ratio (baseline / ours) | ratio, CPU time | target | met (wall / CPU) |",
+              "|---|---|---|---|---|---|---|"]
     for r in ratios:
+        met = f"{yes[r['met']]} / {yes[r['met_cpu']]}" if "met" in r else ""
         if "ratio" in r:
             lines.append(f"| {r['name']} | {fmt_ns(r['ours_median_ns'])} | {fmt_ns(r['baseline_median_ns'])} | "
-                         f"{r['ratio']:.1f}× | {r.get('target', '')} |")
+                         f"{r['ratio']:.1f}× | {r['ratio_cpu']:.1f}× | {r.get('target', '')} | {met} |")
+        elif "ours_median_ns" in r:
+            lines.append(f"| {r['name']} | {fmt_ns(r['ours_median_ns'])} (CPU {fmt_ns(r['ours_cpu_median_ns'])}) | – | – "
+                         f"| – | {r.get('target', '')} | {met} |")
         else:
-            lines.append(f"| {r['name']} | {r['ours'] or 'missing'} | {r['baseline'] or 'missing'} | – | {r.get('target', '')} |")
+            lines.append(f"| {r['name']} | {r['ours'] or 'missing'} | {r.get('baseline') or 'missing'} | – | – | "
+                         f"{r.get('target', '')} | |")
     lines += ["", "## End-to-end", ""]
     for name, r in e2e.items():
         lines.append(f"### {name}")

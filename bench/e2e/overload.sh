@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# bench/e2e/overload.sh [OUTDIR] — a stream at 3 × the DAVIS chip's ~12 M events/s (issue 7).
+#
+# Writes a simulated spinning-disk stream whose event rate is ~36 M events/s
+# (`horizon sim --scenario spin --events-out`, the spin rate scaled from a
+# short 1600 °/s calibration run), then replays it through the whole host
+# pipeline twice:
+#  * `--pace realtime`: ticks follow the recording clock (sleep until each
+#    1 ms tick); if the pipeline cannot keep up, the replay's wall time exceeds
+#    the recording's duration (lag_s > 0) — the deadline verdict;
+#  * `--pace max`: how many events/s the pipeline sustains (headroom).
+# Memory: peak RSS (/usr/bin/time) for this and for a stream 1/4 as long, so a
+# bounded pipeline shows no growth with length. Dropped and counted: the
+# estimator's dropped_events (outside the sensor / out of order) from the replay
+# JSON; by design it votes at most N events per tick (the newest N: events
+# evicted before the tick are never voted), so the overload costs reading and
+# decoding, not Hough votes. Prints ONE JSON object. Environment: HORIZON_EXE,
+# HORIZON_E2E_OVERLOAD_S (default 2), HORIZON_E2E_TARGET_EPS (default 36e6).
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+out=${1:-build/bench-results/e2e-overload}
+mkdir -p "$out"
+exe=${HORIZON_EXE:-build/bench/horizon}
+dur=${HORIZON_E2E_OVERLOAD_S:-2}
+target=${HORIZON_E2E_TARGET_EPS:-36e6}
+[[ -x $exe ]] || { echo "overload: $exe not built" >&2; exit 1; }
+
+# Calibrate: events/s of the simulated disk at 1600 °/s (0.5 s).
+"$exe" sim --scenario spin --max-rate-dps 1600 --duration-s 0.5 --events-out "$out/cal.cap" --quiet >"$out/cal.log" 2>&1
+cal_eps=$(python3 -c 'import re,sys; m=re.search(r"\(([0-9.]+) Mev/s simulated\)", open(sys.argv[1]).read()); print(float(m.group(1))*1e6)' "$out/cal.log")
+rate=$(python3 -c "print(round(1600 * $target / $cal_eps))")
+short=$(python3 -c "print($dur / 4)")
+"$exe" sim --scenario spin --max-rate-dps "$rate" --duration-s "$dur" --events-out "$out/overload.cap" --quiet >"$out/sim.log" 2>&1
+"$exe" sim --scenario spin --max-rate-dps "$rate" --duration-s "$short" --events-out "$out/overload_short.cap" --quiet >"$out/sim_short.log" 2>&1
+
+run() {  # run NAME FILE PACE
+  /usr/bin/time -f '%M %e %U %S' -o "$out/$1.time" "$exe" replay "$2" --pace "$3" --json "$out/$1.json" >"$out/$1.log" 2>&1
+}
+run realtime "$out/overload.cap" realtime
+run max "$out/overload.cap" max
+run short_realtime "$out/overload_short.cap" realtime
+
+python3 - "$out" "$rate" "$cal_eps" "$dur" "$target" <<'PY'
+import json, os, sys
+out, rate, cal_eps, dur, target = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
+def load(name):
+    d = json.load(open(os.path.join(out, name + ".json")))
+    rss, wall, user, sys_ = open(os.path.join(out, name + ".time")).read().split()[-4:]
+    d["peak_rss_kib"] = int(rss)
+    d["process_wall_s"] = float(wall)
+    d["process_cpu_s"] = float(user) + float(sys_)
+    return d
+rt, mx, short = load("realtime"), load("max"), load("short_realtime")
+rec_s = rt["ticks"] / 1000.0
+offered = rt["events"] / rec_s
+lag = rt["wall_s"] - rec_s
+print(json.dumps({
+    "benchmark": "overload",
+    "command": "horizon sim --scenario spin --max-rate-dps %d --duration-s %g --events-out F; horizon replay F --pace realtime|max --json J" % (rate, dur),
+    "spin_rate_dps": rate,
+    "calibration_events_per_s_at_1600dps": cal_eps,
+    "recording_s": rec_s,
+    "events": rt["events"],
+    "offered_events_per_s": offered,
+    "target_offered_events_per_s": target,
+    "realtime": {"wall_s": rt["wall_s"], "lag_s": lag, "kept_up": lag <= 0.05 * rec_s + 0.01,
+                 "ticks": rt["ticks"], "valid_fraction": rt["valid_fraction"],
+                 "dropped_events": rt["dropped_events"], "peak_rss_kib": rt["peak_rss_kib"],
+                 "process_cpu_s": rt["process_cpu_s"], "cpu_load_fraction": rt["process_cpu_s"] / max(rt["process_wall_s"], 1e-9)},
+    "max_pace": {"events_per_s": mx["events_per_s"], "headroom_x": mx["events_per_s"] / offered,
+                 "wall_s": mx["wall_s"], "peak_rss_kib": mx["peak_rss_kib"]},
+    "memory_bounded": {"rss_kib_full": rt["peak_rss_kib"], "rss_kib_quarter_length": short["peak_rss_kib"],
+                       "growth_kib": rt["peak_rss_kib"] - short["peak_rss_kib"]},
+    "deadlines_hold": lag <= 0.05 * rec_s + 0.01,
+}, indent=1))
+PY
