@@ -14,8 +14,14 @@
 # estimator's dropped_events (outside the sensor / out of order) from the replay
 # JSON; by design it votes at most N events per tick (the newest N: events
 # evicted before the tick are never voted), so the overload costs reading and
-# decoding, not Hough votes. Prints ONE JSON object. Environment: HORIZON_EXE,
-# HORIZON_E2E_OVERLOAD_S (default 2), HORIZON_E2E_TARGET_EPS (default 36e6).
+# decoding, not Hough votes. Then the daemon: `horizon run` with the replay
+# camera playing the same capture at its arrival times (looped) and UART frames
+# to a pty, in packet and tick trigger modes, through bench/e2e/daemon_latency.py
+# (owned by the daemon benchmark; used here as a tool): missed ticks, tick
+# jitter, USB-arrival -> UART-write percentiles, estimator/sink drops, RSS.
+# Prints ONE JSON object. Environment: HORIZON_EXE, HORIZON_E2E_OVERLOAD_S
+# (default 2), HORIZON_E2E_TARGET_EPS (default 36e6), OVERLOAD_DAEMON_S
+# (default 5; 0 skips the daemon part).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-build/bench-results/e2e-overload}
@@ -39,6 +45,14 @@ run() {  # run NAME FILE PACE
 run realtime "$out/overload.cap" realtime
 run max "$out/overload.cap" max
 run short_realtime "$out/overload_short.cap" realtime
+daemon_s=${OVERLOAD_DAEMON_S:-5}
+if [[ $daemon_s != 0 && -f bench/e2e/daemon_latency.py ]]; then
+  /usr/bin/python3 bench/e2e/daemon_latency.py --exe "$exe" --recording "$out/overload.cap" \
+    --work "$out/daemon" --duration-s "$daemon_s" >"$out/daemon.json" 2>"$out/daemon.err" || \
+    echo "{\"error\": \"daemon run failed, see $out/daemon.err\"}" >"$out/daemon.json"
+else
+  echo '{"skipped": true}' >"$out/daemon.json"
+fi
 
 python3 - "$out" "$rate" "$cal_eps" "$dur" "$target" <<'PY'
 import json, os, sys
@@ -51,6 +65,10 @@ def load(name):
     d["process_cpu_s"] = float(user) + float(sys_)
     return d
 rt, mx, short = load("realtime"), load("max"), load("short_realtime")
+try:
+    daemon = json.load(open(os.path.join(out, "daemon.json")))
+except (OSError, ValueError) as err:
+    daemon = {"error": str(err)}
 rec_s = rt["ticks"] / 1000.0
 offered = rt["events"] / rec_s
 lag = rt["wall_s"] - rec_s
@@ -71,6 +89,7 @@ print(json.dumps({
                  "wall_s": mx["wall_s"], "peak_rss_kib": mx["peak_rss_kib"]},
     "memory_bounded": {"rss_kib_full": rt["peak_rss_kib"], "rss_kib_quarter_length": short["peak_rss_kib"],
                        "growth_kib": rt["peak_rss_kib"] - short["peak_rss_kib"]},
-    "deadlines_hold": lag <= 0.05 * rec_s + 0.01,
+    "deadlines_hold_replay": lag <= 0.05 * rec_s + 0.01,
+    "daemon": daemon,
 }, indent=1))
 PY
