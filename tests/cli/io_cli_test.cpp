@@ -1,13 +1,15 @@
 // `horizon info|convert|replay` end to end (runs the built executable).
 //
 // The replay acceptance test derives a reference rotation from the events
-// alone — the principal axis of the events in 5 ms windows, unwrapped mod 180°
-// — and checks that the estimator (a) has a valid measurement on most ticks
-// while the wheel spins and (b) turns by the same angle over that interval
-// (estimated roll α = −image angle, docs/conventions.md).
+// alone — the strongest straight line (fine Hough peak) of the events in 2 ms
+// windows, unwrapped mod 180° — and checks that the estimator (a) has a valid
+// measurement on most ticks while the wheel spins and (b) turns by the same
+// angle over that interval (estimated roll α = −image angle,
+// docs/conventions.md), in both estimator modes.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -91,21 +93,53 @@ struct RefPoint {
   double t_s, angle_deg, speed_dps;
 };
 
-// Principal axis of events per 5 ms window, unwrapped modulo 180°, in (u right, v up).
+// Bar angle from the events alone: for each 2 ms window (one every 5 ms), the peak of a fine
+// Hough accumulator (1° × 2 px, every event of the window votes) gives the strongest straight
+// line; its direction, in (u right, v up) about (cx, cy), is unwrapped modulo 180°. A Hough
+// peak ignores the wheel rim arc and scattered events, which a principal axis does not (it
+// gave a wrong reference on the "Tilt-Left" files, where the hub sits at the crop's edge and
+// the rim crosses the view); the estimator under test uses 5° × 5 px bins over its N newest
+// events, so this is an independent measurement, not the same computation.
 std::vector<RefPoint> reference_rotation(const fs::path& p, double cx, double cy, std::int64_t& t0) {
-  auto r = horizon::io::open_reader(p);
-  horizon::io::Batch b;
+  struct Ev {
+    std::int64_t t;
+    double u, v;
+  };
+  std::vector<Ev> ev;
+  {
+    auto r = horizon::io::open_reader(p);
+    horizon::io::Batch b;
+    while (r->next(b) == horizon::io::ReadStatus::kOk)
+      for (const auto& e : b.events) ev.push_back({e.t_us, e.x - cx, cy - e.y});
+  }
   std::vector<RefPoint> out;
-  const std::int64_t win = 5000;
-  std::int64_t k = INT64_MIN;
-  double n = 0, su = 0, sv = 0, suu = 0, svv = 0, suv = 0, prev = 0, unw = 0;
+  if (ev.empty()) return out;
+  t0 = ev.front().t;
+  constexpr int kTheta = 180, kRho = 120;  // ρ in 2 px bins over ±120 px
+  constexpr std::int64_t kWin = 2000, kStep = 5000;
+  std::vector<double> cs(kTheta), sn(kTheta);
+  for (int k = 0; k < kTheta; ++k) {
+    cs[k] = std::cos(k * M_PI / 180);
+    sn[k] = std::sin(k * M_PI / 180);
+  }
+  std::vector<int> acc(kTheta * kRho);
+  std::size_t lo = 0;
+  double prev = 0, unw = 0;
   bool have = false;
-  t0 = INT64_MIN;
-  auto flush = [&] {
-    if (n < 200) return;
-    const double mu = su / n, mv = sv / n;
-    const double xx = suu / n - mu * mu, yy = svv / n - mv * mv, xy = suv / n - mu * mv;
-    const double th = 0.5 * std::atan2(2 * xy, xx - yy) * 180.0 / M_PI;
+  for (std::int64_t a = t0; a + kWin <= ev.back().t; a += kStep) {
+    while (lo < ev.size() && ev[lo].t < a) ++lo;
+    std::size_t hi = lo;
+    while (hi < ev.size() && ev[hi].t < a + kWin) ++hi;
+    if (hi - lo < 100) continue;  // wheel at rest: nothing to measure
+    std::fill(acc.begin(), acc.end(), 0);
+    for (std::size_t i = lo; i < hi; ++i)
+      for (int k = 0; k < kTheta; ++k) {
+        const int r = static_cast<int>(std::floor((ev[i].u * cs[k] + ev[i].v * sn[k]) / 2.0)) + kRho / 2;
+        if (r >= 0 && r < kRho) ++acc[static_cast<std::size_t>(k * kRho + r)];
+      }
+    const auto best = std::max_element(acc.begin(), acc.end());
+    if (*best < 20) continue;
+    const double th = std::fmod(static_cast<double>((best - acc.begin()) / kRho) + 90.0, 180.0);  // line direction
     if (have) {
       double d = th - prev;
       while (d > 90) d -= 180;
@@ -116,26 +150,8 @@ std::vector<RefPoint> reference_rotation(const fs::path& p, double cx, double cy
     }
     have = true;
     prev = th;
-    out.push_back({static_cast<double>(k * win + win / 2 - t0) * 1e-6, unw, 0});
-  };
-  while (r->next(b) == horizon::io::ReadStatus::kOk)
-    for (const auto& e : b.events) {
-      if (t0 == INT64_MIN) t0 = e.t_us;
-      const std::int64_t kk = (e.t_us - t0) / win + t0 / win;
-      if (kk != k) {
-        flush();
-        k = kk;
-        n = su = sv = suu = svv = suv = 0;
-      }
-      const double u = e.x - cx, v = cy - e.y;
-      n += 1;
-      su += u;
-      sv += v;
-      suu += u * u;
-      svv += v * v;
-      suv += u * v;
-    }
-  flush();
+    out.push_back({static_cast<double>(a + kWin / 2 - t0) * 1e-6, unw, 0});
+  }
   for (std::size_t i = 1; i + 1 < out.size(); ++i)
     out[i].speed_dps = (out[i + 1].angle_deg - out[i - 1].angle_deg) / (out[i + 1].t_s - out[i - 1].t_s);
   return out;
@@ -161,10 +177,47 @@ std::vector<LogRow> read_log(const fs::path& p, std::int64_t t0) {
   return rows;
 }
 
+struct SpinResult {
+  std::size_t ticks = 0;
+  double valid_frac = 0, est_turn_deg = 0;
+};
+
+// Replays `p` in `mode` (checking the JSON summary) and returns its log rows.
+std::vector<LogRow> replay_rows(const fs::path& p, const std::string& id, const std::string& mode, std::int64_t t0) {
+  const auto log = tmp("wheel_" + id + "_" + mode + ".csv");
+  const auto js = tmp("wheel_" + id + "_" + mode + ".json");
+  EXPECT_EQ(run("replay '" + p.string() + "' --mode " + mode + " --log '" + log.string() + "' --json '" + js.string() + "'"),
+            0);
+  std::ifstream jf(js);
+  const auto j = nlohmann::json::parse(jf);
+  EXPECT_GT(j["events"].get<std::uint64_t>(), 100000u);
+  EXPECT_GT(j["ticks"].get<std::uint64_t>(), 1000u);
+  EXPECT_GT(j["events_per_s"].get<double>(), 0.0);
+  return read_log(log, t0);
+}
+
+// Valid fraction and roll change of the estimate over [ta, tz] (seconds after t0).
+SpinResult over(const std::vector<LogRow>& rows, double ta, double tz) {
+  SpinResult s;
+  std::size_t valid = 0;
+  double est_a = NAN, est_z = NAN;
+  for (const auto& r : rows) {
+    if (r.t_s < ta || r.t_s > tz) continue;
+    ++s.ticks;
+    valid += r.valid;
+    if (std::isnan(est_a)) est_a = r.est_angle_deg;
+    est_z = r.est_angle_deg;
+  }
+  s.valid_frac = s.ticks ? static_cast<double>(valid) / static_cast<double>(s.ticks) : 0.0;
+  s.est_turn_deg = est_z - est_a;
+  return s;
+}
+
 class WheelReplay : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(WheelReplay, valid_while_spinning_and_rotation_matches_events) {
-  const auto p = kData / "davis346-wheel" / (std::string("dvSave-2024_11_26_") + GetParam() + ".aedat4crop_100x100.aedat4");
+  const std::string id = GetParam();
+  const auto p = kData / "davis346-wheel" / ("dvSave-2024_11_26_" + id + ".aedat4crop_100x100.aedat4");
   if (!fs::exists(p)) GTEST_SKIP();
   std::int64_t t0 = 0;
   const auto ref = reference_rotation(p, 172.5, 129.5, t0);
@@ -179,39 +232,43 @@ TEST_P(WheelReplay, valid_while_spinning_and_rotation_matches_events) {
   ASSERT_LT(a, z);
   const double ta = ref[a].t_s, tz = ref[z].t_s;
   const double ref_turn = ref[z].angle_deg - ref[a].angle_deg;
+  // The wheel turns 350–700° in every file; a reference that saw less is broken.
+  EXPECT_GT(std::fabs(ref_turn), 300.0);
 
-  const auto log = tmp(std::string("wheel_") + GetParam() + ".csv");
-  const auto js = tmp(std::string("wheel_") + GetParam() + ".json");
-  ASSERT_EQ(run("replay '" + p.string() + "' --log '" + log.string() + "' --json '" + js.string() + "'"), 0);
-  const auto rows = read_log(log, t0);
-  std::ifstream jf(js);
-  const auto j = nlohmann::json::parse(jf);
-  EXPECT_GT(j["events"].get<std::uint64_t>(), 100000u);
-  EXPECT_GT(j["ticks"].get<std::uint64_t>(), 1000u);
-  EXPECT_GT(j["events_per_s"].get<double>(), 0.0);
-
-  std::size_t spin = 0, valid = 0;
-  double est_a = NAN, est_z = NAN;
-  for (const auto& r : rows) {
-    if (r.t_s < ta || r.t_s > tz) continue;
-    ++spin;
-    valid += r.valid;
-    if (std::isnan(est_a)) est_a = r.est_angle_deg;
-    est_z = r.est_angle_deg;
-  }
-  ASSERT_GT(spin, 50u);
-  const double valid_frac = static_cast<double>(valid) / static_cast<double>(spin);
-  const double est_turn = est_z - est_a;
-  std::printf("  %s: spin %.3f..%.3f s, valid %.1f %%, reference turn %.1f deg, estimated roll change %.1f deg\n",
-              GetParam(), ta, tz, 100 * valid_frac, ref_turn, est_turn);
-  EXPECT_GT(valid_frac, 0.5);
-  // α = −β: the roll turns opposite to the image angle; agree within 10 % (+ 10° slack).
-  // Known disagreements (not asserted, printed above): 11_35_19 — the paper
-  // estimator loses the line near 4000 °/s and slips; 11_37_32 / 11_37_40
-  // ("Tilt-Left") — estimate and principal-axis reference differ, unresolved.
-  const std::string id = GetParam();
-  if (id != "11_35_19" && id != "11_37_32" && id != "11_37_40") {
-    EXPECT_NEAR(est_turn, -ref_turn, 0.10 * std::fabs(ref_turn) + 10.0);
+  const auto paper_rows = replay_rows(p, id, "paper", t0);
+  const auto paper = over(paper_rows, ta, tz);
+  const auto refined = over(replay_rows(p, id, "refined", t0), ta, tz);
+  ASSERT_GT(paper.ticks, 50u);
+  std::printf("  %s: spin %.3f..%.3f s, reference turn %.1f deg; paper: valid %.1f %%, roll change %.1f deg; "
+              "refined: valid %.1f %%, roll change %.1f deg\n",
+              id.c_str(), ta, tz, ref_turn, 100 * paper.valid_frac, paper.est_turn_deg, 100 * refined.valid_frac,
+              refined.est_turn_deg);
+  // α = −β: the roll turns opposite to the image angle.
+  // refined mode (gated, sub-bin) tracks every file: within 2 % + 5°, compared modulo 180°:
+  // refined picks the 360° branch from which side of the line is dark (made for the horizon
+  // disk); a bar through a hub looks alike on both sides, and the choice flips by 180° once in
+  // several files (11_35_50 inside its spin interval), which is no tracking error.
+  EXPECT_GT(refined.valid_frac, 0.95);
+  const double refined_err = std::remainder(refined.est_turn_deg + ref_turn, 180.0);
+  EXPECT_LT(std::fabs(refined_err), 0.02 * std::fabs(ref_turn) + 5.0) << "refined turn " << refined.est_turn_deg;
+  // paper mode: within 10 % + 10°, except 11_35_19 (Close-Front, the fastest sustained spin,
+  // ~2400–3300 °/s over 0.45–0.60 s): there the N = 80 / 40-vote rule accepts a line on only
+  // 9 % of ticks and one gap lasts 58 ms (≈150° of bar motion), beyond the ±90° the line's
+  // 180° ambiguity allows, so the Kalman prediction re-locks on the wrong branch and the paper
+  // estimate turns the wrong way (docs/recordings.md, "DAVIS346 wheel"). What stays checkable
+  // there: the paper estimate is measured before the fast part and agrees at the start.
+  if (id != "11_35_19") {
+    EXPECT_GT(paper.valid_frac, 0.5);
+    EXPECT_NEAR(paper.est_turn_deg, -ref_turn, 0.10 * std::fabs(ref_turn) + 10.0);
+  } else {
+    std::size_t b = a;
+    while (b + 1 < ref.size() && ref[b].t_s < 0.45) ++b;  // spin start .. 0.45 s, before the gap
+    const auto early = over(paper_rows, ta, ref[b].t_s);
+    const double ref_early = ref[b].angle_deg - ref[a].angle_deg;
+    EXPECT_GT(early.valid_frac, 0.8);
+    EXPECT_NEAR(early.est_turn_deg, -ref_early, 0.10 * std::fabs(ref_early) + 10.0);
+    std::printf("  %s: paper before 0.45 s: valid %.1f %%, roll change %.1f deg vs reference %.1f deg\n", id.c_str(),
+                100 * early.valid_frac, early.est_turn_deg, ref_early);
   }
 }
 

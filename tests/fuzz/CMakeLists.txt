@@ -38,5 +38,7 @@ foreach(name davis_wire aedat2 aedat31 aedat4 ecd rosbag1 rosbag2 evt2 evt3 capt
   add_test(NAME fuzz_short_${name}
            COMMAND fuzz_${name} -max_total_time=${HORIZON_FUZZ_SECONDS} -rss_limit_mb=2048 -timeout=20
                    -print_final_stats=1 ${corpus_dir}/${name})
-  set_tests_properties(fuzz_short_${name} PROPERTIES FIXTURES_REQUIRED fuzz_corpus LABELS fuzz TIMEOUT 120)
+  # UBSan recovers by default (the preset has no -fno-sanitize-recover): make a report fatal.
+  set_tests_properties(fuzz_short_${name} PROPERTIES FIXTURES_REQUIRED fuzz_corpus LABELS fuzz TIMEOUT 120
+                       ENVIRONMENT "UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1")
 endforeach()
