@@ -189,8 +189,9 @@ void tick_args(benchmark::internal::Benchmark* b) {
     for (int bin : {25, 10}) b->Args({80, bin, 360, mode, 1});
   }
   b->Args({640, 10, 360, 0, 1});
-  b->Args({80, 50, 100, 0, 1});
-  b->Args({640, 50, 100, 0, 1});
+  // Incremental vs rebuild: new events per tick (30/100/360/1600 °/s ≈ 8/27/91/388) against N.
+  for (int rate : {30, 100}) b->Args({80, 50, rate, 0, 1});
+  for (int rate : {30, 100, 1600}) b->Args({640, 50, rate, 0, 1});
   b->Args({80, 50, 360, 0, 8});
   b->Args({80, 50, 1600, 0, 8});
 }
@@ -302,8 +303,8 @@ void naive_args(benchmark::internal::Benchmark* b) {
   for (int n : {160, 320, 640}) b->Args({n, 50, 360});
   for (int bin : {25, 10}) b->Args({80, bin, 360});
   b->Args({640, 10, 360});
-  b->Args({80, 50, 100});
-  b->Args({640, 50, 100});
+  for (int rate : {30, 100}) b->Args({80, 50, rate});
+  for (int rate : {30, 100, 1600}) b->Args({640, 50, rate});
 }
 BENCHMARK(BM_NaiveTick)->Apply(naive_args);
 

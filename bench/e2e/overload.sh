@@ -86,6 +86,8 @@ print(json.dumps({
                  "dropped_events": rt["dropped_events"], "peak_rss_kib": rt["peak_rss_kib"],
                  "process_cpu_s": rt["process_cpu_s"], "cpu_load_fraction": rt["process_cpu_s"] / max(rt["process_wall_s"], 1e-9)},
     "max_pace": {"events_per_s": mx["events_per_s"], "headroom_x": mx["events_per_s"] / offered,
+                 "cpu_events_per_s": mx["events"] / max(mx["process_cpu_s"], 1e-3),
+                 "cpu_headroom_x": mx["events"] / max(mx["process_cpu_s"], 1e-3) / offered,
                  "wall_s": mx["wall_s"], "peak_rss_kib": mx["peak_rss_kib"]},
     "memory_bounded": {"rss_kib_full": rt["peak_rss_kib"], "rss_kib_quarter_length": short["peak_rss_kib"],
                        "growth_kib": rt["peak_rss_kib"] - short["peak_rss_kib"]},

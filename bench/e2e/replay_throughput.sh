@@ -5,7 +5,9 @@
 # the whole host pipeline (file reader, zstd/LZ4, DAVIS wire decode for
 # captures, paper estimator with 1 kHz ticks) at `horizon replay --pace max`,
 # RUNS times each; reports the median events/s and ns/event (the replay's own
-# wall clock: reading + decoding + estimating, not process start-up) and the
+# wall clock: reading + decoding + estimating, not process start-up), the
+# events per CPU second of the whole process (user + sys, start-up included:
+# what it costs when it is not waiting for a core on a shared machine) and the
 # peak RSS of the process. The simulated streams are written once with
 # `horizon sim --scenario spin --events-out` (10 s at 1600 °/s and at 360 °/s,
 # horizon captures with the simulated USB packets and arrival times).
@@ -47,8 +49,8 @@ results=$out/results.jsonl
 for f in "${inputs[@]}"; do
   for ((r = 0; r < runs; ++r)); do
     j=$out/run.json
-    if /usr/bin/time -f '%M' -o "$out/rss.txt" "$exe" replay "$f" --pace max --json "$j" >"$out/replay.log" 2>&1; then
-      python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); d["peak_rss_kib"]=int(open(sys.argv[2]).read().split()[-1]); d["input"]=sys.argv[3]; print(json.dumps(d))' \
+    if /usr/bin/time -f '%M %U %S' -o "$out/rss.txt" "$exe" replay "$f" --pace max --json "$j" >"$out/replay.log" 2>&1; then
+      python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); t=open(sys.argv[2]).read().split()[-3:]; d["peak_rss_kib"]=int(t[0]); d["process_cpu_s"]=float(t[1])+float(t[2]); d["input"]=sys.argv[3]; print(json.dumps(d))' \
         "$j" "$out/rss.txt" "$f" >>"$results"
     else
       echo "{\"input\": \"$f\", \"error\": \"replay failed: $(tail -1 "$out/replay.log" | tr -d '"\\')\"}" >>"$results"
@@ -85,6 +87,10 @@ for path, rs in by.items():
         "events_per_s_min": min(r["events_per_s"] for r in ok),
         "events_per_s_max": max(r["events_per_s"] for r in ok),
         "ns_per_event_median": 1e9 / eps if eps > 0 else None,
+        # CPU time of the whole process (start-up and file open included): what the
+        # pipeline costs when it is not waiting for a core on a shared machine.
+        "process_cpu_s_median": statistics.median(r["process_cpu_s"] for r in ok),
+        "cpu_events_per_s_median": ok[0]["events"] / max(statistics.median(r["process_cpu_s"] for r in ok), 1e-3),
         "peak_rss_kib_max": max(r["peak_rss_kib"] for r in ok),
     })
 measured = [f for f in files if "events_per_s_median" in f]
@@ -99,7 +105,9 @@ print(json.dumps({
     "min_events_per_s_real_recordings": min((f["events_per_s_median"] for f in measured if not f["input"].endswith(".cap") or f["input"] == "translBoxes.cap"), default=None),
     "sim_1600dps_events_per_s": sim1600[0]["events_per_s_median"] if sim1600 else None,
     "sim_1600dps_event_rate_per_s": (sim1600[0]["events"] / sim1600[0]["recording_s"]) if sim1600 else None,
+    "sim_1600dps_cpu_events_per_s": sim1600[0]["cpu_events_per_s_median"] if sim1600 else None,
     "met_sim_1600dps": bool(sim1600) and sim1600[0]["events_per_s_median"] >= target,
+    "met_sim_1600dps_cpu": bool(sim1600) and sim1600[0]["cpu_events_per_s_median"] >= target,
     "met_all_ge_1M_events": bool(big) and all(f["events_per_s_median"] >= target for f in big),
     "peak_rss_kib_max": max((f["peak_rss_kib_max"] for f in measured), default=None),
 }, indent=1))
