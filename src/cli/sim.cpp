@@ -3,6 +3,9 @@
 // Defaults → --config TOML → flags; writes an optional per-tick CSV (--log) and a
 // JSON summary (--json), prints a human-readable summary on stdout and progress
 // on stderr for runs that take more than a couple of seconds of wall time.
+// --events-out FILE (estimation-only scenarios) instead writes the simulated
+// camera's packets, as the host would receive them, to a horizon capture (DAVIS
+// wire bytes + virtual arrival times, zstd) for `horizon replay` and the bench.
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +14,8 @@
 #include <string>
 
 #include "command.hpp"
+#include "horizon/io/capture.hpp"
+#include "horizon/protocol/davis_wire.hpp"
 #include "horizon/runtime/sim_loop.hpp"
 #include "horizon/runtime/sim_scenario.hpp"
 #include "sim_config.hpp"
@@ -23,9 +28,81 @@ struct SimFlags {
   std::optional<std::string> mode, loop, feedback, transport, fc;
   std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
   std::optional<std::uint64_t> seed;
-  std::string log_path, json_path, config_path;
+  std::string log_path, json_path, config_path, events_out;
   bool quiet = false;
 };
+
+/// --events-out: the camera + transport of the estimation-only loop (same seeds
+/// as SimLoop, so the file holds the packets `horizon sim` would deliver),
+/// encoded as DAVIS wire transfers with their virtual arrival times.
+int write_events(const SimFlags& fl, const SimSettings& st) {
+  const runtime::SimLoopConfig& c = st.loop;
+  if (c.loop != runtime::SimLoopKind::kEstimate) {
+    std::fprintf(stderr, "horizon sim: error: --events-out needs an estimation-only run (--loop estimate)\n");
+    return 2;
+  }
+  const auto wall0 = std::chrono::steady_clock::now();
+  const sim::MotionProfile profile = c.recorded_profile ? *c.recorded_profile : sim::MotionProfile(c.profile);
+  sim::CameraConfig cam = c.camera;
+  cam.seed = cam.seed * 0x9E3779B97F4A7C15ULL + c.seed;  // as SimLoop seeds it
+  sim::EventCamera camera(cam, profile.at(0.0).angle_rad);
+  sim::TransportConfig tc = c.transport;
+  tc.extra_delay_us += c.extra_delay_us;
+  sim::TransportModel transport(tc);
+  io::CaptureHeader h;
+  h.camera_model = "DAVIS240C (horizon sim)";
+  h.config.emplace_back("scenario", std::string(runtime::scenario_name(st.scenario.scenario)));
+  h.config.emplace_back("seed", std::to_string(c.seed));
+  h.config.emplace_back("duration_s", std::to_string(c.duration_s));
+  std::uint64_t events = 0, transfers = 0;
+  try {
+    io::CaptureWriter writer(fl.events_out, h, {true, 3, std::size_t{1} << 20});
+    protocol::DavisWireEncoder enc;
+    std::vector<std::byte> bytes;
+    std::vector<events::Event> buf;
+    buf.reserve(1 << 14);
+    const auto ticks = static_cast<std::int64_t>(std::llround(c.duration_s * c.tick_hz));
+    const double tick_s = 1.0 / c.tick_hz;
+    for (std::int64_t k = 1; k <= ticks; ++k) {
+      const double t = static_cast<double>(k) * tick_s;
+      const sim::MotionSample m = profile.at(t);
+      camera.advance(t, m.angle_rad, m.rate_rad_s, buf);
+      transport.push(buf);
+      buf.clear();
+      const auto t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
+      transport.advance(t_us);
+      events::EventPacket pkt;
+      while (transport.pop_ready(t_us * 1000, pkt)) {
+        std::span<const events::Event> rest = pkt.events;
+        // Worst case per event: Y word + X word + timestamp words.
+        bytes.resize(rest.size() * 2 * protocol::DavisWireEncoder::kMaxFixedWordsPerEvent + 64);
+        while (!rest.empty()) {
+          const auto r = enc.encode(rest, std::span<std::byte>(bytes));
+          if (r.items_consumed == 0) throw std::runtime_error("wire encoder made no progress");
+          writer.write_transfer(pkt.arrival_ns, std::span<const std::byte>(bytes.data(), r.bytes_written));
+          ++transfers;
+          rest = rest.subspan(r.items_consumed);
+        }
+        events += pkt.size();
+      }
+      if (!fl.quiet && k % 2000 == 0) {
+        std::fprintf(stderr, "\rhorizon sim: %.1f / %.1f s written", t, c.duration_s);
+        std::fflush(stderr);
+      }
+    }
+    writer.close();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\nhorizon sim: error: %s\n", e.what());
+    return 2;
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (!fl.quiet) std::fprintf(stderr, "\n");
+  std::printf("horizon sim: wrote %s: %llu events (%.2f Mev/s simulated) in %llu transfers, %.2f s simulated in %.2f s wall\n",
+              fl.events_out.c_str(), static_cast<unsigned long long>(events),
+              static_cast<double>(events) / c.duration_s * 1e-6, static_cast<unsigned long long>(transfers),
+              c.duration_s, wall);
+  return 0;
+}
 
 void write_csv_header(std::FILE* f) {
   std::fputs(
@@ -129,6 +206,7 @@ int run_sim(const SimFlags& fl) {
     std::fprintf(stderr, "horizon sim: error: %s\n", e.what());
     return 2;
   }
+  if (!fl.events_out.empty()) return write_events(fl, st);
 
   std::FILE* log = nullptr;
   if (!fl.log_path.empty()) {
@@ -242,6 +320,9 @@ void setup_sim(CLI::App& app, int& exit_code) {
   cmd->add_option("--log", flags->log_path, "write one CSV row per tick to FILE");
   cmd->add_option("--json", flags->json_path, "write the summary as JSON to FILE");
   cmd->add_option("--config", flags->config_path, "TOML config (see tools/sim-default.toml); flags override it");
+  cmd->add_option("--events-out", flags->events_out,
+                  "write the simulated camera packets to FILE (horizon capture) instead of running the estimator; "
+                  "estimation-only scenarios");
   cmd->add_flag("--quiet", flags->quiet, "no progress output on stderr");
   cmd->callback([flags, &exit_code]() { exit_code = run_sim(*flags); });
 }
