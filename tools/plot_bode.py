@@ -47,8 +47,10 @@ for i, s in enumerate(data["series"]):
         gains, phases, prev = [], [], None
         for x in grid:
             sj = complex(0, x)
-            lval = (lf["kd"] * sj + lf["kp"]) * cmath.exp(-sj * lf["Td_s"]) / (lf["J_kg_m2"] * sj * sj * (lf["tau_m_s"] * sj + 1))
-            h = lval / (1 + lval)
+            plant = cmath.exp(-sj * lf["Td_s"]) / (lf["J_kg_m2"] * sj * sj * (lf["tau_m_s"] * sj + 1))
+            lval = (lf["kd"] * sj + lf["kp"]) * plant
+            # Without rate feed-forward (α̇_des = 0) only kp acts on the reference.
+            h = (lval if lf.get("rate_feedforward", True) else lf["kp"] * plant) / (1 + lval)
             p = math.degrees(cmath.phase(h))
             if prev is not None:
                 while p - prev > 180:

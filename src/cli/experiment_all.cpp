@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 
 #include "experiment_common.hpp"
 #include "experiment_latency.hpp"
@@ -67,16 +68,16 @@ void setup_all(CLI::App* parent, int& exit_code) {
       SimOptions ll = o->sim;
       ll.driver = "low-latency";
       SimOptions pe = o->sim;
-      pe.driver = "paper-era";
+      pe.driver = "paper-era";  // actuator "auto" → the paper-era UART/FC/DShot chain
       SimOptions pen = pe;
       pen.window_ref = "newest";
       // A host loop that consumes events in camera-time order at a fixed 1 kHz
       // pace must run behind by the worst-case delivery delay: container interval
-      // + early-packet delay + USB latency. Modelled as that constant delay.
-      const auto pe_t = sim::TransportConfig::paper_era();
-      const double paced_ms = (pe_t.container_interval_us + 125.0 * pe_t.early_packet_slices + pe_t.usb_latency_us) / 1000.0;
-      SimOptions paced = ll;
-      paced.extra_delay_ms = paced_ms;
+      // + early-packet delay + USB latency + bus time of a full transfer
+      // (sim::TransportConfig::paced_lag_us; late events are counted).
+      const double paced_ms = sim::TransportConfig::paper_era().paced_lag_worst_case_us() / 1000.0;
+      SimOptions paced = pe;
+      paced.host_loop = "paced";
       const std::vector<Variant> variants{
           {"low_latency", "horizon low-latency (1 slice, 4 KiB, per-transfer packets)", ll},
           {"paper_era", "paper-era libcaer defaults, horizon estimator (window cap from the tick)", pe},
@@ -169,47 +170,73 @@ void setup_all(CLI::App* parent, int& exit_code) {
       // ---- 3. Bode --------------------------------------------------------------
       md << "## 3. Closed-loop Bode fit (paper Fig. 8: Td 13.8 ms vision, 5.9 ms encoder; ωn 6.69 rad/s)\n\n";
       md << "Reference α_des = " << fmt(bs.amplitude_deg, 0) << "° sin(ωt), " << bs.points << " frequencies "
-         << fmt(bs.w_min, 1) << "–" << fmt(bs.w_max, 0) << " rad/s; output = true relative roll. Fit: L1 on gain dB + phase °, "
-         << bs.starts << " seeded restarts + 1 heuristic start.\n\n";
-      md << "| loop | K | ωn rad/s | ζ | T ms | Td ms | mean abs ΔdB | mean abs Δphase ° | paper Td ms |\n|---|---|---|---|---|---|---|---|---|\n";
-      std::vector<BodeResult> bodes;
-      bodes.push_back(bode_sim(ll, runtime::SimFeedback::kEncoder, bs));
-      bodes.back().label = "encoder";
-      bodes.push_back(bode_sim(ll, runtime::SimFeedback::kVision, bs));
+         << fmt(bs.w_min, 1) << "–" << fmt(bs.w_max, 0) << " rad/s. Fit: L1 on gain dB + unwrapped phase °, "
+         << bs.starts << " seeded restarts + 1 heuristic start. Each run is analysed twice: with the *true* relative roll "
+            "as the output, and with the loop's *feedback signal* (vision estimate or encoder reading) as the output.\n\n";
+      md << "### 3a. The paper's identification loop (α̇_des = 0: T* = kp(α_des − α) − kd·α̇)\n\n";
+      md << "| loop | output | K | ωn rad/s | ζ | T ms | Td ms | mean abs ΔdB | mean abs Δphase ° | paper Td ms |\n|---|---|---|---|---|---|---|---|---|---|\n";
+      BodeSweepOptions bsp = bs;
+      bsp.rate_feedforward = false;
+      std::vector<BodeResult> bodes;  // paper method
+      bodes.push_back(bode_sim(ll, runtime::SimFeedback::kEncoder, bsp));
+      bodes.back().label = "encoder, horizon actuator";
+      bodes.push_back(bode_sim(pe, runtime::SimFeedback::kEncoder, bsp));
+      bodes.back().label = "encoder, paper-era actuator";
+      bodes.push_back(bode_sim(ll, runtime::SimFeedback::kVision, bsp));
       bodes.back().label = "vision, low-latency";
-      bodes.push_back(bode_sim(pen, runtime::SimFeedback::kVision, bs));
-      bodes.back().label = "vision, paper-era (newest)";
       if (!o->quick) {
-        bodes.push_back(bode_sim(paced, runtime::SimFeedback::kVision, bs));
-        bodes.back().label = "vision, paper-era paced loop";
+        bodes.push_back(bode_sim(pen, runtime::SimFeedback::kVision, bsp));
+        bodes.back().label = "vision, paper-era (newest)";
       }
+      bodes.push_back(bode_sim(paced, runtime::SimFeedback::kVision, bsp));
+      bodes.back().label = "vision, paper-era paced loop";
+      auto bode_row = [&](const std::string& label, const std::string& output, const analysis::BodeFit& f, const std::string& paper) {
+        const auto& m = f.model;
+        md << "| " << label << " | " << output << " | " << fmt(m.gain, 3) << " | " << fmt(m.wn_rad_s, 3) << " | " << fmt(m.zeta, 3)
+           << " | " << fmt(m.t_pole_s * 1e3, 1) << " | **" << fmt(m.delay_s * 1e3, 2) << "** | " << fmt(f.mean_abs_gain_db, 3) << " | "
+           << fmt(f.mean_abs_phase_deg, 2) << " | " << paper << " |\n";
+      };
       nlohmann::json bode_plot = {{"series", nlohmann::json::array()}};
       for (const auto& b : bodes) {
-        const auto& m = b.fit.model;
-        res["bode"].push_back(to_json(b));
-        bode_plot["series"].push_back(to_json(b));
-        md << "| " << b.label << " | " << fmt(m.gain, 3) << " | " << fmt(m.wn_rad_s, 3) << " | " << fmt(m.zeta, 3) << " | "
-           << fmt(m.t_pole_s * 1e3, 1) << " | " << fmt(m.delay_s * 1e3, 2) << " | " << fmt(b.fit.mean_abs_gain_db, 3) << " | "
-           << fmt(b.fit.mean_abs_phase_deg, 2) << " | " << (b.label == "encoder" ? "5.9" : "13.8") << " |\n";
-        if (b.has_pd_fit) {
-          const auto& p = b.fit_pd.model;
-          md << "| " << b.label << ", with PD zero | " << fmt(p.gain, 3) << " | " << fmt(p.wn_rad_s, 3) << " | " << fmt(p.zeta, 3) << " | "
-             << fmt(p.t_pole_s * 1e3, 1) << " | " << fmt(p.delay_s * 1e3, 2) << " | " << fmt(b.fit_pd.mean_abs_gain_db, 3) << " | "
-             << fmt(b.fit_pd.mean_abs_phase_deg, 2) << " | |\n";
-        }
+        nlohmann::json bj = to_json(b);
+        bj["label"] = b.label;
+        res["bode_paper_method"].push_back(bj);
+        bode_plot["series"].push_back(bj);
+        bode_plot["series"].push_back(feedback_series_json(b));
+        const bool enc = b.label.find("encoder") != std::string::npos;
+        bode_row(b.label, "true angle", b.fit, enc ? "5.9" : "13.8");
+        bode_row(b.label, enc ? "encoder reading" : "vision estimate", b.fit_feedback, enc ? "5.9" : "13.8");
       }
-      md << "\n| loop | PD-loop fit: J kg·m² | motor lag τm ms | Td ms | mean abs ΔdB | mean abs Δphase ° |\n|---|---|---|---|---|---|\n";
+      md << "\n" << plot("plot_bode.py", "bode", bode_plot);
+      md << "| loop (α̇_des = 0) | PD-loop fit: J kg·m² | motor lag τm ms | forward Td ms | mean abs ΔdB | mean abs Δphase ° |\n|---|---|---|---|---|---|\n";
       for (const auto& b : bodes) {
-        if (!b.has_loop_fit) continue;
         const auto& p = b.loop_fit.model;
         md << "| " << b.label << " | " << fmt(p.inertia_kg_m2, 6) << " | " << fmt(p.motor_tau_s * 1e3, 1) << " | " << fmt(p.delay_s * 1e3, 2)
            << " | " << fmt(b.loop_fit.mean_abs_gain_db, 3) << " | " << fmt(b.loop_fit.mean_abs_phase_deg, 2) << " |\n";
       }
-      md << "\nThe PD-loop fit models the closed loop as L/(1+L), L = (kd·s + kp)·e^(−s·Td)/(J·s²·(τm·s + 1)) with the known gains "
-            "and fits J, τm, Td (plant: J " << fmt(base_sim_config(ll).plant.inertia_kg_m2, 5) << ", τm " << fmt(base_sim_config(ll).plant.motor_tau_s * 1e3, 0) << " ms).\n";
-      md << "\nRows *with PD zero* fit K·(1 + s·kd/kp)·ωn²/(s²+2ζωn s+ωn²)·1/(Ts+1)·e^(−sTd): the runner's PD feeds the reference "
-            "rate forward, so the closed loop has the zero of kd·s + kp, which the paper's model lacks.\n";
-      md << "\n" << plot("plot_bode.py", "bode", bode_plot);
+      md << "\nWith the true angle as the output, α_des → α carries dead time only on the forward (actuation) path: a delay "
+            "in the feedback path (the vision estimate) moves ωn, ζ and T but is not read as Td. With the feedback signal as "
+            "the output the estimation delay is added to Td.\n\n";
+
+      md << "### 3b. horizon's loop (α̇_des fed forward)\n\n| loop | output | K | ωn rad/s | ζ | T ms | Td ms | mean abs ΔdB | mean abs Δphase ° | paper Td ms |\n|---|---|---|---|---|---|---|---|---|---|\n";
+      std::vector<BodeResult> bodes_ff;
+      bodes_ff.push_back(bode_sim(ll, runtime::SimFeedback::kEncoder, bs));
+      bodes_ff.back().label = "encoder (rate ff)";
+      bodes_ff.push_back(bode_sim(ll, runtime::SimFeedback::kVision, bs));
+      bodes_ff.back().label = "vision, low-latency (rate ff)";
+      nlohmann::json bode_ff_plot = {{"series", nlohmann::json::array()}};
+      for (const auto& b : bodes_ff) {
+        nlohmann::json bj = to_json(b);
+        bj["label"] = b.label;
+        res["bode"].push_back(bj);
+        bode_ff_plot["series"].push_back(bj);
+        const bool enc = b.label.find("encoder") != std::string::npos;
+        bode_row(b.label, "true angle", b.fit, enc ? "5.9" : "13.8");
+        if (b.has_pd_fit) bode_row(b.label + ", model with the PD zero", "true angle", b.fit_pd, "");
+      }
+      md << "\nFeeding α̇_des forward puts the zero of kd·s + kp (" << fmt(base_sim_config(ll).pd.gains.kp / base_sim_config(ll).pd.gains.kd, 2)
+         << " rad/s) into the closed loop; its phase lead is why the paper's model puts Td at 0 on this loop.\n\n"
+         << plot("plot_bode.py", "bode_ff", bode_ff_plot);
 
       // Fit recovery on a plant with known parameters (the model itself, 0.05° noise).
       const analysis::ThirdOrderDelay truth{1.0, 6.69, 0.7, 0.03, 0.0059};
@@ -227,17 +254,30 @@ void setup_all(CLI::App* parent, int& exit_code) {
       // ---- 4. Inertia -----------------------------------------------------------
       const auto base_cfg = base_sim_config(ll);
       const double kp = base_cfg.pd.gains.kp, kd = base_cfg.pd.gains.kd, j_true = base_cfg.plant.inertia_kg_m2;
-      md << "## 4. Inertia from the Bode-fitted ωn (paper: 6.69 rad/s → τ 0.149 s → J 0.00788 kg·m²)\n\n| loop | ωn rad/s | τ s | J = kp/ωn² kg·m² | plant J | error | PD-loop fit J | error |\n|---|---|---|---|---|---|---|---|\n";
+      md << "## 4. Inertia from the Bode fit of the PD loop (paper: 6.69 rad/s → τ 0.149 s → J 0.00788 kg·m²)\n\n"
+            "The paper's method on the α̇_des = 0 loop: ωn of the paper's model → τ = 1/ωn → J = kp/ωn². The same fit's lag T "
+            "is the motor lag inside the loop; matching the closed loop kp/(J·τm·s³ + J·s² + kd·s + kp) to "
+            "K·ωn²/((s²+2ζωn s+ωn²)(Ts+1)) coefficient by coefficient gives J = kp·(1 + 2ζωn·T)/ωn² (= kp/ωn² when T = 0).\n\n"
+            "| loop | ωn rad/s | τ s | J = kp/ωn² | error | J = kp(1+2ζωnT)/ωn² | error | implied kd (known "
+         << fmt(kd, 3) << ") | PD-loop fit J | error |\n|---|---|---|---|---|---|---|---|---|---|\n";
       for (const auto& b : bodes) {
-        const auto pi = analysis::inertia_from_pd(kp, kd, b.has_pd_fit ? b.fit_pd.model.wn_rad_s : b.fit.model.wn_rad_s);
+        const auto& m = b.fit.model;
+        const auto pi = analysis::inertia_from_pd(kp, kd, m.wn_rad_s);
+        const auto ti = analysis::inertia_from_third_order(kp, m.wn_rad_s, m.zeta, m.t_pole_s);
         res["inertia"].push_back({{"label", b.label}, {"wn_rad_s", pi.wn_rad_s}, {"tau_s", pi.tau_s}, {"inertia_kg_m2", pi.inertia_kg_m2},
-                                  {"plant_inertia_kg_m2", j_true}, {"error_pct", 100 * (pi.inertia_kg_m2 - j_true) / j_true}});
+                                  {"plant_inertia_kg_m2", j_true}, {"error_pct", 100 * (pi.inertia_kg_m2 - j_true) / j_true},
+                                  {"third_order_inertia_kg_m2", ti.inertia_kg_m2},
+                                  {"third_order_error_pct", 100 * (ti.inertia_kg_m2 - j_true) / j_true},
+                                  {"third_order_motor_tau_s", ti.motor_tau_s}, {"kd_implied", ti.kd_implied},
+                                  {"loop_fit_inertia_kg_m2", b.loop_fit.model.inertia_kg_m2},
+                                  {"loop_fit_error_pct", 100 * (b.loop_fit.model.inertia_kg_m2 - j_true) / j_true}});
         md << "| " << b.label << " | " << fmt(pi.wn_rad_s, 3) << " | " << fmt(pi.tau_s, 4) << " | " << fmt(pi.inertia_kg_m2, 6) << " | "
-           << fmt(j_true, 5) << " | " << pct(pi.inertia_kg_m2, j_true) << " | "
-           << (b.has_loop_fit ? fmt(b.loop_fit.model.inertia_kg_m2, 6) + " | " + pct(b.loop_fit.model.inertia_kg_m2, j_true) : std::string("— | —")) << " |\n";
-        res["inertia"].back()["loop_fit_inertia_kg_m2"] = b.has_loop_fit ? b.loop_fit.model.inertia_kg_m2 : 0.0;
+           << pct(pi.inertia_kg_m2, j_true) << " | " << fmt(ti.inertia_kg_m2, 6) << " | " << pct(ti.inertia_kg_m2, j_true) << " | "
+           << fmt(ti.kd_implied, 4) << " | " << fmt(b.loop_fit.model.inertia_kg_m2, 6) << " | " << pct(b.loop_fit.model.inertia_kg_m2, j_true)
+           << " |\n";
       }
-      md << "| paper | 6.69 | 0.149 | 0.00788 | — | — | — | — |\n\nωn from the fit with the PD zero. kp = " << fmt(kp, 3) << " N·m/rad, kd = " << fmt(kd, 3) << " N·m·s/rad.\n\n";
+      md << "| paper | 6.69 | 0.149 | 0.00788 | — | — | — | — | — | — |\n\nPlant: J " << fmt(j_true, 5) << " kg·m², motor lag "
+         << fmt(base_cfg.plant.motor_tau_s * 1e3, 0) << " ms; kp = " << fmt(kp, 3) << " N·m/rad, kd = " << fmt(kd, 3) << " N·m·s/rad.\n\n";
 
       // ---- 5. Latency budget ------------------------------------------------------
       md << "## 5. Latency budget, stage by stage\n\nEach device/host stage is measured by ablation (delay with all stages on minus "
@@ -265,6 +305,59 @@ void setup_all(CLI::App* parent, int& exit_code) {
         md << "| motor lag τm (actuation, first order) | " << fmt(l.motor_tau_ms, 1) << " | model | a pole, fitted as T |\n\n";
       }
       md << plot("plot_latency.py", "latency", latency_plot_json(lats));
+
+      // ---- 6. Summary: setting × controller ---------------------------------------
+      auto find_bode = [&](const std::string& label) -> const BodeResult& {
+        for (const auto& b : bodes)
+          if (b.label == label) return b;
+        throw std::logic_error("experiment all: no Bode run labelled " + label);
+      };
+      auto find_lat = [&](const std::string& key) -> const LatencyResult& {
+        for (const auto& l : lats)
+          if (l.label == key) return l;
+        throw std::logic_error("experiment all: no latency budget " + key);
+      };
+      struct Row {
+        std::string setting, controller, rmse_key, bode_label, lat_key;
+        bool vision;
+        std::string paper_rmse, paper_td;
+      };
+      const std::vector<Row> rows{
+          {"paper era (libcaer defaults, paced host loop, 4.1 kHz UART)", "vision", "paper_era_paced", "vision, paper-era paced loop",
+           "paper_era_paced", true, "12 ± 1", "13.8"},
+          {"paper era", "encoder", "", "encoder, paper-era actuator", "paper_era", false, "—", "5.9"},
+          {"horizon low latency", "vision", "low_latency", "vision, low-latency", "low_latency", true, "—", "—"},
+          {"horizon low latency", "encoder", "", "encoder, horizon actuator", "low_latency", false, "—", "—"},
+      };
+      md << "## 6. Summary: measured delays vs the paper\n\n"
+            "*Budget* = estimation-path stages (measured by ablation, section 5; vision only) + actuation stages (half-tick hold, "
+            "UART, firmware + DShot). It predicts the Bode Td with the feedback signal as the output (vision) and the forward "
+            "dead time (true angle as the output). The 30 ms motor lag is a pole (T), not dead time.\n\n"
+            "| setting | controller | RMSE-slope delay ms | mean-error delay ms | Bode Td ms, output true angle | Bode Td ms, output feedback signal | "
+            "budget ms (estimation + actuation) | budget − Td(feedback) ms | paper RMSE slope | paper Bode Td |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n";
+      for (const auto& r : rows) {
+        const BodeResult& b = find_bode(r.bode_label);
+        const LatencyResult& l = find_lat(r.lat_key);
+        const double est = r.vision ? l.estimation_ms : 0.0;
+        const double budget = est + l.actuation_ms;
+        std::string slope = "—", bias = "—";
+        if (!r.rmse_key.empty()) {
+          const auto& rr = rmse[r.rmse_key];
+          slope = rr.linear.ok ? fmt(rr.linear.delay_s * 1e3, 2) + " ± " + fmt(rr.linear.delay_stderr_s * 1e3, 2) : "n/a";
+          bias = rr.bias_ok ? fmt(rr.bias_fit.b * 1e3, 2) + " ± " + fmt(rr.bias_fit.se_b * 1e3, 2) : "n/a";
+        }
+        const double td_true = b.fit.model.delay_s * 1e3, td_fb = b.fit_feedback.model.delay_s * 1e3;
+        md << "| " << r.setting << " | " << r.controller << " | " << slope << " | " << bias << " | " << fmt(td_true, 2) << " | "
+           << fmt(td_fb, 2) << " | " << fmt(est, 2) << " + " << fmt(l.actuation_ms, 2) << " = " << fmt(budget, 2) << " | "
+           << fmt(budget - td_fb, 2) << " | " << r.paper_rmse << " | " << r.paper_td << " |\n";
+        res["summary"].push_back({{"setting", r.setting}, {"controller", r.controller}, {"bode_td_true_ms", td_true},
+                                  {"bode_td_feedback_ms", td_fb}, {"budget_estimation_ms", est},
+                                  {"budget_actuation_ms", l.actuation_ms}, {"budget_ms", budget},
+                                  {"rmse_slope_ms", !r.rmse_key.empty() && rmse[r.rmse_key].linear.ok ? rmse[r.rmse_key].linear.delay_s * 1e3 : -1.0},
+                                  {"mean_error_delay_ms", !r.rmse_key.empty() && rmse[r.rmse_key].bias_ok ? rmse[r.rmse_key].bias_fit.b * 1e3 : -1.0}});
+      }
+      md << "\n";
 
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
       res["wall_s"] = wall;

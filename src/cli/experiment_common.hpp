@@ -46,6 +46,7 @@ struct TickLog {
   std::vector<double> est_angle_rad, est_rate_rad_s;
   std::vector<double> true_angle_rad, true_rate_rad_s;  ///< NaN where the file had an empty cell
   std::vector<double> ref_angle_rad;
+  std::vector<double> enc_angle_rad;  ///< simulation only: the encoder relative roll
   std::vector<std::uint8_t> meas_valid;
   [[nodiscard]] bool has_truth() const { return !true_angle_rad.empty(); }
   [[nodiscard]] bool has_ref() const { return !ref_angle_rad.empty(); }

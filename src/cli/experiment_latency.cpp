@@ -48,6 +48,7 @@ double sweep_delay_ms(const SimOptions& sim, const RmseSweepOptions& sw, const r
 LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, const std::string& trace_path) {
   LatencyResult r;
   r.label = sim.driver + (sim.window_ref == "newest" ? " (window from newest event)" : "") +
+            (sim.host_loop == "paced" ? " (paced host loop)" : "") +
             (sim.extra_delay_ms > 0 ? " +" + fmt(sim.extra_delay_ms, 1) + " ms" : "");
   const runtime::SimLoopConfig full = base_sim_config(sim);
   progress(sim, "latency [" + r.label + "]: all stages on");
@@ -74,14 +75,19 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
     std::string note;
   };
   const auto& t = full.transport;
+  // A paced host loop hides the device/host stages behind its fixed lag: every
+  // event reaches the estimator at t + lag. Its stage is that lag (a model
+  // value: the worst-case delivery delay), and the stages inside it are listed
+  // in its note instead of being ablated.
+  const bool paced = t.paced_lag_us > 0.0;
   std::vector<Ablation> abl{
-      {"device flush (early packet)", ideal_flush, t.early_packet_slices > 1,
+      {"device flush (early packet)", ideal_flush, !paced && t.early_packet_slices > 1,
        std::to_string(t.early_packet_slices) + " × 125 µs vs 1 slice; closed form P/2 = " +
            fmt(analysis::periodic_release_mean_wait_s(t.early_packet_slices * 125e-6) * 1e3, 3) + " ms"},
-      {"USB transfer", ideal_usb, true,
+      {"USB transfer", ideal_usb, !paced,
        fmt(t.usb_latency_us, 0) + " µs fixed + bus time at " + fmt(t.usb_bandwidth_mb_s, 0) + " MB/s, " +
            std::to_string(t.transfer_bytes) + " B transfers"},
-      {"host batching (packet containers)", ideal_batch, t.container_interval_us > 0 || t.container_max_events > 0,
+      {"host batching (packet containers)", ideal_batch, !paced && (t.container_interval_us > 0 || t.container_max_events > 0),
        t.container_interval_us > 0 ? "containers committed every " + fmt(t.container_interval_us / 1000, 1) +
                                          " ms; closed form mean wait P/2 = " + fmt(t.container_interval_us / 2000, 2) + " ms"
                                    : std::string("per-transfer packets")},
@@ -93,6 +99,20 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
                 "camera model: " + fmt(full.camera.latency_us, 0) + " µs latency + " + fmt(full.camera.jitter_mean_us, 1) +
                     " µs mean jitter (timestamps carry it)"});
   runtime::SimLoopConfig ideal = full;
+  if (paced) {
+    r.budget.add({"paced host loop (worst-case delivery lag)", t.paced_lag_us / 1000.0, 0.0, analysis::StageSource::kModel,
+                  analysis::StagePath::kEstimation,
+                  "container " + fmt(t.container_interval_us / 1000, 2) + " + early packet " +
+                      fmt(0.125 * t.early_packet_slices, 3) + " + USB " + fmt(t.usb_latency_us / 1000, 3) + " + bus time of a " +
+                      std::to_string(t.transfer_bytes) + " B transfer " +
+                      fmt(static_cast<double>(t.transfer_bytes) / t.usb_bandwidth_mb_s / 1000, 3) + " ms"});
+    // What is left without the loop's lag: the estimator on an ideal transport.
+    ideal.estimator.window_us -= static_cast<std::int64_t>(std::llround(t.paced_lag_us));
+    ideal.transport.paced_lag_us = 0.0;
+    ideal_flush(ideal);
+    ideal_usb(ideal);
+    ideal_batch(ideal);
+  }
   for (auto& a : abl) {
     if (!a.active) continue;
     runtime::SimLoopConfig c = full;
@@ -121,7 +141,10 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
   r.budget.add({"tick hold (command held for one tick)", tick_ms / 2, 0.0, analysis::StageSource::kModel,
                 analysis::StagePath::kActuation, "zero-order hold of the 1 kHz command: half a tick"});
   r.budget.add({"UART frame", full.flight_controller.uart_delay_us / 1000, 0.0, analysis::StageSource::kModel,
-                analysis::StagePath::kActuation, "10-byte frame + driver slack (flight-controller model)"});
+                analysis::StagePath::kActuation,
+                full.flight_controller.uart_delay_us > 200.0
+                    ? "paper-era frame rate (≤ 4.1 kHz, ≈ 11 bytes at 460800 baud) + driver slack (flight-controller model)"
+                    : "10-byte frame at 921600 baud + driver slack (flight-controller model)"});
   r.budget.add({"firmware + DShot150 frame", full.flight_controller.dshot_delay_us / 1000, 0.0, analysis::StageSource::kModel,
                 analysis::StagePath::kActuation,
                 "one DShot150 frame is " + fmt(analysis::dshot_frame_s(150000) * 1e6, 1) + " µs"});

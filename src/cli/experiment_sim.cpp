@@ -19,6 +19,13 @@ void add_sim_flags(CLI::App* sub, SimOptions& o) {
   sub->add_option("--window-ref", o.window_ref,
                   "estimator window cap measured from the tick (horizon) or, emulated, from the newest event (paper-style)")
       ->capture_default_str();
+  sub->add_option("--host-loop", o.host_loop,
+                  "immediate (packets reach the estimator on arrival) | paced (host loop paced in camera time behind the "
+                  "driver's worst-case delivery delay)")
+      ->capture_default_str();
+  sub->add_option("--actuator", o.actuator,
+                  "UART → flight controller → DShot chain: auto (follows --driver) | paper-era (4.1 kHz frames) | horizon")
+      ->capture_default_str();
   sub->add_flag("--quiet", o.quiet, "no progress lines on stderr");
 }
 
@@ -33,12 +40,28 @@ runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
   if (!o.config.empty()) load_sim_toml(o.config, s);
   runtime::SimLoopConfig c = s.loop;
   c.transport = driver_preset(o.driver);
+  const bool paper_driver = o.driver == "paper-era" || o.driver == "paper";
+  if (o.actuator == "paper-era" || (o.actuator == "auto" && paper_driver)) {
+    c.flight_controller = sim::FlightControllerConfig::paper_era();
+  } else if (o.actuator == "horizon" || o.actuator == "auto") {
+    if (o.actuator == "horizon") c.flight_controller = sim::FlightControllerConfig::horizon();
+  } else {
+    throw std::runtime_error("--actuator: unknown value '" + o.actuator + "' (expected auto, paper-era or horizon)");
+  }
   if (!(o.extra_delay_ms >= 0.0)) throw std::runtime_error("--extra-delay-ms must be ≥ 0");
   c.extra_delay_us = o.extra_delay_ms * 1000.0;
   // The estimator caps its window at window_us before the tick. An injected
   // transport delay d would push every event past that cap, so the cap moves by
   // d: the estimator then holds the events it would hold without the delay.
   std::int64_t widen_us = static_cast<std::int64_t>(std::llround(c.extra_delay_us));
+  if (o.host_loop == "paced") {
+    // The loop steps one tick of camera time per tick, behind by the worst-case
+    // delivery delay of the driver (it must never wait for a container).
+    c.transport.paced_lag_us = c.transport.paced_lag_worst_case_us();
+    widen_us += static_cast<std::int64_t>(std::llround(c.transport.paced_lag_us));
+  } else if (o.host_loop != "immediate") {
+    throw std::runtime_error("--host-loop: unknown value '" + o.host_loop + "' (expected immediate or paced)");
+  }
   if (o.window_ref == "newest") {
     // Emulate a cap measured from the newest event: widen by the worst-case
     // batching delay so a stale batch stays in the window until the next one.
@@ -78,6 +101,7 @@ TickLog run_sim(const runtime::SimLoopConfig& config, runtime::SimSummary* summa
     log.true_rate_rad_s.push_back(r.true_rate_dps * kDeg);
     log.meas_valid.push_back(r.meas_valid ? 1 : 0);
     if (closed) log.ref_angle_rad.push_back(r.angle_des_deg * kDeg);
+    log.enc_angle_rad.push_back(r.encoder_angle_deg * kDeg);
   });
   if (summary) *summary = s;
   return log;
@@ -182,6 +206,7 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
     c.reference.kind = sim::ProfileKind::kSine;
     c.reference.amplitude_rad = sw.amplitude_deg * kDeg;
     c.reference.freq_hz = w / (2 * kPi);
+    c.reference_rate_feedforward = sw.rate_feedforward;
     const double period = 2 * kPi / w;
     const int periods = std::max(sw.min_periods, static_cast<int>(std::ceil(2.0 / period)));
     c.duration_s = sw.settle_s + periods * period;
@@ -197,19 +222,30 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
                                                                   y.subspan(first, n), w);
     res.raw.push_back(fp);
     res.points.push_back({w, fp.gain_db, fp.phase_deg});
-    progress(sim, "bode [" + sim.driver + ", " + res.label + "] ω = " + fmt(w, 2) + " rad/s: " + fmt(fp.gain_db, 2) +
-                      " dB, " + fmt(fp.phase_deg, 1) + "°");
+    // The signal the loop fed back: the vision estimate or the encoder reading.
+    const std::span<const double> fb(feedback == runtime::SimFeedback::kVision ? log.est_angle_rad : log.enc_angle_rad);
+    const analysis::FrequencyPoint ff = analysis::frequency_point(t.subspan(first, n), u.subspan(first, n),
+                                                                  fb.subspan(first, n), w);
+    res.raw_feedback.push_back(ff);
+    res.points_feedback.push_back({w, ff.gain_db, ff.phase_deg});
+    progress(sim, "bode [" + sim.driver + ", " + res.label + (sw.rate_feedforward ? ", rate ff" : ", no rate ff") +
+                      "] ω = " + fmt(w, 2) + " rad/s: " + fmt(fp.gain_db, 2) + " dB, " + fmt(fp.phase_deg, 1) +
+                      "° (feedback signal " + fmt(ff.gain_db, 2) + " dB, " + fmt(ff.phase_deg, 1) + "°)");
   }
+  res.rate_feedforward = sw.rate_feedforward;
   res.fit = fit_points(res.points, sw.starts);
-  // The runner's PD feeds the reference rate forward, so the closed loop is
-  // (kd·s + kp)/(J·s² + kd·s + kp): fit again with that known zero.
+  res.fit_feedback = fit_points(res.points_feedback, sw.starts);
   const auto& gains = (override_config ? *override_config : base_sim_config(sim)).pd.gains;
   if (gains.kp > 0 && gains.kd > 0) {
-    res.fit_pd = fit_points(res.points, sw.starts, gains.kd / gains.kp);
-    res.has_pd_fit = true;
+    // With the reference rate fed forward the closed loop is
+    // (kd·s + kp)/(J·s² + kd·s + kp): fit again with that known zero.
+    if (sw.rate_feedforward) {
+      res.fit_pd = fit_points(res.points, sw.starts, gains.kd / gains.kp);
+      res.has_pd_fit = true;
+    }
     analysis::BodeFitOptions lo;
     lo.starts = sw.starts;
-    res.loop_fit = analysis::fit_pd_loop(res.points, gains.kp, gains.kd, lo);
+    res.loop_fit = analysis::fit_pd_loop(res.points, gains.kp, gains.kd, lo, sw.rate_feedforward);
     res.has_loop_fit = true;
   }
   return res;
@@ -223,15 +259,36 @@ nlohmann::json to_json(const BodeResult& r) {
                    {"phase_deg", r.points[i].phase_deg},
                    {"coherence", i < r.raw.size() ? r.raw[i].coherence : 1.0}});
   }
-  nlohmann::json j = {{"label", r.label}, {"points", pts}, {"fit", to_json(r.fit)}, {"sim_seconds", r.sim_seconds}};
+  nlohmann::json j = {{"label", r.label}, {"points", pts}, {"fit", to_json(r.fit)}, {"sim_seconds", r.sim_seconds},
+                      {"rate_feedforward", r.rate_feedforward}};
   if (r.has_pd_fit) j["fit_pd"] = to_json(r.fit_pd);
   if (r.has_loop_fit) {
     const auto& m = r.loop_fit.model;
     j["fit_loop"] = {{"kp", m.kp}, {"kd", m.kd}, {"J_kg_m2", m.inertia_kg_m2}, {"tau_m_s", m.motor_tau_s}, {"Td_s", m.delay_s},
-                     {"cost", r.loop_fit.cost}, {"mean_abs_gain_db", r.loop_fit.mean_abs_gain_db},
-                     {"mean_abs_phase_deg", r.loop_fit.mean_abs_phase_deg}};
+                     {"rate_feedforward", m.rate_feedforward}, {"cost", r.loop_fit.cost},
+                     {"mean_abs_gain_db", r.loop_fit.mean_abs_gain_db}, {"mean_abs_phase_deg", r.loop_fit.mean_abs_phase_deg}};
+  }
+  if (!r.points_feedback.empty()) {
+    nlohmann::json fpts = nlohmann::json::array();
+    for (std::size_t i = 0; i < r.points_feedback.size(); ++i) {
+      fpts.push_back({{"omega_rad_s", r.points_feedback[i].omega_rad_s},
+                      {"gain_db", r.points_feedback[i].gain_db},
+                      {"phase_deg", r.points_feedback[i].phase_deg},
+                      {"coherence", i < r.raw_feedback.size() ? r.raw_feedback[i].coherence : 1.0}});
+    }
+    j["feedback_output"] = {{"points", fpts}, {"fit", to_json(r.fit_feedback)}};
   }
   return j;
+}
+
+nlohmann::json feedback_series_json(const BodeResult& r) {
+  nlohmann::json j = to_json(r);
+  if (!j.contains("feedback_output")) return {{"label", r.label + " [output: feedback signal]"}, {"points", nlohmann::json::array()}};
+  nlohmann::json s = {{"label", r.label + " [output: feedback signal]"},
+                      {"points", j["feedback_output"]["points"]},
+                      {"fit", j["feedback_output"]["fit"]},
+                      {"rate_feedforward", r.rate_feedforward}};
+  return s;
 }
 
 nlohmann::json step_plot_json(const std::vector<StepRun>& runs, double step_deg) {

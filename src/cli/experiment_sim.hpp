@@ -23,6 +23,8 @@ struct SimOptions {
   std::uint64_t seed = 1;
   std::string config;                  ///< optional `horizon sim` TOML config applied first
   std::string window_ref = "tick";     ///< "tick" | "newest" (see base_sim_config)
+  std::string host_loop = "immediate";  ///< "immediate" (estimator sees packets on arrival) | "paced" (camera-time paced loop, worst-case lag)
+  std::string actuator = "auto";       ///< "auto" (follows driver) | "paper-era" | "horizon": UART/FC/DShot chain
   bool quiet = false;                  ///< no progress on stderr
 };
 void add_sim_flags(CLI::App* sub, SimOptions& options);
@@ -66,6 +68,9 @@ struct BodeSweepOptions {
   int min_periods = 3;
   double settle_s = 1.5;             ///< discarded start of each run
   int starts = 12;                   ///< fit restarts
+  /// Feed α̇_des forward into the PD (horizon's loop). false: α̇_des = 0, the
+  /// loop kp/(J s² + kd s + kp) the paper's model and inertia formula assume.
+  bool rate_feedforward = true;
 };
 struct BodeResult {
   std::string label;
@@ -76,6 +81,13 @@ struct BodeResult {
   bool has_pd_fit = false;
   analysis::PdLoopFit loop_fit;  ///< J, τm, Td of the PD loop with known gains (has_loop_fit)
   bool has_loop_fit = false;
+  bool rate_feedforward = true;
+  /// The same runs with the loop's feedback signal (vision estimate or encoder
+  /// reading) as the output instead of the true angle: a measurement delay in
+  /// the feedback path shows up as dead time only in this response.
+  std::vector<analysis::FrequencyPoint> raw_feedback;
+  std::vector<analysis::BodePoint> points_feedback;
+  analysis::BodeFit fit_feedback;
   double sim_seconds = 0.0;
 };
 /// Closed-loop sinusoidal references, gain/phase of the true angle against the
@@ -88,6 +100,8 @@ analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& points, int start
 std::vector<double> log_grid(double lo, double hi, int n);
 
 nlohmann::json to_json(const BodeResult& r);
+/// The feedback-output response of `r` as a plot series (label + " [output: feedback]").
+nlohmann::json feedback_series_json(const BodeResult& r);
 nlohmann::json step_plot_json(const std::vector<StepRun>& runs, double step_deg);
 
 /// Progress line on stderr (unless quiet).

@@ -8,6 +8,7 @@
 // inertia: J = kp/ωn² from a Bode fit (paper: 6.69 rad/s → 0.149 s → 0.00788 kg·m²).
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <random>
 
 #include "experiment_common.hpp"
@@ -77,12 +78,24 @@ void print_bode(const BodeResult& r) {
                 p.kp, p.kd, p.inertia_kg_m2, p.motor_tau_s * 1e3, p.delay_s * 1e3, r.loop_fit.mean_abs_gain_db,
                 r.loop_fit.mean_abs_phase_deg);
   }
+  if (!r.points_feedback.empty()) {
+    const auto& fm = r.fit_feedback.model;
+    std::printf("  output = the feedback signal (%s): fit K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
+                r.label.find("vision") != std::string::npos ? "vision estimate" : "encoder reading", fm.gain, fm.wn_rad_s, fm.zeta,
+                fm.t_pole_s * 1e3, fm.delay_s * 1e3, r.fit_feedback.mean_abs_gain_db, r.fit_feedback.mean_abs_phase_deg);
+  }
+}
+
+BodeSweepOptions paper_method_sweep() {
+  BodeSweepOptions s;
+  s.rate_feedforward = false;  // α̇_des = 0: the loop the paper's model and J = kp/ωn² assume
+  return s;
 }
 
 struct BodeFlags {
   std::string feedback = "both";
   std::string plant = "sim";
-  BodeSweepOptions sweep;
+  BodeSweepOptions sweep = paper_method_sweep();
   analysis::ThirdOrderDelay model{1.0, 6.69, 0.7, 0.03, 0.0059};
   double noise_deg = 0.05;
   double plant_inertia = 0.0;
@@ -97,6 +110,9 @@ void add_bode_flags(CLI::App* c, BodeFlags& b) {
   c->add_option("--points", b.sweep.points, "log-spaced frequencies")->capture_default_str();
   c->add_option("--amplitude-deg", b.sweep.amplitude_deg, "reference amplitude [°]")->capture_default_str();
   c->add_option("--restarts", b.sweep.starts, "Nelder–Mead random restarts")->capture_default_str();
+  c->add_option("--rate-feedforward", b.sweep.rate_feedforward,
+                "sim: feed α̇_des forward into the PD (horizon's loop); false = α̇_des = 0, the paper's identification loop")
+      ->capture_default_str();
   c->add_option("--model-wn", b.model.wn_rad_s, "--plant model: ωn [rad/s]")->capture_default_str();
   c->add_option("--model-zeta", b.model.zeta, "--plant model: ζ")->capture_default_str();
   c->add_option("--model-t-s", b.model.t_pole_s, "--plant model: T [s]")->capture_default_str();
@@ -252,12 +268,14 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
       nlohmann::json j;
       double wn = o->wn;
       double true_j = 0.0;
+      std::optional<analysis::ThirdOrderDelay> fitted;
       if (!(wn > 0.0)) {
         if (o->bode.feedback == "both") o->bode.feedback = "encoder";
         const auto results = run_bode(o->sim, o->bode);
         wn = results.front().has_pd_fit ? results.front().fit_pd.model.wn_rad_s : results.front().fit.model.wn_rad_s;
         j["wn_from"] = results.front().has_pd_fit ? "fit with the PD zero" : "paper model fit";
         j["bode"] = to_json(results.front());
+        if (!results.front().has_pd_fit) fitted = results.front().fit.model;
         if (o->bode.plant == "sim") true_j = o->bode.plant_inertia > 0 ? o->bode.plant_inertia : base_sim_config(o->sim).plant.inertia_kg_m2;
       }
       const analysis::PdInertia pi = analysis::inertia_from_pd(o->kp, o->kd, wn);
@@ -278,6 +296,15 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
         j["inertia_error_pct"] = 100.0 * (pi.inertia_kg_m2 - true_j) / true_j;
       }
       j["paper"] = {{"wn_rad_s", Paper::wn_rad_s}, {"tau_s", Paper::tau_s}, {"inertia_kg_m2", Paper::inertia_kg_m2}};
+      // The paper's model fitted to the no-feed-forward loop: its lag T is the
+      // actuator lag inside the loop; matching the cubic's coefficients corrects J.
+      std::optional<analysis::ThirdOrderInertia> ti;
+      if (fitted) {
+        ti = analysis::inertia_from_third_order(o->kp, fitted->wn_rad_s, fitted->zeta, fitted->t_pole_s);
+        j["third_order"] = {{"inertia_kg_m2", ti->inertia_kg_m2}, {"motor_tau_s", ti->motor_tau_s}, {"kd_implied", ti->kd_implied},
+                            {"T_s", fitted->t_pole_s}, {"zeta", fitted->zeta}};
+        if (true_j > 0) j["third_order"]["inertia_error_pct"] = 100.0 * (ti->inertia_kg_m2 - true_j) / true_j;
+      }
       if (!o->out.plot_dir.empty() && j.contains("bode")) {
         nlohmann::json pj = {{"series", nlohmann::json::array({j["bode"]})}};
         if (auto err = make_plot("plot_bode.py", o->out.plot_dir, "inertia_bode", pj); !err.empty()) {
@@ -290,6 +317,12 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
         std::printf("Inertia from ωn: ωn %.3f rad/s → τ %.4f s → J = kp/ωn² = %.6f kg·m² (kp %.3f; implied ζ %.3f)\n", pi.wn_rad_s,
                     pi.tau_s, pi.inertia_kg_m2, o->kp, pi.zeta_implied);
         if (true_j > 0) std::printf("  plant inertia %.6f kg·m²: error %+.2f %%\n", true_j, 100.0 * (pi.inertia_kg_m2 - true_j) / true_j);
+        if (ti) {
+          std::printf("  with the fitted lag T %.2f ms in the loop: J = kp·(1 + 2ζωn·T)/ωn² = %.6f kg·m²", fitted->t_pole_s * 1e3,
+                      ti->inertia_kg_m2);
+          if (true_j > 0) std::printf(" (error %+.2f %%)", 100.0 * (ti->inertia_kg_m2 - true_j) / true_j);
+          std::printf(", τm %.2f ms, implied kd %.4f (known %.4f)\n", ti->motor_tau_s * 1e3, ti->kd_implied, o->kd);
+        }
         if (loop_j > 0) {
           std::printf("  PD-loop fit (J, motor lag, Td free; kp, kd known): J %.6f kg·m²", loop_j);
           if (true_j > 0) std::printf(", error %+.2f %%", 100.0 * (loop_j - true_j) / true_j);

@@ -195,7 +195,8 @@ SimSummary SimLoop::run(const TickCallback& on_tick, const ProgressCallback& pro
         fb_rate = enc_rate;
       }
       const bool have_feedback = c.feedback == SimFeedback::kEncoder || est.locked;
-      torque = have_feedback ? pd_.torque_nm(ref.angle_rad, fb_angle, ref.rate_rad_s, fb_rate) : 0.0;
+      const double ref_rate = c.reference_rate_feedforward ? ref.rate_rad_s : 0.0;
+      torque = have_feedback ? pd_.torque_nm(ref.angle_rad, fb_angle, ref_rate, fb_rate) : 0.0;
       const control::RotorThrusts th = control::allocate_thrust(c.allocation, torque);
       torque = th.torque_nm;
       const control::RotorDuties d = control::to_duties(th, maps_[0], maps_[1]);

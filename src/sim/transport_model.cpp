@@ -19,7 +19,9 @@ TransportModel::TransportModel(const TransportConfig& config) : config_(config) 
   if (!(config.usb_bandwidth_mb_s > 0.0)) throw std::invalid_argument("transport: usb_bandwidth_mb_s must be > 0");
   if (!(config.container_interval_us >= 0.0)) throw std::invalid_argument("transport: container_interval_us must be >= 0");
   if (!(config.extra_delay_us >= 0.0)) throw std::invalid_argument("transport: extra_delay_us must be >= 0");
+  if (!(config.paced_lag_us >= 0.0)) throw std::invalid_argument("transport: paced_lag_us must be >= 0");
   device_.reserve(config.transfer_bytes / config.bytes_per_event + 1);
+  if (config.paced_lag_us > 0.0) paced_.reserve(1 << 15);
 }
 
 std::vector<events::Event> TransportModel::take_buffer() {
@@ -98,7 +100,44 @@ void TransportModel::host_receive(events::HostTimeNs arrival_ns, std::span<const
   }
 }
 
+bool TransportModel::pop_paced(events::HostTimeNs now_ns, events::EventPacket& out) {
+  const double lag = config_.paced_lag_us;
+  // Arrived packets join the paced FIFO (time order is kept: packets are in order).
+  while (!ready_.empty() && ready_.front().arrival_ns <= now_ns) {
+    Packet& p = ready_.front();
+    const double arrival_us = static_cast<double>(p.arrival_ns) / 1000.0;
+    for (const events::Event& e : p.events) {
+      if (static_cast<double>(e.t_us) + lag < arrival_us) ++stats_.paced_late_events;
+    }
+    if (paced_head_ > 0 && paced_.size() + p.events.size() > paced_.capacity()) {
+      paced_.erase(paced_.begin(), paced_.begin() + static_cast<std::ptrdiff_t>(paced_head_));
+      paced_head_ = 0;
+    }
+    paced_.insert(paced_.end(), p.events.begin(), p.events.end());
+    pool_.push_back(std::move(p.events));
+    ready_.pop_front();
+  }
+  // Release what the paced loop has reached: t + lag ≤ now (late events at once).
+  const double now_us = static_cast<double>(now_ns) / 1000.0;
+  std::size_t end = paced_head_;
+  while (end < paced_.size() && static_cast<double>(paced_[end].t_us) + lag <= now_us) ++end;
+  if (end == paced_head_) return false;
+  if (current_.capacity() > 0) pool_.push_back(std::move(current_));
+  current_ = take_buffer();
+  current_.assign(paced_.begin() + static_cast<std::ptrdiff_t>(paced_head_), paced_.begin() + static_cast<std::ptrdiff_t>(end));
+  paced_head_ = end;
+  if (paced_head_ == paced_.size()) {
+    paced_.clear();
+    paced_head_ = 0;
+  }
+  out.events = std::span<const events::Event>(current_.data(), current_.size());
+  out.arrival_ns = now_ns;
+  out.id = next_id_++;
+  return true;
+}
+
 bool TransportModel::pop_ready(events::HostTimeNs now_ns, events::EventPacket& out) {
+  if (config_.paced_lag_us > 0.0) return pop_paced(now_ns, out);
   if (ready_.empty() || ready_.front().arrival_ns > now_ns) return false;
   if (current_.capacity() > 0) pool_.push_back(std::move(current_));
   current_ = std::move(ready_.front().events);

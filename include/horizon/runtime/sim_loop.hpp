@@ -53,6 +53,10 @@ struct SimLoopConfig {
   /// limit) as the flight-controller model instead of the fixed-delay model.
   bool firmware_in_loop = false;
   control::AttitudePdConfig pd{};
+  /// Closed loop: feed the reference rate α̇_des forward into the PD (horizon).
+  /// false: α̇_des = 0, T* = kp(α_des − α) − kd·α̇, closing to kp/(J s² + kd s + kp)
+  /// on a pure inertia — the loop the paper's Bode/inertia identification assumes.
+  bool reference_rate_feedforward = true;
   control::AllocationConfig allocation{};
   bool kalman_input = true;             ///< feed the commanded acceleration T*/J as the Kalman input u_k
   double encoder_rate_cutoff_hz = 50.0; ///< low-pass on the encoder finite-difference rate

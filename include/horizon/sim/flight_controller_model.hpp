@@ -26,6 +26,17 @@ class FlightControllerModel {
 struct FlightControllerConfig {
   double uart_delay_us = 120.0;   ///< 10-byte frame at 921600 baud ≈ 109 µs + driver slack
   double dshot_delay_us = 160.0;  ///< firmware loop + one DShot150 frame (106.7 µs)
+
+  /// horizon: 10-byte frames at 921600 baud, DShot150.
+  static FlightControllerConfig horizon() { return FlightControllerConfig{}; }
+  /// The paper's chain as far as it is documented: UART frames at "up to 4.1 kHz"
+  /// (≈ an 11-byte frame at 460800 baud, 239 µs; hardware.md §7, speculative) to
+  /// an STM32F405 emitting DShot150 ("up to 9.4 kHz", hardware.md §2.4).
+  static FlightControllerConfig paper_era() {
+    FlightControllerConfig c;
+    c.uart_delay_us = 250.0;
+    return c;
+  }
 };
 
 class DelayedFlightController final : public FlightControllerModel {

@@ -9,7 +9,8 @@
 // containers): events collect into a container that is committed when an event's
 // timestamp passes the container start + container_interval_us, or when it holds
 // container_max_events (0 = every transfer is its own packet). An injected extra
-// delay (issue 6) is added to every arrival. Virtual time: camera µs = host ns /
+// delay (issue 6) is added to every arrival; a paced host loop (paced_lag_us)
+// releases events at a fixed lag behind camera time. Virtual time: camera µs = host ns /
 // 1000. Pure; buffers are pooled so steady state does not allocate.
 #pragma once
 
@@ -34,6 +35,19 @@ struct TransportConfig {
   double container_interval_us = 0.0;     ///< host packet-container commit interval [µs] (0 = per transfer)
   std::size_t container_max_events = 0;   ///< host container size limit (0 = none)
   double extra_delay_us = 0.0;            ///< injected extra delay on every arrival [µs]
+  /// Host loop paced in camera time (0 = off): the host hands an event to the
+  /// estimator at t_event + paced_lag_us, or on arrival if it arrives later
+  /// (counted in TransportStats::paced_late_events). A loop that steps one tick
+  /// of camera time per tick at a fixed rate must lag by the worst-case delivery
+  /// delay (paced_lag_worst_case_us) so that it never runs out of events.
+  double paced_lag_us = 0.0;
+
+  /// Worst-case camera → host delivery delay of this configuration: container
+  /// interval + early-packet delay + USB latency + bus time of a full transfer.
+  [[nodiscard]] double paced_lag_worst_case_us() const {
+    return container_interval_us + 125.0 * early_packet_slices + usb_latency_us +
+           static_cast<double>(transfer_bytes) / usb_bandwidth_mb_s;
+  }
 
   /// horizon's low-latency defaults: 1 slice (125 µs), 4 KiB transfers, per-transfer packets.
   static TransportConfig low_latency() { return TransportConfig{}; }
@@ -54,6 +68,7 @@ struct TransportStats {
   std::uint64_t transfers_timer = 0;    ///< committed by the early-packet timer
   std::uint64_t packets = 0;
   std::uint64_t events = 0;
+  std::uint64_t paced_late_events = 0;  ///< paced host loop: events that arrived after t + paced_lag_us
 };
 
 class TransportModel {
@@ -82,6 +97,7 @@ class TransportModel {
   void host_receive(events::HostTimeNs arrival_ns, std::span<const events::Event> events);
   void commit_container(events::HostTimeNs arrival_ns);
   std::vector<events::Event> take_buffer();
+  bool pop_paced(events::HostTimeNs now_ns, events::EventPacket& out);
 
   TransportConfig config_;
   std::vector<events::Event> device_;       // device FIFO (not yet committed)
@@ -93,6 +109,8 @@ class TransportModel {
   std::deque<Packet> ready_;
   std::vector<events::Event> current_;
   std::vector<std::vector<events::Event>> pool_;
+  std::vector<events::Event> paced_;        // paced host loop: arrived, not yet released
+  std::size_t paced_head_ = 0;
   std::uint64_t next_id_ = 0;
   TransportStats stats_{};
 };
