@@ -20,6 +20,8 @@ struct RunOptions {
   std::string json;
   std::string uart;
   std::string motors;
+  std::string replay;
+  bool replay_loop = false;
   bool print_config = false;
   bool no_rt = false;
   bool quiet = false;
@@ -45,6 +47,14 @@ int run_daemon(const RunOptions& o) {
       else if (o.motors == "none") cfg.motors = SinkKind::kNone;
       else throw ConfigError("--motors", fmt::format("--motors: '{}' is not one of: sim, uart, both, none", o.motors));
     }
+    if (!o.replay.empty()) {  // replay camera: no simulated world, so no sim plant or encoder
+      cfg.camera = CameraKind::kReplay;
+      cfg.replay.file = o.replay;
+      if (o.motors.empty() && (cfg.motors == SinkKind::kSim || cfg.motors == SinkKind::kBoth))
+        cfg.motors = cfg.motors == SinkKind::kBoth ? SinkKind::kUart : SinkKind::kNone;
+      if (cfg.encoder.kind == EncoderKind::kSim) cfg.encoder.kind = EncoderKind::kNone;
+    }
+    if (o.replay_loop) cfg.replay.loop = true;
     if (o.no_rt) cfg.rt.enabled = false;
     validate_config(cfg);
   } catch (const ConfigError& e) {
@@ -90,6 +100,10 @@ void setup_run(CLI::App& app, int& exit_code) {
   cmd->add_option("--trigger", opts->trigger, "Control trigger: tick (every 1 ms) or packet (per USB packet)");
   cmd->add_option("--motors", opts->motors, "Motor sink: sim, uart, both, none (overrides motors.sink)");
   cmd->add_option("--uart", opts->uart, "UART device (overrides uart.device)");
+  cmd->add_option("--replay", opts->replay,
+                  "Replay camera: play this recording (capture or any format) in real time; sim motors/encoder become none "
+                  "(use --motors uart for frames)");
+  cmd->add_flag("--loop", opts->replay_loop, "Replay camera: loop the recording (camera.replay.loop)");
   cmd->add_option("--json", opts->json, "Write the final summary as JSON");
   cmd->add_flag("--print-config", opts->print_config, "Print the effective configuration as TOML and exit");
   cmd->add_flag("--no-rt", opts->no_rt, "Skip SCHED_FIFO / affinity / mlockall");
