@@ -61,7 +61,7 @@ std::unique_ptr<ByteSource> open_file_source(const std::filesystem::path& path) 
 }
 
 std::size_t MemorySource::read_at(std::uint64_t offset, std::span<std::byte> out) {
-  if (offset >= bytes_.size()) return 0;
+  if (offset >= bytes_.size() || out.empty()) return 0;  // an empty span may have a null data()
   const std::size_t n = std::min<std::uint64_t>(out.size(), bytes_.size() - offset);
   std::memcpy(out.data(), bytes_.data() + offset, n);
   return n;

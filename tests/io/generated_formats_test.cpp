@@ -140,6 +140,10 @@ TEST(ByteSource, zero_length_read_into_null_is_a_no_op) {
   EXPECT_TRUE(in.read(empty.data(), 0));  // at the end, too
   EXPECT_EQ(b[1], std::byte{2});
   EXPECT_TRUE(in.at_end());
+  // Fuzz finding (fuzz_capture, UBSan): MemorySource::read_at into an empty span did
+  // memcpy(nullptr, src, 0) when the offset was inside the source.
+  EXPECT_EQ(src.read_at(0, std::span<std::byte>()), 0u);
+  EXPECT_EQ(src.read_at(1, std::span<std::byte>(empty)), 0u);
 }
 
 TEST(Aedat4, zero_size_io_header_is_a_clear_error) {
