@@ -1,0 +1,205 @@
+// tests/integration/replay_daemon_test.cpp — `horizon run --replay` of a real recording to a pty.
+//
+// The daemon replays ../shared/data/davis240c/IMU_translBoxes.aedat (real
+// DAVIS240C data) in real time with its UART on a pseudo-terminal the test
+// reads, ends by itself when the replay finishes, and writes a trace whose
+// `horizon trace --json` budget has every stage from USB transfer to UART
+// completion. A second run replays the same recording converted to a horizon
+// capture (`horizon convert --to capture`), at 4× speed, in tick mode.
+// Behaviour checks only (counts, order, exit status): no timing assertions.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <pty.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "horizon/protocol/frame_parser.hpp"
+#include "horizon/protocol/motor_frame.hpp"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr std::uint64_t kRecordingEvents = 162'771;  // shared/data README: IMU_translBoxes.aedat
+
+fs::path recording() { return fs::path(HORIZON_SHARED_DATA_DIR) / "davis240c" / "IMU_translBoxes.aedat"; }
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+pid_t spawn(const std::vector<std::string>& args, const fs::path& out, const fs::path& err) {
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+/// Runs to completion (timeout → kill + failure); returns the wait status.
+int run_to_end(pid_t pid, int master, double timeout_s, std::vector<horizon::protocol::MotorFrame>* frames,
+               horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec>* parser) {
+  const auto until = Clock::now() + std::chrono::duration<double>(timeout_s);
+  int status = 0;
+  std::uint8_t buf[4096];
+  while (Clock::now() < until) {
+    if (master >= 0) {
+      pollfd p{master, POLLIN, 0};
+      ::poll(&p, 1, 5);
+      ssize_t n = 0;
+      while ((n = ::read(master, buf, sizeof buf)) > 0)
+        if (parser != nullptr)
+          parser->feed(std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)),
+                       [&](const horizon::protocol::MotorFrame& f) { frames->push_back(f); });
+    } else {
+      ::usleep(5000);
+    }
+    if (::waitpid(pid, &status, WNOHANG) == pid) return status;
+  }
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &status, 0);
+  ADD_FAILURE() << "process did not exit within " << timeout_s << " s";
+  return status;
+}
+
+struct Pty {
+  int master = -1;
+  std::string slave_name;
+  Pty() {
+    int slave = -1;
+    char name[256] = {};
+    if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) return;
+    termios t{};
+    ::tcgetattr(slave, &t);
+    ::cfmakeraw(&t);
+    ::tcsetattr(slave, TCSANOW, &t);
+    ::close(slave);
+    slave_name = name;
+    ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
+    ::fcntl(master, F_SETFD, FD_CLOEXEC);
+  }
+  ~Pty() {
+    if (master >= 0) ::close(master);
+  }
+};
+
+class ReplayDaemon : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!fs::exists(recording())) GTEST_SKIP() << recording() << " absent (shared data)";
+    if (pty_.master < 0) GTEST_SKIP() << "openpty() not available";
+    dir_ = fs::temp_directory_path() / ("horizon_replay_daemon_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!dir_.empty()) fs::remove_all(dir_);
+  }
+
+  /// `horizon run --replay FILE` to the pty; returns the summary JSON and the trace budget JSON.
+  void run_replay(const fs::path& file, const std::string& trigger, double speed, nlohmann::json& summary,
+                  nlohmann::json& budget, std::vector<horizon::protocol::MotorFrame>& frames,
+                  horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec>& parser) {
+    const fs::path cfg = dir_ / "replay.toml";
+    std::ofstream(cfg) << "[daemon]\nstatus_period_s = 0\narm_delay_s = 0.05\ntrigger = \"" << trigger
+                       << "\"\n[rt]\nenabled = false\n[camera]\nkind = \"replay\"\n[camera.replay]\nfile = \""
+                       << file.string() << "\"\nspeed = " << speed << "\n[motors]\nsink = \"uart\"\n[uart]\ndevice = \""
+                       << pty_.slave_name << "\"\n[encoder]\nkind = \"none\"\n";
+    const fs::path trace = dir_ / ("trace_" + trigger + ".json");
+    const pid_t pid = spawn({HORIZON_EXE, "run", "--config", cfg.string(), "--trace", trace.string(), "--json",
+                             (dir_ / "summary.json").string()},
+                            dir_ / "out.txt", dir_ / "err.txt");
+    ASSERT_GT(pid, 0);
+    const int status = run_to_end(pid, pty_.master, 60.0, &frames, &parser);
+    ASSERT_TRUE(WIFEXITED(status)) << slurp(dir_ / "err.txt");
+    ASSERT_EQ(WEXITSTATUS(status), 0) << slurp(dir_ / "err.txt");
+    summary = nlohmann::json::parse(slurp(dir_ / "summary.json"));
+    const pid_t tp = spawn({HORIZON_EXE, "trace", trace.string(), "--json"}, dir_ / "budget.json", dir_ / "terr.txt");
+    ASSERT_GT(tp, 0);
+    const int ts = run_to_end(tp, -1, 60.0, nullptr, nullptr);
+    ASSERT_TRUE(WIFEXITED(ts) && WEXITSTATUS(ts) == 0) << slurp(dir_ / "terr.txt");
+    budget = nlohmann::json::parse(slurp(dir_ / "budget.json"));
+  }
+
+  static std::map<std::string, std::uint64_t> stage_counts(const nlohmann::json& budget) {
+    std::map<std::string, std::uint64_t> m;
+    for (const auto& s : budget["stages"]) m[s["name"].get<std::string>()] = s["count"].get<std::uint64_t>();
+    for (const auto& s : budget["end_to_end"]) m[s["name"].get<std::string>()] = s["count"].get<std::uint64_t>();
+    return m;
+  }
+
+  Pty pty_;
+  fs::path dir_;
+};
+
+TEST_F(ReplayDaemon, real_recording_through_the_reactor_to_a_pty_traces_every_stage_and_ends_by_itself) {
+  nlohmann::json summary, budget;
+  std::vector<horizon::protocol::MotorFrame> frames;
+  horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
+  run_replay(recording(), "packet", 1.0, summary, budget, frames, parser);
+  EXPECT_EQ(summary["stop_reason"], "replay finished") << summary.dump(2);
+  EXPECT_EQ(summary["camera"], "replay");
+  EXPECT_EQ(summary["events"].get<std::uint64_t>(), kRecordingEvents);
+  EXPECT_EQ(summary["decode_violations"].get<std::uint64_t>(), 0U);
+  const auto counts = stage_counts(budget);
+  for (const char* s : {"usb_complete", "decode", "window_hough", "tick_wake", "peak_kalman", "pd_alloc",
+                        "frame_encode", "uart_submit", "uart_complete", "usb_arrival->uart_submit",
+                        "usb_arrival->uart_complete"}) {
+    ASSERT_TRUE(counts.count(s)) << s;
+    EXPECT_GT(counts.at(s), 0U) << s << "\n" << budget.dump(2);
+  }
+  EXPECT_EQ(counts.at("usb_complete"), counts.at("decode"));
+  // The pty saw valid frames, the last one the disarmed zero frame of the stop sequence.
+  ASSERT_GT(frames.size(), 100U) << slurp(dir_ / "err.txt");
+  EXPECT_EQ(parser.counters().rejected_frames(), 0U);
+  EXPECT_FALSE(frames.back().arm);
+  EXPECT_TRUE(horizon::protocol::is_zero_throttle(frames.back()));
+}
+
+TEST_F(ReplayDaemon, converted_capture_replays_transfers_at_speed_in_tick_mode) {
+  const fs::path cap = dir_ / "boxes.hcap";
+  const pid_t cp = spawn({HORIZON_EXE, "convert", recording().string(), cap.string(), "--to", "capture"},
+                         dir_ / "cout.txt", dir_ / "cerr.txt");
+  ASSERT_GT(cp, 0);
+  const int cs = run_to_end(cp, -1, 60.0, nullptr, nullptr);
+  ASSERT_TRUE(WIFEXITED(cs) && WEXITSTATUS(cs) == 0) << slurp(dir_ / "cerr.txt");
+  nlohmann::json summary, budget;
+  std::vector<horizon::protocol::MotorFrame> frames;
+  horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
+  run_replay(cap, "tick", 4.0, summary, budget, frames, parser);
+  EXPECT_EQ(summary["stop_reason"], "replay finished") << summary.dump(2);
+  EXPECT_EQ(summary["events"].get<std::uint64_t>(), kRecordingEvents);
+  const auto counts = stage_counts(budget);
+  EXPECT_GT(counts.at("decode"), 0U);
+  EXPECT_GT(counts.at("tick_wake"), 0U);
+  EXPECT_GT(counts.at("uart_submit"), 0U);
+  EXPECT_GT(frames.size(), 50U);
+  EXPECT_EQ(parser.counters().rejected_frames(), 0U);
+}
+
+}  // namespace
