@@ -2,8 +2,8 @@
 # bench/e2e/overload.sh [OUTDIR] — a stream at 3 × the DAVIS chip's ~12 M events/s (issue 7).
 #
 # Writes a simulated spinning-disk stream whose event rate is ~36 M events/s
-# (`horizon sim --scenario spin --events-out`, the spin rate scaled from a
-# short 1600 °/s calibration run), then replays it through the whole host
+# (`horizon sim --scenario spin --events-out`, the spin rate calibrated on short
+# runs), then replays it through the whole host
 # pipeline twice:
 #  * `--pace realtime`: ticks follow the recording clock (sleep until each
 #    1 ms tick); if the pipeline cannot keep up, the replay's wall time exceeds
@@ -31,13 +31,27 @@ dur=${HORIZON_E2E_OVERLOAD_S:-2}
 target=${HORIZON_E2E_TARGET_EPS:-36e6}
 [[ -x $exe ]] || { echo "overload: $exe not built" >&2; exit 1; }
 
-# Calibrate: events/s of the simulated disk at 1600 °/s (0.5 s).
-"$exe" sim --scenario spin --max-rate-dps 1600 --duration-s 0.5 --events-out "$out/cal.cap" --quiet >"$out/cal.log" 2>&1
-cal_eps=$(python3 -c 'import re,sys; m=re.search(r"\(([0-9.]+) Mev/s simulated\)", open(sys.argv[1]).read()); print(float(m.group(1))*1e6)' "$out/cal.log")
-rate=$(python3 -c "print(round(1600 * $target / $cal_eps))")
+# The camera model's 50 µs refractory period caps a spinning disk near 11 M
+# events/s (one event per pixel crossing), so the overload stream uses a 1 µs
+# refractory period: a DAVIS driven 3x past its specification. Calibrate the
+# spin rate to the target event rate (0.1 s runs, two steps; the count is not
+# linear in the rate).
+cfg=$out/overload.toml
+printf '# bench/e2e/overload.sh: pixels that may fire every 1 us\n[camera]\nrefractory_us = 1.0\n' >"$cfg"
+sim_eps() {  # sim_eps RATE -> events/s of a 0.1 s run
+  "$exe" sim --config "$cfg" --scenario spin --max-rate-dps "$1" --duration-s 0.1 --events-out "$out/cal.cap" --quiet \
+    >"$out/cal.log" 2>&1
+  python3 -c 'import re,sys; m=re.search(r"\(([0-9.]+) Mev/s simulated\)", open(sys.argv[1]).read()); print(float(m.group(1))*1e6)' "$out/cal.log"
+}
+cal_eps=$(sim_eps 1600)
+guess=$(python3 -c "print(round(1600 * $target / $cal_eps))")
+guess_eps=$(sim_eps "$guess")
+rate=$(python3 -c "print(round($guess * $target / $guess_eps))")
 short=$(python3 -c "print($dur / 4)")
-"$exe" sim --scenario spin --max-rate-dps "$rate" --duration-s "$dur" --events-out "$out/overload.cap" --quiet >"$out/sim.log" 2>&1
-"$exe" sim --scenario spin --max-rate-dps "$rate" --duration-s "$short" --events-out "$out/overload_short.cap" --quiet >"$out/sim_short.log" 2>&1
+"$exe" sim --config "$cfg" --scenario spin --max-rate-dps "$rate" --duration-s "$dur" --events-out "$out/overload.cap" --quiet \
+  >"$out/sim.log" 2>&1
+"$exe" sim --config "$cfg" --scenario spin --max-rate-dps "$rate" --duration-s "$short" --events-out "$out/overload_short.cap" \
+  --quiet >"$out/sim_short.log" 2>&1
 
 run() {  # run NAME FILE PACE
   /usr/bin/time -f '%M %e %U %S' -o "$out/$1.time" "$exe" replay "$2" --pace "$3" --json "$out/$1.json" >"$out/$1.log" 2>&1
@@ -74,9 +88,9 @@ offered = rt["events"] / rec_s
 lag = rt["wall_s"] - rec_s
 print(json.dumps({
     "benchmark": "overload",
-    "command": "horizon sim --scenario spin --max-rate-dps %d --duration-s %g --events-out F; horizon replay F --pace realtime|max --json J" % (rate, dur),
+    "command": "horizon sim --config overload.toml (camera.refractory_us = 1) --scenario spin --max-rate-dps %d --duration-s %g --events-out F; horizon replay F --pace realtime|max --json J" % (rate, dur),
     "spin_rate_dps": rate,
-    "calibration_events_per_s_at_1600dps": cal_eps,
+    "calibration_events_per_s_at_1600dps_1us_refractory": cal_eps,
     "recording_s": rec_s,
     "events": rt["events"],
     "offered_events_per_s": offered,
