@@ -179,6 +179,38 @@ TEST(ExperimentCli, inertia_from_paper_natural_frequency) {
   EXPECT_NEAR(j["tau_s"].get<double>(), 0.149, 0.001);
 }
 
+TEST(ExperimentCli, inertia_by_the_papers_method_on_the_simulated_pd_loop) {
+  // α̇_des = 0 (the default for bode/inertia), encoder feedback, 6 frequencies.
+  const fs::path d = temp_dir("inertia");
+  const Result r = run("experiment inertia --w-min 1 --points 6 --quiet --json --plot " + d.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_FALSE(j["bode"]["rate_feedforward"].get<bool>());
+  EXPECT_EQ(j["wn_from"], "paper model fit");
+  // kp/ωn² alone is biased low by the 30 ms motor lag inside the loop ...
+  EXPECT_LT(j["inertia_error_pct"].get<double>(), -20.0);
+  // ... the same fit's lag T corrects it: J = kp(1 + 2ζωnT)/ωn² within 5 %.
+  EXPECT_LT(std::abs(j["third_order"]["inertia_error_pct"].get<double>()), 5.0);
+  EXPECT_NEAR(j["third_order"]["kd_implied"].get<double>(), 0.071, 0.005);
+  EXPECT_LT(std::abs(j["loop_fit_inertia_error_pct"].get<double>()), 5.0);
+  // The plotted JSON carries the same fit.
+  std::ifstream pj(d / "inertia_bode.json");
+  const auto plotted = nlohmann::json::parse(pj);
+  EXPECT_DOUBLE_EQ(plotted["series"][0]["fit"]["model"]["wn_rad_s"].get<double>(), j["wn_rad_s"].get<double>());
+  EXPECT_FALSE(plotted["series"][0]["fit_loop"]["rate_feedforward"].get<bool>());
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  expect_png(d / "inertia_bode.png");
+}
+
+TEST(ExperimentCli, paced_host_loop_lags_by_the_worst_case_delivery_delay) {
+  // Paper-era driver + a host loop paced in camera time: 10 ms containers +
+  // 1 ms early packet + 50 µs USB + 205 µs bus time of an 8 KiB transfer.
+  const Result r = run("experiment rmse-speed --driver paper-era --host-loop paced --rates-dps 200,500,800 --duration-s 0.7 --quiet --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_NEAR(j["bias"]["delay_ms"].get<double>(), 11.255, 0.5) << r.out;
+}
+
 TEST(ExperimentCli, step_in_simulation_reports_metrics_and_plot) {
   const fs::path d = temp_dir("step");
   const Result r = run("experiment step --feedback encoder --duration-s 2.5 --quiet --json --plot " + d.string());
@@ -219,6 +251,12 @@ TEST(ExperimentCli, bad_flags_give_clear_errors) {
   r = run_err("experiment bode --plant sim --feedback telepathy");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("telepathy"), std::string::npos) << r.out;
+  r = run_err("experiment rmse-speed --host-loop sometimes");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("sometimes"), std::string::npos) << r.out;
+  r = run_err("experiment bode --actuator pigeon");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("pigeon"), std::string::npos) << r.out;
   r = run_err("experiment thrust-map --data /nonexistent/file.csv");
   EXPECT_NE(r.code, 0);
 }
