@@ -23,7 +23,7 @@ def model(m, w):
     return gain, math.degrees(phase)
 
 
-fig, (ag, ap) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+fig, (ag, ap) = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
 for i, s in enumerate(data["series"]):
     c = f"C{i}"
     w = [p["omega_rad_s"] for p in s["points"]]
@@ -69,5 +69,5 @@ ap.set_xlabel("ω [rad/s]")
 ag.set_title("Closed-loop Bode plot, α_des → α")
 for a in (ag, ap):
     a.grid(True, which="both", alpha=0.3)
-ag.legend(fontsize=7)
+ag.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
 save(fig, out)
