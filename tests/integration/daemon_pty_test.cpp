@@ -230,7 +230,10 @@ TEST_F(DaemonPty, hang_up_reports_link_down_and_daemon_keeps_running_then_exits_
   ASSERT_GT(pid, 0);
   horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
   Received r;
-  read_frames(pty_.master, pid, start_t, start_t + std::chrono::milliseconds(800), r, parser, nullptr);
+  // Read until the link has carried 100 frames (start-up is slow under ASan), at most 8 s.
+  for (auto until = start_t + std::chrono::milliseconds(800);
+       r.frames.size() <= 100U && until < start_t + std::chrono::seconds(8); until += std::chrono::milliseconds(200))
+    read_frames(pty_.master, pid, start_t, until, r, parser, nullptr);
   ASSERT_GT(r.frames.size(), 100U);
   ::close(pty_.master);  // the "flight controller" goes away: slave reads/writes now fail
   pty_.master = -1;
