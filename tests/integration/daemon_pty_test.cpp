@@ -156,7 +156,10 @@ TEST_F(DaemonPty, writes_valid_frames_arms_after_zero_frames_and_stops_at_zero_o
   ASSERT_GT(pid, 0);
   horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
   Received r;
-  read_frames(pty_.master, pid, start_t, start_t + std::chrono::milliseconds(1500), r, parser, nullptr);
+  // At least 1.5 s, and on until 400 frames arrived (start-up is slow under ASan), at most 10 s.
+  for (auto until = start_t + std::chrono::milliseconds(1500);
+       r.frames.size() < 400U && until < start_t + std::chrono::seconds(10); until += std::chrono::milliseconds(200))
+    read_frames(pty_.master, pid, start_t, until, r, parser, nullptr);
   ::kill(pid, SIGINT);
   int status = 0;
   read_frames(pty_.master, pid, start_t, Clock::now() + std::chrono::seconds(10), r, parser, &status);
