@@ -25,11 +25,13 @@
 #include <vector>
 
 #include "horizon/protocol/frame_parser.hpp"
+#include "process_util.hpp"
 #include "horizon/protocol/motor_frame.hpp"
 
-extern char** environ;
-
 namespace {
+
+using horizon::test::slurp;
+using horizon::test::spawn;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -59,27 +61,6 @@ fs::path temp_dir() {
   fs::path d = fs::temp_directory_path() / ("horizon_daemon_pty_" + std::to_string(::getpid()));
   fs::create_directories(d);
   return d;
-}
-
-pid_t spawn(const std::vector<std::string>& args, const fs::path& out, const fs::path& err) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
 }
 
 struct Received {

@@ -28,11 +28,13 @@
 #include <vector>
 
 #include "horizon/protocol/frame_parser.hpp"
+#include "process_util.hpp"
 #include "horizon/protocol/motor_frame.hpp"
 
-extern char** environ;
-
 namespace {
+
+using horizon::test::slurp;
+using horizon::test::spawn;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -40,27 +42,6 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kRecordingEvents = 162'771;  // shared/data README: IMU_translBoxes.aedat
 
 fs::path recording() { return fs::path(HORIZON_SHARED_DATA_DIR) / "davis240c" / "IMU_translBoxes.aedat"; }
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-pid_t spawn(const std::vector<std::string>& args, const fs::path& out, const fs::path& err) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
 
 /// Runs to completion (timeout → kill + failure); returns the wait status.
 int run_to_end(pid_t pid, int master, double timeout_s, std::vector<horizon::protocol::MotorFrame>* frames,
