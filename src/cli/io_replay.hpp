@@ -37,7 +37,7 @@ inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimato
                               bool realtime, const std::function<void(const ReplayTick&)>& on_tick = {}) {
   using Clock = std::chrono::steady_clock;
   ReplayStats s;
-  io::Batch b;
+  io::BatchView b;
   std::int64_t next_tick = INT64_MIN;
   std::int64_t first_tick = 0;
   io::ImuSample last_imu;
@@ -54,7 +54,7 @@ inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimato
     if (on_tick) on_tick(rt);
   };
   for (;;) {
-    const auto st = reader.next(b);
+    const auto st = reader.next_view(b);
     if (st == io::ReadStatus::kEnd) break;
     if (st == io::ReadStatus::kError) {
       s.complete = false;

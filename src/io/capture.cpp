@@ -28,16 +28,6 @@ constexpr std::uint32_t kMaxHeaderBytes = 16u << 20;
 using detail::load_le;
 using detail::store_le;
 
-std::array<std::uint32_t, 256> make_crc_table() {
-  std::array<std::uint32_t, 256> t{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    t[i] = c;
-  }
-  return t;
-}
-
 std::string escape(const std::string& s) {
   std::string o;
   for (char c : s) {
@@ -77,13 +67,6 @@ std::string header_text(const CaptureHeader& h) {
 }
 
 }  // namespace
-
-std::uint32_t crc32(std::span<const std::byte> data, std::uint32_t crc) noexcept {
-  static const auto table = make_crc_table();
-  crc = ~crc;
-  for (auto b : data) crc = table[(crc ^ std::to_integer<std::uint32_t>(b)) & 0xFF] ^ (crc >> 8);
-  return ~crc;
-}
 
 // ---------------------------------------------------------------- writer
 
@@ -183,6 +166,10 @@ void CaptureWriter::close() {
 }
 
 // ---------------------------------------------------------------- reader
+
+CaptureReader::~CaptureReader() = default;
+CaptureReader::CaptureReader(CaptureReader&&) noexcept = default;
+CaptureReader& CaptureReader::operator=(CaptureReader&&) noexcept = default;
 
 CaptureReader::CaptureReader(std::unique_ptr<ByteSource> src, bool keep_going)
     : src_(std::move(src)), keep_going_(keep_going) {
@@ -297,20 +284,30 @@ bool CaptureReader::load_chunk() {
       if (!bad("a chunk of at most 256 MiB")) return false;
       continue;
     }
-    stored_.resize(stored);
-    src_->read_at(at + kChunkHeaderBytes, stored_);
-    if (crc32(stored_) != crc) {
+    // Buffers only grow (resizing a cleared vector would zero 1 MiB per chunk).
+    const bool zstd = (flags & kFlagZstd) != 0;
+    std::vector<std::byte>& dst = zstd ? stored_ : chunk_;
+    if (dst.size() < stored) dst.resize(stored);
+    const std::span<std::byte> payload(dst.data(), stored);
+    if (src_->read_at(at + kChunkHeaderBytes, payload) != stored) {
+      if (!bad("a chunk payload of " + std::to_string(stored) + " bytes (read failed)")) return false;
+      continue;
+    }
+    if (crc32(payload) != crc) {
       if (!bad("a chunk payload whose CRC-32 matches")) return false;
       continue;
     }
-    std::string why;
-    if (flags & kFlagZstd) {
-      if (!detail::zstd_decompress(stored_, chunk_, why) || chunk_.size() != raw) {
+    if (zstd) {
+      if (!zstd_) zstd_ = std::make_unique<detail::ZstdDecoder>();
+      std::string why;
+      std::size_t got = 0;
+      if (!zstd_->decompress(payload, chunk_, got, why, raw) || got != raw) {
         if (!bad("a zstd chunk of " + std::to_string(raw) + " bytes")) return false;
         continue;
       }
+      chunk_len_ = got;
     } else {
-      chunk_.swap(stored_);
+      chunk_len_ = stored;
     }
     chunk_pos_ = 0;
     pos_ = at + kChunkHeaderBytes + stored;
@@ -318,38 +315,46 @@ bool CaptureReader::load_chunk() {
   }
 }
 
-bool CaptureReader::next_transfer(Transfer& out) {
-  while (chunk_pos_ + kTransferHeaderBytes > chunk_.size()) {
-    if (chunk_pos_ != chunk_.size()) {
+bool CaptureReader::next_transfer_view(TransferView& out) {
+  while (chunk_pos_ + kTransferHeaderBytes > chunk_len_) {
+    if (chunk_pos_ != chunk_len_) {
       errors_.push_back(ReadError{src_->name(), pos_, "whole transfer records inside a chunk"});
       if (!keep_going_) {
         failed_ = true;
         return false;
       }
     }
-    chunk_.clear();
+    chunk_len_ = 0;
     chunk_pos_ = 0;
     if (!load_chunk()) return false;
   }
   const std::byte* p = chunk_.data() + chunk_pos_;
-  out.arrival_ns = load_le<std::int64_t>(p);
   const auto n = load_le<std::uint32_t>(p + 8);
-  if (chunk_pos_ + kTransferHeaderBytes + n > chunk_.size()) {
+  if (n > chunk_len_ - chunk_pos_ - kTransferHeaderBytes) {
     errors_.push_back(ReadError{src_->name(), pos_, "a transfer record that fits in its chunk"});
-    chunk_pos_ = chunk_.size();
+    chunk_pos_ = chunk_len_;
     if (!keep_going_) {
       failed_ = true;
       return false;
     }
-    return next_transfer(out);
+    return next_transfer_view(out);
   }
-  out.bytes.assign(p + kTransferHeaderBytes, p + kTransferHeaderBytes + n);
+  out.arrival_ns = load_le<std::int64_t>(p);
+  out.bytes = std::span<const std::byte>(p + kTransferHeaderBytes, n);
   chunk_pos_ += kTransferHeaderBytes + n;
   return true;
 }
 
+bool CaptureReader::next_transfer(Transfer& out) {
+  TransferView v;
+  if (!next_transfer_view(v)) return false;
+  out.arrival_ns = v.arrival_ns;
+  out.bytes.assign(v.bytes.begin(), v.bytes.end());
+  return true;
+}
+
 void CaptureReader::seek_arrival(events::HostTimeNs arrival_ns) {
-  chunk_.clear();
+  chunk_len_ = 0;
   chunk_pos_ = 0;
   failed_ = false;
   pos_ = first_chunk_;
@@ -380,34 +385,48 @@ class CaptureEventReader final : public EventReader {
     info_.attributes["indexed"] = cap_.indexed() ? "yes" : "no";
   }
 
+  // One batch per transfer (its arrival time is the batch's), decoded straight
+  // into a buffer that only grows: no copy of the transfer, no per-batch
+  // zeroing of the event buffer, counters republished only when they change.
+  ReadStatus next_view(BatchView& out) override {
+    out = {};
+    if (!cap_.next_transfer_view(t_)) {
+      sync_errors();
+      publish_counters();
+      return cap_.errors().empty() || options_.keep_going ? ReadStatus::kEnd : ReadStatus::kError;
+    }
+    const std::size_t max_events = t_.bytes.size() / 2 + 2, max_imu = t_.bytes.size() / 30 + 2;
+    if (events_.size() < max_events) events_.resize(max_events);
+    if (imu_.size() < max_imu) imu_.resize(max_imu);
+    const auto r = dec_.decode(t_.bytes, std::span<events::Event>(events_.data(), max_events),
+                               std::span<protocol::WireImuSample>(imu_.data(), max_imu));
+    imu_out_.clear();
+    for (std::size_t i = 0; i < r.imu_samples; ++i) {
+      const auto& w = imu_[i];
+      ImuSample s;
+      s.t_us = w.t_us;
+      for (int k = 0; k < 3; ++k) {
+        s.accel_g[static_cast<std::size_t>(k)] = static_cast<float>(w.accel_g(k));
+        s.gyro_dps[static_cast<std::size_t>(k)] = static_cast<float>(w.gyro_dps(k));
+      }
+      s.temperature_c = static_cast<float>(w.temperature_c());
+      imu_out_.push_back(s);
+    }
+    publish_counters();
+    out.events = std::span<const events::Event>(events_.data(), r.events);
+    out.imu = imu_out_;
+    out.arrival_ns = t_.arrival_ns;
+    return ReadStatus::kOk;
+  }
+
   ReadStatus next(Batch& out) override {
     out.clear();
-    for (;;) {
-      if (!cap_.next_transfer(t_)) {
-        sync_errors();
-        publish_counters();
-        return cap_.errors().empty() || options_.keep_going ? ReadStatus::kEnd : ReadStatus::kError;
-      }
-      out.arrival_ns = t_.arrival_ns;
-      out.events.resize(t_.bytes.size() / 2 + 2);
-      imu_.resize(t_.bytes.size() / 30 + 2);
-      const auto r = dec_.decode(std::span<const std::byte>(t_.bytes), std::span<events::Event>(out.events),
-                                 std::span<protocol::WireImuSample>(imu_));
-      out.events.resize(r.events);
-      for (std::size_t i = 0; i < r.imu_samples; ++i) {
-        const auto& w = imu_[i];
-        ImuSample s;
-        s.t_us = w.t_us;
-        for (int k = 0; k < 3; ++k) {
-          s.accel_g[static_cast<std::size_t>(k)] = static_cast<float>(w.accel_g(k));
-          s.gyro_dps[static_cast<std::size_t>(k)] = static_cast<float>(w.gyro_dps(k));
-        }
-        s.temperature_c = static_cast<float>(w.temperature_c());
-        out.imu.push_back(s);
-      }
-      publish_counters();
-      return ReadStatus::kOk;
-    }
+    BatchView v;
+    const auto st = next_view(v);
+    out.events.assign(v.events.begin(), v.events.end());
+    out.imu.assign(v.imu.begin(), v.imu.end());
+    if (st == ReadStatus::kOk) out.arrival_ns = v.arrival_ns;
+    return st;
   }
 
  private:
@@ -416,6 +435,10 @@ class CaptureEventReader final : public EventReader {
   }
   void publish_counters() {
     const auto& c = dec_.counters();
+    if (c.violations == published_.violations && c.aps_words == published_.aps_words &&
+        c.external_events == published_.external_events && c.timestamp_resets == published_.timestamp_resets)
+      return;
+    published_ = c;
     for (std::size_t k = 0; k < protocol::kWireViolationKinds; ++k)
       if (c.violations[k]) violations_[protocol::to_string(static_cast<protocol::WireViolation>(k))] = c.violations[k];
     if (c.aps_words) skipped_["aps_words"] = c.aps_words;
@@ -425,8 +448,11 @@ class CaptureEventReader final : public EventReader {
 
   CaptureReader cap_;
   protocol::DavisWireDecoder dec_;
-  Transfer t_;
+  TransferView t_;
+  std::vector<events::Event> events_;
   std::vector<protocol::WireImuSample> imu_;
+  std::vector<ImuSample> imu_out_;
+  protocol::WireCounters published_{};
 };
 
 }  // namespace

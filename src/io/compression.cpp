@@ -5,29 +5,107 @@
 #include <lz4frame.h>
 #include <zstd.h>
 
+#include <algorithm>
 #include <memory>
+#include <new>
 #include <stdexcept>
 
 namespace horizon::io::detail {
 
-bool lz4_frame_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
-  out.clear();
-  LZ4F_dctx* ctx = nullptr;
-  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION))) {
-    why = "LZ4 context";
-    return false;
-  }
-  std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> guard(ctx, LZ4F_freeDecompressionContext);
-  std::size_t pos = 0;
-  std::size_t produced = 0;
-  out.resize(std::max<std::size_t>(in.size() * 4, 1 << 16));
-  for (;;) {
-    if (produced == out.size()) {
-      if (out.size() >= kMaxDecompressedBytes) {
-        why = "LZ4 frame decompressing to at most 256 MiB";
+namespace {
+
+/// Grows `out` (doubling, up to the cap) when `produced` has filled it; false at the cap.
+bool grow(std::vector<std::byte>& out, std::size_t produced) {
+  if (produced < out.size()) return true;
+  if (out.size() >= kMaxDecompressedBytes) return false;
+  out.resize(std::min(std::max<std::size_t>(out.size() * 2, 1 << 16), kMaxDecompressedBytes));
+  return true;
+}
+
+}  // namespace
+
+struct ZstdDecoder::Ctx {
+  ZSTD_DCtx* d = ZSTD_createDCtx();
+  ~Ctx() { ZSTD_freeDCtx(d); }
+};
+
+ZstdDecoder::ZstdDecoder() : ctx_(std::make_unique<Ctx>()) {
+  if (!ctx_->d) throw std::bad_alloc();
+}
+ZstdDecoder::~ZstdDecoder() = default;
+
+bool ZstdDecoder::decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size,
+                             std::string& why, std::size_t expected) {
+  size = 0;
+  ZSTD_DCtx* d = ctx_->d;
+  // A previous failure may have left the context mid-frame.
+  ZSTD_DCtx_reset(d, ZSTD_reset_session_only);
+  if (expected > 0 && expected <= kMaxDecompressedBytes) {
+    // Only the first frame, as the streaming path below (trailing bytes are ignored).
+    const std::size_t frame = ZSTD_findFrameCompressedSize(in.data(), in.size());
+    if (!ZSTD_isError(frame)) {
+      if (out.size() < expected) out.resize(expected);
+      const std::size_t r = ZSTD_decompressDCtx(d, out.data(), expected, in.data(), frame);
+      if (ZSTD_isError(r)) {
+        why = std::string("a valid zstd frame (") + ZSTD_getErrorName(r) + ")";
         return false;
       }
-      out.resize(std::min(out.size() * 2, kMaxDecompressedBytes));
+      size = r;
+      return true;
+    }
+    // Incomplete or damaged frame: the streaming path gives the precise reason.
+  }
+  ZSTD_inBuffer ib{in.data(), in.size(), 0};
+  std::size_t produced = 0;
+  if (out.size() < std::max<std::size_t>(in.size() * 4, 1 << 16))
+    out.resize(std::min(std::max<std::size_t>(in.size() * 4, 1 << 16), kMaxDecompressedBytes));
+  for (;;) {
+    if (!grow(out, produced)) {
+      why = "zstd frame decompressing to at most 256 MiB";
+      return false;
+    }
+    ZSTD_outBuffer ob{out.data() + produced, out.size() - produced, 0};
+    const std::size_t r = ZSTD_decompressStream(d, &ob, &ib);
+    if (ZSTD_isError(r)) {
+      why = std::string("a valid zstd frame (") + ZSTD_getErrorName(r) + ")";
+      return false;
+    }
+    produced += ob.pos;
+    if (r == 0) break;
+    if (ib.pos >= ib.size && ob.pos < ob.size) {
+      why = "a complete zstd frame (input ended inside it)";
+      return false;
+    }
+  }
+  size = produced;
+  return true;
+}
+
+struct Lz4FrameDecoder::Ctx {
+  LZ4F_dctx* d = nullptr;
+  ~Ctx() {
+    if (d) LZ4F_freeDecompressionContext(d);
+  }
+};
+
+Lz4FrameDecoder::Lz4FrameDecoder() : ctx_(std::make_unique<Ctx>()) {
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx_->d, LZ4F_VERSION))) throw std::bad_alloc();
+}
+Lz4FrameDecoder::~Lz4FrameDecoder() = default;
+
+bool Lz4FrameDecoder::decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size,
+                                 std::string& why) {
+  size = 0;
+  LZ4F_dctx* ctx = ctx_->d;
+  LZ4F_resetDecompressionContext(ctx);  // a previous failure may have left it mid-frame
+  std::size_t pos = 0;
+  std::size_t produced = 0;
+  if (out.size() < std::max<std::size_t>(in.size() * 4, 1 << 16))
+    out.resize(std::min(std::max<std::size_t>(in.size() * 4, 1 << 16), kMaxDecompressedBytes));
+  for (;;) {
+    if (!grow(out, produced)) {
+      why = "LZ4 frame decompressing to at most 256 MiB";
+      return false;
     }
     std::size_t dst = out.size() - produced;
     std::size_t src = in.size() - pos;
@@ -44,39 +122,26 @@ bool lz4_frame_decompress(std::span<const std::byte> in, std::vector<std::byte>&
       return false;
     }
   }
-  out.resize(produced);
+  size = produced;
   return true;
 }
 
-bool zstd_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
+bool lz4_frame_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
+  Lz4FrameDecoder d;
+  std::size_t n = 0;
   out.clear();
-  std::unique_ptr<ZSTD_DCtx, decltype(&ZSTD_freeDCtx)> ctx(ZSTD_createDCtx(), ZSTD_freeDCtx);
-  ZSTD_inBuffer ib{in.data(), in.size(), 0};
-  std::size_t produced = 0;
-  out.resize(std::max<std::size_t>(in.size() * 4, 1 << 16));
-  for (;;) {
-    if (produced == out.size()) {
-      if (out.size() >= kMaxDecompressedBytes) {
-        why = "zstd frame decompressing to at most 256 MiB";
-        return false;
-      }
-      out.resize(std::min(out.size() * 2, kMaxDecompressedBytes));
-    }
-    ZSTD_outBuffer ob{out.data() + produced, out.size() - produced, 0};
-    const std::size_t r = ZSTD_decompressStream(ctx.get(), &ob, &ib);
-    if (ZSTD_isError(r)) {
-      why = std::string("a valid zstd frame (") + ZSTD_getErrorName(r) + ")";
-      return false;
-    }
-    produced += ob.pos;
-    if (r == 0) break;
-    if (ib.pos >= ib.size && ob.pos < ob.size) {
-      why = "a complete zstd frame (input ended inside it)";
-      return false;
-    }
-  }
-  out.resize(produced);
-  return true;
+  const bool ok = d.decompress(in, out, n, why);
+  out.resize(ok ? n : 0);
+  return ok;
+}
+
+bool zstd_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
+  ZstdDecoder d;
+  std::size_t n = 0;
+  out.clear();
+  const bool ok = d.decompress(in, out, n, why);
+  out.resize(ok ? n : 0);
+  return ok;
 }
 
 bool bz2_decompress(std::span<const std::byte> in, std::size_t size, std::vector<std::byte>& out, std::string& why) {

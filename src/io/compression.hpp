@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -17,6 +18,41 @@ bool lz4_frame_decompress(std::span<const std::byte> in, std::vector<std::byte>&
 bool zstd_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why);
 /// Decompress bzip2 data whose decompressed size is known.
 bool bz2_decompress(std::span<const std::byte> in, std::size_t size, std::vector<std::byte>& out, std::string& why);
+
+/// A reusable zstd decompression context (one per reader: creating a ZSTD_DCtx
+/// per chunk costs ~100 KiB of allocation and initialisation each time).
+class ZstdDecoder {
+ public:
+  ZstdDecoder();
+  ~ZstdDecoder();
+  ZstdDecoder(const ZstdDecoder&) = delete;
+  ZstdDecoder& operator=(const ZstdDecoder&) = delete;
+  /// Decompresses the first zstd frame of `in` into out[0, n), n returned in `size`.
+  /// out keeps its capacity between calls (never shrinks; bytes past `size` are
+  /// unspecified). expected: the decompressed size if the container knows it
+  /// (one call straight into out), else 0 (streamed, growing out up to the cap).
+  bool decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size, std::string& why,
+                  std::size_t expected = 0);
+
+ private:
+  struct Ctx;
+  std::unique_ptr<Ctx> ctx_;
+};
+
+/// A reusable LZ4 frame decompression context (reset between frames).
+class Lz4FrameDecoder {
+ public:
+  Lz4FrameDecoder();
+  ~Lz4FrameDecoder();
+  Lz4FrameDecoder(const Lz4FrameDecoder&) = delete;
+  Lz4FrameDecoder& operator=(const Lz4FrameDecoder&) = delete;
+  /// Decompresses one LZ4 frame into out[0, size) (same buffer contract as ZstdDecoder).
+  bool decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size, std::string& why);
+
+ private:
+  struct Ctx;
+  std::unique_ptr<Ctx> ctx_;
+};
 
 void lz4_frame_compress(std::span<const std::byte> in, std::vector<std::byte>& out, int level = 0);
 void zstd_compress(std::span<const std::byte> in, std::vector<std::byte>& out, int level = 3);

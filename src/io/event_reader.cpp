@@ -48,6 +48,14 @@ bool EventReader::fault(std::uint64_t offset, std::string expected) {
   return options_.keep_going;
 }
 
+ReadStatus EventReader::next_view(BatchView& out) {
+  const auto st = next(view_batch_);
+  out.events = view_batch_.events;
+  out.imu = view_batch_.imu;
+  out.arrival_ns = view_batch_.arrival_ns;
+  return st;
+}
+
 namespace {
 
 bool starts_with(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }

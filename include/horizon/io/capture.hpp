@@ -48,6 +48,17 @@ struct Transfer {
   std::vector<std::byte> bytes;
 };
 
+/// A transfer borrowed from the reader's chunk buffer: valid until the next
+/// next_transfer*/seek_arrival call on the same reader (no copy).
+struct TransferView {
+  events::HostTimeNs arrival_ns = 0;
+  std::span<const std::byte> bytes;
+};
+
+namespace detail {
+class ZstdDecoder;
+}
+
 class CaptureWriter {
  public:
   /// Creates/truncates `path` and writes the header; throws std::runtime_error naming the file.
@@ -90,9 +101,14 @@ class CaptureReader {
   explicit CaptureReader(std::unique_ptr<ByteSource> src, bool keep_going = false);
   explicit CaptureReader(const std::filesystem::path& path, bool keep_going = false)
       : CaptureReader(open_file_source(path), keep_going) {}
+  ~CaptureReader();
+  CaptureReader(CaptureReader&&) noexcept;
+  CaptureReader& operator=(CaptureReader&&) noexcept;
 
-  /// Next transfer in file order; false at the end or at a fault (see errors()).
+  /// Next transfer in file order (copied into out.bytes); false at the end or at a fault (see errors()).
   bool next_transfer(Transfer& out);
+  /// Same, without the copy: out.bytes points into the reader's chunk buffer.
+  bool next_transfer_view(TransferView& out);
   /// Positions at the first chunk that may hold transfers arriving at ≥ arrival_ns
   /// (uses the index; without one, rewinds to the first chunk).
   void seek_arrival(events::HostTimeNs arrival_ns);
@@ -112,8 +128,10 @@ class CaptureReader {
   std::uint64_t first_chunk_ = 0;
   std::uint64_t data_end_ = 0;  ///< index offset when indexed, else file size
   std::uint64_t pos_ = 0;
-  std::vector<std::byte> stored_, chunk_;
+  std::vector<std::byte> stored_, chunk_;  ///< grow only; chunk_[0, chunk_len_) is the current chunk
+  std::size_t chunk_len_ = 0;
   std::size_t chunk_pos_ = 0;
+  std::unique_ptr<detail::ZstdDecoder> zstd_;  ///< one context for every chunk
   bool failed_ = false;
   bool index_ok_ = false;
   std::vector<std::uint64_t> index_offsets_;
@@ -121,7 +139,8 @@ class CaptureReader {
   std::vector<ReadError> errors_;
 };
 
-/// CRC-32 (IEEE 802.3, as zlib) used to check capture headers, chunks and index.
+/// CRC-32 (IEEE 802.3, as zlib's crc32()) used to check capture headers, chunks
+/// and index; `crc` continues a previous call (crc32(b, crc32(a)) == crc32(a+b)).
 std::uint32_t crc32(std::span<const std::byte> data, std::uint32_t crc = 0) noexcept;
 
 }  // namespace horizon::io

@@ -16,6 +16,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -91,6 +92,14 @@ struct Batch {
   }
 };
 
+/// A batch borrowed from the reader (see EventReader::next_view): valid until
+/// the reader's next next()/next_view() call.
+struct BatchView {
+  std::span<const events::Event> events;
+  std::span<const ImuSample> imu;
+  events::HostTimeNs arrival_ns = events::kUnknownHostTime;
+};
+
 enum class ReadStatus {
   kOk,     ///< out holds the next batch (it may carry only IMU samples)
   kEnd,    ///< no more data
@@ -112,6 +121,10 @@ class EventReader {
 
   /// Clears `out` and fills it with the next batch; see ReadStatus.
   virtual ReadStatus next(Batch& out) = 0;
+  /// The same batches as next(), as views into reader-owned buffers, so readers
+  /// that decode into their own storage (captures) skip the copy. Do not mix
+  /// with next() on one reader. Default: next() into an internal Batch.
+  virtual ReadStatus next_view(BatchView& out);
 
   [[nodiscard]] const RecordingInfo& info() const noexcept { return info_; }
   [[nodiscard]] const std::vector<ReadError>& errors() const noexcept { return errors_; }
@@ -134,6 +147,9 @@ class EventReader {
   std::map<std::string, std::uint64_t> violations_;
   std::map<std::string, std::uint64_t> skipped_;
   std::vector<PoseSample> ground_truth_;
+
+ private:
+  Batch view_batch_;  ///< storage of the default next_view()
 };
 
 /// Detects the format from content; kUnknown if nothing matches. A directory is
