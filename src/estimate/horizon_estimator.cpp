@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 
 #include <Eigen/Cholesky>
@@ -74,6 +75,8 @@ HoughConfig hough_config(const EstimatorConfig& c) {
 
 constexpr double kDeg2ToRad2 = kRadPerDeg * kRadPerDeg;
 constexpr std::size_t kBulkVotes = 8;
+// HoughAccumulator::add_untracked_run reads (u, v) as two adjacent floats.
+static_assert(offsetof(WindowEvent, v_px) == offsetof(WindowEvent, u_px) + sizeof(float));
 
 /// Total-least-squares line through the accumulated points.
 struct LineFit {
@@ -244,17 +247,22 @@ struct HorizonEstimator::Impl {
     std::size_t skip = window.size() - unvoted;
     // Many votes at once: skip the per-vote maximum tracking and let the peak
     // search rescan once (a rescan costs about as much as tracking 8 events).
-    const bool bulk = unvoted >= kBulkVotes;
+    if (unvoted >= kBulkVotes) {
+      // The unvoted events are the newest: at most two runs of consecutive slots.
+      const std::size_t first = window.slot_of(skip);
+      const std::size_t run = std::min(unvoted, window.capacity() - first);
+      const WindowEvent* ev = window.slots();
+      acc.add_untracked_run(first, run, &ev[first].u_px, sizeof(WindowEvent));
+      acc.add_untracked_run(0, unvoted - run, &ev[0].u_px, sizeof(WindowEvent));
+      unvoted = 0;
+      return;
+    }
     window.for_each([&](std::size_t slot, const WindowEvent& w) {
       if (skip > 0) {
         --skip;
         return;
       }
-      if (bulk) {
-        acc.add_untracked(slot, w.u_px, w.v_px);
-      } else {
-        acc.add(slot, w.u_px, w.v_px);
-      }
+      acc.add(slot, w.u_px, w.v_px);
     });
     unvoted = 0;
   }
@@ -295,6 +303,13 @@ struct HorizonEstimator::Impl {
     }
     // Pass 2: skip events that would be evicted before the packet ends.
     std::size_t skip = valid > cap ? valid - cap : 0;
+    if (valid == evs.size()) {
+      // Nothing dropped (the usual packet): no re-validation needed.
+      for (std::size_t i = skip; i < evs.size(); ++i) {
+        if (evs[i].t_us >= cutoff) push(evs[i]);
+      }
+      return;
+    }
     std::int64_t running = first_newest;
     for (const auto& e : evs) {
       if (!valid_event(e, running)) continue;

@@ -15,54 +15,124 @@ constexpr std::size_t kBlock = kHoughColumnBlock;
 constexpr std::size_t kScanBlock = kHoughScanBlock;
 }  // namespace
 
-// The two hot kernels are written once with GNU vector extensions (GCC,
-// clang) and compiled twice on x86-64: for the baseline ISA and for AVX2,
-// chosen at run time. AVX2 gives native 8-float arithmetic, the u16 narrowing
-// in one pack and an unsigned 16-bit max (vpmaxuw); SSE2 has neither of the
-// last two. FMA must stay disabled (an AVX-512 build, which implies FMA, let
-// the compiler contract u·cos + v·sin and changed bins): both builds round
-// every product and sum alike, so the bins are bit-identical whichever runs
-// (tests/estimate/hough_accumulator_test.cpp checks against scalar floats).
+// The hot kernels are written once with GNU vector extensions (GCC, clang)
+// and compiled three times on x86-64: for the baseline ISA, for AVX2 and for
+// AVX-512 (F/BW/VL), chosen at run time (hough_select_isa). AVX2 gives native
+// 8-float arithmetic, the u16 narrowing in one pack and an unsigned 16-bit max
+// (vpmaxuw); AVX-512 gives 16-float arithmetic and the bit-sliced "plane"
+// counting (carry-save adders with vpternlogq, one-hot words with vpsllvq).
+// FMA must never contract u·cos + v·sin (an earlier AVX-512 build did and
+// changed bins): AVX-512 implies FMA, so its kernel launders each product
+// through an empty asm, which forces it to be rounded to float first. Every
+// build rounds every product and sum alike, so the bins are bit-identical
+// whichever runs (tests/estimate/hough_accumulator_test.cpp checks against
+// scalar floats under every ISA the CPU has).
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define HORIZON_HOUGH_AVX2 1
+#define HORIZON_HOUGH_X86 1
 #define HORIZON_TARGET_AVX2 __attribute__((target("avx2")))
+#define HORIZON_TARGET_AVX512 __attribute__((target("avx2,avx512f,avx512bw,avx512vl")))
+// GCC 12 reports its own _mm512_undefined_* placeholders inside the intrinsic
+// headers as "maybe uninitialized" (a known false positive).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <immintrin.h>
+#pragma GCC diagnostic pop
 #else
-#define HORIZON_HOUGH_AVX2 0
+#define HORIZON_HOUGH_X86 0
 #endif
 #define HORIZON_ALWAYS_INLINE inline __attribute__((always_inline))
 
 namespace {
 
-template <bool kWithBase>
-HORIZON_ALWAYS_INLINE void rho_bins_kernel(const float* cos_scaled, const float* sin_scaled,
-                                           const std::int32_t* column_base, std::size_t columns, float u_px,
-                                           float v_px, float bias, int max_bin, std::uint16_t* out) noexcept {
+template <int W>
+struct Vec;
+template <>
+struct Vec<8> {
+  using F = float __attribute__((vector_size(32)));
+  using I = std::int32_t __attribute__((vector_size(32)));
+  using U = std::uint16_t __attribute__((vector_size(16)));
+  using B = std::uint8_t __attribute__((vector_size(8)));
+};
+template <>
+struct Vec<16> {
+  using F = float __attribute__((vector_size(64)));
+  using I = std::int32_t __attribute__((vector_size(64)));
+  using U = std::uint16_t __attribute__((vector_size(32)));
+  using B = std::uint8_t __attribute__((vector_size(16)));
+};
+
+/// One bins computation: the column tables and where the results go.
+struct BinsJob {
+  const float* cos_scaled;
+  const float* sin_scaled;
+  const std::int32_t* column_base;  ///< nullptr: ρ bins only (hough_rho_bins)
+  std::size_t columns;              ///< a multiple of kHoughColumnBlock
+  float bias;
+  int max_bin;
+  std::uint16_t* out;     ///< row i at out + i·stride
+  std::uint8_t* rho8;     ///< optional: the ρ bins as bytes, row i at rho8 + i·stride
+  std::size_t stride;
+};
+
+/// One block of W columns at k0 (W = 8 or 16) of one event.
+template <bool kBarrier, int W>
+HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob& job, std::size_t k0, float u_px, float v_px,
+                                          std::uint16_t* out, std::uint8_t* rho8) noexcept {
   // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
-  using F8 = float __attribute__((vector_size(32)));
-  using I8 = std::int32_t __attribute__((vector_size(32)));
-  using U8 = std::uint16_t __attribute__((vector_size(16)));
-  const F8 uu = {u_px, u_px, u_px, u_px, u_px, u_px, u_px, u_px};
-  const F8 vv = {v_px, v_px, v_px, v_px, v_px, v_px, v_px, v_px};
-  const F8 bb = {bias, bias, bias, bias, bias, bias, bias, bias};
-  const I8 lo = {0, 0, 0, 0, 0, 0, 0, 0};
-  const I8 hi = {max_bin, max_bin, max_bin, max_bin, max_bin, max_bin, max_bin, max_bin};
-  for (std::size_t k0 = 0; k0 < columns; k0 += kHoughColumnBlock) {
-    F8 cc;
-    F8 ss;
-    std::memcpy(&cc, cos_scaled + k0, sizeof cc);
-    std::memcpy(&ss, sin_scaled + k0, sizeof ss);
-    I8 idx = __builtin_convertvector(uu * cc + vv * ss + bb, I8);
-    // Clamp so a caller that breaks the |ρ| ≤ max_rho precondition cannot
-    // write outside the counts (two vector ops per 8 columns).
-    idx = idx < lo ? lo : idx;
-    idx = idx > hi ? hi : idx;
-    if constexpr (kWithBase) {
-      I8 base;
-      std::memcpy(&base, column_base + k0, sizeof base);
-      idx += base;  // flat index k·n_rho + bin (< 65536 by construction)
+  using F = typename Vec<W>::F;
+  using I = typename Vec<W>::I;
+  using U = typename Vec<W>::U;
+  using B = typename Vec<W>::B;
+  // Scalar-vector arithmetic broadcasts (one vbroadcast each).
+  const F uu = F{} + u_px;
+  const F vv = F{} + v_px;
+  const F bb = F{} + job.bias;
+  const I lo = I{};
+  const I hi = I{} + job.max_bin;
+  F cc;
+  F ss;
+  std::memcpy(&cc, job.cos_scaled + k0, sizeof cc);
+  std::memcpy(&ss, job.sin_scaled + k0, sizeof ss);
+  F pu = uu * cc;
+  F pv = vv * ss;
+  if constexpr (kBarrier) {
+    // Rounded products, never fused into an FMA with the sum.
+    asm("" : "+v"(pu));
+    asm("" : "+v"(pv));
+  }
+  I idx = __builtin_convertvector(pu + pv + bb, I);
+  // Clamp so a caller that breaks the |ρ| ≤ max_rho precondition cannot
+  // write outside the counts (two vector ops per block).
+  idx = idx < lo ? lo : idx;
+  idx = idx > hi ? hi : idx;
+  if (rho8 != nullptr) {
+    const B r8 = __builtin_convertvector(idx, B);
+    std::memcpy(rho8 + k0, &r8, sizeof r8);
+  }
+  if (job.column_base != nullptr) {
+    I base;
+    std::memcpy(&base, job.column_base + k0, sizeof base);
+    idx += base;  // flat index k·n_rho + bin (< 65536 by construction)
+  }
+  const U o = __builtin_convertvector(idx, U);
+  std::memcpy(out + k0, &o, sizeof o);
+}
+
+/// Bins of n events whose (u, v) floats are at uv + i·uv_stride bytes.
+template <bool kWide>
+HORIZON_ALWAYS_INLINE void rho_bins_kernel(const BinsJob& job, const float* uv, std::size_t uv_stride,
+                                           std::size_t n) noexcept {
+  const char* at = reinterpret_cast<const char*>(uv);
+  for (std::size_t i = 0; i < n; ++i, at += uv_stride) {
+    float pt[2];
+    std::memcpy(pt, at, sizeof pt);
+    std::uint16_t* out = job.out + i * job.stride;
+    std::uint8_t* rho8 = job.rho8 != nullptr ? job.rho8 + i * job.stride : nullptr;
+    std::size_t k0 = 0;
+    if constexpr (kWide) {
+      for (; k0 + 16 <= job.columns; k0 += 16) rho_bins_block<true, 16>(job, k0, pt[0], pt[1], out, rho8);
     }
-    const U8 o = __builtin_convertvector(idx, U8);
-    std::memcpy(out + k0, &o, sizeof o);
+    for (; k0 < job.columns; k0 += kHoughColumnBlock) rho_bins_block<kWide, 8>(job, k0, pt[0], pt[1], out, rho8);
   }
 }
 
@@ -109,66 +179,251 @@ HORIZON_ALWAYS_INLINE std::size_t max_scan_kernel(const std::uint16_t* counts, s
   return at;
 }
 
-template <bool kWithBase>
-__attribute__((noinline)) void rho_bins_generic(const float* c, const float* s, const std::int32_t* base, std::size_t columns, float u, float v,
-                      float bias, int max_bin, std::uint16_t* out) noexcept {
-  rho_bins_kernel<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
+__attribute__((noinline)) void rho_bins_generic(const BinsJob& job, const float* uv, std::size_t uv_stride,
+                                                std::size_t n) noexcept {
+  rho_bins_kernel<false>(job, uv, uv_stride, n);
 }
 std::size_t max_scan_generic(const std::uint16_t* counts, std::size_t n, std::uint16_t& m) noexcept {
   return max_scan_kernel(counts, n, m);
 }
-#if HORIZON_HOUGH_AVX2
-template <bool kWithBase>
-HORIZON_TARGET_AVX2 void rho_bins_avx2(const float* c, const float* s, const std::int32_t* base, std::size_t columns,
-                                       float u, float v, float bias, int max_bin, std::uint16_t* out) noexcept {
-  rho_bins_kernel<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
+#if HORIZON_HOUGH_X86
+HORIZON_TARGET_AVX2 void rho_bins_avx2(const BinsJob& job, const float* uv, std::size_t uv_stride,
+                                       std::size_t n) noexcept {
+  rho_bins_kernel<false>(job, uv, uv_stride, n);
 }
 HORIZON_TARGET_AVX2 std::size_t max_scan_avx2(const std::uint16_t* counts, std::size_t n, std::uint16_t& m) noexcept {
   return max_scan_kernel(counts, n, m);
 }
-#endif
-
-enum class Isa : std::uint8_t { kBaseline, kAvx2 };
-
-Isa detect_isa() noexcept {
-#if HORIZON_HOUGH_AVX2
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return Isa::kAvx2;
-#endif
-  return Isa::kBaseline;
+HORIZON_TARGET_AVX512 void rho_bins_avx512(const BinsJob& job, const float* uv, std::size_t uv_stride,
+                                           std::size_t n) noexcept {
+  rho_bins_kernel<true>(job, uv, uv_stride, n);
 }
 
-const Isa kIsa = detect_isa();
+// --- bit-sliced counting (AVX-512) ------------------------------------------
+// Lane j of a register is θ column 8·block + j; a one-hot word 1 << r marks
+// an event's ρ bin r (< 64). Harley–Seal carry-save adders sum 16 events into
+// the planes ones/twos/fours/eights plus one "sixteens" word that ripples into
+// planes 4..7, so plane p always holds bit p of every bin's count exactly.
 
-bool cpu_has_avx2() noexcept { return kIsa != Isa::kBaseline; }
+#define HORIZON_CSA(h, l, b, c)                                 \
+  do {                                                          \
+    const __m512i csa_l_ = (l);                                 \
+    (h) = _mm512_ternarylogic_epi64(csa_l_, (b), (c), 0xE8);    \
+    (l) = _mm512_ternarylogic_epi64(csa_l_, (b), (c), 0x96);    \
+  } while (0)
 
-template <bool kWithBase>
-void rho_bins_dispatch(const float* c, const float* s, const std::int32_t* base, std::size_t columns, float u,
-                       float v, float bias, int max_bin, std::uint16_t* out) noexcept {
-#if HORIZON_HOUGH_AVX2
-  if (kIsa == Isa::kAvx2) return rho_bins_avx2<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
+/// One-hot words (1 << ρ bin) of event i in the 8 columns from k0; zero past the rows.
+template <bool kChecked>
+HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE __m512i one_hot_avx512(const std::uint8_t* rho8, std::size_t stride,
+                                                                    const std::uint16_t* index, std::size_t rows,
+                                                                    std::size_t k0, __m512i one,
+                                                                    std::size_t i) noexcept {
+  if (kChecked && i >= rows) return _mm512_setzero_si512();
+  const std::uint8_t* row = rho8 + (index != nullptr ? index[i] : i) * stride + k0;
+  std::int64_t r8;
+  std::memcpy(&r8, row, sizeof r8);
+  return _mm512_sllv_epi64(one, _mm512_cvtepu8_epi64(_mm_cvtsi64_si128(r8)));
+}
+
+/// Harley–Seal step: 16 events (i .. i + 15) into ones..eights, sixteens out.
+template <bool kChecked>
+HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void csa16_avx512(const std::uint8_t* rho8, std::size_t stride,
+                                                               const std::uint16_t* index, std::size_t rows,
+                                                               std::size_t k0, __m512i one, std::size_t i,
+                                                               __m512i& ones, __m512i& twos, __m512i& fours,
+                                                               __m512i& eights, __m512i& sixteens) noexcept {
+#define hot(q) one_hot_avx512<kChecked>(rho8, stride, index, rows, k0, one, i + (q))
+  __m512i twos_a, twos_b, fours_a, fours_b, eights_a, eights_b;
+  HORIZON_CSA(twos_a, ones, hot(0), hot(1));
+  HORIZON_CSA(twos_b, ones, hot(2), hot(3));
+  HORIZON_CSA(fours_a, twos, twos_a, twos_b);
+  HORIZON_CSA(twos_a, ones, hot(4), hot(5));
+  HORIZON_CSA(twos_b, ones, hot(6), hot(7));
+  HORIZON_CSA(fours_b, twos, twos_a, twos_b);
+  HORIZON_CSA(eights_a, fours, fours_a, fours_b);
+  HORIZON_CSA(twos_a, ones, hot(8), hot(9));
+  HORIZON_CSA(twos_b, ones, hot(10), hot(11));
+  HORIZON_CSA(fours_a, twos, twos_a, twos_b);
+  HORIZON_CSA(twos_a, ones, hot(12), hot(13));
+  HORIZON_CSA(twos_b, ones, hot(14), hot(15));
+  HORIZON_CSA(fours_b, twos, twos_a, twos_b);
+  HORIZON_CSA(eights_b, fours, fours_a, fours_b);
+  HORIZON_CSA(sixteens, eights, eights_a, eights_b);
+#undef hot
+}
+
+HORIZON_TARGET_AVX512 std::size_t planes_build_peak_avx512(const std::uint8_t* rho8, std::size_t stride,
+                                                           const std::uint16_t* index, std::size_t rows,
+                                                           std::size_t columns, std::size_t n_rho,
+                                                           std::uint64_t* planes, int& max_count) noexcept {
+  const std::size_t blocks = (columns + kHoughColumnBlock - 1) / kHoughColumnBlock;
+  const __m512i one = _mm512_set1_epi64(1);
+  const __m512i zero = _mm512_setzero_si512();
+  int best = -1;
+  std::size_t best_flat = 0;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::size_t k0 = b * kHoughColumnBlock;
+    __m512i ones = zero, twos = zero, fours = zero, eights = zero;
+    __m512i p4 = zero, p5 = zero, p6 = zero, p7 = zero;
+    for (std::size_t i = 0; i < rows; i += 16) {
+      __m512i sixteens;
+      if (i + 16 <= rows) {
+        csa16_avx512<false>(rho8, stride, index, rows, k0, one, i, ones, twos, fours, eights, sixteens);
+      } else {
+        csa16_avx512<true>(rho8, stride, index, rows, k0, one, i, ones, twos, fours, eights, sixteens);
+      }
+      // Ripple the sixteens into planes 4..7 (counts ≤ 255: no carry out of 7).
+      __m512i c = sixteens;
+      __m512i t = _mm512_and_si512(p4, c);
+      p4 = _mm512_xor_si512(p4, c);
+      c = t;
+      t = _mm512_and_si512(p5, c);
+      p5 = _mm512_xor_si512(p5, c);
+      c = t;
+      t = _mm512_and_si512(p6, c);
+      p6 = _mm512_xor_si512(p6, c);
+      p7 = _mm512_xor_si512(p7, t);
+    }
+    const __m512i pl[kHoughPlanes] = {ones, twos, fours, eights, p4, p5, p6, p7};
+    std::uint64_t* out = planes + b * kHoughPlanes * kHoughColumnBlock;
+    for (std::size_t p = 0; p < kHoughPlanes; ++p) std::memcpy(out + p * kHoughColumnBlock, &pl[p], sizeof(__m512i));
+    // Bit-sliced maximum: from the top plane down, keep the bins that have the
+    // bit whenever any candidate has it; the survivors hold the column maximum.
+    __m512i cand = _mm512_set1_epi64(-1);
+    __m512i value = zero;
+    for (std::size_t q = kHoughPlanes; q-- > 0;) {
+      const __m512i t = _mm512_and_si512(pl[q], cand);
+      const __mmask8 nz = _mm512_test_epi64_mask(t, t);
+      cand = _mm512_mask_mov_epi64(cand, nz, t);
+      value = _mm512_mask_or_epi64(value, nz, value, _mm512_set1_epi64(std::int64_t{1} << q));
+    }
+    std::uint64_t v[kHoughColumnBlock];
+    std::uint64_t m[kHoughColumnBlock];
+    std::memcpy(v, &value, sizeof v);
+    std::memcpy(m, &cand, sizeof m);
+    for (std::size_t j = 0; j < kHoughColumnBlock && k0 + j < columns; ++j) {
+      // Strictly greater: ties go to the lower column, then (ctz) the lower bin.
+      if (static_cast<int>(v[j]) > best) {
+        best = static_cast<int>(v[j]);
+        best_flat = (k0 + j) * n_rho + static_cast<std::size_t>(__builtin_ctzll(m[j]));
+      }
+    }
+  }
+  max_count = best;
+  return best_flat;
+}
+#undef HORIZON_CSA
+
+/// Writes the counts held in planes into the θ-major array (64 entries per
+/// column from k·n_rho on: needs 64 − n_rho entries of slack after the last
+/// column; columns are written in order, so each overwrites the previous
+/// column's zero tail).
+HORIZON_TARGET_AVX512 void planes_to_counts_avx512(const std::uint64_t* planes, std::size_t columns, std::size_t n_rho,
+                                                   std::uint16_t* counts) noexcept {
+  for (std::size_t k = 0; k < columns; ++k) {
+    const std::uint64_t* col = planes + (k / kHoughColumnBlock) * kHoughPlanes * kHoughColumnBlock + k % kHoughColumnBlock;
+    __m512i acc = _mm512_setzero_si512();
+    for (std::size_t p = 0; p < kHoughPlanes; ++p) {
+      acc = _mm512_mask_add_epi8(acc, static_cast<__mmask64>(col[p * kHoughColumnBlock]), acc,
+                                 _mm512_set1_epi8(static_cast<char>(1U << p)));
+    }
+    const __m512i lo = _mm512_cvtepu8_epi16(_mm512_castsi512_si256(acc));
+    const __m512i hi = _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(acc, 1));
+    std::memcpy(counts + k * n_rho, &lo, sizeof lo);
+    std::memcpy(counts + k * n_rho + 32, &hi, sizeof hi);
+  }
+}
 #endif
-  rho_bins_generic<kWithBase>(c, s, base, columns, u, v, bias, max_bin, out);
+
+HoughIsa detect_isa() noexcept {
+#if HORIZON_HOUGH_X86
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+      __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx2")) {
+    return HoughIsa::kAvx512;
+  }
+  if (__builtin_cpu_supports("avx2")) return HoughIsa::kAvx2;
+#endif
+  return HoughIsa::kBaseline;
+}
+
+const HoughIsa kBestIsa = detect_isa();
+HoughIsa g_isa = kBestIsa;
+
+HORIZON_ALWAYS_INLINE void rho_bins_for(HoughIsa isa, const BinsJob& job, const float* uv, std::size_t uv_stride,
+                                        std::size_t n) noexcept {
+#if HORIZON_HOUGH_X86
+  if (isa == HoughIsa::kAvx512) return rho_bins_avx512(job, uv, uv_stride, n);
+  if (isa == HoughIsa::kAvx2) return rho_bins_avx2(job, uv, uv_stride, n);
+#else
+  (void)isa;
+#endif
+  rho_bins_generic(job, uv, uv_stride, n);
+}
+
+std::size_t max_scan_for(HoughIsa isa, const std::uint16_t* counts, std::size_t n, std::uint16_t& m) noexcept {
+#if HORIZON_HOUGH_X86
+  if (isa != HoughIsa::kBaseline) return max_scan_avx2(counts, n, m);
+#else
+  (void)isa;
+#endif
+  return max_scan_generic(counts, n, m);
+}
+
+bool planes_supported_for(HoughIsa isa, std::size_t n_rho, std::size_t events) noexcept {
+  return HORIZON_HOUGH_X86 && isa == HoughIsa::kAvx512 && n_rho <= 64 && events <= 255;
 }
 
 }  // namespace
 
+HoughIsa hough_best_isa() noexcept { return kBestIsa; }
+HoughIsa hough_selected_isa() noexcept { return g_isa; }
+bool hough_select_isa(HoughIsa isa) noexcept {
+  if (static_cast<int>(isa) > static_cast<int>(kBestIsa)) return false;
+  g_isa = isa;
+  return true;
+}
+
 void hough_rho_bins(const float* cos_scaled, const float* sin_scaled, std::size_t columns, float u_px, float v_px,
                     float bias, int max_bin, std::uint16_t* out) noexcept {
-  rho_bins_dispatch<false>(cos_scaled, sin_scaled, nullptr, columns, u_px, v_px, bias, max_bin, out);
+  const BinsJob job{cos_scaled, sin_scaled, nullptr, columns, bias, max_bin, out, nullptr, 0};
+  const float uv[2] = {u_px, v_px};
+  rho_bins_for(g_isa, job, uv, sizeof uv, 1);
 }
 
 void hough_flat_bins(const float* cos_scaled, const float* sin_scaled, const std::int32_t* column_base,
                      std::size_t columns, float u_px, float v_px, float bias, int max_bin,
                      std::uint16_t* out) noexcept {
-  rho_bins_dispatch<true>(cos_scaled, sin_scaled, column_base, columns, u_px, v_px, bias, max_bin, out);
+  const BinsJob job{cos_scaled, sin_scaled, column_base, columns, bias, max_bin, out, nullptr, 0};
+  const float uv[2] = {u_px, v_px};
+  rho_bins_for(g_isa, job, uv, sizeof uv, 1);
 }
 
 std::size_t hough_max_scan(const std::uint16_t* counts, std::size_t n, std::uint16_t& max_count) noexcept {
-#if HORIZON_HOUGH_AVX2
-  if (cpu_has_avx2()) return max_scan_avx2(counts, n, max_count);
+  return max_scan_for(g_isa, counts, n, max_count);
+}
+
+bool hough_planes_supported(std::size_t n_rho, std::size_t events) noexcept {
+  return planes_supported_for(g_isa, n_rho, events);
+}
+
+std::size_t hough_planes_build_peak(const std::uint8_t* rho8, std::size_t stride, const std::uint16_t* index,
+                                    std::size_t rows, std::size_t columns, std::size_t n_rho, std::uint64_t* planes,
+                                    int& max_count) noexcept {
+#if HORIZON_HOUGH_X86
+  return planes_build_peak_avx512(rho8, stride, index, rows, columns, n_rho, planes, max_count);
+#else
+  (void)rho8, (void)stride, (void)index, (void)rows, (void)columns, (void)n_rho, (void)planes;
+  max_count = 0;
+  return 0;
 #endif
-  return max_scan_generic(counts, n, max_count);
+}
+
+void hough_flat_bins_run(const float* cos_scaled, const float* sin_scaled, const std::int32_t* column_base,
+                         std::size_t columns, float bias, int max_bin, const float* uv, std::size_t uv_stride,
+                         std::size_t n, std::uint16_t* out, std::uint8_t* rho8, std::size_t stride) noexcept {
+  const BinsJob job{cos_scaled, sin_scaled, column_base, columns, bias, max_bin, out, rho8, stride};
+  rho_bins_for(g_isa, job, uv, uv_stride, n);
 }
 
 HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots) : config_(config) {
@@ -209,7 +464,9 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   column_base_.assign(n_theta_padded_, 0);  // padding columns are never voted
   for (std::size_t k = 0; k < n_theta_; ++k) column_base_[k] = static_cast<std::int32_t>(k * n_rho_);
   scan_size_ = (n_theta_ * n_rho_ + kScanBlock - 1) / kScanBlock * kScanBlock;
-  counts_.assign(scan_size_, 0);  // real bins, then zero padding for the scan
+  // Real bins, then zero padding for the scan, plus room for the plane
+  // kernel's 64-entry column writes past the last column.
+  counts_.assign(std::max(scan_size_, n_theta_ * n_rho_ + 64), 0);
   slot_bins_.assign(slots * n_theta_padded_, 0);
   slot_state_.assign(slots, kEmpty);
   in_add_list_.assign(slots, 0);
@@ -218,6 +475,15 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   // Zeroing the counts costs about as much as this many votes (memset at ~16
   // counts per vote-equivalent per column).
   rebuild_overhead_ = scan_size_ / (16 * n_theta_) + 1;
+  isa_ = g_isa;
+  // Plane rebuilds: flat indices of padding columns stay far below 0xFFFF, so
+  // the one-hot shift never wraps into a real bin.
+  use_planes_ = planes_supported_for(isa_, n_rho_, slots_);
+  if (use_planes_) {
+    planes_.assign(hough_plane_words(n_theta_), 0);
+    live_list_.assign(slots_, 0);
+    slot_rho8_.assign(slots_ * n_theta_padded_, 0);
+  }
 }
 
 #if defined(__clang__)
@@ -226,14 +492,26 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
 #define HORIZON_UNROLL4 _Pragma("GCC unroll 4")
 #endif
 
-void HoughAccumulator::vote_bins(std::size_t slot, float u_px, float v_px) noexcept {
-  rho_bins_dispatch<true>(cos_.data(), sin_.data(), column_base_.data(), n_theta_padded_, u_px, v_px, rho_bias_,
-                  static_cast<int>(n_rho_) - 1, slot_bins_.data() + slot * n_theta_padded_);
+void HoughAccumulator::vote_bins(std::size_t first_slot, std::size_t n, const float* uv,
+                                 std::size_t uv_stride) noexcept {
+  const std::size_t pad = n_theta_padded_;
+  const BinsJob job{cos_.data(),
+                    sin_.data(),
+                    column_base_.data(),
+                    pad,
+                    rho_bias_,
+                    static_cast<int>(n_rho_) - 1,
+                    slot_bins_.data() + first_slot * pad,
+                    use_planes_ ? slot_rho8_.data() + first_slot * pad : nullptr,
+                    pad};
+  rho_bins_for(isa_, job, uv, uv_stride, n);
 }
 
 void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
   flush();
-  vote_bins(slot, u_px, v_px);
+  ensure_counts();
+  const float uv[2] = {u_px, v_px};
+  vote_bins(slot, 1, uv, sizeof uv);
   slot_state_[slot] = kApplied;
   ++live_;
   // Padding columns are computed (harmless) but never voted. The running
@@ -259,14 +537,23 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
 }
 
 void HoughAccumulator::add_untracked(std::size_t slot, float u_px, float v_px) noexcept {
-  vote_bins(slot, u_px, v_px);
-  slot_state_[slot] = kPending;
-  ++pending_adds_;
+  const float uv[2] = {u_px, v_px};
+  add_untracked_run(slot, 1, uv, sizeof uv);
+}
+
+void HoughAccumulator::add_untracked_run(std::size_t first_slot, std::size_t n, const float* uv,
+                                         std::size_t uv_stride) noexcept {
+  if (n == 0) return;
+  vote_bins(first_slot, n, uv, uv_stride);
+  pending_adds_ += n;
+  live_ += n;
   untracked_ = true;
-  ++live_;
-  if (in_add_list_[slot] == 0) {
-    in_add_list_[slot] = 1;
-    add_list_[n_add_list_++] = static_cast<std::uint16_t>(slot);
+  for (std::size_t slot = first_slot; slot < first_slot + n; ++slot) {
+    slot_state_[slot] = kPending;
+    if (in_add_list_[slot] == 0) {
+      in_add_list_[slot] = 1;
+      add_list_[n_add_list_++] = static_cast<std::uint16_t>(slot);
+    }
   }
 }
 
@@ -292,6 +579,45 @@ HORIZON_ALWAYS_INLINE void apply_votes(std::uint16_t* counts, const std::uint16_
 }
 }  // namespace
 
+void HoughAccumulator::ensure_counts() noexcept {
+  if (counts_in_ == CountsIn::kArray) return;
+  if (counts_in_ == CountsIn::kZero) {
+    std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t));
+  } else {
+#if HORIZON_HOUGH_X86
+    planes_to_counts_avx512(planes_.data(), n_theta_, n_rho_, counts_.data());
+#endif
+  }
+  counts_in_ = CountsIn::kArray;
+}
+
+int HoughAccumulator::stored_count(std::size_t flat) const noexcept {
+  if (counts_in_ == CountsIn::kArray) return counts_[flat];
+  if (counts_in_ == CountsIn::kZero) return 0;
+  const std::size_t k = flat / n_rho_;
+  const std::size_t r = flat % n_rho_;
+  const std::uint64_t* col = planes_.data() + (k / kBlock) * kHoughPlanes * kBlock + k % kBlock;
+  int c = 0;
+  for (std::size_t p = 0; p < kHoughPlanes; ++p) c |= static_cast<int>((col[p * kBlock] >> r) & 1U) << p;
+  return c;
+}
+
+void HoughAccumulator::rebuild_planes() noexcept {
+  std::size_t n = 0;
+  for (std::size_t s = 0; s < slots_; ++s) {
+    if (slot_state_[s] == kEmpty) continue;
+    live_list_[n++] = static_cast<std::uint16_t>(s);
+    slot_state_[s] = kApplied;
+  }
+  // The maximum comes for free; it is what a rescan would find (the lowest
+  // flat index of the maximum) as long as the counts stay in the planes.
+  // All slots live (a full window): rows in slot order, no index list.
+  const std::uint16_t* index = n == slots_ ? nullptr : live_list_.data();
+  planes_argmax_ = hough_planes_build_peak(slot_rho8_.data(), n_theta_padded_, index, n, n_theta_, n_rho_,
+                                           planes_.data(), planes_max_);
+  counts_in_ = CountsIn::kPlanes;
+}
+
 void HoughAccumulator::flush() noexcept {
   if (n_removed_ == 0 && pending_adds_ == 0) {
     for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;  // cancelled adds
@@ -308,16 +634,33 @@ void HoughAccumulator::flush() noexcept {
     const std::size_t col = argmax_ / n_rho_;
     for (std::size_t r = 0; r < n_removed_ && !stale; ++r) stale = removed_bins_[r * pad + col] == argmax_;
   }
+  const std::size_t churn = n_removed_ + pending_adds_;
+  bool planes = false;
+  if (use_planes_) {
+    // Cost in cycles, roughly (Zen 5): a plane rebuild ~2 per live event per
+    // 8-column block; the incremental path ~1 per vote, plus unpacking stale
+    // planes and the rescan it leaves.
+    const std::size_t blocks = n_theta_padded_ / kBlock;
+    const std::size_t plane_cost = 2 * live_ * blocks + 8 * blocks;
+    const std::size_t inc_cost = churn * n_theta_ + (counts_in_ == CountsIn::kPlanes ? 16 * n_theta_ : 0) +
+                                 (counts_in_ == CountsIn::kZero ? scan_size_ / 32 : 0) +
+                                 (stale ? scan_size_ / 8 : 0);
+    planes = plane_cost <= inc_cost;
+  }
   std::uint16_t* counts = counts_.data();
-  if (n_removed_ + pending_adds_ > live_ + rebuild_overhead_) {
+  if (planes) {
+    rebuild_planes();
+  } else if (churn > live_ + rebuild_overhead_) {
     // Cheaper to zero and re-vote the survivors (their bins are kept per slot).
     std::memset(counts, 0, counts_.size() * sizeof(std::uint16_t));
+    counts_in_ = CountsIn::kArray;
     for (std::size_t s = 0; s < slots_; ++s) {
       if (slot_state_[s] == kEmpty) continue;
       apply_votes(counts, slot_bins_.data() + s * pad, n_theta_, 1);
       slot_state_[s] = kApplied;
     }
   } else {
+    ensure_counts();
     for (std::size_t r = 0; r < n_removed_; ++r) apply_votes(counts, removed_bins_.data() + r * pad, n_theta_, -1);
     for (std::size_t i = 0; i < n_add_list_; ++i) {
       const std::size_t s = add_list_[i];
@@ -335,7 +678,7 @@ void HoughAccumulator::flush() noexcept {
 }
 
 void HoughAccumulator::clear() noexcept {
-  std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t));
+  counts_in_ = CountsIn::kZero;  // zeroed lazily, if the array is ever needed
   std::memset(slot_state_.data(), kEmpty, slot_state_.size());
   std::memset(in_add_list_.data(), 0, in_add_list_.size());
   n_add_list_ = 0;
@@ -349,8 +692,15 @@ void HoughAccumulator::clear() noexcept {
 }
 
 void HoughAccumulator::rescan() noexcept {
+  dirty_ = false;
+  if (counts_in_ == CountsIn::kPlanes) {  // unchanged since the plane rebuild
+    argmax_ = planes_argmax_;
+    max_votes_ = planes_max_;
+    return;
+  }
+  ensure_counts();
   std::uint16_t m = 0;
-  argmax_ = hough_max_scan(counts_.data(), scan_size_, m);
+  argmax_ = max_scan_for(isa_, counts_.data(), scan_size_, m);
   max_votes_ = m;
   dirty_ = false;
 }
@@ -383,6 +733,7 @@ HoughPeak HoughAccumulator::peak_near(int center_column, int half_width) noexcep
   if (!dirty_ && column_distance(static_cast<int>(argmax_ / n_rho_), center_column) <= half_width) {
     return make_peak(argmax_, max_votes_);
   }
+  ensure_counts();
   int best = -1;
   std::size_t best_flat = 0;
   for (int dk = -half_width; dk <= half_width; ++dk) {
@@ -416,7 +767,7 @@ int HoughAccumulator::column_of(double theta_rad) const noexcept {
 
 std::uint64_t HoughAccumulator::total_votes() const noexcept {
   std::uint64_t s = 0;
-  for (std::size_t i = 0; i < n_theta_ * n_rho_; ++i) s += counts_[i];
+  for (std::size_t i = 0; i < n_theta_ * n_rho_; ++i) s += static_cast<std::uint64_t>(stored_count(i));
   // Deferred work not yet applied to the counts.
   s += static_cast<std::uint64_t>(pending_adds_) * n_theta_;
   s -= static_cast<std::uint64_t>(n_removed_) * n_theta_;
@@ -426,7 +777,7 @@ std::uint64_t HoughAccumulator::total_votes() const noexcept {
 int HoughAccumulator::count(int theta_index, int rho_index) const noexcept {
   const std::size_t k = static_cast<std::size_t>(theta_index);
   const std::size_t f = k * n_rho_ + static_cast<std::size_t>(rho_index);
-  int c = counts_[f];
+  int c = stored_count(f);
   for (std::size_t r = 0; r < n_removed_; ++r) c -= removed_bins_[r * n_theta_padded_ + k] == f ? 1 : 0;
   for (std::size_t i = 0; i < n_add_list_; ++i) {
     const std::size_t s = add_list_[i];

@@ -95,6 +95,13 @@ class EventWindow {
   /// Oldest stored event; precondition: !empty().
   [[nodiscard]] const WindowEvent& oldest() const noexcept { return events_[head_]; }
   [[nodiscard]] const WindowEvent& at_slot(std::size_t slot) const noexcept { return events_[slot]; }
+  /// Slot of the i-th oldest stored event (i < size()).
+  [[nodiscard]] std::size_t slot_of(std::size_t i) const noexcept {
+    const std::size_t s = head_ + i;
+    return s >= capacity_ ? s - capacity_ : s;
+  }
+  /// All slots, indexed by slot (for bulk reads; only stored slots are meaningful).
+  [[nodiscard]] const WindowEvent* slots() const noexcept { return events_.data(); }
 
  private:
   [[nodiscard]] std::size_t next(std::size_t i) const noexcept { return i + 1 == capacity_ ? 0 : i + 1; }

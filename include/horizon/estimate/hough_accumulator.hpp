@@ -39,6 +39,47 @@ inline constexpr std::size_t kHoughScanBlock = 32;
 /// returns the first index holding it. Shared with the bench baseline.
 std::size_t hough_max_scan(const std::uint16_t* counts, std::size_t n, std::uint16_t& max_count) noexcept;
 
+/// Instruction sets the Hough kernels are compiled for (x86-64; elsewhere
+/// only kBaseline). Every set gives bit-identical bins, counts and peaks.
+enum class HoughIsa : std::uint8_t { kBaseline = 0, kAvx2 = 1, kAvx512 = 2 };
+/// The best set this CPU supports.
+[[nodiscard]] HoughIsa hough_best_isa() noexcept;
+/// The set used by the free kernels and by accumulators constructed from now on.
+[[nodiscard]] HoughIsa hough_selected_isa() noexcept;
+/// Selects `isa` (tests and benchmarks; not thread-safe). Returns false and
+/// changes nothing when the CPU does not support it.
+bool hough_select_isa(HoughIsa isa) noexcept;
+
+/// Bit-sliced counting ("planes"): with ≤ 64 ρ bins a θ column's counts are 8
+/// 64-bit words (bit r of word p = bit p of bin r's count, counts ≤ 255), built
+/// with carry-save adders from one-hot words, 8 columns per AVX-512 register.
+/// Available with HoughIsa::kAvx512 only.
+inline constexpr std::size_t kHoughPlanes = 8;
+/// Whether the plane kernels can serve `n_rho` ρ bins and up to `events` events
+/// with the selected ISA.
+[[nodiscard]] bool hough_planes_supported(std::size_t n_rho, std::size_t events) noexcept;
+/// 64-bit words of plane storage for `columns` θ columns (padded to the vote block).
+[[nodiscard]] constexpr std::size_t hough_plane_words(std::size_t columns) noexcept {
+  return (columns + kHoughColumnBlock - 1) / kHoughColumnBlock * kHoughColumnBlock * kHoughPlanes;
+}
+/// Counts of the `rows` events whose byte ρ bins (< 64; see hough_flat_bins_run)
+/// are at rho8 + row·stride, or at rho8 + index[i]·stride when index != nullptr,
+/// into planes (hough_plane_words(columns) words); then the maximum count over
+/// the real columns into max_count, returning the lowest flat index k·n_rho + r
+/// holding it (what hough_max_scan of the count array would return).
+/// Precondition: hough_planes_supported(n_rho, rows).
+std::size_t hough_planes_build_peak(const std::uint8_t* rho8, std::size_t stride, const std::uint16_t* index,
+                                    std::size_t rows, std::size_t columns, std::size_t n_rho, std::uint64_t* planes,
+                                    int& max_count) noexcept;
+
+/// hough_flat_bins for n events, event i's (u, v) [px] being the two floats at
+/// uv + i·uv_stride bytes, into out + i·stride; with rho8 != nullptr also the
+/// clamped ρ bins (without the column offset) as bytes into rho8 + i·stride
+/// (needs max_bin < 256). One call for all events.
+void hough_flat_bins_run(const float* cos_scaled, const float* sin_scaled, const std::int32_t* column_base,
+                         std::size_t columns, float bias, int max_bin, const float* uv, std::size_t uv_stride,
+                         std::size_t n, std::uint16_t* out, std::uint8_t* rho8, std::size_t stride) noexcept;
+
 struct HoughConfig {
   double rho_bin_px = 5.0;     ///< ρ bin width [px], > 0
   double theta_bin_deg = 5.0;  ///< θ bin width [deg]; the column count is round(180/Δθ)
@@ -71,6 +112,9 @@ class HoughAccumulator {
   /// when many events are voted at once (one scan instead of per-vote tracking).
   /// The counting itself is deferred to the next peak search (see remove()).
   void add_untracked(std::size_t slot, float u_px, float v_px) noexcept;
+  /// add_untracked() for slots first_slot .. first_slot + n − 1, event i's
+  /// (u, v) [px] being the two floats at uv + i·uv_stride bytes (one kernel call).
+  void add_untracked_run(std::size_t first_slot, std::size_t n, const float* uv, std::size_t uv_stride) noexcept;
   /// Removes exactly the votes add() made for `slot`. Precondition: slot voted.
   /// Deferred: removals and untracked adds are applied at the next peak search
   /// (or tracked add) either one by one or, when that is more work than
@@ -114,12 +158,22 @@ class HoughAccumulator {
  private:
   HoughPeak make_peak(std::size_t flat, int votes) const noexcept;
   void rescan() noexcept;
-  /// Computes the slot's flat bin indices into slot_bins_ (all padded columns).
-  void vote_bins(std::size_t slot, float u_px, float v_px) noexcept;
+  /// Makes counts_ hold the counts (after a plane rebuild or a lazy clear).
+  void ensure_counts() noexcept;
+  /// Count of one flat bin from whatever representation is current.
+  [[nodiscard]] int stored_count(std::size_t flat) const noexcept;
+  /// Rebuilds every live slot's votes as planes (the count array goes stale)
+  /// and records their maximum for the next rescan.
+  void rebuild_planes() noexcept;
+  /// Computes the flat bin indices (and, with planes, the byte ρ bins) of slots
+  /// first_slot .. first_slot + n − 1 (all padded columns).
+  void vote_bins(std::size_t first_slot, std::size_t n, const float* uv, std::size_t uv_stride) noexcept;
   /// Applies deferred removals and untracked adds (incrementally or by rebuild).
   void flush() noexcept;
 
   enum SlotState : std::uint8_t { kEmpty = 0, kApplied = 1, kPending = 2 };
+  /// What holds the counts: counts_ itself, planes_ (counts_ stale), or nothing (all zero, counts_ stale).
+  enum class CountsIn : std::uint8_t { kArray, kPlanes, kZero };
 
   HoughConfig config_;
   std::size_t n_theta_ = 0;
@@ -149,6 +203,14 @@ class HoughAccumulator {
   int max_votes_ = 0;
   std::size_t argmax_ = 0;
   bool dirty_ = false;  ///< max_votes_/argmax_ may be stale (a removal hit the max)
+  HoughIsa isa_ = HoughIsa::kBaseline;  ///< kernels chosen at construction
+  bool use_planes_ = false;             ///< plane rebuilds available (AVX-512, ≤ 64 ρ bins, ≤ 255 slots)
+  CountsIn counts_in_ = CountsIn::kArray;
+  std::vector<std::uint64_t> planes_;     ///< [θ block][plane][column in block] (valid when kPlanes)
+  std::vector<std::uint16_t> live_list_;  ///< scratch: live slots of a plane rebuild
+  std::vector<std::uint8_t> slot_rho8_;   ///< [slot][θ column] → ρ bin (with planes)
+  std::size_t planes_argmax_ = 0;         ///< lowest flat index of the planes' maximum
+  int planes_max_ = 0;
 };
 
 }  // namespace horizon::estimate
