@@ -241,6 +241,18 @@ struct HorizonEstimator::Impl {
     }
   }
 
+  /// The line-memory half of push() (the window half done in bulk).
+  void remember_if_near(const events::Event& e) noexcept {
+    WindowEvent w;
+    w.t_us = e.t_us;
+    w.u_px = static_cast<float>(e.x) - cx;
+    w.v_px = cy - static_cast<float>(e.y);
+    w.polarity = e.polarity != 0 ? 1 : 0;
+    if (std::abs(w.u_px * memory_nu + w.v_px * memory_nv - memory_c) <= band_px) {
+      memory.push(w, [](std::size_t, const WindowEvent&) {});
+    }
+  }
+
   /// Votes the newest `unvoted` events (called by the tick).
   void vote_pending() noexcept {
     if (unvoted == 0) return;
@@ -304,9 +316,29 @@ struct HorizonEstimator::Impl {
     // Pass 2: skip events that would be evicted before the packet ends.
     std::size_t skip = valid > cap ? valid - cap : 0;
     if (valid == evs.size()) {
-      // Nothing dropped (the usual packet): no re-validation needed.
-      for (std::size_t i = skip; i < evs.size(); ++i) {
-        if (evs[i].t_us >= cutoff) push(evs[i]);
+      // Nothing dropped (the usual packet): no re-validation; the events older
+      // than the cutoff are a prefix (time order). Evicting the overflow first
+      // and then appending evicts the same events, in the same order, as
+      // pushing one by one.
+      std::size_t i0 = skip;
+      while (i0 < evs.size() && evs[i0].t_us < cutoff) ++i0;
+      const std::size_t n = evs.size() - i0;
+      const std::size_t room = cap - window.size();
+      if (n > room) window.evict_oldest(n - room, evictor());
+      const events::Event* src = evs.data() + i0;
+      const float ccx = cx;
+      const float ccy = cy;
+      window.append(n, [src, ccx, ccy](std::size_t i) {
+        WindowEvent w;
+        w.t_us = src[i].t_us;
+        w.u_px = static_cast<float>(src[i].x) - ccx;
+        w.v_px = ccy - static_cast<float>(src[i].y);
+        w.polarity = src[i].polarity != 0 ? 1 : 0;
+        return w;
+      });
+      unvoted += n;
+      if (memory_active) {
+        for (std::size_t i = i0; i < evs.size(); ++i) remember_if_near(evs[i]);
       }
       return;
     }

@@ -76,7 +76,7 @@ struct BinsJob {
 
 /// One block of W columns at k0 (W = 8 or 16) of one event.
 template <bool kBarrier, int W>
-HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob& job, std::size_t k0, float u_px, float v_px,
+HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob job, std::size_t k0, float u_px, float v_px,
                                           std::uint16_t* out, std::uint8_t* rho8) noexcept {
   // ρ/Δρ + offset + 0.5 is ≥ 0.5 inside the max_rho disk, so truncation = floor.
   using F = typename Vec<W>::F;
@@ -106,7 +106,12 @@ HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob& job, std::size_t k0, fl
   idx = idx < lo ? lo : idx;
   idx = idx > hi ? hi : idx;
   if (rho8 != nullptr) {
-    const B r8 = __builtin_convertvector(idx, B);
+    B r8 = __builtin_convertvector(idx, B);
+    if constexpr (kBarrier) {
+      // Narrow in a register, then a plain store (the narrowing store
+      // vpmovdb m, zmm is slow on Zen).
+      asm("" : "+v"(r8));
+    }
     std::memcpy(rho8 + k0, &r8, sizeof r8);
   }
   if (job.column_base != nullptr) {
@@ -120,8 +125,9 @@ HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob& job, std::size_t k0, fl
 
 /// Bins of n events whose (u, v) floats are at uv + i·uv_stride bytes.
 template <bool kWide>
-HORIZON_ALWAYS_INLINE void rho_bins_kernel(const BinsJob& job, const float* uv, std::size_t uv_stride,
+HORIZON_ALWAYS_INLINE void rho_bins_kernel(const BinsJob job, const float* uv, std::size_t uv_stride,
                                            std::size_t n) noexcept {
+  // job is a by-value copy: its fields stay in registers across the stores.
   const char* at = reinterpret_cast<const char*>(uv);
   for (std::size_t i = 0; i < n; ++i, at += uv_stride) {
     float pt[2];
@@ -213,26 +219,25 @@ HORIZON_TARGET_AVX512 void rho_bins_avx512(const BinsJob& job, const float* uv, 
   } while (0)
 
 /// One-hot words (1 << ρ bin) of event i in the 8 columns from k0; zero past the rows.
-template <bool kChecked>
+template <bool kChecked, bool kIndexed>
 HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE __m512i one_hot_avx512(const std::uint8_t* rho8, std::size_t stride,
                                                                     const std::uint16_t* index, std::size_t rows,
-                                                                    std::size_t k0, __m512i one,
-                                                                    std::size_t i) noexcept {
+                                                                    __m512i one, std::size_t i) noexcept {
   if (kChecked && i >= rows) return _mm512_setzero_si512();
-  const std::uint8_t* row = rho8 + (index != nullptr ? index[i] : i) * stride + k0;
+  const std::uint8_t* row = rho8 + (kIndexed ? index[i] : i) * stride;
   std::int64_t r8;
   std::memcpy(&r8, row, sizeof r8);
   return _mm512_sllv_epi64(one, _mm512_cvtepu8_epi64(_mm_cvtsi64_si128(r8)));
 }
 
 /// Harley–Seal step: 16 events (i .. i + 15) into ones..eights, sixteens out.
-template <bool kChecked>
+template <bool kChecked, bool kIndexed>
 HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void csa16_avx512(const std::uint8_t* rho8, std::size_t stride,
                                                                const std::uint16_t* index, std::size_t rows,
-                                                               std::size_t k0, __m512i one, std::size_t i,
-                                                               __m512i& ones, __m512i& twos, __m512i& fours,
-                                                               __m512i& eights, __m512i& sixteens) noexcept {
-#define hot(q) one_hot_avx512<kChecked>(rho8, stride, index, rows, k0, one, i + (q))
+                                                               __m512i one, std::size_t i, __m512i& ones,
+                                                               __m512i& twos, __m512i& fours, __m512i& eights,
+                                                               __m512i& sixteens) noexcept {
+#define hot(q) one_hot_avx512<kChecked, kIndexed>(rho8, stride, index, rows, one, i + (q))
   __m512i twos_a, twos_b, fours_a, fours_b, eights_a, eights_b;
   HORIZON_CSA(twos_a, ones, hot(0), hot(1));
   HORIZON_CSA(twos_b, ones, hot(2), hot(3));
@@ -252,65 +257,90 @@ HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void csa16_avx512(const std::uint8_t
 #undef hot
 }
 
+/// Planes of one 8-column block (rho8 already offset to the block's columns).
+template <bool kIndexed>
+HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void planes_block_avx512(const std::uint8_t* rho8, std::size_t stride,
+                                                                      const std::uint16_t* index, std::size_t rows,
+                                                                      std::uint64_t* out) noexcept {
+  const __m512i one = _mm512_set1_epi64(1);
+  const __m512i zero = _mm512_setzero_si512();
+  __m512i ones = zero, twos = zero, fours = zero, eights = zero;
+  __m512i p4 = zero, p5 = zero, p6 = zero, p7 = zero;
+  for (std::size_t i = 0; i < rows; i += 16) {
+    __m512i sixteens;
+    if (i + 16 <= rows) {
+      csa16_avx512<false, kIndexed>(rho8, stride, index, rows, one, i, ones, twos, fours, eights, sixteens);
+    } else {
+      csa16_avx512<true, kIndexed>(rho8, stride, index, rows, one, i, ones, twos, fours, eights, sixteens);
+    }
+    // Ripple the sixteens into planes 4..7 (counts ≤ 255: no carry out of 7).
+    __m512i c = sixteens;
+    __m512i t = _mm512_and_si512(p4, c);
+    p4 = _mm512_xor_si512(p4, c);
+    c = t;
+    t = _mm512_and_si512(p5, c);
+    p5 = _mm512_xor_si512(p5, c);
+    c = t;
+    t = _mm512_and_si512(p6, c);
+    p6 = _mm512_xor_si512(p6, c);
+    p7 = _mm512_xor_si512(p7, t);
+  }
+  const __m512i pl[kHoughPlanes] = {ones, twos, fours, eights, p4, p5, p6, p7};
+  for (std::size_t p = 0; p < kHoughPlanes; ++p) std::memcpy(out + p * kHoughColumnBlock, &pl[p], sizeof(__m512i));
+}
+
 HORIZON_TARGET_AVX512 std::size_t planes_build_peak_avx512(const std::uint8_t* rho8, std::size_t stride,
                                                            const std::uint16_t* index, std::size_t rows,
                                                            std::size_t columns, std::size_t n_rho,
                                                            std::uint64_t* planes, int& max_count) noexcept {
-  const std::size_t blocks = (columns + kHoughColumnBlock - 1) / kHoughColumnBlock;
-  const __m512i one = _mm512_set1_epi64(1);
-  const __m512i zero = _mm512_setzero_si512();
-  int best = -1;
-  std::size_t best_flat = 0;
+  constexpr std::size_t kW = kHoughColumnBlock;
+  const std::size_t blocks = (columns + kW - 1) / kW;
   for (std::size_t b = 0; b < blocks; ++b) {
-    const std::size_t k0 = b * kHoughColumnBlock;
-    __m512i ones = zero, twos = zero, fours = zero, eights = zero;
-    __m512i p4 = zero, p5 = zero, p6 = zero, p7 = zero;
-    for (std::size_t i = 0; i < rows; i += 16) {
-      __m512i sixteens;
-      if (i + 16 <= rows) {
-        csa16_avx512<false>(rho8, stride, index, rows, k0, one, i, ones, twos, fours, eights, sixteens);
-      } else {
-        csa16_avx512<true>(rho8, stride, index, rows, k0, one, i, ones, twos, fours, eights, sixteens);
-      }
-      // Ripple the sixteens into planes 4..7 (counts ≤ 255: no carry out of 7).
-      __m512i c = sixteens;
-      __m512i t = _mm512_and_si512(p4, c);
-      p4 = _mm512_xor_si512(p4, c);
-      c = t;
-      t = _mm512_and_si512(p5, c);
-      p5 = _mm512_xor_si512(p5, c);
-      c = t;
-      t = _mm512_and_si512(p6, c);
-      p6 = _mm512_xor_si512(p6, c);
-      p7 = _mm512_xor_si512(p7, t);
+    std::uint64_t* out = planes + b * kHoughBlockWords;
+    if (index != nullptr) {
+      planes_block_avx512<true>(rho8 + b * kW, stride, index, rows, out);
+    } else {
+      planes_block_avx512<false>(rho8 + b * kW, stride, index, rows, out);
     }
-    const __m512i pl[kHoughPlanes] = {ones, twos, fours, eights, p4, p5, p6, p7};
-    std::uint64_t* out = planes + b * kHoughPlanes * kHoughColumnBlock;
-    for (std::size_t p = 0; p < kHoughPlanes; ++p) std::memcpy(out + p * kHoughColumnBlock, &pl[p], sizeof(__m512i));
-    // Bit-sliced maximum: from the top plane down, keep the bins that have the
-    // bit whenever any candidate has it; the survivors hold the column maximum.
+  }
+  // Bit-sliced maximum per column: from the top plane down, keep the bins that
+  // have the bit whenever any candidate has it; the survivors hold the column
+  // maximum. Blocks are independent chains (interleaved by the core); each
+  // block's column maxima and survivors are kept after its planes.
+  __m512i vmax = _mm512_setzero_si512();
+  for (std::size_t b = 0; b < blocks; ++b) {
+    std::uint64_t* blk = planes + b * kHoughBlockWords;
     __m512i cand = _mm512_set1_epi64(-1);
-    __m512i value = zero;
+    __m512i value = _mm512_setzero_si512();
     for (std::size_t q = kHoughPlanes; q-- > 0;) {
-      const __m512i t = _mm512_and_si512(pl[q], cand);
+      __m512i pq;
+      std::memcpy(&pq, blk + q * kW, sizeof pq);
+      const __m512i t = _mm512_and_si512(pq, cand);
       const __mmask8 nz = _mm512_test_epi64_mask(t, t);
       cand = _mm512_mask_mov_epi64(cand, nz, t);
       value = _mm512_mask_or_epi64(value, nz, value, _mm512_set1_epi64(std::int64_t{1} << q));
     }
-    std::uint64_t v[kHoughColumnBlock];
-    std::uint64_t m[kHoughColumnBlock];
-    std::memcpy(v, &value, sizeof v);
-    std::memcpy(m, &cand, sizeof m);
-    for (std::size_t j = 0; j < kHoughColumnBlock && k0 + j < columns; ++j) {
-      // Strictly greater: ties go to the lower column, then (ctz) the lower bin.
-      if (static_cast<int>(v[j]) > best) {
-        best = static_cast<int>(v[j]);
-        best_flat = (k0 + j) * n_rho + static_cast<std::size_t>(__builtin_ctzll(m[j]));
-      }
-    }
+    // Padding columns (every event in one bin) must never win.
+    const std::size_t valid = std::min(kW, columns - b * kW);
+    value = _mm512_maskz_mov_epi64(static_cast<__mmask8>((1U << valid) - 1U), value);
+    vmax = _mm512_max_epu64(vmax, value);
+    std::memcpy(blk + kHoughPlanes * kW, &value, sizeof value);
+    std::memcpy(blk + (kHoughPlanes + 1) * kW, &cand, sizeof cand);
   }
-  max_count = best;
-  return best_flat;
+  const std::uint64_t m = _mm512_reduce_max_epu64(vmax);
+  const __m512i target = _mm512_set1_epi64(static_cast<std::int64_t>(m));
+  max_count = static_cast<int>(m);
+  // The first column holding it (ties: lowest column, then lowest bin).
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::uint64_t* blk = planes + b * kHoughBlockWords;
+    __m512i value;
+    std::memcpy(&value, blk + kHoughPlanes * kW, sizeof value);
+    const __mmask8 eq = _mm512_cmpeq_epi64_mask(value, target);
+    if (eq == 0) continue;
+    const auto j = static_cast<std::size_t>(__builtin_ctz(eq));
+    return (b * kW + j) * n_rho + static_cast<std::size_t>(__builtin_ctzll(blk[(kHoughPlanes + 1) * kW + j]));
+  }
+  return 0;  // unreachable: some column holds the maximum
 }
 #undef HORIZON_CSA
 
@@ -321,7 +351,7 @@ HORIZON_TARGET_AVX512 std::size_t planes_build_peak_avx512(const std::uint8_t* r
 HORIZON_TARGET_AVX512 void planes_to_counts_avx512(const std::uint64_t* planes, std::size_t columns, std::size_t n_rho,
                                                    std::uint16_t* counts) noexcept {
   for (std::size_t k = 0; k < columns; ++k) {
-    const std::uint64_t* col = planes + (k / kHoughColumnBlock) * kHoughPlanes * kHoughColumnBlock + k % kHoughColumnBlock;
+    const std::uint64_t* col = planes + (k / kHoughColumnBlock) * kHoughBlockWords + k % kHoughColumnBlock;
     __m512i acc = _mm512_setzero_si512();
     for (std::size_t p = 0; p < kHoughPlanes; ++p) {
       acc = _mm512_mask_add_epi8(acc, static_cast<__mmask64>(col[p * kHoughColumnBlock]), acc,
@@ -596,7 +626,7 @@ int HoughAccumulator::stored_count(std::size_t flat) const noexcept {
   if (counts_in_ == CountsIn::kZero) return 0;
   const std::size_t k = flat / n_rho_;
   const std::size_t r = flat % n_rho_;
-  const std::uint64_t* col = planes_.data() + (k / kBlock) * kHoughPlanes * kBlock + k % kBlock;
+  const std::uint64_t* col = planes_.data() + (k / kBlock) * kHoughBlockWords + k % kBlock;
   int c = 0;
   for (std::size_t p = 0; p < kHoughPlanes; ++p) c |= static_cast<int>((col[p * kBlock] >> r) & 1U) << p;
   return c;

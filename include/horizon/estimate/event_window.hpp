@@ -49,6 +49,34 @@ class EventWindow {
     return slot;
   }
 
+  /// Appends n events, event i being make(i) (caller guarantees time order and
+  /// size() + n ≤ capacity(): nothing is evicted). One pass, no per-event checks.
+  template <class Make>
+  void append(std::size_t n, Make&& make) noexcept {
+    if (n == 0) return;
+    std::size_t slot = head_ + size_;
+    if (slot >= capacity_) slot -= capacity_;
+    WindowEvent* ev = events_.data();
+    std::size_t last = slot;
+    for (std::size_t i = 0; i < n; ++i) {
+      ev[slot] = make(i);
+      last = slot;
+      slot = slot + 1 == capacity_ ? 0 : slot + 1;
+    }
+    size_ += n;
+    newest_t_us_ = ev[last].t_us;
+  }
+
+  /// Evicts the n oldest events (n ≤ size()), calling on_evict(slot, event) for each.
+  template <class OnEvict>
+  void evict_oldest(std::size_t n, OnEvict&& on_evict) noexcept {
+    for (std::size_t i = 0; i < n; ++i) {
+      on_evict(head_, events_[head_]);
+      head_ = next(head_);
+      --size_;
+    }
+  }
+
   /// Evicts every event with t_us < t_min_us (oldest first), calling
   /// `on_evict(slot, event)` for each. Returns how many were evicted.
   template <class OnEvict>

@@ -58,9 +58,12 @@ inline constexpr std::size_t kHoughPlanes = 8;
 /// Whether the plane kernels can serve `n_rho` ρ bins and up to `events` events
 /// with the selected ISA.
 [[nodiscard]] bool hough_planes_supported(std::size_t n_rho, std::size_t events) noexcept;
+/// Words per 8-column block: the planes, then each column's maximum and the
+/// mask of the bins holding it ([plane or extra][column in block]).
+inline constexpr std::size_t kHoughBlockWords = (kHoughPlanes + 2) * kHoughColumnBlock;
 /// 64-bit words of plane storage for `columns` θ columns (padded to the vote block).
 [[nodiscard]] constexpr std::size_t hough_plane_words(std::size_t columns) noexcept {
-  return (columns + kHoughColumnBlock - 1) / kHoughColumnBlock * kHoughColumnBlock * kHoughPlanes;
+  return (columns + kHoughColumnBlock - 1) / kHoughColumnBlock * kHoughBlockWords;
 }
 /// Counts of the `rows` events whose byte ρ bins (< 64; see hough_flat_bins_run)
 /// are at rho8 + row·stride, or at rho8 + index[i]·stride when index != nullptr,
