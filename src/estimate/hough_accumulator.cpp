@@ -69,7 +69,7 @@ struct BinsJob {
   std::size_t columns;              ///< a multiple of kHoughColumnBlock
   float bias;
   int max_bin;
-  std::uint16_t* out;     ///< row i at out + i·stride
+  std::uint16_t* out;     ///< row i at out + i·stride (nullptr: byte bins only)
   std::uint8_t* rho8;     ///< optional: the ρ bins as bytes, row i at rho8 + i·stride
   std::size_t stride;
 };
@@ -114,6 +114,7 @@ HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob job, std::size_t k0, flo
     }
     std::memcpy(rho8 + k0, &r8, sizeof r8);
   }
+  if (out == nullptr) return;
   if (job.column_base != nullptr) {
     I base;
     std::memcpy(&base, job.column_base + k0, sizeof base);
@@ -132,7 +133,7 @@ HORIZON_ALWAYS_INLINE void rho_bins_kernel(const BinsJob job, const float* uv, s
   for (std::size_t i = 0; i < n; ++i, at += uv_stride) {
     float pt[2];
     std::memcpy(pt, at, sizeof pt);
-    std::uint16_t* out = job.out + i * job.stride;
+    std::uint16_t* out = job.out != nullptr ? job.out + i * job.stride : nullptr;
     std::uint8_t* rho8 = job.rho8 != nullptr ? job.rho8 + i * job.stride : nullptr;
     std::size_t k0 = 0;
     if constexpr (kWide) {
@@ -203,6 +204,70 @@ HORIZON_TARGET_AVX2 std::size_t max_scan_avx2(const std::uint16_t* counts, std::
 HORIZON_TARGET_AVX512 void rho_bins_avx512(const BinsJob& job, const float* uv, std::size_t uv_stride,
                                            std::size_t n) noexcept {
   rho_bins_kernel<true>(job, uv, uv_stride, n);
+}
+
+/// Byte ρ bins only (the plane accumulator's rows), AVX-512: the column
+/// tables stay in registers for up to kZ 16-column blocks plus an 8-column
+/// tail; per event and block 2 mul, 2 add, convert, clamp, narrow, store.
+template <std::size_t kZ, bool kTail>
+HORIZON_TARGET_AVX512 void rho8_bins_fixed_avx512(const BinsJob& job, const float* uv, std::size_t uv_stride,
+                                                  std::size_t n) noexcept {
+  __m512 cz[kZ > 0 ? kZ : 1];
+  __m512 sz[kZ > 0 ? kZ : 1];
+  for (std::size_t z = 0; z < kZ; ++z) {
+    cz[z] = _mm512_loadu_ps(job.cos_scaled + 16 * z);
+    sz[z] = _mm512_loadu_ps(job.sin_scaled + 16 * z);
+  }
+  const __m256 ct = kTail ? _mm256_loadu_ps(job.cos_scaled + 16 * kZ) : _mm256_setzero_ps();
+  const __m256 st = kTail ? _mm256_loadu_ps(job.sin_scaled + 16 * kZ) : _mm256_setzero_ps();
+  const __m512 bz = _mm512_set1_ps(job.bias);
+  const __m512i hz = _mm512_set1_epi32(job.max_bin);
+  const __m512i zz = _mm512_setzero_si512();
+  const char* at = reinterpret_cast<const char*>(uv);
+  std::uint8_t* row = job.rho8;
+  for (std::size_t i = 0; i < n; ++i, at += uv_stride, row += job.stride) {
+    float pt[2];
+    std::memcpy(pt, at, sizeof pt);
+    const __m512 u = _mm512_set1_ps(pt[0]);
+    const __m512 v = _mm512_set1_ps(pt[1]);
+    for (std::size_t z = 0; z < kZ; ++z) {
+      __m512 a = _mm512_mul_ps(u, cz[z]);
+      __m512 b = _mm512_mul_ps(v, sz[z]);
+      asm("" : "+v"(a));  // rounded products, never fused into an FMA
+      asm("" : "+v"(b));
+      __m512i r = _mm512_cvttps_epi32(_mm512_add_ps(_mm512_add_ps(a, b), bz));
+      r = _mm512_min_epi32(_mm512_max_epi32(r, zz), hz);
+      __m128i r8 = _mm512_cvtepi32_epi8(r);
+      asm("" : "+v"(r8));  // narrow in a register; vpmovdb to memory is slow on Zen
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(row + 16 * z), r8);
+    }
+    if constexpr (kTail) {
+      __m256 a = _mm256_mul_ps(_mm512_castps512_ps256(u), ct);
+      __m256 b = _mm256_mul_ps(_mm512_castps512_ps256(v), st);
+      asm("" : "+v"(a));
+      asm("" : "+v"(b));
+      __m256i r = _mm256_cvttps_epi32(_mm256_add_ps(_mm256_add_ps(a, b), _mm512_castps512_ps256(bz)));
+      r = _mm256_min_epi32(_mm256_max_epi32(r, _mm512_castsi512_si256(zz)), _mm512_castsi512_si256(hz));
+      __m128i r8 = _mm256_cvtepi32_epi8(r);
+      asm("" : "+v"(r8));
+      _mm_storel_epi64(reinterpret_cast<__m128i*>(row + 16 * kZ), r8);
+    }
+  }
+}
+
+/// Byte-only bins: register-resident tables for up to 48 columns, else the
+/// general kernel.
+HORIZON_TARGET_AVX512 void rho8_bins_avx512(const BinsJob& job, const float* uv, std::size_t uv_stride,
+                                            std::size_t n) noexcept {
+  switch (job.columns) {
+    case 8: return rho8_bins_fixed_avx512<0, true>(job, uv, uv_stride, n);
+    case 16: return rho8_bins_fixed_avx512<1, false>(job, uv, uv_stride, n);
+    case 24: return rho8_bins_fixed_avx512<1, true>(job, uv, uv_stride, n);
+    case 32: return rho8_bins_fixed_avx512<2, false>(job, uv, uv_stride, n);
+    case 40: return rho8_bins_fixed_avx512<2, true>(job, uv, uv_stride, n);
+    case 48: return rho8_bins_fixed_avx512<3, false>(job, uv, uv_stride, n);
+    default: return rho_bins_kernel<true>(job, uv, uv_stride, n);
+  }
 }
 
 // --- bit-sliced counting (AVX-512) ------------------------------------------
@@ -383,7 +448,10 @@ HoughIsa g_isa = kBestIsa;
 HORIZON_ALWAYS_INLINE void rho_bins_for(HoughIsa isa, const BinsJob& job, const float* uv, std::size_t uv_stride,
                                         std::size_t n) noexcept {
 #if HORIZON_HOUGH_X86
-  if (isa == HoughIsa::kAvx512) return rho_bins_avx512(job, uv, uv_stride, n);
+  if (isa == HoughIsa::kAvx512) {
+    if (job.out == nullptr && job.rho8 != nullptr) return rho8_bins_avx512(job, uv, uv_stride, n);
+    return rho_bins_avx512(job, uv, uv_stride, n);
+  }
   if (isa == HoughIsa::kAvx2) return rho_bins_avx2(job, uv, uv_stride, n);
 #else
   (void)isa;
@@ -497,11 +565,9 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   // Real bins, then zero padding for the scan, plus room for the plane
   // kernel's 64-entry column writes past the last column.
   counts_.assign(std::max(scan_size_, n_theta_ * n_rho_ + 64), 0);
-  slot_bins_.assign(slots * n_theta_padded_, 0);
   slot_state_.assign(slots, kEmpty);
   in_add_list_.assign(slots, 0);
   add_list_.assign(slots, 0);
-  removed_bins_.assign(slots * n_theta_padded_, 0);
   // Zeroing the counts costs about as much as this many votes (memset at ~16
   // counts per vote-equivalent per column).
   rebuild_overhead_ = scan_size_ / (16 * n_theta_) + 1;
@@ -509,10 +575,16 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   // Plane rebuilds: flat indices of padding columns stay far below 0xFFFF, so
   // the one-hot shift never wraps into a real bin.
   use_planes_ = planes_supported_for(isa_, n_rho_, slots_);
+  // Rows: byte ρ bins with planes (all the plane kernels read), flat u16
+  // indices otherwise (what the scalar count updates read).
   if (use_planes_) {
     planes_.assign(hough_plane_words(n_theta_), 0);
     live_list_.assign(slots_, 0);
     slot_rho8_.assign(slots_ * n_theta_padded_, 0);
+    removed_rho8_.assign(slots_ * n_theta_padded_, 0);
+  } else {
+    slot_bins_.assign(slots * n_theta_padded_, 0);
+    removed_bins_.assign(slots * n_theta_padded_, 0);
   }
 }
 
@@ -531,7 +603,7 @@ void HoughAccumulator::vote_bins(std::size_t first_slot, std::size_t n, const fl
                     pad,
                     rho_bias_,
                     static_cast<int>(n_rho_) - 1,
-                    slot_bins_.data() + first_slot * pad,
+                    use_planes_ ? nullptr : slot_bins_.data() + first_slot * pad,
                     use_planes_ ? slot_rho8_.data() + first_slot * pad : nullptr,
                     pad};
   rho_bins_for(isa_, job, uv, uv_stride, n);
@@ -546,17 +618,23 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
   ++live_;
   // Padding columns are computed (harmless) but never voted. The running
   // maximum and its bin are kept with conditional moves (no second pass).
-  const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
   std::uint16_t* counts = counts_.data();
   const std::size_t nreal = n_theta_;
   int m = 0;
   std::size_t mf = 0;
-  for (std::size_t k = 0; k < nreal; ++k) {
-    const std::size_t f = flat[k];
+  auto track = [&](std::size_t f) {
     const int cnt = ++counts[f];
     const bool gt = cnt > m;
     m = gt ? cnt : m;
     mf = gt ? f : mf;
+  };
+  if (use_planes_) {
+    const std::uint8_t* r8 = slot_rho8_.data() + slot * n_theta_padded_;
+    const std::int32_t* base = column_base_.data();
+    for (std::size_t k = 0; k < nreal; ++k) track(static_cast<std::size_t>(base[k]) + r8[k]);
+  } else {
+    const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
+    for (std::size_t k = 0; k < nreal; ++k) track(flat[k]);
   }
   if (m > max_votes_) {
     // A new strict maximum is unique and exact even when the tracked one was stale.
@@ -595,8 +673,12 @@ void HoughAccumulator::remove(std::size_t slot) noexcept {
     return;
   }
   slot_state_[slot] = kEmpty;
-  std::memcpy(removed_bins_.data() + n_removed_ * n_theta_padded_, slot_bins_.data() + slot * n_theta_padded_,
-              n_theta_padded_ * sizeof(std::uint16_t));
+  const std::size_t pad = n_theta_padded_;
+  if (use_planes_) {
+    std::memcpy(removed_rho8_.data() + n_removed_ * pad, slot_rho8_.data() + slot * pad, pad);
+  } else {
+    std::memcpy(removed_bins_.data() + n_removed_ * pad, slot_bins_.data() + slot * pad, pad * sizeof(std::uint16_t));
+  }
   ++n_removed_;
 }
 
@@ -606,6 +688,16 @@ HORIZON_ALWAYS_INLINE void apply_votes(std::uint16_t* counts, const std::uint16_
   const auto d = static_cast<std::uint16_t>(delta);
   HORIZON_UNROLL4
   for (std::size_t k = 0; k < n; ++k) counts[flat[k]] = static_cast<std::uint16_t>(counts[flat[k]] + d);
+}
+/// As apply_votes for a byte row: bin k is column_base[k] + rho8[k].
+HORIZON_ALWAYS_INLINE void apply_votes(std::uint16_t* counts, const std::uint8_t* rho8, const std::int32_t* base,
+                                       std::size_t n, int delta) noexcept {
+  const auto d = static_cast<std::uint16_t>(delta);
+  HORIZON_UNROLL4
+  for (std::size_t k = 0; k < n; ++k) {
+    std::uint16_t& c = counts[static_cast<std::size_t>(base[k]) + rho8[k]];
+    c = static_cast<std::uint16_t>(c + d);
+  }
 }
 }  // namespace
 
@@ -648,6 +740,25 @@ void HoughAccumulator::rebuild_planes() noexcept {
   counts_in_ = CountsIn::kPlanes;
 }
 
+void HoughAccumulator::apply_row(std::uint16_t* counts, std::size_t slot, int delta) const noexcept {
+  const std::size_t pad = n_theta_padded_;
+  if (use_planes_) {
+    apply_votes(counts, slot_rho8_.data() + slot * pad, column_base_.data(), n_theta_, delta);
+  } else {
+    apply_votes(counts, slot_bins_.data() + slot * pad, n_theta_, delta);
+  }
+}
+
+std::size_t HoughAccumulator::removed_flat(std::size_t r, std::size_t k) const noexcept {
+  const std::size_t i = r * n_theta_padded_ + k;
+  return use_planes_ ? static_cast<std::size_t>(column_base_[k]) + removed_rho8_[i] : removed_bins_[i];
+}
+
+std::size_t HoughAccumulator::slot_flat(std::size_t slot, std::size_t k) const noexcept {
+  const std::size_t i = slot * n_theta_padded_ + k;
+  return use_planes_ ? static_cast<std::size_t>(column_base_[k]) + slot_rho8_[i] : slot_bins_[i];
+}
+
 void HoughAccumulator::flush() noexcept {
   if (n_removed_ == 0 && pending_adds_ == 0) {
     for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;  // cancelled adds
@@ -662,7 +773,7 @@ void HoughAccumulator::flush() noexcept {
   bool stale = dirty_ || untracked_;
   if (!stale) {
     const std::size_t col = argmax_ / n_rho_;
-    for (std::size_t r = 0; r < n_removed_ && !stale; ++r) stale = removed_bins_[r * pad + col] == argmax_;
+    for (std::size_t r = 0; r < n_removed_ && !stale; ++r) stale = removed_flat(r, col) == argmax_;
   }
   const std::size_t churn = n_removed_ + pending_adds_;
   bool planes = false;
@@ -686,16 +797,22 @@ void HoughAccumulator::flush() noexcept {
     counts_in_ = CountsIn::kArray;
     for (std::size_t s = 0; s < slots_; ++s) {
       if (slot_state_[s] == kEmpty) continue;
-      apply_votes(counts, slot_bins_.data() + s * pad, n_theta_, 1);
+      apply_row(counts, s, 1);
       slot_state_[s] = kApplied;
     }
   } else {
     ensure_counts();
-    for (std::size_t r = 0; r < n_removed_; ++r) apply_votes(counts, removed_bins_.data() + r * pad, n_theta_, -1);
+    for (std::size_t r = 0; r < n_removed_; ++r) {
+      if (use_planes_) {
+        apply_votes(counts, removed_rho8_.data() + r * pad, column_base_.data(), n_theta_, -1);
+      } else {
+        apply_votes(counts, removed_bins_.data() + r * pad, n_theta_, -1);
+      }
+    }
     for (std::size_t i = 0; i < n_add_list_; ++i) {
       const std::size_t s = add_list_[i];
       if (slot_state_[s] != kPending) continue;
-      apply_votes(counts, slot_bins_.data() + s * pad, n_theta_, 1);
+      apply_row(counts, s, 1);
       slot_state_[s] = kApplied;
     }
   }
@@ -808,10 +925,10 @@ int HoughAccumulator::count(int theta_index, int rho_index) const noexcept {
   const std::size_t k = static_cast<std::size_t>(theta_index);
   const std::size_t f = k * n_rho_ + static_cast<std::size_t>(rho_index);
   int c = stored_count(f);
-  for (std::size_t r = 0; r < n_removed_; ++r) c -= removed_bins_[r * n_theta_padded_ + k] == f ? 1 : 0;
+  for (std::size_t r = 0; r < n_removed_; ++r) c -= removed_flat(r, k) == f ? 1 : 0;
   for (std::size_t i = 0; i < n_add_list_; ++i) {
     const std::size_t s = add_list_[i];
-    if (slot_state_[s] == kPending && slot_bins_[s * n_theta_padded_ + k] == f) ++c;
+    if (slot_state_[s] == kPending && slot_flat(s, k) == f) ++c;
   }
   return c;
 }

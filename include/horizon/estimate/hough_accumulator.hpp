@@ -141,7 +141,8 @@ class HoughAccumulator {
   [[nodiscard]] int count(int theta_index, int rho_index) const noexcept;
   /// ρ-bin of `slot` in θ column k (valid while the slot is voted).
   [[nodiscard]] int slot_rho_index(std::size_t slot, int theta_index) const noexcept {
-    return slot_bins_[slot * n_theta_padded_ + static_cast<std::size_t>(theta_index)] - theta_index * static_cast<int>(n_rho_);
+    const std::size_t i = slot * n_theta_padded_ + static_cast<std::size_t>(theta_index);
+    return use_planes_ ? slot_rho8_[i] : slot_bins_[i] - theta_index * static_cast<int>(n_rho_);
   }
   [[nodiscard]] int theta_columns() const noexcept { return static_cast<int>(n_theta_); }
   [[nodiscard]] int rho_bins() const noexcept { return static_cast<int>(n_rho_); }
@@ -173,6 +174,11 @@ class HoughAccumulator {
   void vote_bins(std::size_t first_slot, std::size_t n, const float* uv, std::size_t uv_stride) noexcept;
   /// Applies deferred removals and untracked adds (incrementally or by rebuild).
   void flush() noexcept;
+  /// Adds delta to the counts of slot's stored bins.
+  void apply_row(std::uint16_t* counts, std::size_t slot, int delta) const noexcept;
+  /// Flat bin in column k of the r-th pending removal / of a slot's row.
+  [[nodiscard]] std::size_t removed_flat(std::size_t r, std::size_t k) const noexcept;
+  [[nodiscard]] std::size_t slot_flat(std::size_t slot, std::size_t k) const noexcept;
 
   enum SlotState : std::uint8_t { kEmpty = 0, kApplied = 1, kPending = 2 };
   /// What holds the counts: counts_ itself, planes_ (counts_ stale), or nothing (all zero, counts_ stale).
@@ -192,7 +198,7 @@ class HoughAccumulator {
   std::vector<float> sin_;
   std::vector<std::uint16_t> counts_;     ///< [θ column][ρ bin]
   std::vector<std::int32_t> column_base_;  ///< k·n_rho per θ column (0 for padding)
-  std::vector<std::uint16_t> slot_bins_;  ///< [slot][θ column] → flat bin index k·n_rho + ρ bin
+  std::vector<std::uint16_t> slot_bins_;  ///< without planes: [slot][θ column] → flat bin index k·n_rho + ρ bin
   std::vector<std::uint8_t> slot_state_;     ///< SlotState per slot
   std::vector<std::uint8_t> in_add_list_;    ///< slot already listed in add_list_
   std::vector<std::uint16_t> add_list_;      ///< slots added untracked since the last flush
@@ -211,7 +217,8 @@ class HoughAccumulator {
   CountsIn counts_in_ = CountsIn::kArray;
   std::vector<std::uint64_t> planes_;     ///< [θ block][plane][column in block] (valid when kPlanes)
   std::vector<std::uint16_t> live_list_;  ///< scratch: live slots of a plane rebuild
-  std::vector<std::uint8_t> slot_rho8_;   ///< [slot][θ column] → ρ bin (with planes)
+  std::vector<std::uint8_t> slot_rho8_;     ///< with planes: [slot][θ column] → ρ bin (replaces slot_bins_)
+  std::vector<std::uint8_t> removed_rho8_;  ///< with planes: ρ bins of removed counted slots (replaces removed_bins_)
   std::size_t planes_argmax_ = 0;         ///< lowest flat index of the planes' maximum
   int planes_max_ = 0;
 };
