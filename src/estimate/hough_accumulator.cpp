@@ -675,6 +675,15 @@ void HoughAccumulator::remove(std::size_t slot) noexcept {
   slot_state_[slot] = kEmpty;
   const std::size_t pad = n_theta_padded_;
   if (use_planes_) {
+    if ((n_removed_ + n_dropped_ + pending_adds_ + 1) * n_theta_ >= plane_cost()) {
+      // The incremental path already costs more than a plane rebuild: keep no
+      // copy of the row (a window reuses the slot at once) and force the
+      // rebuild, which needs only the live rows. Whether the removal hits the
+      // tracked maximum's bin is decided now, while the row is intact.
+      dropped_hit_max_ = dropped_hit_max_ || slot_flat(slot, argmax_ / n_rho_) == argmax_;
+      ++n_dropped_;
+      return;
+    }
     std::memcpy(removed_rho8_.data() + n_removed_ * pad, slot_rho8_.data() + slot * pad, pad);
   } else {
     std::memcpy(removed_bins_.data() + n_removed_ * pad, slot_bins_.data() + slot * pad, pad * sizeof(std::uint16_t));
@@ -759,8 +768,14 @@ std::size_t HoughAccumulator::slot_flat(std::size_t slot, std::size_t k) const n
   return use_planes_ ? static_cast<std::size_t>(column_base_[k]) + slot_rho8_[i] : slot_bins_[i];
 }
 
+std::size_t HoughAccumulator::plane_cost() const noexcept {
+  // Cycles, roughly (Zen 5): ~2 per live event per 8-column block.
+  const std::size_t blocks = n_theta_padded_ / kBlock;
+  return 2 * live_ * blocks + 8 * blocks;
+}
+
 void HoughAccumulator::flush() noexcept {
-  if (n_removed_ == 0 && pending_adds_ == 0) {
+  if (n_removed_ == 0 && n_dropped_ == 0 && pending_adds_ == 0) {
     for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;  // cancelled adds
     n_add_list_ = 0;
     if (untracked_) dirty_ = true;  // as if the cancelled adds had been counted
@@ -770,23 +785,20 @@ void HoughAccumulator::flush() noexcept {
   const std::size_t pad = n_theta_padded_;
   // The peak the one-by-one sequence would give: any untracked add, or a removal
   // of a vote in the tracked maximum's bin, leaves it for a rescan.
-  bool stale = dirty_ || untracked_;
+  bool stale = dirty_ || untracked_ || dropped_hit_max_;
   if (!stale) {
     const std::size_t col = argmax_ / n_rho_;
     for (std::size_t r = 0; r < n_removed_ && !stale; ++r) stale = removed_flat(r, col) == argmax_;
   }
-  const std::size_t churn = n_removed_ + pending_adds_;
-  bool planes = false;
-  if (use_planes_) {
-    // Cost in cycles, roughly (Zen 5): a plane rebuild ~2 per live event per
-    // 8-column block; the incremental path ~1 per vote, plus unpacking stale
+  const std::size_t churn = n_removed_ + n_dropped_ + pending_adds_;
+  bool planes = n_dropped_ > 0;  // rows of dropped removals are gone: rebuild
+  if (use_planes_ && !planes) {
+    // The incremental path costs ~1 cycle per vote, plus unpacking stale
     // planes and the rescan it leaves.
-    const std::size_t blocks = n_theta_padded_ / kBlock;
-    const std::size_t plane_cost = 2 * live_ * blocks + 8 * blocks;
     const std::size_t inc_cost = churn * n_theta_ + (counts_in_ == CountsIn::kPlanes ? 16 * n_theta_ : 0) +
                                  (counts_in_ == CountsIn::kZero ? scan_size_ / 32 : 0) +
                                  (stale ? scan_size_ / 8 : 0);
-    planes = plane_cost <= inc_cost;
+    planes = plane_cost() <= inc_cost;
   }
   std::uint16_t* counts = counts_.data();
   if (planes) {
@@ -819,6 +831,8 @@ void HoughAccumulator::flush() noexcept {
   for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;
   n_add_list_ = 0;
   n_removed_ = 0;
+  n_dropped_ = 0;
+  dropped_hit_max_ = false;
   pending_adds_ = 0;
   untracked_ = false;
   dirty_ = stale;
@@ -830,6 +844,8 @@ void HoughAccumulator::clear() noexcept {
   std::memset(in_add_list_.data(), 0, in_add_list_.size());
   n_add_list_ = 0;
   n_removed_ = 0;
+  n_dropped_ = 0;
+  dropped_hit_max_ = false;
   pending_adds_ = 0;
   untracked_ = false;
   live_ = 0;
@@ -917,13 +933,18 @@ std::uint64_t HoughAccumulator::total_votes() const noexcept {
   for (std::size_t i = 0; i < n_theta_ * n_rho_; ++i) s += static_cast<std::uint64_t>(stored_count(i));
   // Deferred work not yet applied to the counts.
   s += static_cast<std::uint64_t>(pending_adds_) * n_theta_;
-  s -= static_cast<std::uint64_t>(n_removed_) * n_theta_;
+  s -= static_cast<std::uint64_t>(n_removed_ + n_dropped_) * n_theta_;
   return s;
 }
 
 int HoughAccumulator::count(int theta_index, int rho_index) const noexcept {
   const std::size_t k = static_cast<std::size_t>(theta_index);
   const std::size_t f = k * n_rho_ + static_cast<std::size_t>(rho_index);
+  if (n_dropped_ > 0) {  // some removed rows are gone: count the live rows
+    int live = 0;
+    for (std::size_t s = 0; s < slots_; ++s) live += slot_state_[s] != kEmpty && slot_flat(s, k) == f ? 1 : 0;
+    return live;
+  }
   int c = stored_count(f);
   for (std::size_t r = 0; r < n_removed_; ++r) c -= removed_flat(r, k) == f ? 1 : 0;
   for (std::size_t i = 0; i < n_add_list_; ++i) {

@@ -179,6 +179,8 @@ class HoughAccumulator {
   /// Flat bin in column k of the r-th pending removal / of a slot's row.
   [[nodiscard]] std::size_t removed_flat(std::size_t r, std::size_t k) const noexcept;
   [[nodiscard]] std::size_t slot_flat(std::size_t slot, std::size_t k) const noexcept;
+  /// Estimated cost of a plane rebuild of the live slots (cycles).
+  [[nodiscard]] std::size_t plane_cost() const noexcept;
 
   enum SlotState : std::uint8_t { kEmpty = 0, kApplied = 1, kPending = 2 };
   /// What holds the counts: counts_ itself, planes_ (counts_ stale), or nothing (all zero, counts_ stale).
@@ -205,6 +207,8 @@ class HoughAccumulator {
   std::size_t n_add_list_ = 0;
   std::vector<std::uint16_t> removed_bins_;  ///< flat bins of removed counted slots, pending
   std::size_t n_removed_ = 0;
+  std::size_t n_dropped_ = 0;                ///< removals kept without their rows (planes; forces a rebuild)
+  bool dropped_hit_max_ = false;             ///< a dropped removal hit the tracked maximum's bin
   std::size_t pending_adds_ = 0;             ///< slots in kPending
   bool untracked_ = false;                   ///< add_untracked() since the last flush
   std::size_t live_ = 0;                     ///< slots voted (kApplied or kPending)
