@@ -1,7 +1,9 @@
 """tools/plot_bode.py — Bode gain and phase with the fitted third-order-plus-delay model.
 
 Input JSON: {"series": [{"label", "points": [{"omega_rad_s", "gain_db", "phase_deg"}],
-"fit": {"model": {"K", "wn_rad_s", "zeta", "T_s", "Td_s"}}}]}. The model curve is
+"fit": {"model": {"K", "wn_rad_s", "zeta", "T_s", "Td_s"}}}]}; optional per point
+"gain_sigma_db", "phase_sigma_deg" (error bars) and "kept" (false: hollow, dropped by the
+SNR rule), optional "fit_pd", "fit_weighted", "fit_joint" models. The model curves are
 evaluated here from the fitted parameters.
 """
 import cmath
@@ -27,9 +29,20 @@ fig, (ag, ap) = plt.subplots(2, 1, figsize=(12, 6.5), sharex=True)
 for i, s in enumerate(data["series"]):
     c = f"C{i}"
     w = [p["omega_rad_s"] for p in s["points"]]
-    ag.semilogx(w, [p["gain_db"] for p in s["points"]], "o", color=c, label=s["label"])
-    ap.semilogx(w, [p["phase_deg"] for p in s["points"]], "o", color=c)
-    for key, ls in (("fit", "-"), ("fit_pd", "--")):
+    # Points the SNR rule dropped are drawn hollow; error bars are the batch-means σ.
+    for kept in (True, False):
+        sel = [p for p in s["points"] if p.get("kept", True) == kept]
+        if not sel:
+            continue
+        ws = [p["omega_rad_s"] for p in sel]
+        face = c if kept else "none"
+        lab = s["label"] if kept else None
+        ag.errorbar(ws, [p["gain_db"] for p in sel], yerr=[p.get("gain_sigma_db", 0.0) for p in sel], fmt="o",
+                    color=c, mfc=face, label=lab, capsize=2)
+        ap.errorbar(ws, [p["phase_deg"] for p in sel], yerr=[p.get("phase_sigma_deg", 0.0) for p in sel], fmt="o",
+                    color=c, mfc=face, capsize=2)
+    ag.set_xscale("log")
+    for key, ls in (("fit", "-"), ("fit_pd", "--"), ("fit_weighted", "-."), ("fit_joint", (0, (5, 1, 1, 1, 1, 1)))):
       fit = s.get(key)
       if fit and w:
         m = fit["model"]
@@ -38,8 +51,8 @@ for i, s in enumerate(data["series"]):
         curve = [model(m, x) for x in grid]
         lab = (f"{key}: ωn {m['wn_rad_s']:.2f} rad/s, ζ {m['zeta']:.2f}, T {m['T_s']*1000:.1f} ms, "
                f"Td {m['Td_s']*1000:.1f} ms")
-        ag.semilogx(grid, [g for g, _ in curve], ls, color=c, label=lab)
-        ap.semilogx(grid, [p for _, p in curve], ls, color=c)
+        ag.semilogx(grid, [g for g, _ in curve], linestyle=ls, color=c, label=lab)
+        ap.semilogx(grid, [p for _, p in curve], linestyle=ls, color=c)
     lf = s.get("fit_loop")
     if lf and w:
         lo, hi = min(w), max(w)
@@ -66,7 +79,7 @@ for i, s in enumerate(data["series"]):
 ag.set_ylabel("gain [dB]")
 ap.set_ylabel("phase [°]")
 ap.set_xlabel("ω [rad/s]")
-ag.set_title("Closed-loop Bode plot, α_des → α")
+ag.set_title(data.get("title", "Closed-loop Bode plot, α_des → α"))
 for a in (ag, ap):
     a.grid(True, which="both", alpha=0.3)
 ag.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 #include "horizon/analysis/nelder_mead.hpp"
 
@@ -34,7 +35,7 @@ std::vector<double> unwrap_phase_deg(std::span<const double> phase) {
 double bode_cost(const ThirdOrderDelay& m, std::span<const BodePoint> pts, double w) {
   double c = 0.0;
   for (const auto& p : pts) {
-    c += std::abs(gain_db(m, p.omega_rad_s) - p.gain_db) + w * std::abs(phase_deg(m, p.omega_rad_s) - p.phase_deg);
+    c += p.weight * (std::abs(gain_db(m, p.omega_rad_s) - p.gain_db) + w * std::abs(phase_deg(m, p.omega_rad_s) - p.phase_deg));
   }
   return c;
 }
@@ -72,26 +73,36 @@ struct Layout {
 
 }  // namespace
 
-BodeFit fit_bode(std::span<const BodePoint> pts, const BodeFitOptions& o) {
-  if (pts.size() < 4) throw std::invalid_argument("fit_bode: need at least 4 Bode points");
+namespace {
+
+void check_points(std::span<const BodePoint> pts, const char* who) {
+  if (pts.size() < 4) throw std::invalid_argument(std::string(who) + ": need at least 4 Bode points");
+  for (const auto& p : pts) {
+    if (!(p.omega_rad_s > 0.0)) throw std::invalid_argument(std::string(who) + ": frequencies must be > 0");
+    if (!std::isfinite(p.gain_db) || !std::isfinite(p.phase_deg)) {
+      throw std::invalid_argument(std::string(who) + ": non-finite gain or phase");
+    }
+    if (!(p.weight >= 0.0) || !std::isfinite(p.weight)) throw std::invalid_argument(std::string(who) + ": weights must be finite and ≥ 0");
+  }
+}
+
+// Heuristic start and the box the random starts are drawn from (layout order).
+struct StartBox {
+  ThirdOrderDelay guess;
+  Eigen::VectorXd lo, hi;
+};
+
+StartBox start_box(std::span<const BodePoint> pts, const Layout& layout, const BodeFitOptions& o) {
   double wmin = pts[0].omega_rad_s, wmax = wmin;
   for (const auto& p : pts) {
-    if (!(p.omega_rad_s > 0.0)) throw std::invalid_argument("fit_bode: frequencies must be > 0");
-    if (!std::isfinite(p.gain_db) || !std::isfinite(p.phase_deg)) {
-      throw std::invalid_argument("fit_bode: non-finite gain or phase");
-    }
     wmin = std::min(wmin, p.omega_rad_s);
     wmax = std::max(wmax, p.omega_rad_s);
   }
-  const Layout layout{o.fit_pole, o.fit_gain, o.fixed_gain, o.zero_s};
-  const Objective cost = [&](const Eigen::VectorXd& x) {
-    return bode_cost(layout.decode(x), pts, o.phase_weight);
-  };
-
   // Heuristic start: K from the lowest-frequency gain, ωn where the phase crosses −90°.
-  ThirdOrderDelay guess;
+  StartBox b;
+  ThirdOrderDelay& guess = b.guess;
   const auto lowest = std::min_element(pts.begin(), pts.end(),
-                                       [](const BodePoint& a, const BodePoint& b) { return a.omega_rad_s < b.omega_rad_s; });
+                                       [](const BodePoint& x, const BodePoint& y) { return x.omega_rad_s < y.omega_rad_s; });
   guess.gain = o.fit_gain ? std::pow(10.0, lowest->gain_db / 20.0) : o.fixed_gain;
   guess.wn_rad_s = std::sqrt(wmin * wmax);
   for (std::size_t i = 1; i < pts.size(); ++i) {
@@ -103,41 +114,136 @@ BodeFit fit_bode(std::span<const BodePoint> pts, const BodeFitOptions& o) {
   guess.zeta = 0.7;
   guess.t_pole_s = o.fit_pole ? 0.2 / wmax : 0.0;
   guess.delay_s = 0.2 / wmax;
-
-  std::vector<Eigen::VectorXd> starts{layout.encode(guess)};
-  Eigen::VectorXd lo(layout.size()), hi(layout.size());
-  lo << std::log(wmin), std::log(0.1), std::log(1e-4), Eigen::VectorXd::Zero(layout.size() - 3);
-  hi << std::log(wmax), std::log(2.0), std::log(std::max(2e-4, 3.0 / wmax)), Eigen::VectorXd::Zero(layout.size() - 3);
+  b.lo.resize(layout.size());
+  b.hi.resize(layout.size());
+  b.lo << std::log(wmin), std::log(0.1), std::log(1e-4), Eigen::VectorXd::Zero(layout.size() - 3);
+  b.hi << std::log(wmax), std::log(2.0), std::log(std::max(2e-4, 3.0 / wmax)), Eigen::VectorXd::Zero(layout.size() - 3);
   Eigen::Index i = 3;
   if (o.fit_pole) {
-    lo(i) = std::log(0.05 / wmax);
-    hi(i) = std::log(std::max(0.1 / wmax, 3.0 / wmin));
+    b.lo(i) = std::log(0.05 / wmax);
+    b.hi(i) = std::log(std::max(0.1 / wmax, 3.0 / wmin));
     ++i;
   }
   if (o.fit_gain) {
-    lo(i) = std::log(guess.gain) - 0.5;
-    hi(i) = std::log(guess.gain) + 0.5;
+    b.lo(i) = std::log(guess.gain) - 0.5;
+    b.hi(i) = std::log(guess.gain) + 0.5;
   }
-  for (auto& s : random_starts(lo, hi, o.starts, o.seed)) starts.push_back(std::move(s));
+  return b;
+}
 
+NelderMeadOptions bode_nm_options() {
   NelderMeadOptions nm;
   nm.initial_step = 0.3;
   nm.x_tol = 1e-7;
   nm.f_tol = 1e-9;
   nm.max_evals = 6000;
-  const NelderMeadResult r = nelder_mead_multistart(cost, starts, nm);
+  return nm;
+}
+
+void mean_residuals(const ThirdOrderDelay& m, std::span<const BodePoint> pts, double& g, double& ph) {
+  double sg = 0, sp = 0;
+  for (const auto& p : pts) {
+    sg += std::abs(gain_db(m, p.omega_rad_s) - p.gain_db);
+    sp += std::abs(phase_deg(m, p.omega_rad_s) - p.phase_deg);
+  }
+  g = sg / static_cast<double>(pts.size());
+  ph = sp / static_cast<double>(pts.size());
+}
+
+}  // namespace
+
+BodeFit fit_bode(std::span<const BodePoint> pts, const BodeFitOptions& o) {
+  check_points(pts, "fit_bode");
+  const Layout layout{o.fit_pole, o.fit_gain, o.fixed_gain, o.zero_s};
+  const Objective cost = [&](const Eigen::VectorXd& x) {
+    return bode_cost(layout.decode(x), pts, o.phase_weight);
+  };
+  const StartBox box = start_box(pts, layout, o);
+  std::vector<Eigen::VectorXd> starts{layout.encode(box.guess)};
+  for (auto& s : random_starts(box.lo, box.hi, o.starts, o.seed)) starts.push_back(std::move(s));
+  const NelderMeadResult r = nelder_mead_multistart(cost, starts, bode_nm_options());
   BodeFit fit;
   fit.model = layout.decode(r.x);
   fit.cost = r.f;
   fit.evals = r.evals;
-  double sg = 0, sp = 0;
-  for (const auto& p : pts) {
-    sg += std::abs(gain_db(fit.model, p.omega_rad_s) - p.gain_db);
-    sp += std::abs(phase_deg(fit.model, p.omega_rad_s) - p.phase_deg);
-  }
-  fit.mean_abs_gain_db = sg / static_cast<double>(pts.size());
-  fit.mean_abs_phase_deg = sp / static_cast<double>(pts.size());
+  mean_residuals(fit.model, pts, fit.mean_abs_gain_db, fit.mean_abs_phase_deg);
   return fit;
+}
+
+std::vector<BodePoint> apply_snr_rule(std::span<const BodePoint> pts, std::span<const double> rel_sigma, const SnrRule& rule,
+                                      std::vector<bool>* kept) {
+  if (pts.size() != rel_sigma.size()) throw std::invalid_argument("apply_snr_rule: points and rel_sigma differ in length");
+  if (!(rule.min_snr > 0.0) || !(rule.rel_sigma_floor > 0.0)) throw std::invalid_argument("apply_snr_rule: min_snr and the floor must be > 0");
+  std::vector<BodePoint> out;
+  if (kept) kept->assign(pts.size(), false);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double rs = rel_sigma[i];
+    if (rs > 0.0 && !(rs <= 1.0 / rule.min_snr)) continue;  // NaN/∞ also dropped
+    BodePoint p = pts[i];
+    p.weight = 1.0 / std::max(rs, rule.rel_sigma_floor);
+    out.push_back(p);
+    if (kept) (*kept)[i] = true;
+  }
+  double sum = 0.0;
+  for (const auto& p : out) sum += p.weight;
+  for (auto& p : out) p.weight *= static_cast<double>(out.size()) / sum;
+  return out;
+}
+
+JointBodeFit fit_bode_joint(std::span<const BodePoint> a, std::span<const BodePoint> b, const BodeFitOptions& o) {
+  check_points(a, "fit_bode_joint");
+  check_points(b, "fit_bode_joint");
+  // x = the single-output layout (Td of a) followed by log Td of b.
+  const Layout layout{o.fit_pole, o.fit_gain, o.fixed_gain, o.zero_s};
+  const Eigen::Index n1 = layout.size();
+  auto decode = [&](const Eigen::VectorXd& x, ThirdOrderDelay& ma, ThirdOrderDelay& mb) {
+    ma = layout.decode(x.head(n1));
+    mb = ma;
+    mb.delay_s = std::exp(x(n1));
+  };
+  const Objective cost = [&](const Eigen::VectorXd& x) {
+    ThirdOrderDelay ma, mb;
+    decode(x, ma, mb);
+    return bode_cost(ma, a, o.phase_weight) + bode_cost(mb, b, o.phase_weight);
+  };
+  const StartBox box = start_box(a, layout, o);
+  Eigen::VectorXd lo(n1 + 1), hi(n1 + 1), x0(n1 + 1);
+  lo << box.lo, box.lo(2);
+  hi << box.hi, box.hi(2);
+  x0 << layout.encode(box.guess), std::log(box.guess.delay_s);
+  std::vector<Eigen::VectorXd> starts{x0};
+  for (auto& s : random_starts(lo, hi, o.starts, o.seed)) starts.push_back(std::move(s));
+  const NelderMeadResult r = nelder_mead_multistart(cost, starts, bode_nm_options());
+  JointBodeFit fit;
+  decode(r.x, fit.model_a, fit.model_b);
+  fit.cost = r.f;
+  fit.evals = r.evals;
+  mean_residuals(fit.model_a, a, fit.mean_abs_gain_db_a, fit.mean_abs_phase_deg_a);
+  mean_residuals(fit.model_b, b, fit.mean_abs_gain_db_b, fit.mean_abs_phase_deg_b);
+  return fit;
+}
+
+PhaseDelayFit fit_phase_delay(std::span<const double> w, std::span<const double> ph, std::span<const double> sig) {
+  if (w.size() != ph.size() || w.size() != sig.size()) throw std::invalid_argument("fit_phase_delay: inputs differ in length");
+  if (w.size() < 2) throw std::invalid_argument("fit_phase_delay: need at least 2 points");
+  double sxx = 0.0, sxy = 0.0;
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    if (!(w[i] > 0.0)) throw std::invalid_argument("fit_phase_delay: frequencies must be > 0");
+    if (!(sig[i] > 0.0) || !std::isfinite(sig[i])) throw std::invalid_argument("fit_phase_delay: phase sigmas must be finite and > 0");
+    const double s2 = sig[i] * sig[i];
+    sxx += w[i] * w[i] / s2;
+    sxy += w[i] * ph[i] / s2;
+  }
+  PhaseDelayFit f;
+  f.n = static_cast<int>(w.size());
+  const double slope_deg = sxy / sxx;  // φ° = slope·ω
+  double chi2 = 0.0;
+  for (std::size_t i = 0; i < w.size(); ++i) chi2 += std::pow((ph[i] - slope_deg * w[i]) / sig[i], 2);
+  f.chi2_per_dof = chi2 / static_cast<double>(w.size() - 1);
+  constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
+  f.delay_s = -slope_deg * kRadPerDeg;
+  f.delay_stderr_s = kRadPerDeg / std::sqrt(sxx) * std::sqrt(std::max(1.0, f.chi2_per_dof));
+  return f;
 }
 
 std::complex<double> pd_loop_response(const PdLoopModel& m, double w) {
@@ -189,7 +295,9 @@ PdLoopFit fit_pd_loop(std::span<const BodePoint> pts, double kp, double kd, cons
   const Objective cost = [&](const Eigen::VectorXd& x) {
     pd_loop_curve(decode(x), pts, g, ph);
     double c = 0.0;
-    for (std::size_t i = 0; i < pts.size(); ++i) c += std::abs(g[i] - pts[i].gain_db) + o.phase_weight * std::abs(ph[i] - pts[i].phase_deg);
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      c += pts[i].weight * (std::abs(g[i] - pts[i].gain_db) + o.phase_weight * std::abs(ph[i] - pts[i].phase_deg));
+    }
     return c;
   };
   // ωn² ≈ kp/J: the grid brackets ωn, so J is bracketed by kp/wmax² … kp/wmin².

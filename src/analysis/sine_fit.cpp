@@ -2,7 +2,11 @@
 #include "horizon/analysis/sine_fit.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
+#include <complex>
+#include <limits>
+#include <vector>
 #include <numbers>
 #include <stdexcept>
 
@@ -56,6 +60,44 @@ FrequencyPoint frequency_point(std::span<const double> t, std::span<const double
   const double rel = fy.amplitude > 0 ? fy.residual_rms / (fy.amplitude / std::numbers::sqrt2) : 1.0;
   p.coherence = std::clamp(1.0 - rel * rel, 0.0, 1.0);
   return p;
+}
+
+FrequencyPointStats frequency_point_stats(std::span<const double> t, std::span<const double> u,
+                                          std::span<const double> y, double omega, int segments) {
+  if (segments < 2) throw std::invalid_argument("frequency_point_stats: need at least 2 segments");
+  FrequencyPointStats st;
+  st.point = frequency_point(t, u, y, omega);
+  const double span_s = t.back() - t.front();
+  const double period = 2.0 * std::numbers::pi / omega;
+  int m = segments;
+  while (m >= 2 && (span_s / m < period || t.size() / static_cast<std::size_t>(m) < 5)) --m;
+  if (m < 2) return st;
+  const std::complex<double> whole = std::polar(st.point.gain, st.point.phase_deg * std::numbers::pi / 180.0);
+  std::vector<std::complex<double>> parts;
+  const std::size_t n = t.size();
+  for (int k = 0; k < m; ++k) {
+    const std::size_t a = n * static_cast<std::size_t>(k) / static_cast<std::size_t>(m);
+    const std::size_t b = n * static_cast<std::size_t>(k + 1) / static_cast<std::size_t>(m);
+    // Each part fits offset + sine only (a trend over one period would trade
+    // off against the sine).
+    const SineFit fu = fit_sine(t.subspan(a, b - a), u.subspan(a, b - a), omega, false);
+    const SineFit fy = fit_sine(t.subspan(a, b - a), y.subspan(a, b - a), omega, false);
+    if (!(fu.amplitude > 0.0)) throw std::invalid_argument("frequency_point_stats: input has no component at omega");
+    parts.push_back(std::polar(fy.amplitude / fu.amplitude, fy.phase_rad - fu.phase_rad));
+  }
+  std::complex<double> mean{0.0, 0.0};
+  for (const auto& h : parts) mean += h;
+  mean /= static_cast<double>(m);
+  double ss = 0.0;
+  for (const auto& h : parts) ss += std::norm(h - mean);
+  // Per-component variance of one part, then the standard error of the mean.
+  const double sigma = std::sqrt(ss / (2.0 * (m - 1)) / m);
+  st.segments = m;
+  st.rel_sigma = std::abs(whole) > 0.0 ? sigma / std::abs(whole) : std::numeric_limits<double>::infinity();
+  st.gain_sigma_db = 20.0 / std::numbers::ln10 * st.rel_sigma;
+  st.phase_sigma_deg = std::min(180.0, st.rel_sigma * 180.0 / std::numbers::pi);
+  st.snr = st.rel_sigma > 0.0 ? 1.0 / st.rel_sigma : std::numeric_limits<double>::infinity();
+  return st;
 }
 
 }  // namespace horizon::analysis

@@ -17,7 +17,6 @@
 
 namespace horizon::cli::exp {
 
-BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOptions& sw, double noise_deg, std::uint64_t seed);
 
 namespace {
 
@@ -62,7 +61,8 @@ void setup_all(CLI::App* parent, int& exit_code) {
       lat_sweep.rates_dps = o->quick ? std::vector<double>{300, 700, 1000} : std::vector<double>{200, 400, 600, 800, 1000};
       BodeSweepOptions bs;
       bs.points = o->quick ? 6 : 12;
-      bs.min_periods = 2;
+      bs.min_periods = o->quick ? 2 : 4;  // ≥ 4 whole periods: the batch-means σ has ≥ 4 parts
+      bs.min_analysis_s = o->quick ? 2.0 : 6.0;
       bs.settle_s = 1.0;
 
       SimOptions ll = o->sim;
@@ -190,6 +190,20 @@ void setup_all(CLI::App* parent, int& exit_code) {
       }
       bodes.push_back(bode_sim(paced, runtime::SimFeedback::kVision, bsp));
       bodes.back().label = "vision, paper-era paced loop";
+      {
+        // The same loop at the previous session's 10° amplitude (noisier points).
+        BodeSweepOptions b10 = bsp;
+        b10.amplitude_deg = 10.0;
+        bodes.push_back(bode_sim(paced, runtime::SimFeedback::kVision, b10));
+        bodes.back().label = "vision, paper-era paced loop, 10° amplitude";
+      }
+      {
+        // The same loop with the other estimator mode (refined: sub-bin peak).
+        SimOptions other = paced;
+        other.mode = paced.mode == "paper" ? "refined" : "paper";
+        bodes.push_back(bode_sim(other, runtime::SimFeedback::kVision, bsp));
+        bodes.back().label = "vision, paper-era paced loop, " + other.mode + " estimator";
+      }
       auto bode_row = [&](const std::string& label, const std::string& output, const analysis::BodeFit& f, const std::string& paper) {
         const auto& m = f.model;
         md << "| " << label << " | " << output << " | " << fmt(m.gain, 3) << " | " << fmt(m.wn_rad_s, 3) << " | " << fmt(m.zeta, 3)
@@ -217,6 +231,63 @@ void setup_all(CLI::App* parent, int& exit_code) {
       md << "\nWith the true angle as the output, α_des → α carries dead time only on the forward (actuation) path: a delay "
             "in the feedback path (the vision estimate) moves ωn, ζ and T but is not read as Td. With the feedback signal as "
             "the output the estimation delay is added to Td.\n\n";
+
+      // ---- 3c. Better points and fits (additions to the paper's method) -----------
+      md << "### 3c. Per-point uncertainty, SNR rule, joint fit, model-free delay (additions)\n\n"
+            "Each frequency is analysed over at least " << bs.min_periods << " whole periods and " << fmt(bs.min_analysis_s, 0)
+         << " s. Per-point uncertainty: batch means (the analysed record cut into up to " << bs.segments
+         << " parts of ≥ 1 period, H fitted on each; σ = spread / √parts). *SNR rule*: a point with |H|/σ < "
+         << fmt(bs.snr_rule.min_snr, 0) << " is dropped, the others are weighted 1/max(σ/|H|, " << fmt(bs.snr_rule.rel_sigma_floor, 3)
+         << ") in the same L1 cost. *Joint fit*: the true-angle and feedback-signal outputs of the same runs with K, ωn, ζ, T "
+            "shared and a Td each, same cost and restarts. *Model-free D*: weighted least-squares slope of the phase of "
+            "H_feedback/H_true (feedback signal against the true angle, same run) through the origin, points under the same "
+            "SNR rule. The plain fits of 3a are unchanged.\n\n"
+            "| loop | output | points kept (SNR ≥ " << fmt(bs.snr_rule.min_snr, 0) << ") | plain fit Td ms | weighted fit Td ms | "
+            "joint fit Td ms (plain) | joint fit Td ms (SNR rule) | joint ωn / ζ / T ms (SNR rule) | model-free D ms (points) | paper Td ms |\n"
+            "|---|---|---|---|---|---|---|---|---|---|\n";
+      auto count = [](const std::vector<bool>& v) {
+        int k = 0;
+        for (bool b : v) k += b ? 1 : 0;
+        return k;
+      };
+      for (const auto& b : bodes) {
+        const bool enc = b.label.find("encoder") != std::string::npos && b.label.find("estimator") == std::string::npos;
+        const std::string paper_td = enc ? "5.9" : "13.8";
+        const auto& jw = b.joint_weighted;
+        const std::string jshape = b.has_joint_weighted ? fmt(jw.model_a.wn_rad_s, 2) + " / " + fmt(jw.model_a.zeta, 2) + " / " +
+                                                              fmt(jw.model_a.t_pole_s * 1e3, 1)
+                                                        : "n/a";
+        const std::string d = b.has_ratio_delay ? fmt(b.ratio_delay.delay_s * 1e3, 2) + " ± " + fmt(b.ratio_delay.delay_stderr_s * 1e3, 2) +
+                                                      " (" + std::to_string(b.ratio_delay.n) + ")"
+                                                : "n/a";
+        md << "| " << b.label << " | true angle | " << count(b.kept) << "/" << b.points.size() << " | " << fmt(b.fit.model.delay_s * 1e3, 2)
+           << " | " << (b.has_weighted ? fmt(b.fit_weighted.model.delay_s * 1e3, 2) : "n/a") << " | "
+           << (b.has_joint ? fmt(b.joint.model_a.delay_s * 1e3, 2) : "n/a") << " | "
+           << (b.has_joint_weighted ? fmt(jw.model_a.delay_s * 1e3, 2) : "n/a") << " | " << jshape << " | — | " << paper_td << " |\n";
+        md << "| " << b.label << " | " << (enc ? "encoder reading" : "vision estimate") << " | " << count(b.kept_feedback) << "/"
+           << b.points_feedback.size() << " | " << fmt(b.fit_feedback.model.delay_s * 1e3, 2) << " | "
+           << (b.kept_feedback.empty() ? "n/a" : fmt(b.fit_feedback_weighted.model.delay_s * 1e3, 2)) << " | "
+           << (b.has_joint ? "**" + fmt(b.joint.model_b.delay_s * 1e3, 2) + "**" : "n/a") << " | "
+           << (b.has_joint_weighted ? "**" + fmt(jw.model_b.delay_s * 1e3, 2) + "**" : "n/a") << " | " << jshape << " | **" << d
+           << "** | " << paper_td << " |\n";
+      }
+      md << "\n";
+      {
+        // One plot per controller of the paper era, both outputs, every fit.
+        nlohmann::json pv = {{"title", "paper era, vision (paced host loop): true angle and vision estimate"},
+                             {"series", nlohmann::json::array()}};
+        nlohmann::json pe_enc = {{"title", "paper era, encoder: true angle and encoder reading"}, {"series", nlohmann::json::array()}};
+        for (const auto& b : bodes) {
+          nlohmann::json* dst = b.label == "vision, paper-era paced loop" ? &pv : b.label == "encoder, paper-era actuator" ? &pe_enc : nullptr;
+          if (!dst) continue;
+          nlohmann::json bj = to_json(b);
+          bj["label"] = b.label + " [output: true angle]";
+          bj.erase("fit_loop");
+          (*dst)["series"].push_back(bj);
+          (*dst)["series"].push_back(feedback_series_json(b));
+        }
+        md << plot("plot_bode.py", "bode_paper_era_vision", pv) << plot("plot_bode.py", "bode_paper_era_encoder", pe_enc);
+      }
 
       md << "### 3b. horizon's loop (α̇_des fed forward)\n\n| loop | output | K | ωn rad/s | ζ | T ms | Td ms | mean abs ΔdB | mean abs Δphase ° | paper Td ms |\n|---|---|---|---|---|---|---|---|---|---|\n";
       std::vector<BodeResult> bodes_ff;
@@ -333,9 +404,12 @@ void setup_all(CLI::App* parent, int& exit_code) {
             "*Budget* = estimation-path stages (measured by ablation, section 5; vision only) + actuation stages (half-tick hold, "
             "UART, firmware + DShot). It predicts the Bode Td with the feedback signal as the output (vision) and the forward "
             "dead time (true angle as the output). The 30 ms motor lag is a pole (T), not dead time.\n\n"
-            "| setting | controller | RMSE-slope delay ms | mean-error delay ms | Bode Td ms, output true angle | Bode Td ms, output feedback signal | "
-            "budget ms (estimation + actuation) | budget − Td(feedback) ms | paper RMSE slope | paper Bode Td |\n"
-            "|---|---|---|---|---|---|---|---|---|---|\n";
+            "Bode columns: plain fit (the paper's method) of the true-angle / feedback-signal output; joint fit of both outputs "
+            "under the SNR rule (section 3c); model-free D = phase slope of feedback/true. For the feedback output the budget "
+            "predicts Td(feedback) ≈ Td(true) + estimation delay.\n\n"
+            "| setting | controller | RMSE-slope delay ms | mean-error delay ms | Bode Td ms plain, true / feedback | Bode Td ms joint (SNR rule), true / feedback | model-free D ms | "
+            "budget ms (estimation + actuation) | budget − Td(feedback, joint) ms | paper RMSE slope | paper Bode Td |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n";
       for (const auto& r : rows) {
         const BodeResult& b = find_bode(r.bode_label);
         const LatencyResult& l = find_lat(r.lat_key);
@@ -348,11 +422,18 @@ void setup_all(CLI::App* parent, int& exit_code) {
           bias = rr.bias_ok ? fmt(rr.bias_fit.b * 1e3, 2) + " ± " + fmt(rr.bias_fit.se_b * 1e3, 2) : "n/a";
         }
         const double td_true = b.fit.model.delay_s * 1e3, td_fb = b.fit_feedback.model.delay_s * 1e3;
-        md << "| " << r.setting << " | " << r.controller << " | " << slope << " | " << bias << " | " << fmt(td_true, 2) << " | "
-           << fmt(td_fb, 2) << " | " << fmt(est, 2) << " + " << fmt(l.actuation_ms, 2) << " = " << fmt(budget, 2) << " | "
-           << fmt(budget - td_fb, 2) << " | " << r.paper_rmse << " | " << r.paper_td << " |\n";
+        const double jt = b.has_joint_weighted ? b.joint_weighted.model_a.delay_s * 1e3 : -1.0;
+        const double jf = b.has_joint_weighted ? b.joint_weighted.model_b.delay_s * 1e3 : -1.0;
+        const std::string dmf = b.has_ratio_delay ? fmt(b.ratio_delay.delay_s * 1e3, 2) + " ± " + fmt(b.ratio_delay.delay_stderr_s * 1e3, 2) : "n/a";
+        md << "| " << r.setting << " | " << r.controller << " | " << slope << " | " << bias << " | " << fmt(td_true, 2) << " / "
+           << fmt(td_fb, 2) << " | " << (b.has_joint_weighted ? fmt(jt, 2) + " / **" + fmt(jf, 2) + "**" : "n/a") << " | " << dmf << " | "
+           << fmt(est, 2) << " + " << fmt(l.actuation_ms, 2) << " = " << fmt(budget, 2) << " | "
+           << (b.has_joint_weighted ? fmt(budget - jf, 2) : "n/a") << " | " << r.paper_rmse << " | " << r.paper_td << " |\n";
         res["summary"].push_back({{"setting", r.setting}, {"controller", r.controller}, {"bode_td_true_ms", td_true},
-                                  {"bode_td_feedback_ms", td_fb}, {"budget_estimation_ms", est},
+                                  {"bode_td_feedback_ms", td_fb}, {"bode_joint_td_true_ms", jt}, {"bode_joint_td_feedback_ms", jf},
+                                  {"model_free_delay_ms", b.has_ratio_delay ? b.ratio_delay.delay_s * 1e3 : -1.0},
+                                  {"model_free_delay_stderr_ms", b.has_ratio_delay ? b.ratio_delay.delay_stderr_s * 1e3 : -1.0},
+                                  {"budget_estimation_ms", est},
                                   {"budget_actuation_ms", l.actuation_ms}, {"budget_ms", budget},
                                   {"rmse_slope_ms", !r.rmse_key.empty() && rmse[r.rmse_key].linear.ok ? rmse[r.rmse_key].linear.delay_s * 1e3 : -1.0},
                                   {"mean_error_delay_ms", !r.rmse_key.empty() && rmse[r.rmse_key].bias_ok ? rmse[r.rmse_key].bias_fit.b * 1e3 : -1.0}});

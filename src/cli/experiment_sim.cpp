@@ -188,11 +188,61 @@ analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& pts, int starts, 
   return analysis::fit_bode(pts, bo);
 }
 
+double bode_run_seconds(const BodeSweepOptions& sw, double w) {
+  const double period = 2 * kPi / w;
+  const int periods = std::max(sw.min_periods, static_cast<int>(std::ceil(sw.min_analysis_s / period - 1e-9)));
+  return sw.settle_s + periods * period;
+}
+
+void fit_additions(BodeResult& r, const BodeSweepOptions& sw) {
+  analysis::BodeFitOptions bo;
+  bo.starts = sw.starts;
+  // Joint fit of the plain points (all weights 1): the paper's cost, two outputs.
+  if (!r.points_feedback.empty()) {
+    r.joint = analysis::fit_bode_joint(r.points, r.points_feedback, bo);
+    r.has_joint = true;
+  }
+  if (r.rel_sigma.size() != r.points.size()) return;
+  const auto wt = analysis::apply_snr_rule(r.points, r.rel_sigma, sw.snr_rule, &r.kept);
+  if (wt.size() >= 4) {
+    r.fit_weighted = analysis::fit_bode(wt, bo);
+    r.has_weighted = true;
+  }
+  if (!r.points_feedback.empty() && r.rel_sigma_feedback.size() == r.points_feedback.size()) {
+    const auto wf = analysis::apply_snr_rule(r.points_feedback, r.rel_sigma_feedback, sw.snr_rule, &r.kept_feedback);
+    if (wf.size() >= 4) r.fit_feedback_weighted = analysis::fit_bode(wf, bo);
+    if (wt.size() >= 4 && wf.size() >= 4) {
+      r.joint_weighted = analysis::fit_bode_joint(wt, wf, bo);
+      r.has_joint_weighted = true;
+    }
+  }
+  if (!r.ratio.empty()) {
+    std::vector<double> w, raw, sig;
+    r.kept_ratio.assign(r.ratio.size(), false);
+    std::vector<double> all_raw;
+    for (const auto& q : r.ratio) all_raw.push_back(q.point.phase_deg);
+    const auto un = analysis::unwrap_phase_deg(all_raw);
+    for (std::size_t i = 0; i < r.ratio.size(); ++i) {
+      const auto& q = r.ratio[i];
+      if (!(q.rel_sigma > 0.0) || !(q.rel_sigma <= 1.0 / sw.snr_rule.min_snr)) continue;
+      r.kept_ratio[i] = true;
+      w.push_back(q.point.omega_rad_s);
+      raw.push_back(un[i]);
+      sig.push_back(std::max(q.rel_sigma, sw.snr_rule.rel_sigma_floor) * 180.0 / kPi);
+    }
+    if (w.size() >= 2) {
+      r.ratio_delay = analysis::fit_phase_delay(w, raw, sig);
+      r.has_ratio_delay = true;
+    }
+  }
+}
+
 BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const BodeSweepOptions& sw,
                     const runtime::SimLoopConfig* override_config) {
   if (!(sw.w_min > 0) || !(sw.w_max > sw.w_min) || sw.points < 4) {
     throw std::runtime_error("bode: need 0 < --w-min < --w-max and --points ≥ 4");
   }
+  if (sw.min_periods < 1 || sw.segments < 2) throw std::runtime_error("bode: need --min-periods ≥ 1 and --segments ≥ 2");
   BodeResult res;
   res.label = feedback == runtime::SimFeedback::kVision ? "vision" : "encoder";
   const auto grid = log_grid(sw.w_min, sw.w_max, sw.points);
@@ -207,9 +257,7 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
     c.reference.amplitude_rad = sw.amplitude_deg * kDeg;
     c.reference.freq_hz = w / (2 * kPi);
     c.reference_rate_feedforward = sw.rate_feedforward;
-    const double period = 2 * kPi / w;
-    const int periods = std::max(sw.min_periods, static_cast<int>(std::ceil(2.0 / period)));
-    c.duration_s = sw.settle_s + periods * period;
+    c.duration_s = bode_run_seconds(sw, w);
     c.seed = sim.seed * 1000 + 100 + i;
     const TickLog log = run_sim(c);
     res.sim_seconds += c.duration_s;
@@ -218,23 +266,33 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
     while (first < log.size() && log.t_s[first] < sw.settle_s) ++first;
     const std::span<const double> t(log.t_s), u(log.ref_angle_rad), y(log.true_angle_rad);
     const std::size_t n = log.size() - first;
-    const analysis::FrequencyPoint fp = analysis::frequency_point(t.subspan(first, n), u.subspan(first, n),
-                                                                  y.subspan(first, n), w);
+    const auto ts = t.subspan(first, n), us = u.subspan(first, n), ys = y.subspan(first, n);
+    const analysis::FrequencyPointStats fs = analysis::frequency_point_stats(ts, us, ys, w, sw.segments);
+    const analysis::FrequencyPoint& fp = fs.point;
     res.raw.push_back(fp);
+    res.rel_sigma.push_back(fs.rel_sigma);
     res.points.push_back({w, fp.gain_db, fp.phase_deg});
     // The signal the loop fed back: the vision estimate or the encoder reading.
     const std::span<const double> fb(feedback == runtime::SimFeedback::kVision ? log.est_angle_rad : log.enc_angle_rad);
-    const analysis::FrequencyPoint ff = analysis::frequency_point(t.subspan(first, n), u.subspan(first, n),
-                                                                  fb.subspan(first, n), w);
+    const auto fbs = fb.subspan(first, n);
+    const analysis::FrequencyPointStats ffs = analysis::frequency_point_stats(ts, us, fbs, w, sw.segments);
+    const analysis::FrequencyPoint& ff = ffs.point;
     res.raw_feedback.push_back(ff);
+    res.rel_sigma_feedback.push_back(ffs.rel_sigma);
     res.points_feedback.push_back({w, ff.gain_db, ff.phase_deg});
+    // Model-free: the feedback signal against the true angle of the same run.
+    res.ratio.push_back(analysis::frequency_point_stats(ts, ys, fbs, w, sw.segments));
+    const auto& rq = res.ratio.back();
     progress(sim, "bode [" + sim.driver + ", " + res.label + (sw.rate_feedforward ? ", rate ff" : ", no rate ff") +
-                      "] ω = " + fmt(w, 2) + " rad/s: " + fmt(fp.gain_db, 2) + " dB, " + fmt(fp.phase_deg, 1) +
-                      "° (feedback signal " + fmt(ff.gain_db, 2) + " dB, " + fmt(ff.phase_deg, 1) + "°)");
+                      "] ω = " + fmt(w, 2) + " rad/s: " + fmt(fp.gain_db, 2) + " dB, " + fmt(fp.phase_deg, 1) + "° (SNR " +
+                      fmt(fs.snr, 0) + "); feedback signal " + fmt(ff.gain_db, 2) + " dB, " + fmt(ff.phase_deg, 1) + "° (SNR " +
+                      fmt(ffs.snr, 0) + "); feedback/true " + fmt(rq.point.phase_deg, 2) + "° ± " + fmt(rq.phase_sigma_deg, 2) +
+                      " → " + fmt(-rq.point.phase_deg * kPi / 180.0 / w * 1e3, 2) + " ms");
   }
   res.rate_feedforward = sw.rate_feedforward;
   res.fit = fit_points(res.points, sw.starts);
   res.fit_feedback = fit_points(res.points_feedback, sw.starts);
+  fit_additions(res, sw);
   const auto& gains = (override_config ? *override_config : base_sim_config(sim)).pd.gains;
   if (gains.kp > 0 && gains.kd > 0) {
     // With the reference rate fed forward the closed loop is
@@ -268,6 +326,17 @@ nlohmann::json to_json(const BodeResult& r) {
                      {"rate_feedforward", m.rate_feedforward}, {"cost", r.loop_fit.cost},
                      {"mean_abs_gain_db", r.loop_fit.mean_abs_gain_db}, {"mean_abs_phase_deg", r.loop_fit.mean_abs_phase_deg}};
   }
+  auto add_sigma = [](nlohmann::json& pts_j, const std::vector<double>& rs, const std::vector<bool>& kept) {
+    for (std::size_t i = 0; i < pts_j.size() && i < rs.size(); ++i) {
+      pts_j[i]["rel_sigma"] = rs[i];
+      pts_j[i]["gain_sigma_db"] = 20.0 / std::log(10.0) * rs[i];
+      pts_j[i]["phase_sigma_deg"] = std::min(180.0, rs[i] * 180.0 / kPi);
+      if (i < kept.size()) pts_j[i]["kept"] = static_cast<bool>(kept[i]);
+    }
+  };
+  add_sigma(j["points"], r.rel_sigma, r.kept);
+  if (r.has_weighted) j["fit_weighted"] = to_json(r.fit_weighted);
+  if (r.has_joint_weighted) j["fit_joint"] = {{"model", to_json(r.joint_weighted.model_a)}};
   if (!r.points_feedback.empty()) {
     nlohmann::json fpts = nlohmann::json::array();
     for (std::size_t i = 0; i < r.points_feedback.size(); ++i) {
@@ -276,7 +345,39 @@ nlohmann::json to_json(const BodeResult& r) {
                       {"phase_deg", r.points_feedback[i].phase_deg},
                       {"coherence", i < r.raw_feedback.size() ? r.raw_feedback[i].coherence : 1.0}});
     }
+    add_sigma(fpts, r.rel_sigma_feedback, r.kept_feedback);
     j["feedback_output"] = {{"points", fpts}, {"fit", to_json(r.fit_feedback)}};
+    if (r.has_weighted && !r.kept_feedback.empty()) j["feedback_output"]["fit_weighted"] = to_json(r.fit_feedback_weighted);
+  }
+  auto joint_json = [](const analysis::JointBodeFit& f) {
+    return nlohmann::json{{"model_true", to_json(f.model_a)},
+                          {"model_feedback", to_json(f.model_b)},
+                          {"Td_true_s", f.model_a.delay_s},
+                          {"Td_feedback_s", f.model_b.delay_s},
+                          {"Td_difference_s", f.delay_difference_s()},
+                          {"cost", f.cost},
+                          {"mean_abs_gain_db_true", f.mean_abs_gain_db_a},
+                          {"mean_abs_phase_deg_true", f.mean_abs_phase_deg_a},
+                          {"mean_abs_gain_db_feedback", f.mean_abs_gain_db_b},
+                          {"mean_abs_phase_deg_feedback", f.mean_abs_phase_deg_b}};
+  };
+  if (r.has_joint) j["joint"] = joint_json(r.joint);
+  if (r.has_joint_weighted) j["joint_weighted"] = joint_json(r.joint_weighted);
+  if (!r.ratio.empty()) {
+    nlohmann::json rp = nlohmann::json::array();
+    for (std::size_t i = 0; i < r.ratio.size(); ++i) {
+      const auto& q = r.ratio[i];
+      rp.push_back({{"omega_rad_s", q.point.omega_rad_s}, {"gain_db", q.point.gain_db}, {"phase_deg", q.point.phase_deg},
+                    {"rel_sigma", q.rel_sigma}, {"phase_sigma_deg", q.phase_sigma_deg}, {"segments", q.segments},
+                    {"kept", i < r.kept_ratio.size() && r.kept_ratio[i]}});
+    }
+    j["ratio"] = {{"points", rp}};
+    if (r.has_ratio_delay) {
+      j["ratio"]["delay_s"] = r.ratio_delay.delay_s;
+      j["ratio"]["delay_stderr_s"] = r.ratio_delay.delay_stderr_s;
+      j["ratio"]["chi2_per_dof"] = r.ratio_delay.chi2_per_dof;
+      j["ratio"]["n"] = r.ratio_delay.n;
+    }
   }
   return j;
 }
@@ -288,6 +389,8 @@ nlohmann::json feedback_series_json(const BodeResult& r) {
                       {"points", j["feedback_output"]["points"]},
                       {"fit", j["feedback_output"]["fit"]},
                       {"rate_feedforward", r.rate_feedforward}};
+  if (j["feedback_output"].contains("fit_weighted")) s["fit_weighted"] = j["feedback_output"]["fit_weighted"];
+  if (r.has_joint_weighted) s["fit_joint"] = {{"model", to_json(r.joint_weighted.model_b)}};
   return s;
 }
 

@@ -64,8 +64,11 @@ StepRun step_sim(const SimOptions& sim, runtime::SimFeedback feedback, double st
 struct BodeSweepOptions {
   double w_min = 0.5, w_max = 30.0;  ///< [rad/s]
   int points = 14;
-  double amplitude_deg = 10.0;
-  int min_periods = 3;
+  double amplitude_deg = 30.0;       ///< 30°: the paper-mode vision points keep SNR ≥ 10 up to ~16 rad/s (10° loses half)
+  int min_periods = 4;               ///< whole periods analysed at least (≥ 4 gives the batch-means σ 4+ parts)
+  double min_analysis_s = 6.0;       ///< ... and at least this long (whole periods), so fast points get many cycles
+  int segments = 8;                  ///< batch-means parts for the per-point σ (fewer if a part would be < 1 period)
+  analysis::SnrRule snr_rule;        ///< drop / weight rule of the weighted and joint fits
   double settle_s = 1.5;             ///< discarded start of each run
   int starts = 12;                   ///< fit restarts
   /// Feed α̇_des forward into the PD (horizon's loop). false: α̇_des = 0, the
@@ -88,6 +91,20 @@ struct BodeResult {
   std::vector<analysis::FrequencyPoint> raw_feedback;
   std::vector<analysis::BodePoint> points_feedback;
   analysis::BodeFit fit_feedback;
+  // --- additions to the paper's method (the plain fits above stay as they are)
+  /// Batch-means σ/|H| per point (true-angle output, feedback output).
+  std::vector<double> rel_sigma, rel_sigma_feedback;
+  std::vector<bool> kept, kept_feedback;  ///< the SNR rule's verdict per point
+  analysis::BodeFit fit_weighted, fit_feedback_weighted;  ///< SNR rule: low-SNR points dropped, 1/σ weights
+  bool has_weighted = false;
+  /// Both outputs together (K, ωn, ζ, T shared, Td each): plain points and SNR-ruled points.
+  analysis::JointBodeFit joint, joint_weighted;
+  bool has_joint = false, has_joint_weighted = false;
+  /// Feedback signal over true angle, per frequency (model-free), and the delay from its phase slope.
+  std::vector<analysis::FrequencyPointStats> ratio;
+  std::vector<bool> kept_ratio;
+  analysis::PhaseDelayFit ratio_delay;
+  bool has_ratio_delay = false;
   double sim_seconds = 0.0;
 };
 /// Closed-loop sinusoidal references, gain/phase of the true angle against the
@@ -96,6 +113,14 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
                     const runtime::SimLoopConfig* override_config = nullptr);
 /// Fits Bode points (unwrapping their phase first) with `starts` restarts.
 analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& points, int starts, double zero_s = 0.0);
+/// The additions of BodeResult (weighted, joint, ratio) from its points, σ's and ratio (points unwrapped).
+void fit_additions(BodeResult& r, const BodeSweepOptions& sweep);
+/// Run length of one frequency: settle + whole periods (≥ min_periods, ≥ min_analysis_s).
+double bode_run_seconds(const BodeSweepOptions& sweep, double omega_rad_s);
+/// The fitted model itself swept in the time domain (known parameters, white
+/// output noise σ noise_deg); feedback_delay_s > 0 adds a second output delayed by it.
+BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOptions& sweep, double noise_deg,
+                      std::uint64_t seed, double feedback_delay_s = 0.0);
 /// Log-spaced grid.
 std::vector<double> log_grid(double lo, double hi, int n);
 

@@ -27,16 +27,16 @@ std::vector<runtime::SimFeedback> parse_feedback(const std::string& f) {
 }
 
 BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOptions& sw, double noise_deg,
-                      std::uint64_t seed) {
+                      std::uint64_t seed, double feedback_delay_s) {
   BodeResult res;
   res.label = "model";
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, noise_deg * kDeg);
   const double dt = 0.001;
+  analysis::ThirdOrderDelay delayed = truth;
+  delayed.delay_s += feedback_delay_s;
   for (double w : log_grid(sw.w_min, sw.w_max, sw.points)) {
-    const double period = 2 * kPi / w;
-    const int periods = std::max(sw.min_periods, static_cast<int>(std::ceil(2.0 / period)));
-    const double dur = sw.settle_s + periods * period;
+    const double dur = bode_run_seconds(sw, w);
     const auto n = static_cast<std::size_t>(dur / dt);
     std::vector<double> t(n), u(n);
     for (std::size_t k = 0; k < n; ++k) {
@@ -47,12 +47,27 @@ BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOpt
     for (double& v : y) v += noise(rng);
     const auto first = static_cast<std::size_t>(sw.settle_s / dt);
     const std::span<const double> ts(t), us(u), ys(y);
-    const auto fp = analysis::frequency_point(ts.subspan(first), us.subspan(first), ys.subspan(first), w);
-    res.raw.push_back(fp);
-    res.points.push_back({w, fp.gain_db, fp.phase_deg});
+    const auto fs = analysis::frequency_point_stats(ts.subspan(first), us.subspan(first), ys.subspan(first), w, sw.segments);
+    res.raw.push_back(fs.point);
+    res.rel_sigma.push_back(fs.rel_sigma);
+    res.points.push_back({w, fs.point.gain_db, fs.point.phase_deg});
+    if (feedback_delay_s > 0.0) {
+      // A second output: the same response seen through a pure delay (a
+      // delayed measurement), with its own noise.
+      std::vector<double> yb = analysis::simulate(delayed, dt, u);
+      for (double& v : yb) v += noise(rng);
+      const std::span<const double> bs(yb);
+      const auto fb = analysis::frequency_point_stats(ts.subspan(first), us.subspan(first), bs.subspan(first), w, sw.segments);
+      res.raw_feedback.push_back(fb.point);
+      res.rel_sigma_feedback.push_back(fb.rel_sigma);
+      res.points_feedback.push_back({w, fb.point.gain_db, fb.point.phase_deg});
+      res.ratio.push_back(analysis::frequency_point_stats(ts.subspan(first), ys.subspan(first), bs.subspan(first), w, sw.segments));
+    }
     res.sim_seconds += dur;
   }
   res.fit = fit_points(res.points, sw.starts);
+  if (!res.points_feedback.empty()) res.fit_feedback = fit_points(res.points_feedback, sw.starts);
+  fit_additions(res, sw);
   return res;
 }
 
@@ -78,11 +93,53 @@ void print_bode(const BodeResult& r) {
                 p.kp, p.kd, p.inertia_kg_m2, p.motor_tau_s * 1e3, p.delay_s * 1e3, r.loop_fit.mean_abs_gain_db,
                 r.loop_fit.mean_abs_phase_deg);
   }
+  if (r.has_weighted) {
+    int kept = 0;
+    for (bool k : r.kept) kept += k ? 1 : 0;
+    const auto& m2 = r.fit_weighted.model;
+    std::printf("  weighted fit (SNR rule: %d of %zu points kept): ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
+                kept, r.points.size(), m2.wn_rad_s, m2.zeta, m2.t_pole_s * 1e3, m2.delay_s * 1e3, r.fit_weighted.mean_abs_gain_db,
+                r.fit_weighted.mean_abs_phase_deg);
+  }
   if (!r.points_feedback.empty()) {
     const auto& fm = r.fit_feedback.model;
     std::printf("  output = the feedback signal (%s): fit K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
                 r.label.find("vision") != std::string::npos ? "vision estimate" : "encoder reading", fm.gain, fm.wn_rad_s, fm.zeta,
                 fm.t_pole_s * 1e3, fm.delay_s * 1e3, r.fit_feedback.mean_abs_gain_db, r.fit_feedback.mean_abs_phase_deg);
+    if (!r.kept_feedback.empty()) {
+      int kept = 0;
+      for (bool k : r.kept_feedback) kept += k ? 1 : 0;
+      const auto& m2 = r.fit_feedback_weighted.model;
+      std::printf("  feedback output, weighted fit (%d of %zu kept): ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n",
+                  kept, r.points_feedback.size(), m2.wn_rad_s, m2.zeta, m2.t_pole_s * 1e3, m2.delay_s * 1e3,
+                  r.fit_feedback_weighted.mean_abs_gain_db, r.fit_feedback_weighted.mean_abs_phase_deg);
+    }
+    std::printf("  %10s %9s %8s %10s %8s %6s | %9s %8s %10s %8s %6s | %9s %8s %6s\n", "ω rad/s", "true dB", "σ dB", "true °",
+                "σ °", "kept", "fb dB", "σ dB", "fb °", "σ °", "kept", "fb/true °", "σ °", "kept");
+    for (std::size_t i = 0; i < r.points.size(); ++i) {
+      auto sg = [](const std::vector<double>& v, std::size_t k, double scale) { return k < v.size() ? v[k] * scale : 0.0; };
+      auto kp = [](const std::vector<bool>& v, std::size_t k) { return k < v.size() ? (v[k] ? "yes" : "no") : "-"; };
+      const double dbs = 20.0 / std::log(10.0), degs = 180.0 / kPi;
+      std::printf("  %10.3f %9.3f %8.3f %10.2f %8.2f %6s | %9.3f %8.3f %10.2f %8.2f %6s | %9.2f %8.2f %6s\n", r.points[i].omega_rad_s,
+                  r.points[i].gain_db, sg(r.rel_sigma, i, dbs), r.points[i].phase_deg, sg(r.rel_sigma, i, degs), kp(r.kept, i),
+                  r.points_feedback[i].gain_db, sg(r.rel_sigma_feedback, i, dbs), r.points_feedback[i].phase_deg,
+                  sg(r.rel_sigma_feedback, i, degs), kp(r.kept_feedback, i), i < r.ratio.size() ? r.ratio[i].point.phase_deg : 0.0,
+                  i < r.ratio.size() ? r.ratio[i].phase_sigma_deg : 0.0, kp(r.kept_ratio, i));
+    }
+  }
+  auto print_joint = [](const char* what, const analysis::JointBodeFit& f) {
+    const auto& ma = f.model_a;
+    std::printf("  joint fit, %s (K, ωn, ζ, T shared): K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms; Td true %.2f ms, Td feedback %.2f ms, "
+                "difference %.2f ms (true %.3f dB / %.2f°, feedback %.3f dB / %.2f°)\n",
+                what, ma.gain, ma.wn_rad_s, ma.zeta, ma.t_pole_s * 1e3, ma.delay_s * 1e3, f.model_b.delay_s * 1e3,
+                f.delay_difference_s() * 1e3, f.mean_abs_gain_db_a, f.mean_abs_phase_deg_a, f.mean_abs_gain_db_b,
+                f.mean_abs_phase_deg_b);
+  };
+  if (r.has_joint) print_joint("plain points", r.joint);
+  if (r.has_joint_weighted) print_joint("SNR rule", r.joint_weighted);
+  if (r.has_ratio_delay) {
+    std::printf("  model-free: phase slope of feedback/true over %d points: D = %.2f ± %.2f ms (χ²/dof %.2f)\n", r.ratio_delay.n,
+                r.ratio_delay.delay_s * 1e3, r.ratio_delay.delay_stderr_s * 1e3, r.ratio_delay.chi2_per_dof);
   }
 }
 
@@ -98,6 +155,7 @@ struct BodeFlags {
   BodeSweepOptions sweep = paper_method_sweep();
   analysis::ThirdOrderDelay model{1.0, 6.69, 0.7, 0.03, 0.0059};
   double noise_deg = 0.05;
+  double model_feedback_delay_s = 0.0;
   double plant_inertia = 0.0;
 };
 
@@ -110,6 +168,15 @@ void add_bode_flags(CLI::App* c, BodeFlags& b) {
   c->add_option("--points", b.sweep.points, "log-spaced frequencies")->capture_default_str();
   c->add_option("--amplitude-deg", b.sweep.amplitude_deg, "reference amplitude [°]")->capture_default_str();
   c->add_option("--restarts", b.sweep.starts, "Nelder–Mead random restarts")->capture_default_str();
+  c->add_option("--min-periods", b.sweep.min_periods, "whole periods analysed per frequency, at least")->capture_default_str();
+  c->add_option("--min-analysis-s", b.sweep.min_analysis_s, "analysed time per frequency, at least [s] (whole periods)")
+      ->capture_default_str();
+  c->add_option("--settle-s", b.sweep.settle_s, "discarded start of each run [s]")->capture_default_str();
+  c->add_option("--segments", b.sweep.segments, "batch-means parts for the per-point uncertainty")->capture_default_str();
+  c->add_option("--min-snr", b.sweep.snr_rule.min_snr, "weighted/joint fits drop points with |H|/σ below this")->capture_default_str();
+  c->add_option("--model-feedback-delay-s", b.model_feedback_delay_s,
+                "--plant model: add a second output delayed by this [s] (checks the joint fit and the model-free delay)")
+      ->capture_default_str();
   c->add_option("--rate-feedforward", b.sweep.rate_feedforward,
                 "sim: feed α̇_des forward into the PD (horizon's loop); false = α̇_des = 0, the paper's identification loop")
       ->capture_default_str();
@@ -123,11 +190,15 @@ void add_bode_flags(CLI::App* c, BodeFlags& b) {
 
 std::vector<BodeResult> run_bode(const SimOptions& sim, const BodeFlags& b) {
   std::vector<BodeResult> out;
+  if (b.sweep.segments < 2) throw std::runtime_error("--segments must be ≥ 2");
+  if (b.sweep.min_periods < 1) throw std::runtime_error("--min-periods must be ≥ 1");
+  if (!(b.sweep.snr_rule.min_snr > 0)) throw std::runtime_error("--min-snr must be > 0");
   if (b.plant == "model") {
     if (!(b.model.wn_rad_s > 0) || !(b.model.zeta > 0) || b.model.t_pole_s < 0 || b.model.delay_s < 0) {
       throw std::runtime_error("--model-*: need ωn > 0, ζ > 0, T ≥ 0, Td ≥ 0");
     }
-    out.push_back(bode_model(b.model, b.sweep, b.noise_deg, sim.seed));
+    if (b.model_feedback_delay_s < 0) throw std::runtime_error("--model-feedback-delay-s must be ≥ 0");
+    out.push_back(bode_model(b.model, b.sweep, b.noise_deg, sim.seed, b.model_feedback_delay_s));
     return out;
   }
   if (b.plant != "sim") throw std::runtime_error("--plant: unknown value '" + b.plant + "' (expected sim or model)");

@@ -171,6 +171,28 @@ TEST(ExperimentCli, bode_on_a_known_model_recovers_parameters_within_5_percent) 
   expect_png(d / "bode.png");
 }
 
+TEST(ExperimentCli, bode_model_with_a_delayed_second_output_recovers_td_and_the_delay) {
+  // The model plant with Td = 2.8 ms and a second output seen through an 11.1 ms
+  // delay: the joint fit (K, ωn, ζ, T shared) and the model-free phase slope.
+  const fs::path d = temp_dir("bode_joint");
+  const Result r = run("experiment bode --plant model --model-wn 6.69 --model-zeta 0.7 --model-t-s 0.03 --model-td-s 0.0028 "
+                       "--model-feedback-delay-s 0.0111 --json --plot " + d.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  const auto& s = j["series"][0];
+  EXPECT_NEAR(s["joint_weighted"]["Td_true_s"].get<double>(), 0.0028, 0.05 * 0.0028);
+  EXPECT_NEAR(s["joint_weighted"]["Td_difference_s"].get<double>(), 0.0111, 0.05 * 0.0111);
+  EXPECT_NEAR(s["ratio"]["delay_s"].get<double>(), 0.0111, 0.05 * 0.0111);
+  // Every point has its batch-means σ and the SNR verdict.
+  for (const auto& p : s["points"]) {
+    EXPECT_GT(p["gain_sigma_db"].get<double>(), 0.0);
+    EXPECT_TRUE(p["kept"].get<bool>());
+  }
+  EXPECT_EQ(s["feedback_output"]["points"].size(), s["points"].size());
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  expect_png(d / "bode.png");
+}
+
 TEST(ExperimentCli, inertia_from_paper_natural_frequency) {
   const Result r = run("experiment inertia --wn 6.69 --json");
   ASSERT_EQ(r.code, 0) << r.out;
@@ -257,6 +279,12 @@ TEST(ExperimentCli, bad_flags_give_clear_errors) {
   r = run_err("experiment bode --actuator pigeon");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find("pigeon"), std::string::npos) << r.out;
+  r = run_err("experiment bode --plant model --model-feedback-delay-s -1");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("--model-feedback-delay-s"), std::string::npos) << r.out;
+  r = run_err("experiment bode --plant model --segments 1");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find("--segments"), std::string::npos) << r.out;
   r = run_err("experiment thrust-map --data /nonexistent/file.csv");
   EXPECT_NE(r.code, 0);
 }

@@ -36,4 +36,26 @@ struct FrequencyPoint {
 [[nodiscard]] FrequencyPoint frequency_point(std::span<const double> t_s, std::span<const double> u,
                                              std::span<const double> y, double omega_rad_s);
 
+/// A frequency point with an empirical uncertainty (batch means): the record is
+/// cut into `segments` contiguous parts of equal length, the complex ratio
+/// H = Y/U is fitted on each, and the spread of the parts gives the standard
+/// error of the whole-record H. rel_sigma = σ/|H| with σ the per-component
+/// (radial) standard error, so σ_phase ≈ rel_sigma rad and σ_gain ≈ 8.686·rel_sigma dB.
+struct FrequencyPointStats {
+  FrequencyPoint point;        ///< the fit over the whole record (as frequency_point)
+  int segments = 0;            ///< parts actually used (0: too short, no uncertainty)
+  double rel_sigma = 0.0;      ///< σ/|H| (∞ when |H| = 0); 0 when segments == 0
+  double gain_sigma_db = 0.0;  ///< 20/ln10 · rel_sigma
+  double phase_sigma_deg = 0.0;  ///< rel_sigma in degrees (capped at 180)
+  double snr = 0.0;            ///< 1/rel_sigma (|H| over its standard error)
+};
+
+/// frequency_point plus the batch-means uncertainty over `segments` parts (≥ 2);
+/// the part count is reduced until each part spans at least one period and 5
+/// samples, and is 0 (no uncertainty) if fewer than 2 parts fit. Throws like
+/// frequency_point, and on segments < 2.
+[[nodiscard]] FrequencyPointStats frequency_point_stats(std::span<const double> t_s, std::span<const double> u,
+                                                        std::span<const double> y, double omega_rad_s,
+                                                        int segments = 8);
+
 }  // namespace horizon::analysis
