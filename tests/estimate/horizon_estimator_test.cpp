@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "horizon/estimate/angles.hpp"
+#include "horizon/estimate/hough_accumulator.hpp"
 #include "synthetic_horizon.hpp"
 
 namespace horizon::estimate {
@@ -240,6 +241,58 @@ TEST(HorizonEstimator, GIVEN_a_locked_estimator_WHEN_reset_THEN_it_is_unlocked_a
   const Estimate e = est.on_tick(21000);
   EXPECT_FALSE(e.locked);
   EXPECT_EQ(e.window_size, 0U);
+}
+
+}  // namespace
+}  // namespace horizon::estimate
+
+namespace horizon::estimate {
+namespace {
+
+/// Every field of an estimate, bit for bit.
+bool same_estimate(const Estimate& a, const Estimate& b) {
+  return a.t_us == b.t_us && a.angle_rad == b.angle_rad && a.rate_rad_s == b.rate_rad_s &&
+         a.meas_angle_rad == b.meas_angle_rad && a.meas_valid == b.meas_valid && a.locked == b.locked &&
+         a.votes == b.votes && a.window_size == b.window_size && a.inliers == b.inliers &&
+         a.fit_residual_px == b.fit_residual_px && a.side_evidence == b.side_evidence &&
+         a.polarity_offset_px == b.polarity_offset_px && a.gated == b.gated &&
+         a.from_line_memory == b.from_line_memory && a.rate_bounded == b.rate_bounded &&
+         a.meas_rate_rad_s == b.meas_rate_rad_s && a.line_memory_size == b.line_memory_size;
+}
+
+TEST(HorizonEstimator, GIVEN_every_supported_isa_WHEN_estimating_THEN_the_outputs_are_bit_identical) {
+  // The estimator picks its Hough kernels at construction (AVX-512 planes for
+  // N ≤ 255, the count array above); all of them must give the same estimates.
+  SyntheticHorizon scene;
+  scene.jitter_us = 20.0;
+  scene.noise_rate_hz = 5000.0;
+  scene.seed = 11;
+  auto beta = [](double t) { return (10.0 + 300.0 * t + 40.0 * std::sin(9.0 * t)) * kRadPerDeg; };
+  const auto evs = generate_horizon(scene, beta, 0, 250000);
+  for (Mode mode : {Mode::kPaper, Mode::kRefined}) {
+    for (std::size_t n : {80U, 300U}) {
+      EstimatorConfig c;
+      c.mode = mode;
+      c.window_events = n;
+      std::vector<TickRecord> ref;
+      for (HoughIsa isa : {HoughIsa::kBaseline, HoughIsa::kAvx2, HoughIsa::kAvx512}) {
+        if (static_cast<int>(isa) > static_cast<int>(hough_best_isa())) continue;
+        ASSERT_TRUE(hough_select_isa(isa));
+        HorizonEstimator est(c);
+        const auto rec = run_ticks(est, evs, beta, 0, 250000);
+        if (ref.empty()) {
+          ref = rec;
+          continue;
+        }
+        ASSERT_EQ(rec.size(), ref.size());
+        for (std::size_t i = 0; i < rec.size(); ++i) {
+          ASSERT_TRUE(same_estimate(rec[i].est, ref[i].est))
+              << "isa " << static_cast<int>(isa) << " N " << n << " tick " << i;
+        }
+      }
+      ASSERT_TRUE(hough_select_isa(hough_best_isa()));
+    }
+  }
 }
 
 }  // namespace

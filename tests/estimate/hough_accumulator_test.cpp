@@ -8,6 +8,7 @@
 #include <numbers>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace horizon::estimate {
@@ -253,7 +254,27 @@ class ReferenceHough {
   bool dirty_ = false;
 };
 
+/// Runs body once per instruction set this CPU supports (kernels are chosen
+/// when an accumulator is constructed), restoring the best one afterwards.
+template <class Body>
+void for_each_isa(Body&& body) {
+  for (HoughIsa isa : {HoughIsa::kBaseline, HoughIsa::kAvx2, HoughIsa::kAvx512}) {
+    if (static_cast<int>(isa) > static_cast<int>(hough_best_isa())) continue;
+    ASSERT_TRUE(hough_select_isa(isa));
+    SCOPED_TRACE("isa " + std::to_string(static_cast<int>(isa)));
+    body();
+  }
+  ASSERT_TRUE(hough_select_isa(hough_best_isa()));
+}
+
+TEST(HoughAccumulator, GIVEN_an_unsupported_isa_WHEN_selected_THEN_it_is_refused) {
+  if (hough_best_isa() == HoughIsa::kAvx512) GTEST_SKIP() << "this CPU supports every ISA";
+  EXPECT_FALSE(hough_select_isa(HoughIsa::kAvx512));
+  EXPECT_EQ(hough_selected_isa(), hough_best_isa());
+}
+
 TEST(HoughAccumulator, GIVEN_random_points_WHEN_voted_THEN_every_bin_equals_scalar_float_arithmetic) {
+  for_each_isa([] {
   for (double theta_bin : {5.0, 2.5, 1.0}) {
     HoughConfig c = davis_config();
     c.theta_bin_deg = theta_bin;
@@ -273,17 +294,23 @@ TEST(HoughAccumulator, GIVEN_random_points_WHEN_voted_THEN_every_bin_equals_scal
       acc.remove(0);
     }
   }
+  });
 }
 
 TEST(HoughAccumulator, GIVEN_random_streams_WHEN_compared_with_the_reference_THEN_counts_and_peaks_are_identical) {
   // Window-like streams (FIFO slots, bursts of untracked votes, age evictions,
   // clears) mixing random points and a line, so ties, deferred removals, the
   // rebuild path and tracked maxima are all exercised.
+  // Under every ISA: with AVX-512 and ≤ 255 slots the counts live in
+  // bit-sliced planes (rebuilds, dropped removal rows), otherwise in the array;
+  // slots up to 300 and 2 px ρ bins (151 > 64 bins) cover the array path too.
+  for_each_isa([] {
   std::mt19937_64 rng(2024);
   for (int trial = 0; trial < 60; ++trial) {
     HoughConfig c = davis_config();
     c.theta_bin_deg = trial % 3 == 0 ? 2.5 : 5.0;
-    const std::size_t slots = 8 + rng() % 120;
+    if (trial % 7 == 3) c.rho_bin_px = 2.0;
+    const std::size_t slots = trial % 10 == 9 ? 256 + rng() % 45 : 8 + rng() % 120;
     HoughAccumulator acc(c, slots);
     ReferenceHough ref(c, slots);
     std::vector<bool> used(slots, false);
@@ -343,6 +370,40 @@ TEST(HoughAccumulator, GIVEN_random_streams_WHEN_compared_with_the_reference_THE
         EXPECT_EQ(acc.total_votes(), size * static_cast<std::uint64_t>(acc.theta_columns()));
       }
     }
+  }
+  });
+}
+
+TEST(HoughAccumulator, GIVEN_rows_WHEN_counted_in_planes_THEN_the_peak_equals_a_count_array_scan) {
+  if (hough_best_isa() != HoughIsa::kAvx512) GTEST_SKIP() << "planes need AVX-512";
+  // The free plane kernel (used by the rebuild baseline) against plain counting,
+  // for row counts around the 16-event carry-save groups and up to 255 events.
+  const HoughConfig c = davis_config();
+  ReferenceHough ref(c, 1);
+  const int nt = 36;
+  const int nr = ref.rho_bins();
+  std::mt19937_64 rng(5);
+  for (std::size_t rows : {1U, 15U, 16U, 17U, 80U, 200U, 255U}) {
+    std::vector<std::uint8_t> rho8(rows * 40, 0);
+    std::vector<int> counts(static_cast<std::size_t>(nt * nr), 0);
+    const float line_v = 10.5F;
+    for (std::size_t i = 0; i < rows; ++i) {
+      const float u = static_cast<float>(static_cast<int>(rng() % 240)) - 119.5F;
+      const float v = rng() % 3 == 0 ? line_v : 89.5F - static_cast<float>(static_cast<int>(rng() % 180));
+      for (int k = 0; k < nt; ++k) {
+        const int r = ref.bin(k, u, v);
+        rho8[i * 40 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(r);
+        ++counts[static_cast<std::size_t>(k * nr + r)];
+      }
+    }
+    ASSERT_TRUE(hough_planes_supported(static_cast<std::size_t>(nr), rows));
+    std::vector<std::uint64_t> planes(hough_plane_words(nt));
+    int m = -1;
+    const std::size_t at = hough_planes_build_peak(rho8.data(), 40, nullptr, rows, nt, static_cast<std::size_t>(nr),
+                                                   planes.data(), m);
+    const auto it = std::max_element(counts.begin(), counts.end());
+    EXPECT_EQ(m, *it) << rows;
+    EXPECT_EQ(at, static_cast<std::size_t>(it - counts.begin())) << rows;
   }
 }
 
