@@ -18,7 +18,6 @@
 
 #include <cmath>
 #include <cstdint>
-#include <deque>
 #include <vector>
 
 #include "../tests/estimate/synthetic_horizon.hpp"
@@ -106,13 +105,50 @@ void BM_HorizonTickSameStream(benchmark::State& state) {
 BENCHMARK(BM_HorizonTickSameStream)->Arg(360)->Arg(1600)->ArgName("rate_dps");
 
 #ifdef HORIZON_HAVE_OPENCV
+/// The N = 80 newest events within 3 ms, as a careful user keeps them: a
+/// fixed ring (no allocation), fed per tick, aged at the tick.
+class RingWindow {
+ public:
+  void push(const events::Event& e) noexcept {
+    if (size_ == kN) {
+      head_ = (head_ + 1) % kN;
+      --size_;
+    }
+    ev_[(head_ + size_) % kN] = e;
+    ++size_;
+  }
+  void evict_older_than(std::int64_t t_us) noexcept {
+    while (size_ > 0 && ev_[head_].t_us < t_us) {
+      head_ = (head_ + 1) % kN;
+      --size_;
+    }
+  }
+  void clear() noexcept { head_ = size_ = 0; }
+  template <class F>
+  void for_each(F&& f) const noexcept {
+    for (std::size_t i = 0; i < size_; ++i) f(ev_[(head_ + i) % kN]);
+  }
+  [[nodiscard]] std::size_t size() const noexcept { return size_; }
+
+ private:
+  static constexpr std::size_t kN = 80;
+  events::Event ev_[kN];
+  std::size_t head_ = 0;
+  std::size_t size_ = 0;
+};
+
 void BM_OpenCvHoughLinesTick(benchmark::State& state) {
   const Stream& s = stream(static_cast<int>(state.range(0)));
   const double bin = static_cast<double>(state.range(1));
   const int w = 240, h = 180;
+  // Reused across ticks: the image, the output vector, the drawn pixels (only
+  // those are cleared before the next tick, not all 43 200).
   cv::Mat img(h, w, CV_8UC1, cv::Scalar(0));
   std::vector<cv::Vec2f> lines_out;
-  std::deque<events::Event> window;
+  lines_out.reserve(64);
+  RingWindow window;
+  std::vector<std::pair<int, int>> drawn;
+  drawn.reserve(80);
   const std::size_t ticks = s.tick_end.size() - 1;
   std::size_t k = 1;
   double err_sum = 0;
@@ -126,13 +162,14 @@ void BM_OpenCvHoughLinesTick(benchmark::State& state) {
       state.ResumeTiming();
     }
     const std::int64_t t_us = static_cast<std::int64_t>(k) * 1000;
-    for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) {
-      window.push_back(s.events[i]);
-      if (window.size() > 80) window.pop_front();
-    }
-    while (!window.empty() && window.front().t_us < t_us - 3000) window.pop_front();
-    img.setTo(cv::Scalar(0));
-    for (const auto& e : window) img.at<std::uint8_t>(e.y, e.x) = 255;
+    for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) window.push(s.events[i]);
+    window.evict_older_than(t_us - 3000);
+    for (const auto& [y, x] : drawn) img.at<std::uint8_t>(y, x) = 0;
+    drawn.clear();
+    window.for_each([&](const events::Event& e) {
+      img.at<std::uint8_t>(e.y, e.x) = 255;
+      drawn.emplace_back(e.y, e.x);
+    });
     points += static_cast<double>(window.size());
     cv::HoughLines(img, lines_out, bin, bin * kDeg, 40);
     benchmark::DoNotOptimize(lines_out.data());
@@ -155,6 +192,53 @@ BENCHMARK(BM_OpenCvHoughLinesTick)
     ->Args({360, 5})
     ->Args({1600, 5})
     ->Args({360, 1});
+
+/// The other OpenCV route: the window's points straight into
+/// cv::HoughLinesPointSet (no image, no 43 200-pixel scan), same bins
+/// (ρ over ±300 px in steps of 5 px, θ over [0°, 180°) in 5° steps), same
+/// threshold, only the strongest line. Informative; the baseline (2)
+/// is the image + HoughLines above.
+void BM_OpenCvHoughLinesPointSetTick(benchmark::State& state) {
+  const Stream& s = stream(static_cast<int>(state.range(0)));
+  RingWindow window;
+  cv::Mat pts(80, 1, CV_32FC2);
+  cv::Mat lines_out;
+  const std::size_t ticks = s.tick_end.size() - 1;
+  std::size_t k = 1;
+  double err_sum = 0;
+  std::int64_t lines = 0, n = 0;
+  for (auto _ : state) {
+    if (k > ticks) {
+      state.PauseTiming();
+      window.clear();
+      k = 1;
+      state.ResumeTiming();
+    }
+    const std::int64_t t_us = static_cast<std::int64_t>(k) * 1000;
+    for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) window.push(s.events[i]);
+    window.evict_older_than(t_us - 3000);
+    int np = 0;
+    window.for_each([&](const events::Event& e) {
+      pts.at<cv::Vec2f>(np++) = cv::Vec2f(static_cast<float>(e.x), static_cast<float>(e.y));
+    });
+    if (np > 0) {
+      cv::HoughLinesPointSet(pts.rowRange(0, np), lines_out, 1, 40, -300.0, 300.0, 5.0, 0.0, 180.0 * kDeg, 5.0 * kDeg);
+    } else {
+      lines_out.release();
+    }
+    benchmark::DoNotOptimize(lines_out.data);
+    if (!lines_out.empty()) {
+      const double theta = lines_out.at<cv::Vec3d>(0)[2];
+      err_sum += line_err_deg(90.0 * kDeg - theta, beta_at(s, k));
+      ++lines;
+    }
+    ++n;
+    ++k;
+  }
+  state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
+  state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(n);
+}
+BENCHMARK(BM_OpenCvHoughLinesPointSetTick)->Arg(360)->Arg(1600)->ArgName("rate_dps");
 #endif
 
 }  // namespace

@@ -199,11 +199,14 @@ BENCHMARK(BM_Tick)->Apply(tick_args);
 
 // --- naive baseline: rebuild the accumulator from the window every tick -----
 
-/// The same vote arithmetic and kernels as HoughAccumulator::add (flat bin
-/// indices, AVX2 when available), without per-slot storage.
+/// The same vote arithmetic and kernels as HoughAccumulator (one bins call for
+/// the whole window; with AVX-512 and ≤ 64 ρ bins / ≤ 255 events the same
+/// bit-sliced plane count and maximum as the accumulator's rebuild, otherwise
+/// flat u16 bins, scalar increments and the vector maximum scan), without
+/// per-slot bookkeeping: the rebuild as carefully as the estimator's own path.
 class NaiveHough {
  public:
-  explicit NaiveHough(const HoughConfig& c) {
+  NaiveHough(const HoughConfig& c, std::size_t max_events) {
     n_theta_ = static_cast<std::size_t>(std::lround(180.0 / c.theta_bin_deg));
     n_pad_ = (n_theta_ + kHoughColumnBlock - 1) / kHoughColumnBlock * kHoughColumnBlock;
     const int off = static_cast<int>(std::ceil(c.max_rho_px / c.rho_bin_px + 1e-3));
@@ -217,32 +220,62 @@ class NaiveHough {
       sin_[k] = static_cast<float>(std::sin(th) / c.rho_bin_px);
     }
     counts_.assign((n_theta_ * n_rho_ + kHoughScanBlock - 1) / kHoughScanBlock * kHoughScanBlock, 0);
-    bins_.assign(n_pad_, 0);
     base_.assign(n_pad_, 0);
     for (std::size_t k = 0; k < n_theta_; ++k) base_[k] = static_cast<std::int32_t>(k * n_rho_);
     step_rad_ = std::numbers::pi / static_cast<double>(n_theta_);
+    planes_ok_ = hough_planes_supported(n_rho_, max_events);
+    if (planes_ok_) {
+      rho8_.assign(max_events * n_pad_, 0);
+      planes_.assign(hough_plane_words(n_theta_), 0);
+    } else {
+      bins_.assign(max_events * n_pad_, 0);
+    }
   }
-  void clear() noexcept { std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t)); }
-  void vote(float u, float v) noexcept {
-    hough_flat_bins(cos_.data(), sin_.data(), base_.data(), n_pad_, u, v, bias_, static_cast<int>(n_rho_) - 1,
-                    bins_.data());
-    std::uint16_t* counts = counts_.data();
-    for (std::size_t k = 0; k < n_theta_; ++k) ++counts[bins_[k]];
-  }
-  /// Returns (votes, θ [rad]) of the maximum.
-  std::pair<int, double> peak() const noexcept {
-    std::uint16_t m = 0;
-    const std::size_t at = hough_max_scan(counts_.data(), counts_.size(), m);
+  /// Votes the window's events (runs of consecutive slots) and returns
+  /// (votes, θ [rad]) of the maximum.
+  std::pair<int, double> rebuild(const EventWindow& w) noexcept {
+    const std::size_t n = w.size();
+    if (n == 0) return {0, 0.0};
+    const std::size_t first = w.slot_of(0);
+    const std::size_t run = std::min(n, w.capacity() - first);
+    const WindowEvent* ev = w.slots();
+    bins(&ev[first].u_px, run, 0);
+    bins(&ev[0].u_px, n - run, run);
+    std::size_t at = 0;
+    int m = 0;
+    if (planes_ok_) {
+      at = hough_planes_build_peak(rho8_.data(), n_pad_, nullptr, n, n_theta_, n_rho_, planes_.data(), m);
+    } else {
+      std::memset(counts_.data(), 0, counts_.size() * sizeof(std::uint16_t));
+      std::uint16_t* counts = counts_.data();
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::uint16_t* row = bins_.data() + i * n_pad_;
+        for (std::size_t k = 0; k < n_theta_; ++k) ++counts[row[k]];
+      }
+      std::uint16_t m16 = 0;
+      at = hough_max_scan(counts_.data(), counts_.size(), m16);
+      m = m16;
+    }
     return {m, static_cast<double>(at / n_rho_) * step_rad_};
   }
 
  private:
+  void bins(const float* uv, std::size_t n, std::size_t row0) noexcept {
+    if (n == 0) return;
+    hough_flat_bins_run(cos_.data(), sin_.data(), base_.data(), n_pad_, bias_, static_cast<int>(n_rho_) - 1, uv,
+                        sizeof(WindowEvent), n, planes_ok_ ? nullptr : bins_.data() + row0 * n_pad_,
+                        planes_ok_ ? rho8_.data() + row0 * n_pad_ : nullptr, n_pad_);
+  }
+
   std::size_t n_theta_ = 0, n_pad_ = 0, n_rho_ = 0;
   float bias_ = 0.0F;
   double step_rad_ = 0.0;
+  bool planes_ok_ = false;
   std::vector<float> cos_, sin_;
   std::vector<std::uint16_t> counts_;
   std::vector<std::uint16_t> bins_;
+  std::vector<std::uint8_t> rho8_;
+  std::vector<std::uint64_t> planes_;
   std::vector<std::int32_t> base_;
 };
 
@@ -250,7 +283,7 @@ class NaiveHough {
 void BM_NaiveTick(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
   const Stream& s = stream_for(static_cast<int>(state.range(2)));
-  NaiveHough acc(hough(static_cast<double>(state.range(1)) / 10.0));
+  NaiveHough acc(hough(static_cast<double>(state.range(1)) / 10.0), n);
   EventWindow w(n, 3000);
   KalmanFilter kf(1.0 * kRadPerDeg * kRadPerDeg, 10000.0 * kRadPerDeg * kRadPerDeg, 10.0 * kRadPerDeg * kRadPerDeg);
   const std::size_t ticks = s.tick_end.size() - 1;
@@ -269,19 +302,20 @@ void BM_NaiveTick(benchmark::State& state) {
     std::size_t b = s.tick_end[k - 1];
     const std::size_t e = s.tick_end[k];
     if (e - b > n) b = e - n;
-    for (std::size_t i = b; i < e; ++i) {
-      const auto& ev = s.events[i];
+    // Bulk window update, as the estimator does it: evict the overflow, append.
+    const std::size_t room = n - w.size();
+    if (e - b > room) w.evict_oldest(e - b - room, none);
+    const events::Event* src = s.events.data() + b;
+    w.append(e - b, [src](std::size_t i) {
       WindowEvent we;
-      we.t_us = ev.t_us;
-      we.u_px = static_cast<float>(ev.x) - 119.5F;
-      we.v_px = 89.5F - static_cast<float>(ev.y);
-      we.polarity = ev.polarity;
-      w.push(we, none);
-    }
+      we.t_us = src[i].t_us;
+      we.u_px = static_cast<float>(src[i].x) - 119.5F;
+      we.v_px = 89.5F - static_cast<float>(src[i].y);
+      we.polarity = src[i].polarity;
+      return we;
+    });
     w.evict_expired(t, none);
-    acc.clear();
-    w.for_each([&](std::size_t, const WindowEvent& we) { acc.vote(we.u_px, we.v_px); });
-    const auto [votes, theta] = acc.peak();
+    const auto [votes, theta] = acc.rebuild(w);
     if (kf.initialized()) kf.predict(0.001, 0.0);
     if (votes >= 40) {
       const double meas = 0.5 * kPi - theta;

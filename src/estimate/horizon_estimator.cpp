@@ -16,6 +16,7 @@
 #include <string>
 
 #include "horizon/estimate/angles.hpp"
+#include "horizon/estimate/event_checks.hpp"
 #include "horizon/estimate/event_window.hpp"
 #include "horizon/estimate/hough_accumulator.hpp"
 #include "horizon/estimate/kalman_filter.hpp"
@@ -279,30 +280,14 @@ struct HorizonEstimator::Impl {
     unvoted = 0;
   }
 
-  /// Every event inside the sensor and in time order, the first not older
-  /// than `newest` (then the validation loop would drop nothing).
-  [[nodiscard]] bool clean(std::span<const events::Event> evs, std::int64_t newest) const noexcept {
-    const auto w = static_cast<unsigned>(config.geometry.width);
-    const auto h = static_cast<unsigned>(config.geometry.height);
-    std::int64_t prev = newest;
-    unsigned bad = 0;
-    for (const auto& e : evs) {
-      // Negative coordinates wrap to huge unsigned values.
-      bad |= static_cast<unsigned>(static_cast<int>(e.x)) >= w ? 1U : 0U;
-      bad |= static_cast<unsigned>(static_cast<int>(e.y)) >= h ? 1U : 0U;
-      bad |= e.t_us < prev ? 1U : 0U;
-      prev = e.t_us;
-    }
-    return bad == 0;
-  }
-
   void on_packet(std::span<const events::Event> evs) noexcept {
     if (evs.empty()) return;
     // Pass 1: validate (and count drops) to learn how many valid events the
     // packet brings and its newest time, so only survivors are ever voted.
     std::int64_t newest = seen_any ? newest_seen_us : evs.front().t_us;
     std::size_t valid = 0;
-    if (clean(evs, newest)) {  // the usual packet: one branch-free pass
+    if (events_clean(evs.data(), evs.size(), config.geometry.width, config.geometry.height, newest)) {
+      // The usual packet: one branch-free pass, nothing to drop.
       valid = evs.size();
       newest = evs.back().t_us;
     } else {

@@ -656,8 +656,8 @@ void HoughAccumulator::add_untracked_run(std::size_t first_slot, std::size_t n, 
   pending_adds_ += n;
   live_ += n;
   untracked_ = true;
+  std::memset(slot_state_.data() + first_slot, kPending, n);
   for (std::size_t slot = first_slot; slot < first_slot + n; ++slot) {
-    slot_state_[slot] = kPending;
     if (in_add_list_[slot] == 0) {
       in_add_list_[slot] = 1;
       add_list_[n_add_list_++] = static_cast<std::uint16_t>(slot);
@@ -735,10 +735,15 @@ int HoughAccumulator::stored_count(std::size_t flat) const noexcept {
 
 void HoughAccumulator::rebuild_planes() noexcept {
   std::size_t n = 0;
-  for (std::size_t s = 0; s < slots_; ++s) {
-    if (slot_state_[s] == kEmpty) continue;
-    live_list_[n++] = static_cast<std::uint16_t>(s);
-    slot_state_[s] = kApplied;
+  if (live_ == slots_) {  // a full window: every slot, in slot order
+    std::memset(slot_state_.data(), kApplied, slots_);
+    n = slots_;
+  } else {
+    for (std::size_t s = 0; s < slots_; ++s) {
+      if (slot_state_[s] == kEmpty) continue;
+      live_list_[n++] = static_cast<std::uint16_t>(s);
+      slot_state_[s] = kApplied;
+    }
   }
   // The maximum comes for free; it is what a rescan would find (the lowest
   // flat index of the maximum) as long as the counts stay in the planes.
@@ -828,7 +833,11 @@ void HoughAccumulator::flush() noexcept {
       slot_state_[s] = kApplied;
     }
   }
-  for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;
+  if (4 * n_add_list_ > slots_) {
+    std::memset(in_add_list_.data(), 0, slots_);
+  } else {
+    for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;
+  }
   n_add_list_ = 0;
   n_removed_ = 0;
   n_dropped_ = 0;
