@@ -7,11 +7,15 @@
 //  * BM_OpenCvHoughLinesTick — the window drawn into a 240 × 180 8-bit image
 //    and cv::HoughLines on it every tick (OpenCV from Debian; built only when
 //    found). Image clearing + drawing + HoughLines are all timed, as a user's
-//    loop would pay them. Arg bin_px_deg 5 is the like-for-like comparison
+//    loop would pay them, written as a careful user would: a fixed ring for
+//    the window, the image and output reused, only the previously drawn
+//    pixels cleared. Arg bin_px_deg 5 is the like-for-like comparison
 //    (5 px × 5°, threshold 40: OpenCV's accumulator is then 38 × 170 bins, so
 //    most of its time is the per-call set-up and the 43 200-pixel image scan);
 //    bin 1 (1 px × 1°, OpenCV's usual setting, 182 × 843 bins) shows what a
 //    user's default costs. The points per tick are counted (points_per_tick).
+//  * BM_OpenCvHoughLinesPointSetTick — the other OpenCV route: the points
+//    straight into cv::HoughLinesPointSet (no image), same bins and threshold.
 // Each reports the mean |angle error| (mod 180°) of its raw line measurement
 // so the comparison is at equal accuracy, and the fraction of ticks with a line.
 #include <benchmark/benchmark.h>

@@ -5,7 +5,9 @@
 // N = 80..640 and 5° / 2.5° / 1° bins, fed by a synthetic rotating horizon
 // (~1 event per pixel crossing on 240 × 180: ~86 new events per tick at
 // 360 °/s, ~380 at 1600 °/s). The naive baseline rebuilds the accumulator from
-// the window every tick, with the same vote arithmetic, so ratios are honest.
+// the window every tick with the same kernels (one bins call per window, the
+// AVX-512 plane count and maximum where the accumulator uses them) and the
+// same bulk window update, so ratios are honest.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>

@@ -639,6 +639,7 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
   if (m > max_votes_) {
     // A new strict maximum is unique and exact even when the tracked one was stale.
     argmax_ = mf;
+    argmax_col_ = mf / n_rho_;
     max_votes_ = m;
     dirty_ = false;
   }
@@ -680,7 +681,7 @@ void HoughAccumulator::remove(std::size_t slot) noexcept {
       // copy of the row (a window reuses the slot at once) and force the
       // rebuild, which needs only the live rows. Whether the removal hits the
       // tracked maximum's bin is decided now, while the row is intact.
-      dropped_hit_max_ = dropped_hit_max_ || slot_flat(slot, argmax_ / n_rho_) == argmax_;
+      dropped_hit_max_ = dropped_hit_max_ || slot_flat(slot, argmax_col_) == argmax_;
       ++n_dropped_;
       return;
     }
@@ -792,8 +793,7 @@ void HoughAccumulator::flush() noexcept {
   // of a vote in the tracked maximum's bin, leaves it for a rescan.
   bool stale = dirty_ || untracked_ || dropped_hit_max_;
   if (!stale) {
-    const std::size_t col = argmax_ / n_rho_;
-    for (std::size_t r = 0; r < n_removed_ && !stale; ++r) stale = removed_flat(r, col) == argmax_;
+    for (std::size_t r = 0; r < n_removed_ && !stale; ++r) stale = removed_flat(r, argmax_col_) == argmax_;
   }
   const std::size_t churn = n_removed_ + n_dropped_ + pending_adds_;
   bool planes = n_dropped_ > 0;  // rows of dropped removals are gone: rebuild
@@ -860,6 +860,7 @@ void HoughAccumulator::clear() noexcept {
   live_ = 0;
   max_votes_ = 0;
   argmax_ = 0;
+  argmax_col_ = 0;
   dirty_ = false;
 }
 
@@ -867,12 +868,14 @@ void HoughAccumulator::rescan() noexcept {
   dirty_ = false;
   if (counts_in_ == CountsIn::kPlanes) {  // unchanged since the plane rebuild
     argmax_ = planes_argmax_;
+    argmax_col_ = argmax_ / n_rho_;
     max_votes_ = planes_max_;
     return;
   }
   ensure_counts();
   std::uint16_t m = 0;
   argmax_ = max_scan_for(isa_, counts_.data(), scan_size_, m);
+  argmax_col_ = argmax_ / n_rho_;
   max_votes_ = m;
   dirty_ = false;
 }

@@ -3,10 +3,14 @@
 // Votes of the events in the EventWindow, in the normal form
 // ρ = u·cos θ + v·sin θ with θ ∈ [0°, 180°) (paper Sec. III-A: 5 px × 5° bins,
 // a line needs ≥ 40 votes). Events are added and removed one at a time: each
-// window slot remembers its ρ-bin in every θ column, so removal is exact and
-// the accumulator never has to be rebuilt. The maximum is tracked incrementally;
-// a full rescan happens only when a removal may have lowered it.
-// Single-threaded; no allocation after construction.
+// window slot remembers its ρ-bin in every θ column, so removal is exact. The
+// work is deferred to the next peak search, which applies it one vote at a
+// time or rebuilds from the stored bins, whichever is cheaper; with AVX-512,
+// ≤ 64 ρ bins and ≤ 255 slots a rebuild counts in bit-sliced planes and yields
+// the maximum without a count array or a scan (the array is unpacked only when
+// needed). The maximum is tracked incrementally; a full rescan happens only
+// when a removal may have lowered it. Every path gives the same counts and
+// peak, ties included. Single-threaded; no allocation after construction.
 #pragma once
 
 #include <cstddef>
@@ -76,9 +80,9 @@ std::size_t hough_planes_build_peak(const std::uint8_t* rho8, std::size_t stride
                                     int& max_count) noexcept;
 
 /// hough_flat_bins for n events, event i's (u, v) [px] being the two floats at
-/// uv + i·uv_stride bytes, into out + i·stride; with rho8 != nullptr also the
-/// clamped ρ bins (without the column offset) as bytes into rho8 + i·stride
-/// (needs max_bin < 256). One call for all events.
+/// uv + i·uv_stride bytes, into out + i·stride (skipped when out == nullptr);
+/// with rho8 != nullptr also the clamped ρ bins (without the column offset) as
+/// bytes into rho8 + i·stride (needs max_bin < 256). One call for all events.
 void hough_flat_bins_run(const float* cos_scaled, const float* sin_scaled, const std::int32_t* column_base,
                          std::size_t columns, float bias, int max_bin, const float* uv, std::size_t uv_stride,
                          std::size_t n, std::uint16_t* out, std::uint8_t* rho8, std::size_t stride) noexcept;
@@ -215,6 +219,7 @@ class HoughAccumulator {
   std::size_t rebuild_overhead_ = 1;         ///< zeroing cost in vote equivalents
   int max_votes_ = 0;
   std::size_t argmax_ = 0;
+  std::size_t argmax_col_ = 0;  ///< argmax_ / n_rho_ (kept with argmax_: no division per removal)
   bool dirty_ = false;  ///< max_votes_/argmax_ may be stale (a removal hit the max)
   HoughIsa isa_ = HoughIsa::kBaseline;  ///< kernels chosen at construction
   bool use_planes_ = false;             ///< plane rebuilds available (AVX-512, ≤ 64 ρ bins, ≤ 255 slots)
