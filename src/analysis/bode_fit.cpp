@@ -323,4 +323,69 @@ PdLoopFit fit_pd_loop(std::span<const BodePoint> pts, double kp, double kd, cons
   return fit;
 }
 
+PdLoopJointFit fit_pd_loop_joint(std::span<const BodePoint> a, std::span<const BodePoint> b, double kp, double kd,
+                                 const BodeFitOptions& o, bool rate_feedforward) {
+  check_points(a, "fit_pd_loop_joint");
+  check_points(b, "fit_pd_loop_joint");
+  if (!(kp > 0.0) || !(kd > 0.0)) throw std::invalid_argument("fit_pd_loop_joint: kp and kd must be > 0");
+  double wmin = a[0].omega_rad_s, wmax = wmin;
+  for (const auto& p : a) {
+    wmin = std::min(wmin, p.omega_rad_s);
+    wmax = std::max(wmax, p.omega_rad_s);
+  }
+  auto decode = [&](const Eigen::VectorXd& x) {
+    PdLoopModel m;
+    m.kp = kp;
+    m.kd = kd;
+    m.rate_feedforward = rate_feedforward;
+    m.inertia_kg_m2 = std::exp(x(0));
+    m.motor_tau_s = std::exp(x(1));
+    m.delay_s = std::exp(x(2));
+    m.feedback_delay_s = std::exp(x(3));
+    return m;
+  };
+  std::vector<double> g, ph;
+  auto side = [&](const PdLoopModel& m, std::span<const BodePoint> pts, bool delayed, double& sg, double& sp) {
+    g.resize(pts.size());
+    std::vector<double> raw(pts.size());
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      auto h = pd_loop_response(m, pts[i].omega_rad_s);
+      // The measured signal is the true angle seen through the same delay D.
+      if (delayed) h *= std::exp(std::complex<double>{0.0, -pts[i].omega_rad_s * m.feedback_delay_s});
+      g[i] = 20.0 * std::log10(std::abs(h));
+      raw[i] = std::arg(h) * 180.0 / 3.14159265358979323846;
+    }
+    ph = unwrap_phase_deg(raw);
+    double c = 0.0;
+    sg = sp = 0.0;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      const double dg = std::abs(g[i] - pts[i].gain_db), dp = std::abs(ph[i] - pts[i].phase_deg);
+      c += pts[i].weight * (dg + o.phase_weight * dp);
+      sg += dg / static_cast<double>(pts.size());
+      sp += dp / static_cast<double>(pts.size());
+    }
+    return c;
+  };
+  const Objective cost = [&](const Eigen::VectorXd& x) {
+    const PdLoopModel m = decode(x);
+    double sg, sp;
+    return side(m, a, false, sg, sp) + side(m, b, true, sg, sp);
+  };
+  Eigen::Vector4d lo(std::log(kp / (wmax * wmax)), std::log(1e-3), std::log(1e-4), std::log(1e-4));
+  Eigen::Vector4d hi(std::log(kp / (wmin * wmin)), std::log(std::max(2e-3, 3.0 / wmin)), std::log(std::max(2e-4, 3.0 / wmax)),
+                     std::log(std::max(2e-4, 3.0 / wmax)));
+  std::vector<Eigen::VectorXd> starts{
+      Eigen::Vector4d(0.5 * (lo(0) + hi(0)), std::log(0.2 / wmax), std::log(0.2 / wmax), std::log(0.2 / wmax))};
+  for (auto& s : random_starts(lo, hi, o.starts, o.seed)) starts.push_back(std::move(s));
+  NelderMeadOptions nm = bode_nm_options();
+  const NelderMeadResult r = nelder_mead_multistart(cost, starts, nm);
+  PdLoopJointFit fit;
+  fit.model = decode(r.x);
+  fit.cost = r.f;
+  fit.evals = r.evals;
+  side(fit.model, a, false, fit.mean_abs_gain_db_a, fit.mean_abs_phase_deg_a);
+  side(fit.model, b, true, fit.mean_abs_gain_db_b, fit.mean_abs_phase_deg_b);
+  return fit;
+}
+
 }  // namespace horizon::analysis

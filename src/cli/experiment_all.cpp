@@ -243,8 +243,9 @@ void setup_all(CLI::App* parent, int& exit_code) {
             "H_feedback/H_true (feedback signal against the true angle, same run) through the origin, points under the same "
             "SNR rule. The plain fits of 3a are unchanged.\n\n"
             "| loop | output | points kept (SNR ≥ " << fmt(bs.snr_rule.min_snr, 0) << ") | plain fit Td ms | weighted fit Td ms | "
-            "joint fit Td ms (plain) | joint fit Td ms (SNR rule) | joint ωn / ζ / T ms (SNR rule) | model-free D ms (points) | paper Td ms |\n"
-            "|---|---|---|---|---|---|---|---|---|---|\n";
+            "joint fit Td ms (plain) | joint fit Td ms (SNR rule) | joint ωn / ζ / T ms (SNR rule) | PD-loop joint fit: forward Td / D / Td + D ms | "
+            "model-free D ms (points) | paper Td ms |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|\n";
       auto count = [](const std::vector<bool>& v) {
         int k = 0;
         for (bool b : v) k += b ? 1 : 0;
@@ -260,16 +261,21 @@ void setup_all(CLI::App* parent, int& exit_code) {
         const std::string d = b.has_ratio_delay ? fmt(b.ratio_delay.delay_s * 1e3, 2) + " ± " + fmt(b.ratio_delay.delay_stderr_s * 1e3, 2) +
                                                       " (" + std::to_string(b.ratio_delay.n) + ")"
                                                 : "n/a";
+        const auto& lj = b.loop_joint.model;
+        const std::string ljs = b.has_loop_joint ? fmt(lj.delay_s * 1e3, 2) + " / " + fmt(lj.feedback_delay_s * 1e3, 2) + " / " +
+                                                       fmt((lj.delay_s + lj.feedback_delay_s) * 1e3, 2)
+                                                 : "n/a";
         md << "| " << b.label << " | true angle | " << count(b.kept) << "/" << b.points.size() << " | " << fmt(b.fit.model.delay_s * 1e3, 2)
            << " | " << (b.has_weighted ? fmt(b.fit_weighted.model.delay_s * 1e3, 2) : "n/a") << " | "
            << (b.has_joint ? fmt(b.joint.model_a.delay_s * 1e3, 2) : "n/a") << " | "
-           << (b.has_joint_weighted ? fmt(jw.model_a.delay_s * 1e3, 2) : "n/a") << " | " << jshape << " | — | " << paper_td << " |\n";
+           << (b.has_joint_weighted ? fmt(jw.model_a.delay_s * 1e3, 2) : "n/a") << " | " << jshape << " | " << ljs << " | — | " << paper_td
+           << " |\n";
         md << "| " << b.label << " | " << (enc ? "encoder reading" : "vision estimate") << " | " << count(b.kept_feedback) << "/"
            << b.points_feedback.size() << " | " << fmt(b.fit_feedback.model.delay_s * 1e3, 2) << " | "
            << (b.kept_feedback.empty() ? "n/a" : fmt(b.fit_feedback_weighted.model.delay_s * 1e3, 2)) << " | "
            << (b.has_joint ? "**" + fmt(b.joint.model_b.delay_s * 1e3, 2) + "**" : "n/a") << " | "
-           << (b.has_joint_weighted ? "**" + fmt(jw.model_b.delay_s * 1e3, 2) + "**" : "n/a") << " | " << jshape << " | **" << d
-           << "** | " << paper_td << " |\n";
+           << (b.has_joint_weighted ? "**" + fmt(jw.model_b.delay_s * 1e3, 2) + "**" : "n/a") << " | " << jshape << " | " << ljs << " | **"
+           << d << "** | " << paper_td << " |\n";
       }
       md << "\n";
       {
@@ -407,9 +413,9 @@ void setup_all(CLI::App* parent, int& exit_code) {
             "Bode columns: plain fit (the paper's method) of the true-angle / feedback-signal output; joint fit of both outputs "
             "under the SNR rule (section 3c); model-free D = phase slope of feedback/true. For the feedback output the budget "
             "predicts Td(feedback) ≈ Td(true) + estimation delay.\n\n"
-            "| setting | controller | RMSE-slope delay ms | mean-error delay ms | Bode Td ms plain, true / feedback | Bode Td ms joint (SNR rule), true / feedback | model-free D ms | "
+            "| setting | controller | RMSE-slope delay ms | mean-error delay ms | Bode Td ms plain, true / feedback | Bode Td ms joint (SNR rule), true / feedback | PD-loop joint Td + D ms | model-free D ms | "
             "budget ms (estimation + actuation) | budget − Td(feedback, joint) ms | paper RMSE slope | paper Bode Td |\n"
-            "|---|---|---|---|---|---|---|---|---|---|---|\n";
+            "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
       for (const auto& r : rows) {
         const BodeResult& b = find_bode(r.bode_label);
         const LatencyResult& l = find_lat(r.lat_key);
@@ -426,12 +432,15 @@ void setup_all(CLI::App* parent, int& exit_code) {
         const double jf = b.has_joint_weighted ? b.joint_weighted.model_b.delay_s * 1e3 : -1.0;
         const std::string dmf = b.has_ratio_delay ? fmt(b.ratio_delay.delay_s * 1e3, 2) + " ± " + fmt(b.ratio_delay.delay_stderr_s * 1e3, 2) : "n/a";
         md << "| " << r.setting << " | " << r.controller << " | " << slope << " | " << bias << " | " << fmt(td_true, 2) << " / "
-           << fmt(td_fb, 2) << " | " << (b.has_joint_weighted ? fmt(jt, 2) + " / **" + fmt(jf, 2) + "**" : "n/a") << " | " << dmf << " | "
+           << fmt(td_fb, 2) << " | " << (b.has_joint_weighted ? fmt(jt, 2) + " / **" + fmt(jf, 2) + "**" : "n/a") << " | "
+           << (b.has_loop_joint ? fmt((b.loop_joint.model.delay_s + b.loop_joint.model.feedback_delay_s) * 1e3, 2) : "n/a") << " | " << dmf << " | "
            << fmt(est, 2) << " + " << fmt(l.actuation_ms, 2) << " = " << fmt(budget, 2) << " | "
            << (b.has_joint_weighted ? fmt(budget - jf, 2) : "n/a") << " | " << r.paper_rmse << " | " << r.paper_td << " |\n";
         res["summary"].push_back({{"setting", r.setting}, {"controller", r.controller}, {"bode_td_true_ms", td_true},
                                   {"bode_td_feedback_ms", td_fb}, {"bode_joint_td_true_ms", jt}, {"bode_joint_td_feedback_ms", jf},
                                   {"model_free_delay_ms", b.has_ratio_delay ? b.ratio_delay.delay_s * 1e3 : -1.0},
+                                  {"pd_loop_joint_td_ms", b.has_loop_joint ? b.loop_joint.model.delay_s * 1e3 : -1.0},
+                                  {"pd_loop_joint_d_ms", b.has_loop_joint ? b.loop_joint.model.feedback_delay_s * 1e3 : -1.0},
                                   {"model_free_delay_stderr_ms", b.has_ratio_delay ? b.ratio_delay.delay_stderr_s * 1e3 : -1.0},
                                   {"budget_estimation_ms", est},
                                   {"budget_actuation_ms", l.actuation_ms}, {"budget_ms", budget},

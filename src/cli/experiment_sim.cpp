@@ -305,6 +305,12 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
     lo.starts = sw.starts;
     res.loop_fit = analysis::fit_pd_loop(res.points, gains.kp, gains.kd, lo, sw.rate_feedforward);
     res.has_loop_fit = true;
+    const auto wt = analysis::apply_snr_rule(res.points, res.rel_sigma, sw.snr_rule);
+    const auto wf = analysis::apply_snr_rule(res.points_feedback, res.rel_sigma_feedback, sw.snr_rule);
+    if (wt.size() >= 4 && wf.size() >= 4) {
+      res.loop_joint = analysis::fit_pd_loop_joint(wt, wf, gains.kp, gains.kd, lo, sw.rate_feedforward);
+      res.has_loop_joint = true;
+    }
   }
   return res;
 }
@@ -362,6 +368,15 @@ nlohmann::json to_json(const BodeResult& r) {
                           {"mean_abs_phase_deg_feedback", f.mean_abs_phase_deg_b}};
   };
   if (r.has_joint) j["joint"] = joint_json(r.joint);
+  if (r.has_loop_joint) {
+    const auto& m = r.loop_joint.model;
+    j["fit_loop_joint"] = {{"kp", m.kp}, {"kd", m.kd}, {"J_kg_m2", m.inertia_kg_m2}, {"tau_m_s", m.motor_tau_s}, {"Td_s", m.delay_s},
+                           {"D_s", m.feedback_delay_s}, {"rate_feedforward", m.rate_feedforward}, {"cost", r.loop_joint.cost},
+                           {"mean_abs_gain_db_true", r.loop_joint.mean_abs_gain_db_a},
+                           {"mean_abs_phase_deg_true", r.loop_joint.mean_abs_phase_deg_a},
+                           {"mean_abs_gain_db_feedback", r.loop_joint.mean_abs_gain_db_b},
+                           {"mean_abs_phase_deg_feedback", r.loop_joint.mean_abs_phase_deg_b}};
+  }
   if (r.has_joint_weighted) j["joint_weighted"] = joint_json(r.joint_weighted);
   if (!r.ratio.empty()) {
     nlohmann::json rp = nlohmann::json::array();

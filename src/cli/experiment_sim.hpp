@@ -105,6 +105,9 @@ struct BodeResult {
   std::vector<bool> kept_ratio;
   analysis::PhaseDelayFit ratio_delay;
   bool has_ratio_delay = false;
+  /// The PD loop (kp, kd known) with forward Td and feedback delay D fitted to both outputs (SNR rule).
+  analysis::PdLoopJointFit loop_joint;
+  bool has_loop_joint = false;
   double sim_seconds = 0.0;
 };
 /// Closed-loop sinusoidal references, gain/phase of the true angle against the

@@ -137,6 +137,14 @@ void print_bode(const BodeResult& r) {
   };
   if (r.has_joint) print_joint("plain points", r.joint);
   if (r.has_joint_weighted) print_joint("SNR rule", r.joint_weighted);
+  if (r.has_loop_joint) {
+    const auto& lm = r.loop_joint.model;
+    std::printf("  PD-loop joint fit (SNR rule; kp, kd known): J %.6f kg·m², motor lag %.2f ms, forward Td %.2f ms, feedback delay D %.2f ms, "
+                "Td + D %.2f ms (true %.3f dB / %.2f°, feedback %.3f dB / %.2f°)\n",
+                lm.inertia_kg_m2, lm.motor_tau_s * 1e3, lm.delay_s * 1e3, lm.feedback_delay_s * 1e3, (lm.delay_s + lm.feedback_delay_s) * 1e3,
+                r.loop_joint.mean_abs_gain_db_a, r.loop_joint.mean_abs_phase_deg_a, r.loop_joint.mean_abs_gain_db_b,
+                r.loop_joint.mean_abs_phase_deg_b);
+  }
   if (r.has_ratio_delay) {
     std::printf("  model-free: phase slope of feedback/true over %d points: D = %.2f ± %.2f ms (χ²/dof %.2f)\n", r.ratio_delay.n,
                 r.ratio_delay.delay_s * 1e3, r.ratio_delay.delay_stderr_s * 1e3, r.ratio_delay.chi2_per_dof);

@@ -180,5 +180,36 @@ TEST(PhaseDelay, pd_loop_estimate_over_true_angle_is_the_feedback_delay) {
   EXPECT_NEAR(fit_phase_delay(w, ph, sig).delay_s, 0.0111, 1e-9);
 }
 
+TEST(PdLoopJointFit, recovers_forward_delay_and_feedback_delay_on_the_exact_loop) {
+  // α̇_des = 0 PD loop, 0.9 ms forward and 11.1 ms feedback delay; outputs: the
+  // true angle and the delayed measurement. J, τm, Td, D recovered within 5 %.
+  PdLoopModel m;
+  m.rate_feedforward = false;
+  m.delay_s = 0.0009;
+  m.feedback_delay_s = 0.0111;
+  std::vector<double> ra, rb;
+  std::vector<BodePoint> a, b;
+  for (double x : grid()) {
+    const auto ha = pd_loop_response(m, x);
+    const auto hb = ha * std::exp(std::complex<double>{0.0, -x * m.feedback_delay_s});
+    a.push_back({x, 20 * std::log10(std::abs(ha)), 0.0});
+    b.push_back({x, 20 * std::log10(std::abs(hb)), 0.0});
+    ra.push_back(std::arg(ha) * 180 / kPi);
+    rb.push_back(std::arg(hb) * 180 / kPi);
+  }
+  const auto ua = unwrap_phase_deg(ra), ub = unwrap_phase_deg(rb);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    a[i].phase_deg = ua[i];
+    b[i].phase_deg = ub[i];
+  }
+  const PdLoopJointFit f = fit_pd_loop_joint(a, b, m.kp, m.kd, {}, false);
+  EXPECT_NEAR(f.model.feedback_delay_s, 0.0111, 0.05 * 0.0111);
+  EXPECT_NEAR(f.model.delay_s, 0.0009, 0.05 * 0.0009);
+  EXPECT_NEAR(f.model.inertia_kg_m2, m.inertia_kg_m2, 0.05 * m.inertia_kg_m2);
+  EXPECT_NEAR(f.model.motor_tau_s, m.motor_tau_s, 0.05 * m.motor_tau_s);
+  EXPECT_LT(f.mean_abs_phase_deg_b, 0.1);
+  EXPECT_THROW((void)fit_pd_loop_joint(a, b, 0.0, m.kd), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace horizon::analysis

@@ -129,4 +129,20 @@ struct PdLoopFit {
 [[nodiscard]] PdLoopFit fit_pd_loop(std::span<const BodePoint> points, double kp, double kd,
                                     const BodeFitOptions& options = {}, bool rate_feedforward = true);
 
+/// The PD loop (kp, kd known) fitted to both outputs of the same runs: the true
+/// angle a = α/α_des with a measurement delay D in the feedback path, and the
+/// feedback signal b = a·e^(−s·D). J, τm, the forward Td and D are free; the cost
+/// is the sum of both outputs' L1 costs. model.feedback_delay_s is D.
+struct PdLoopJointFit {
+  PdLoopModel model;
+  double cost = 0.0;
+  double mean_abs_gain_db_a = 0.0, mean_abs_phase_deg_a = 0.0;
+  double mean_abs_gain_db_b = 0.0, mean_abs_phase_deg_b = 0.0;
+  int evals = 0;
+};
+
+/// Throws std::invalid_argument on fewer than 4 points in either set, ω ≤ 0 or kp, kd ≤ 0.
+[[nodiscard]] PdLoopJointFit fit_pd_loop_joint(std::span<const BodePoint> a, std::span<const BodePoint> b, double kp,
+                                               double kd, const BodeFitOptions& options = {}, bool rate_feedforward = false);
+
 }  // namespace horizon::analysis
