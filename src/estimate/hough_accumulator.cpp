@@ -330,7 +330,7 @@ HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void planes_block_avx512(const std::
   const __m512i one = _mm512_set1_epi64(1);
   const __m512i zero = _mm512_setzero_si512();
   __m512i ones = zero, twos = zero, fours = zero, eights = zero;
-  __m512i p4 = zero, p5 = zero, p6 = zero, p7 = zero;
+  __m512i p4 = zero, p5 = zero, p6 = zero, p7 = zero, p8 = zero, p9 = zero;
   for (std::size_t i = 0; i < rows; i += 16) {
     __m512i sixteens;
     if (i + 16 <= rows) {
@@ -338,7 +338,7 @@ HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void planes_block_avx512(const std::
     } else {
       csa16_avx512<true, kIndexed>(rho8, stride, index, rows, one, i, ones, twos, fours, eights, sixteens);
     }
-    // Ripple the sixteens into planes 4..7 (counts ≤ 255: no carry out of 7).
+    // Ripple the sixteens into planes 4..9 (counts ≤ 1023: no carry out of 9).
     __m512i c = sixteens;
     __m512i t = _mm512_and_si512(p4, c);
     p4 = _mm512_xor_si512(p4, c);
@@ -348,9 +348,16 @@ HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void planes_block_avx512(const std::
     c = t;
     t = _mm512_and_si512(p6, c);
     p6 = _mm512_xor_si512(p6, c);
-    p7 = _mm512_xor_si512(p7, t);
+    c = t;
+    t = _mm512_and_si512(p7, c);
+    p7 = _mm512_xor_si512(p7, c);
+    c = t;
+    t = _mm512_and_si512(p8, c);
+    p8 = _mm512_xor_si512(p8, c);
+    p9 = _mm512_xor_si512(p9, t);
   }
-  const __m512i pl[kHoughPlanes] = {ones, twos, fours, eights, p4, p5, p6, p7};
+  static_assert(kHoughPlanes == 10);
+  const __m512i pl[kHoughPlanes] = {ones, twos, fours, eights, p4, p5, p6, p7, p8, p9};
   for (std::size_t p = 0; p < kHoughPlanes; ++p) std::memcpy(out + p * kHoughColumnBlock, &pl[p], sizeof(__m512i));
 }
 
@@ -417,13 +424,15 @@ HORIZON_TARGET_AVX512 void planes_to_counts_avx512(const std::uint64_t* planes, 
                                                    std::uint16_t* counts) noexcept {
   for (std::size_t k = 0; k < columns; ++k) {
     const std::uint64_t* col = planes + (k / kHoughColumnBlock) * kHoughBlockWords + k % kHoughColumnBlock;
-    __m512i acc = _mm512_setzero_si512();
+    // Counts up to 1023: 16-bit lanes, bins 0..31 and 32..63.
+    __m512i lo = _mm512_setzero_si512();
+    __m512i hi = _mm512_setzero_si512();
     for (std::size_t p = 0; p < kHoughPlanes; ++p) {
-      acc = _mm512_mask_add_epi8(acc, static_cast<__mmask64>(col[p * kHoughColumnBlock]), acc,
-                                 _mm512_set1_epi8(static_cast<char>(1U << p)));
+      const std::uint64_t word = col[p * kHoughColumnBlock];
+      const __m512i bit = _mm512_set1_epi16(static_cast<short>(1U << p));
+      lo = _mm512_mask_add_epi16(lo, static_cast<__mmask32>(word), lo, bit);
+      hi = _mm512_mask_add_epi16(hi, static_cast<__mmask32>(word >> 32), hi, bit);
     }
-    const __m512i lo = _mm512_cvtepu8_epi16(_mm512_castsi512_si256(acc));
-    const __m512i hi = _mm512_cvtepu8_epi16(_mm512_extracti64x4_epi64(acc, 1));
     std::memcpy(counts + k * n_rho, &lo, sizeof lo);
     std::memcpy(counts + k * n_rho + 32, &hi, sizeof hi);
   }
@@ -469,7 +478,7 @@ std::size_t max_scan_for(HoughIsa isa, const std::uint16_t* counts, std::size_t 
 }
 
 bool planes_supported_for(HoughIsa isa, std::size_t n_rho, std::size_t events) noexcept {
-  return HORIZON_HOUGH_X86 && isa == HoughIsa::kAvx512 && n_rho <= 64 && events <= 255;
+  return HORIZON_HOUGH_X86 && isa == HoughIsa::kAvx512 && n_rho <= 64 && events <= kHoughMaxPlaneEvents;
 }
 
 }  // namespace

@@ -262,7 +262,7 @@ bool same_estimate(const Estimate& a, const Estimate& b) {
 
 TEST(HorizonEstimator, GIVEN_every_supported_isa_WHEN_estimating_THEN_the_outputs_are_bit_identical) {
   // The estimator picks its Hough kernels at construction (AVX-512 planes for
-  // N ≤ 255, the count array above); all of them must give the same estimates.
+  // N ≤ 1023, the count array above); all of them must give the same estimates.
   SyntheticHorizon scene;
   scene.jitter_us = 20.0;
   scene.noise_rate_hz = 5000.0;
@@ -270,7 +270,7 @@ TEST(HorizonEstimator, GIVEN_every_supported_isa_WHEN_estimating_THEN_the_output
   auto beta = [](double t) { return (10.0 + 300.0 * t + 40.0 * std::sin(9.0 * t)) * kRadPerDeg; };
   const auto evs = generate_horizon(scene, beta, 0, 250000);
   for (Mode mode : {Mode::kPaper, Mode::kRefined}) {
-    for (std::size_t n : {80U, 300U}) {
+    for (std::size_t n : {80U, 300U, 1100U}) {
       EstimatorConfig c;
       c.mode = mode;
       c.window_events = n;

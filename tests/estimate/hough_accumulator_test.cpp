@@ -301,22 +301,27 @@ TEST(HoughAccumulator, GIVEN_random_streams_WHEN_compared_with_the_reference_THE
   // Window-like streams (FIFO slots, bursts of untracked votes, age evictions,
   // clears) mixing random points and a line, so ties, deferred removals, the
   // rebuild path and tracked maxima are all exercised.
-  // Under every ISA: with AVX-512 and ≤ 255 slots the counts live in
+  // Under every ISA: with AVX-512 and ≤ 1023 slots the counts live in
   // bit-sliced planes (rebuilds, dropped removal rows), otherwise in the array;
-  // slots up to 300 and 2 px ρ bins (151 > 64 bins) cover the array path too.
+  // counts above 255 (slots 256..300, half the events on one line), over 1023
+  // slots and 2 px ρ bins (151 > 64 bins) cover the wide and the array paths.
   for_each_isa([] {
   std::mt19937_64 rng(2024);
   for (int trial = 0; trial < 60; ++trial) {
     HoughConfig c = davis_config();
     c.theta_bin_deg = trial % 3 == 0 ? 2.5 : 5.0;
     if (trial % 7 == 3) c.rho_bin_px = 2.0;
-    const std::size_t slots = trial % 10 == 9 ? 256 + rng() % 45 : 8 + rng() % 120;
+    std::size_t slots = 8 + rng() % 120;
+    if (trial % 10 == 4) slots = 256 + rng() % 45;
+    if (trial % 20 == 9) slots = 600 + rng() % 50;  // planes with counts above 255
+    if (trial % 20 == 19) slots = 1024 + rng() % 20;  // too many for planes: the array
+    const int steps = slots > 500 ? 60 : 400;
     HoughAccumulator acc(c, slots);
     ReferenceHough ref(c, slots);
     std::vector<bool> used(slots, false);
     std::size_t head = 0, size = 0;  // FIFO of slots, like EventWindow
     const float line_v = static_cast<float>(static_cast<int>(rng() % 60)) - 29.5F;
-    for (int step = 0; step < 400; ++step) {
+    for (int step = 0; step < steps; ++step) {
       const int burst = static_cast<int>(rng() % (rng() % 4 == 0 ? 2 * slots : 10));
       const bool tracked = burst < 8;
       for (int e = 0; e < burst; ++e) {
@@ -377,13 +382,14 @@ TEST(HoughAccumulator, GIVEN_random_streams_WHEN_compared_with_the_reference_THE
 TEST(HoughAccumulator, GIVEN_rows_WHEN_counted_in_planes_THEN_the_peak_equals_a_count_array_scan) {
   if (hough_best_isa() != HoughIsa::kAvx512) GTEST_SKIP() << "planes need AVX-512";
   // The free plane kernel (used by the rebuild baseline) against plain counting,
-  // for row counts around the 16-event carry-save groups and up to 255 events.
+  // for row counts around the 16-event carry-save groups and up to 1023 events
+  // (a third on one line, so counts pass 255 and 511).
   const HoughConfig c = davis_config();
   ReferenceHough ref(c, 1);
   const int nt = 36;
   const int nr = ref.rho_bins();
   std::mt19937_64 rng(5);
-  for (std::size_t rows : {1U, 15U, 16U, 17U, 80U, 200U, 255U}) {
+  for (std::size_t rows : {1U, 15U, 16U, 17U, 80U, 200U, 255U, 256U, 800U, 1023U}) {
     std::vector<std::uint8_t> rho8(rows * 40, 0);
     std::vector<int> counts(static_cast<std::size_t>(nt * nr), 0);
     const float line_v = 10.5F;

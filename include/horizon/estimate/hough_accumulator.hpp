@@ -6,7 +6,7 @@
 // window slot remembers its ρ-bin in every θ column, so removal is exact. The
 // work is deferred to the next peak search, which applies it one vote at a
 // time or rebuilds from the stored bins, whichever is cheaper; with AVX-512,
-// ≤ 64 ρ bins and ≤ 255 slots a rebuild counts in bit-sliced planes and yields
+// ≤ 64 ρ bins and ≤ 1023 slots a rebuild counts in bit-sliced planes and yields
 // the maximum without a count array or a scan (the array is unpacked only when
 // needed). The maximum is tracked incrementally; a full rescan happens only
 // when a removal may have lowered it. Every path gives the same counts and
@@ -54,11 +54,13 @@ enum class HoughIsa : std::uint8_t { kBaseline = 0, kAvx2 = 1, kAvx512 = 2 };
 /// changes nothing when the CPU does not support it.
 bool hough_select_isa(HoughIsa isa) noexcept;
 
-/// Bit-sliced counting ("planes"): with ≤ 64 ρ bins a θ column's counts are 8
-/// 64-bit words (bit r of word p = bit p of bin r's count, counts ≤ 255), built
+/// Bit-sliced counting ("planes"): with ≤ 64 ρ bins a θ column's counts are 10
+/// 64-bit words (bit r of word p = bit p of bin r's count, counts ≤ 1023), built
 /// with carry-save adders from one-hot words, 8 columns per AVX-512 register.
 /// Available with HoughIsa::kAvx512 only.
-inline constexpr std::size_t kHoughPlanes = 8;
+inline constexpr std::size_t kHoughPlanes = 10;
+/// Most events (slots) the planes can count: 2^kHoughPlanes − 1.
+inline constexpr std::size_t kHoughMaxPlaneEvents = (std::size_t{1} << kHoughPlanes) - 1;
 /// Whether the plane kernels can serve `n_rho` ρ bins and up to `events` events
 /// with the selected ISA.
 [[nodiscard]] bool hough_planes_supported(std::size_t n_rho, std::size_t events) noexcept;
@@ -222,7 +224,7 @@ class HoughAccumulator {
   std::size_t argmax_col_ = 0;  ///< argmax_ / n_rho_ (kept with argmax_: no division per removal)
   bool dirty_ = false;  ///< max_votes_/argmax_ may be stale (a removal hit the max)
   HoughIsa isa_ = HoughIsa::kBaseline;  ///< kernels chosen at construction
-  bool use_planes_ = false;             ///< plane rebuilds available (AVX-512, ≤ 64 ρ bins, ≤ 255 slots)
+  bool use_planes_ = false;             ///< plane rebuilds available (AVX-512, ≤ 64 ρ bins, ≤ 1023 slots)
   CountsIn counts_in_ = CountsIn::kArray;
   std::vector<std::uint64_t> planes_;     ///< [θ block][plane][column in block] (valid when kPlanes)
   std::vector<std::uint16_t> live_list_;  ///< scratch: live slots of a plane rebuild
