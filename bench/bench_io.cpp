@@ -80,6 +80,16 @@ void BM_WireEncode(benchmark::State& state) {
 }
 BENCHMARK(BM_WireEncode)->Unit(benchmark::kMillisecond);
 
+// CRC-32 of capture chunks (slicing-by-16): bytes/s.
+void BM_Crc32(benchmark::State& state) {
+  std::vector<std::byte> buf(static_cast<std::size_t>(state.range(0)));
+  std::mt19937_64 rng(1);
+  for (auto& b : buf) b = static_cast<std::byte>(rng() & 0xFF);
+  for (auto _ : state) benchmark::DoNotOptimize(horizon::io::crc32(buf));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * buf.size()));
+}
+BENCHMARK(BM_Crc32)->Arg(4096)->Arg(1 << 20);
+
 fs::path data(const char* rel) { return fs::path(HORIZON_SHARED_DATA_DIR) / rel; }
 
 void read_file_bench(benchmark::State& state, const fs::path& p) {
@@ -96,6 +106,18 @@ void read_file_bench(benchmark::State& state, const fs::path& p) {
   state.SetItemsProcessed(static_cast<std::int64_t>(events));
   const auto bytes = fs::is_directory(p) ? 0 : fs::file_size(p);
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * bytes));
+}
+
+// The same through EventReader::next_view (what the replay loop calls: no batch copy for captures).
+void read_view_bench(benchmark::State& state, const fs::path& p) {
+  std::uint64_t events = 0;
+  horizon::io::BatchView b;
+  for (auto _ : state) {
+    auto r = horizon::io::open_reader(p);
+    while (r->next_view(b) == horizon::io::ReadStatus::kOk) events += b.events.size();
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(events));
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * fs::file_size(p)));
 }
 
 const fs::path& generated(const char* what) {
@@ -155,6 +177,10 @@ void register_readers() {
     benchmark::RegisterBenchmark((std::string("BM_Read/generated_") + g).c_str(),
                                  [g](benchmark::State& s) { read_file_bench(s, generated(g)); })
         ->Unit(benchmark::kMillisecond);
+  for (const char* g : {"synthetic.hcap", "synthetic_zstd.hcap"})
+    benchmark::RegisterBenchmark((std::string("BM_ReadView/generated_") + g).c_str(),
+                                 [g](benchmark::State& s) { read_view_bench(s, generated(g)); })
+        ->Unit(benchmark::kMillisecond);
 }
 
 void BM_Aedat4Write(benchmark::State& state) {
@@ -199,6 +225,9 @@ void register_replays() {
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_ReplayMax/synthetic_capture_paper",
                                [](benchmark::State& s) { replay_bench(s, generated("synthetic.hcap"), Mode::kPaper); })
+      ->Unit(benchmark::kMillisecond);
+  benchmark::RegisterBenchmark("BM_ReplayMax/synthetic_zstd_capture_paper",
+                               [](benchmark::State& s) { replay_bench(s, generated("synthetic_zstd.hcap"), Mode::kPaper); })
       ->Unit(benchmark::kMillisecond);
   benchmark::RegisterBenchmark("BM_ReplayMax/synthetic_aedat4_paper",
                                [](benchmark::State& s) { replay_bench(s, generated("synthetic.aedat4"), Mode::kPaper); })

@@ -6,12 +6,19 @@
 // (t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps;
 // true_* empty without ground truth); with IMU data it appends gyro_z_dps and
 // gyro_z_angle_deg (rate about the IMU z axis ≈ the optical axis, integrated
-// per tick; raw IMU sign). --json writes events, ticks, valid_fraction, wall_s,
-// events_per_s. Ground truth: ECD groundtruth.txt poses → rotation about the
-// camera z axis, relative to the first pose, with the roll sign of
-// docs/conventions.md (α = −θz).
+// per tick; raw IMU sign). --json writes events, ticks, valid_fraction and the
+// throughput twice: the replay loop's own (wall_s / events_per_s = loop_*: reading,
+// decoding and estimating, after the file is open) and the whole process's
+// (process_*: wall time from static initialisation, so start-up and file open
+// count; CPU time since exec, dynamic loader included; peak RSS). Ground truth:
+// ECD groundtruth.txt poses → rotation about the camera z axis, relative to the
+// first pose, with the roll sign of docs/conventions.md (α = −θz).
+#include <sys/resource.h>
+
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -24,6 +31,18 @@
 namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+// Taken during static initialisation: the earliest point of the process this file can see.
+const auto g_process_t0 = std::chrono::steady_clock::now();
+
+double process_cpu_s() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+double since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
 struct ReplayOptions {
   std::string file, mode = "paper", pace = "max", log, json, format;
@@ -72,7 +91,9 @@ class TruthTrack {
 
 int run(const ReplayOptions& o) {
   using namespace horizon;
+  const auto open_t0 = std::chrono::steady_clock::now();
   auto reader = io::open_reader(o.file, cli::reader_options(o.format, o.keep_going));
+  const double open_s = since(open_t0);
   estimate::EstimatorConfig cfg;
   if (o.mode == "paper") cfg.mode = estimate::Mode::kPaper;
   else if (o.mode == "refined") cfg.mode = estimate::Mode::kRefined;
@@ -121,10 +142,18 @@ int run(const ReplayOptions& o) {
     std::fputc('\n', log);
   };
   const auto tick_us = static_cast<std::int64_t>(std::llround(1e6 / o.rate_hz));
+  const double cpu0 = process_cpu_s();
   const auto s = cli::run_replay(*reader, est, tick_us, o.pace == "realtime", on_tick);
+  const double loop_cpu_s = process_cpu_s() - cpu0;
   if (log && std::fclose(log) != 0) throw std::runtime_error(o.log + ": write failed");
   const double valid_fraction = s.ticks ? static_cast<double>(s.valid_ticks) / static_cast<double>(s.ticks) : 0.0;
-  const double eps = s.wall_s > 0 ? static_cast<double>(s.events) / s.wall_s : 0.0;
+  const auto per_s = [&s](double t) { return t > 0 ? static_cast<double>(s.events) / t : 0.0; };
+  const double eps = per_s(s.wall_s);
+  // Whole process so far (the JSON write below is not counted).
+  const double process_wall_s = since(g_process_t0);
+  const double process_cpu = process_cpu_s();  // since exec, dynamic loader included
+  rusage ru{};
+  ::getrusage(RUSAGE_SELF, &ru);
   if (!o.json.empty()) {
     nlohmann::json j;
     j["file"] = reader->info().file;
@@ -137,17 +166,33 @@ int run(const ReplayOptions& o) {
     j["valid_fraction"] = valid_fraction;
     j["imu_samples"] = s.imu_samples;
     j["mean_est_rate_dps"] = locked_ticks ? rate_sum / static_cast<double>(locked_ticks) : 0.0;
+    // The loop's own throughput (events / loop wall time; file open excluded).
     j["wall_s"] = s.wall_s;
     j["events_per_s"] = eps;
+    j["loop_wall_s"] = s.wall_s;
+    j["loop_events_per_s"] = eps;
+    j["loop_ns_per_event"] = s.events ? s.wall_s * 1e9 / static_cast<double>(s.events) : 0.0;
+    j["loop_cpu_s"] = loop_cpu_s;
+    j["loop_cpu_events_per_s"] = per_s(loop_cpu_s);
+    j["open_s"] = open_s;
+    // The whole process: start-up (from static initialisation), open, loop.
+    j["process_wall_s"] = process_wall_s;
+    j["process_events_per_s"] = per_s(process_wall_s);
+    j["process_cpu_s"] = process_cpu;
+    j["process_cpu_events_per_s"] = per_s(process_cpu);
+    j["peak_rss_kib"] = ru.ru_maxrss;
     j["dropped_events"] = est.dropped_events();
     j["complete"] = s.complete;
     std::ofstream f(o.json);
     f << j.dump(2) << "\n";
     if (!f) throw std::runtime_error(o.json + ": write failed");
   }
-  std::fprintf(stderr, "horizon replay: %llu events, %llu ticks, valid %.1f %%, %.3f s wall, %.2f M events/s\n",
+  std::fprintf(stderr,
+               "horizon replay: %llu events, %llu ticks, valid %.1f %%, loop %.3f s wall, %.2f M events/s "
+               "(%.2f M per CPU s); process %.3f s, %.2f M events/s\n",
                static_cast<unsigned long long>(s.events), static_cast<unsigned long long>(s.ticks),
-               100.0 * valid_fraction, s.wall_s, eps * 1e-6);
+               100.0 * valid_fraction, s.wall_s, eps * 1e-6, per_s(loop_cpu_s) * 1e-6, process_wall_s,
+               per_s(process_wall_s) * 1e-6);
   for (const auto& e : reader->errors()) std::fprintf(stderr, "horizon replay: error: %s\n", e.message().c_str());
   return s.complete ? 0 : 2;
 }
@@ -159,7 +204,7 @@ void setup_replay(CLI::App& app, int& exit_code) {
   c->add_option("--mode", o->mode, "estimator: paper (default) or refined");
   c->add_option("--pace", o->pace, "max (default: as fast as possible) or realtime");
   c->add_option("--log", o->log, "per-tick CSV (columns of `horizon sim --log`)");
-  c->add_option("--json", o->json, "summary JSON: events, ticks, valid_fraction, wall_s, events_per_s");
+  c->add_option("--json", o->json, "summary JSON: events, ticks, valid_fraction, loop and process throughput");
   c->add_option("--rate-hz", o->rate_hz, "tick rate in recording time (default 1000)");
   c->add_option("--format", o->format, "override input format detection");
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");

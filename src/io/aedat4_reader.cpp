@@ -86,18 +86,33 @@ class Aedat4Reader final : public EventReader {
     return {};
   }
 
-  bool decompress(std::span<const std::byte> payload, std::uint64_t at, std::vector<std::byte>& out) {
+  // Decompresses into packet_ (contexts reused across packets) and sets
+  // packet_data_/packet_len_; uncompressed packets are used in place in raw_.
+  bool decompress(std::size_t size, std::uint64_t at) {
+    const std::span<const std::byte> payload(raw_.data(), size);
     std::string why;
     bool ok = true;
+    std::size_t n = 0;
     switch (compression_) {
-      case 0: out.assign(payload.begin(), payload.end()); break;
-      case 1: case 2: ok = lz4_frame_decompress(payload, out, why); break;
-      default: ok = zstd_decompress(payload, out, why); break;
+      case 0:
+        packet_data_ = raw_.data();
+        packet_len_ = size;
+        return true;
+      case 1: case 2:
+        if (!lz4_) lz4_ = std::make_unique<Lz4FrameDecoder>();
+        ok = lz4_->decompress(payload, packet_, n, why);
+        break;
+      default:
+        if (!zstd_) zstd_ = std::make_unique<ZstdDecoder>();
+        ok = zstd_->decompress(payload, packet_, n, why);
+        break;
     }
     if (!ok) {
       if (!fault(at, why)) failed_ = true;
       return false;
     }
+    packet_data_ = packet_.data();
+    packet_len_ = n;
     return true;
   }
 
@@ -168,14 +183,14 @@ class Aedat4Reader final : public EventReader {
       in_.skip(static_cast<std::uint64_t>(size));
       return;
     }
-    raw_.resize(static_cast<std::size_t>(size));
-    in_.read(raw_.data(), raw_.size());
-    if (!decompress(raw_, at + 8, packet_)) return;
-    if (packet_.size() < 12 || std::memcmp(packet_.data() + 8, type.data(), 4) != 0) {
+    raw_.grow(static_cast<std::size_t>(size));
+    in_.read(raw_.data(), static_cast<std::size_t>(size));
+    if (!decompress(static_cast<std::size_t>(size), at + 8)) return;
+    if (packet_len_ < 12 || std::memcmp(packet_data_ + 8, type.data(), 4) != 0) {
       if (!fault(at + 8, "a size-prefixed \"" + type + "\" flatbuffer")) failed_ = true;
       return;
     }
-    const std::span<const std::byte> b(packet_.data() + 4, packet_.size() - 4);
+    const std::span<const std::byte> b(packet_data_ + 4, packet_len_ - 4);
     const auto root = FlatTable::root(b);
     std::uint32_t n = 0;
     std::uint64_t first = 0;
@@ -213,14 +228,24 @@ class Aedat4Reader final : public EventReader {
   }
 
   void deliver_slice(Batch& out) {
-    const std::size_t k = std::min<std::size_t>(slice_count_ - slice_pos_, std::max<std::size_t>(1, options_.batch_events));
+    const std::size_t k = slice_size();
     out.events.resize(k);
-    const std::byte* p = packet_.data() + slice_base_ + 16 * slice_pos_;
-    std::memcpy(static_cast<void*>(out.events.data()), p, 16 * k);
+    std::memcpy(static_cast<void*>(out.events.data()), packet_data_ + slice_base_ + 16 * slice_pos_, 16 * k);
+    out.events.resize(filter(out.events.data(), k));
+    slice_pos_ += k;
+  }
+
+  [[nodiscard]] std::size_t slice_size() const {
+    return std::min<std::size_t>(slice_count_ - slice_pos_, std::max<std::size_t>(1, options_.batch_events));
+  }
+
+  // Normalises polarity, drops (and counts) out-of-sensor events, counts time
+  // disorder; compacts ev[0, k) in place and returns the survivors.
+  std::size_t filter(events::Event* ev, std::size_t k) {
     const int W = info_.geometry.width, H = info_.geometry.height;
     std::size_t w = 0;
     for (std::size_t i = 0; i < k; ++i) {
-      auto e = out.events[i];
+      auto e = ev[i];
       e.polarity = e.polarity ? 1 : 0;
       if (info_.geometry_known && (e.x < 0 || e.y < 0 || e.x >= W || e.y >= H)) {
         count("address_out_of_range");
@@ -228,19 +253,57 @@ class Aedat4Reader final : public EventReader {
       }
       if (e.t_us < last_t_) count("non_monotonic_time");
       last_t_ = e.t_us;
-      out.events[w++] = e;
+      ev[w++] = e;
     }
-    out.events.resize(w);
-    slice_pos_ += k;
+    return w;
   }
 
+ public:
+  // The batches of next(). EVTS slices are filtered in place in the packet
+  // buffer (ours: decompressed, or the raw read) and handed out as spans when
+  // the event vector is 8-byte aligned there; otherwise they are copied into
+  // scratch_ as next() does.
+  ReadStatus next_view(BatchView& out) override {
+    out = {};
+    for (;;) {
+      if (slice_pos_ < slice_count_) {
+        if (reinterpret_cast<std::uintptr_t>(packet_data_ + slice_base_) % alignof(events::Event) == 0) {
+          const std::size_t k = slice_size();
+          auto* ev = reinterpret_cast<events::Event*>(packet_data_ + slice_base_ + 16 * slice_pos_);
+          const std::size_t n = filter(ev, k);
+          slice_pos_ += k;
+          out.events = std::span<const events::Event>(ev, n);
+          return ReadStatus::kOk;
+        }
+        scratch_.clear();
+        deliver_slice(scratch_);
+        out.events = scratch_.events;
+        return ReadStatus::kOk;
+      }
+      if (failed_) return ReadStatus::kError;
+      if (done_) return ReadStatus::kEnd;
+      scratch_.clear();
+      read_packet(scratch_);
+      if (!scratch_.imu.empty()) {
+        out.imu = scratch_.imu;
+        return ReadStatus::kOk;
+      }
+    }
+  }
+
+ private:
   std::unique_ptr<ByteSource> src_;
   BufferedInput in_;
   std::int32_t compression_ = 0;
   std::int64_t data_table_ = -1;
   std::vector<Aedat4Stream> streams_;
   std::uint64_t packets_start_ = 0;
-  std::vector<std::byte> raw_, packet_;
+  ByteBuffer raw_, packet_;  ///< grow-only (raw_: the packet as read, packet_: decompressed)
+  std::byte* packet_data_ = nullptr;  ///< the current packet (in raw_ or packet_)
+  Batch scratch_;                     ///< next_view() storage when a view cannot be used
+  std::size_t packet_len_ = 0;
+  std::unique_ptr<Lz4FrameDecoder> lz4_;
+  std::unique_ptr<ZstdDecoder> zstd_;
   std::size_t slice_base_ = 0, slice_pos_ = 0, slice_count_ = 0;
   std::int64_t last_t_ = INT64_MIN;
   bool done_ = false, failed_ = false;

@@ -67,6 +67,15 @@ std::size_t MemorySource::read_at(std::uint64_t offset, std::span<std::byte> out
   return n;
 }
 
+void ByteBuffer::grow(std::size_t n, std::size_t keep) {
+  if (n <= cap_) return;
+  auto p = std::make_unique_for_overwrite<std::byte[]>(n);
+  keep = std::min(keep, cap_);
+  if (keep > 0) std::memcpy(p.get(), data_.get(), keep);
+  data_ = std::move(p);
+  cap_ = n;
+}
+
 BufferedInput::BufferedInput(ByteSource& src, std::size_t buffer_bytes)
     : src_(src), buf_(buffer_bytes), size_(src.size()) {}
 

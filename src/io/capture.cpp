@@ -284,10 +284,10 @@ bool CaptureReader::load_chunk() {
       if (!bad("a chunk of at most 256 MiB")) return false;
       continue;
     }
-    // Buffers only grow (resizing a cleared vector would zero 1 MiB per chunk).
+    // Grow-only buffers, not zeroed: no per-chunk allocation or memset.
     const bool zstd = (flags & kFlagZstd) != 0;
-    std::vector<std::byte>& dst = zstd ? stored_ : chunk_;
-    if (dst.size() < stored) dst.resize(stored);
+    ByteBuffer& dst = zstd ? stored_ : chunk_;
+    dst.grow(stored);
     const std::span<std::byte> payload(dst.data(), stored);
     if (src_->read_at(at + kChunkHeaderBytes, payload) != stored) {
       if (!bad("a chunk payload of " + std::to_string(stored) + " bytes (read failed)")) return false;

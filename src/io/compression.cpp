@@ -4,6 +4,7 @@
 #include <bzlib.h>
 #include <lz4frame.h>
 #include <zstd.h>
+#include <zstd_errors.h>
 
 #include <algorithm>
 #include <memory>
@@ -14,12 +15,17 @@ namespace horizon::io::detail {
 
 namespace {
 
-/// Grows `out` (doubling, up to the cap) when `produced` has filled it; false at the cap.
-bool grow(std::vector<std::byte>& out, std::size_t produced) {
-  if (produced < out.size()) return true;
-  if (out.size() >= kMaxDecompressedBytes) return false;
-  out.resize(std::min(std::max<std::size_t>(out.size() * 2, 1 << 16), kMaxDecompressedBytes));
+/// Doubles `out` (keeping `produced` bytes, up to the cap) when it is full; false at the cap.
+bool grow_full(ByteBuffer& out, std::size_t produced) {
+  if (produced < out.capacity()) return true;
+  if (out.capacity() >= kMaxDecompressedBytes) return false;
+  out.grow(std::min(std::max<std::size_t>(out.capacity() * 2, 1 << 16), kMaxDecompressedBytes), produced);
   return true;
+}
+
+/// First guess for an unknown output size.
+void initial_size(ByteBuffer& out, std::size_t in_size) {
+  out.grow(std::min(std::max<std::size_t>(in_size * 4, 1 << 16), kMaxDecompressedBytes));
 }
 
 }  // namespace
@@ -34,37 +40,45 @@ ZstdDecoder::ZstdDecoder() : ctx_(std::make_unique<Ctx>()) {
 }
 ZstdDecoder::~ZstdDecoder() = default;
 
-bool ZstdDecoder::decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size,
-                             std::string& why, std::size_t expected) {
+bool ZstdDecoder::decompress(std::span<const std::byte> in, ByteBuffer& out, std::size_t& size, std::string& why,
+                             std::size_t expected) {
   size = 0;
   ZSTD_DCtx* d = ctx_->d;
-  // A previous failure may have left the context mid-frame.
-  ZSTD_DCtx_reset(d, ZSTD_reset_session_only);
+  ZSTD_DCtx_reset(d, ZSTD_reset_session_only);  // a previous failure may have left it mid-frame
+  if (expected == 0) {
+    const auto content = ZSTD_getFrameContentSize(in.data(), in.size());
+    if (content != ZSTD_CONTENTSIZE_UNKNOWN && content != ZSTD_CONTENTSIZE_ERROR && content > 0 &&
+        content <= kMaxDecompressedBytes)
+      expected = static_cast<std::size_t>(content);
+  }
   if (expected > 0 && expected <= kMaxDecompressedBytes) {
     // Only the first frame, as the streaming path below (trailing bytes are ignored).
     const std::size_t frame = ZSTD_findFrameCompressedSize(in.data(), in.size());
     if (!ZSTD_isError(frame)) {
-      if (out.size() < expected) out.resize(expected);
+      out.grow(expected);
       const std::size_t r = ZSTD_decompressDCtx(d, out.data(), expected, in.data(), frame);
-      if (ZSTD_isError(r)) {
+      if (!ZSTD_isError(r)) {
+        size = r;
+        return true;
+      }
+      ZSTD_DCtx_reset(d, ZSTD_reset_session_only);
+      if (ZSTD_getErrorCode(r) != ZSTD_error_dstSize_tooSmall) {
         why = std::string("a valid zstd frame (") + ZSTD_getErrorName(r) + ")";
         return false;
       }
-      size = r;
-      return true;
+      // More than expected: the streaming path reports the true size (the caller checks it).
     }
     // Incomplete or damaged frame: the streaming path gives the precise reason.
   }
   ZSTD_inBuffer ib{in.data(), in.size(), 0};
   std::size_t produced = 0;
-  if (out.size() < std::max<std::size_t>(in.size() * 4, 1 << 16))
-    out.resize(std::min(std::max<std::size_t>(in.size() * 4, 1 << 16), kMaxDecompressedBytes));
+  initial_size(out, in.size());
   for (;;) {
-    if (!grow(out, produced)) {
+    if (!grow_full(out, produced)) {
       why = "zstd frame decompressing to at most 256 MiB";
       return false;
     }
-    ZSTD_outBuffer ob{out.data() + produced, out.size() - produced, 0};
+    ZSTD_outBuffer ob{out.data() + produced, out.capacity() - produced, 0};
     const std::size_t r = ZSTD_decompressStream(d, &ob, &ib);
     if (ZSTD_isError(r)) {
       why = std::string("a valid zstd frame (") + ZSTD_getErrorName(r) + ")";
@@ -93,21 +107,35 @@ Lz4FrameDecoder::Lz4FrameDecoder() : ctx_(std::make_unique<Ctx>()) {
 }
 Lz4FrameDecoder::~Lz4FrameDecoder() = default;
 
-bool Lz4FrameDecoder::decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size,
+bool Lz4FrameDecoder::decompress(std::span<const std::byte> in, ByteBuffer& out, std::size_t& size,
                                  std::string& why) {
   size = 0;
   LZ4F_dctx* ctx = ctx_->d;
   LZ4F_resetDecompressionContext(ctx);  // a previous failure may have left it mid-frame
   std::size_t pos = 0;
+  {
+    // Size the output once when the frame header records the content size.
+    LZ4F_frameInfo_t fi{};
+    std::size_t hdr = in.size();
+    if (LZ4F_isError(LZ4F_getFrameInfo(ctx, &fi, in.data(), &hdr))) {
+      // Truncated or bad header: the plain loop below reports it as before.
+      LZ4F_resetDecompressionContext(ctx);
+      hdr = 0;
+      fi.contentSize = 0;
+    }
+    pos = hdr;
+    if (fi.contentSize > 0 && fi.contentSize <= kMaxDecompressedBytes)
+      out.grow(static_cast<std::size_t>(fi.contentSize) + 1);  // +1: the end mark is seen without a full buffer
+    else
+      initial_size(out, in.size());
+  }
   std::size_t produced = 0;
-  if (out.size() < std::max<std::size_t>(in.size() * 4, 1 << 16))
-    out.resize(std::min(std::max<std::size_t>(in.size() * 4, 1 << 16), kMaxDecompressedBytes));
   for (;;) {
-    if (!grow(out, produced)) {
+    if (!grow_full(out, produced)) {
       why = "LZ4 frame decompressing to at most 256 MiB";
       return false;
     }
-    std::size_t dst = out.size() - produced;
+    std::size_t dst = out.capacity() - produced;
     std::size_t src = in.size() - pos;
     const std::size_t r = LZ4F_decompress(ctx, out.data() + produced, &dst, in.data() + pos, &src, nullptr);
     if (LZ4F_isError(r)) {
@@ -128,19 +156,19 @@ bool Lz4FrameDecoder::decompress(std::span<const std::byte> in, std::vector<std:
 
 bool lz4_frame_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
   Lz4FrameDecoder d;
+  ByteBuffer buf;
   std::size_t n = 0;
-  out.clear();
-  const bool ok = d.decompress(in, out, n, why);
-  out.resize(ok ? n : 0);
+  const bool ok = d.decompress(in, buf, n, why);
+  out.assign(buf.data(), buf.data() + (ok ? n : 0));
   return ok;
 }
 
 bool zstd_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
   ZstdDecoder d;
+  ByteBuffer buf;
   std::size_t n = 0;
-  out.clear();
-  const bool ok = d.decompress(in, out, n, why);
-  out.resize(ok ? n : 0);
+  const bool ok = d.decompress(in, buf, n, why);
+  out.assign(buf.data(), buf.data() + (ok ? n : 0));
   return ok;
 }
 

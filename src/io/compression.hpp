@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "horizon/io/byte_source.hpp"
+
 namespace horizon::io::detail {
 
 /// Hard cap on any decompressed packet/chunk, so corrupt input cannot exhaust memory.
@@ -27,11 +29,11 @@ class ZstdDecoder {
   ~ZstdDecoder();
   ZstdDecoder(const ZstdDecoder&) = delete;
   ZstdDecoder& operator=(const ZstdDecoder&) = delete;
-  /// Decompresses the first zstd frame of `in` into out[0, n), n returned in `size`.
-  /// out keeps its capacity between calls (never shrinks; bytes past `size` are
-  /// unspecified). expected: the decompressed size if the container knows it
-  /// (one call straight into out), else 0 (streamed, growing out up to the cap).
-  bool decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size, std::string& why,
+  /// Decompresses the first zstd frame of `in` into out[0, size). expected: the
+  /// decompressed size if the container records it (one call straight into out),
+  /// else 0 (the frame's content size if it has one, else streamed, growing out
+  /// up to kMaxDecompressedBytes). On failure returns false and sets `why`.
+  bool decompress(std::span<const std::byte> in, ByteBuffer& out, std::size_t& size, std::string& why,
                   std::size_t expected = 0);
 
  private:
@@ -39,15 +41,16 @@ class ZstdDecoder {
   std::unique_ptr<Ctx> ctx_;
 };
 
-/// A reusable LZ4 frame decompression context (reset between frames).
+/// A reusable LZ4 frame decompression context (reset before each frame).
 class Lz4FrameDecoder {
  public:
   Lz4FrameDecoder();
   ~Lz4FrameDecoder();
   Lz4FrameDecoder(const Lz4FrameDecoder&) = delete;
   Lz4FrameDecoder& operator=(const Lz4FrameDecoder&) = delete;
-  /// Decompresses one LZ4 frame into out[0, size) (same buffer contract as ZstdDecoder).
-  bool decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::size_t& size, std::string& why);
+  /// Decompresses one LZ4 frame into out[0, size) (sized once from the frame's
+  /// content size when the header has one).
+  bool decompress(std::span<const std::byte> in, ByteBuffer& out, std::size_t& size, std::string& why);
 
  private:
   struct Ctx;

@@ -193,6 +193,12 @@ std::vector<LogRow> replay_rows(const fs::path& p, const std::string& id, const 
   EXPECT_GT(j["events"].get<std::uint64_t>(), 100000u);
   EXPECT_GT(j["ticks"].get<std::uint64_t>(), 1000u);
   EXPECT_GT(j["events_per_s"].get<double>(), 0.0);
+  // The loop's own throughput and the whole process's are reported apart; the loop is part of the process.
+  EXPECT_EQ(j["loop_events_per_s"].get<double>(), j["events_per_s"].get<double>());
+  EXPECT_LE(j["loop_wall_s"].get<double>(), j["process_wall_s"].get<double>());
+  EXPECT_LE(j["loop_cpu_s"].get<double>(), j["process_cpu_s"].get<double>());
+  EXPECT_GT(j["process_events_per_s"].get<double>(), 0.0);
+  EXPECT_GT(j["peak_rss_kib"].get<std::int64_t>(), 0);
   return read_log(log, t0);
 }
 

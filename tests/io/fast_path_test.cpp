@@ -5,8 +5,10 @@
 
 #include <array>
 #include <random>
+#include <zstd.h>
 
 #include "../../src/io/compression.hpp"
+#include "horizon/io/aedat4_writer.hpp"
 #include "horizon/io/capture.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/protocol/davis_wire.hpp"
@@ -204,10 +206,56 @@ TEST(CaptureFastPath, CorruptChunkKeepGoingStillDecodesTheRestWithTheReusedConte
   EXPECT_LT(n_lenient, transfers.size());
 }
 
+TEST(Aedat4FastPath, NextViewGivesTheSameBatchesAsNextForEveryCodec) {
+  const auto dir = iotest::temp_dir();
+  std::mt19937_64 rng(21);
+  std::vector<Event> ev(120'000);
+  std::int64_t t = 10;
+  for (auto& e : ev) {
+    const auto r = rng();
+    t += static_cast<std::int64_t>(r % 3);
+    // A few out-of-sensor events and polarity bytes other than 0/1 exercise the in-place filter.
+    e = {t, static_cast<std::int16_t>(r % 16 == 0 ? 300 : (r >> 8) % 240), static_cast<std::int16_t>((r >> 20) % 180),
+         static_cast<std::uint8_t>((r >> 40) & 1)};
+  }
+  for (auto codec : {io::Aedat4Codec::kNone, io::Aedat4Codec::kLz4, io::Aedat4Codec::kZstd}) {
+    const auto p = dir / ("f" + std::to_string(static_cast<int>(codec)) + ".aedat4");
+    io::Aedat4WriterOptions o;
+    o.codec = codec;
+    o.packet_events = 50'000;
+    {
+      io::Aedat4Writer w(p, o);
+      w.write(ev);
+      w.close();
+    }
+    io::ReaderOptions ro;
+    ro.batch_events = 7000;  // several slices per packet
+    auto a = io::open_reader(p, ro);
+    auto b = io::open_reader(p, ro);
+    io::Batch bb;
+    io::BatchView v;
+    std::size_t batches = 0, total = 0;
+    for (;;) {
+      const auto sa = a->next(bb);
+      const auto sb = b->next_view(v);
+      ASSERT_EQ(sa, sb);
+      if (sa != io::ReadStatus::kOk) break;
+      ASSERT_EQ(std::vector<Event>(v.events.begin(), v.events.end()), bb.events) << batches;
+      ASSERT_EQ(v.imu.size(), bb.imu.size());
+      total += bb.events.size();
+      ++batches;
+    }
+    EXPECT_GT(batches, 17u);
+    EXPECT_GT(total, 100'000u);
+    EXPECT_LT(total, ev.size());  // the out-of-sensor ones were dropped
+    EXPECT_EQ(a->violations(), b->violations());
+  }
+}
+
 TEST(Compression, ZstdDecoderReusedAcrossFramesAndAfterAFailure) {
   std::mt19937_64 rng(13);
   io::detail::ZstdDecoder d;
-  std::vector<std::byte> out;
+  io::ByteBuffer out;
   for (int i = 0; i < 40; ++i) {
     // Compressible: runs of random bytes.
     std::vector<std::byte> raw;
@@ -224,17 +272,29 @@ TEST(Compression, ZstdDecoderReusedAcrossFramesAndAfterAFailure) {
       EXPECT_FALSE(d.decompress(bad, out, got, why, raw.size()));
       EXPECT_FALSE(why.empty());
     }
-    const std::size_t expected = (i % 2) ? raw.size() : 0;  // both the one-shot and the streamed path
+    // The size from the container, from the frame header, or (a frame without one) streamed.
+    const std::size_t expected = (i % 2) ? raw.size() : 0;
+    if (i % 4 == 2) {
+      // A frame without a content size (a streaming writer's): the decoder grows its buffer.
+      std::unique_ptr<ZSTD_CCtx, decltype(&ZSTD_freeCCtx)> c(ZSTD_createCCtx(), ZSTD_freeCCtx);
+      ZSTD_CCtx_setParameter(c.get(), ZSTD_c_contentSizeFlag, 0);
+      z.resize(ZSTD_compressBound(raw.size()) + 64);
+      ZSTD_inBuffer ib{raw.data(), raw.size(), 0};
+      ZSTD_outBuffer ob{z.data(), z.size(), 0};
+      ASSERT_EQ(ZSTD_compressStream2(c.get(), &ob, &ib, ZSTD_e_end), 0u);
+      z.resize(ob.pos);
+      ASSERT_EQ(ZSTD_getFrameContentSize(z.data(), z.size()), ZSTD_CONTENTSIZE_UNKNOWN);
+    }
     ASSERT_TRUE(d.decompress(z, out, got, why, expected)) << why;
     ASSERT_EQ(got, raw.size());
-    ASSERT_TRUE(std::equal(raw.begin(), raw.end(), out.begin())) << i;
+    ASSERT_TRUE(std::equal(raw.begin(), raw.end(), out.data())) << i;
   }
 }
 
 TEST(Compression, Lz4FrameDecoderReusedAcrossFramesAndAfterAFailure) {
   std::mt19937_64 rng(17);
   io::detail::Lz4FrameDecoder d;
-  std::vector<std::byte> out;
+  io::ByteBuffer out;
   for (int i = 0; i < 40; ++i) {
     std::vector<std::byte> raw;
     const std::size_t n = rng() % 300'000;
@@ -250,7 +310,7 @@ TEST(Compression, Lz4FrameDecoderReusedAcrossFramesAndAfterAFailure) {
     }
     ASSERT_TRUE(d.decompress(z, out, got, why)) << why;
     ASSERT_EQ(got, raw.size());
-    ASSERT_TRUE(std::equal(raw.begin(), raw.end(), out.begin())) << i;
+    ASSERT_TRUE(std::equal(raw.begin(), raw.end(), out.data())) << i;
   }
 }
 

@@ -44,6 +44,22 @@ class MemorySource final : public ByteSource {
   std::string name_;
 };
 
+/// A grow-only byte buffer whose growth does not zero the new bytes (readers
+/// decompress or read over them at once); grow(n, keep) keeps the first
+/// `keep` bytes. Capacity never shrinks, so a reused buffer costs nothing per use.
+class ByteBuffer {
+ public:
+  [[nodiscard]] std::byte* data() noexcept { return data_.get(); }
+  [[nodiscard]] const std::byte* data() const noexcept { return data_.get(); }
+  [[nodiscard]] std::size_t capacity() const noexcept { return cap_; }
+  /// Ensures capacity() ≥ n; bytes [0, keep) survive a reallocation.
+  void grow(std::size_t n, std::size_t keep = 0);
+
+ private:
+  std::unique_ptr<std::byte[]> data_;
+  std::size_t cap_ = 0;
+};
+
 /// Sequential reads with a fixed-size buffer (constant memory), absolute offsets.
 class BufferedInput {
  public:

@@ -128,7 +128,7 @@ class CaptureReader {
   std::uint64_t first_chunk_ = 0;
   std::uint64_t data_end_ = 0;  ///< index offset when indexed, else file size
   std::uint64_t pos_ = 0;
-  std::vector<std::byte> stored_, chunk_;  ///< grow only; chunk_[0, chunk_len_) is the current chunk
+  ByteBuffer stored_, chunk_;  ///< chunk_[0, chunk_len_) is the current chunk
   std::size_t chunk_len_ = 0;
   std::size_t chunk_pos_ = 0;
   std::unique_ptr<detail::ZstdDecoder> zstd_;  ///< one context for every chunk
