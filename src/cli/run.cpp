@@ -7,6 +7,7 @@
 #include "command.hpp"
 #include "horizon/runtime/config.hpp"
 #include "horizon/runtime/daemon.hpp"
+#include "horizon/runtime/davis_camera.hpp"
 #include "horizon/runtime/reactor.hpp"
 
 namespace horizon::cli {
@@ -24,6 +25,7 @@ struct RunOptions {
   bool replay_loop = false;
   bool print_config = false;
   bool no_rt = false;
+  bool no_shed = false;
   bool quiet = false;
 };
 
@@ -69,6 +71,11 @@ int run_daemon(const RunOptions& o) {
     Reactor reactor;
     Daemon daemon(cfg, reactor);
     daemon.set_status_output(!o.quiet);
+    if (o.no_shed) {
+      ShedConfig off;
+      off.enabled = false;
+      daemon.set_shedding(off);
+    }
     const int rc = daemon.run();
     std::fputs(daemon.summary_text().c_str(), stdout);
     if (!o.json.empty()) {
@@ -107,6 +114,8 @@ void setup_run(CLI::App& app, int& exit_code) {
   cmd->add_option("--json", opts->json, "Write the final summary as JSON");
   cmd->add_flag("--print-config", opts->print_config, "Print the effective configuration as TOML and exit");
   cmd->add_flag("--no-rt", opts->no_rt, "Skip SCHED_FIFO / affinity / mlockall");
+  cmd->add_flag("--no-shed", opts->no_shed,
+                "Camera: decode every transfer however late (no shedding of data older than the estimator's window)");
   cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");
   cmd->callback([opts, &exit_code] { exit_code = run_daemon(*opts); });
 }

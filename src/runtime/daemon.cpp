@@ -14,6 +14,8 @@
 
 #include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/daemon_devices.hpp"
+#include "horizon/runtime/davis_camera.hpp"
+#include "horizon/runtime/replay_camera.hpp"
 #include "horizon/runtime/simulated_world.hpp"
 #include "horizon/runtime/trace_export.hpp"
 #include "horizon/runtime/uart_motor_sink.hpp"
@@ -54,6 +56,7 @@ Daemon::Daemon(DaemonConfig config, Reactor& reactor)
       stop_timer_(reactor.io()),
       duration_timer_(reactor.io()),
       watchdog_timer_(reactor.io()),
+      overload_timer_(reactor.io()),
       signals_(reactor.io()) {
   trace_.set_enabled(config_.trace.enabled);
   min_cmd_interval_ns_ = static_cast<std::int64_t>(std::llround(1e9 / config_.daemon.packet_max_rate_hz));
@@ -83,6 +86,12 @@ void Daemon::build_devices() {
       }
     });
   }
+}
+
+void Daemon::set_shedding(const ShedConfig& c) {
+  if (auto* d = dynamic_cast<DavisCamera*>(camera_.get())) d->set_shedding(c);
+  if (auto* r = dynamic_cast<ReplayCamera*>(camera_.get())) r->set_shedding(c);
+  shedding_ = c.enabled;
 }
 
 bool Daemon::armed_now(std::int64_t now_ns) const noexcept {
@@ -206,16 +215,19 @@ void Daemon::on_status() {
   trace_.counter(Counter::kDrops, now, static_cast<std::int64_t>(drops));
   trace_.counter(Counter::kMissedTicks, now, static_cast<std::int64_t>(tick_.missed()));
   trace_.counter(Counter::kQueueDepth, now, uart_sink_ && uart_sink_->sink().write_in_flight() ? 1 : 0);
+  const CameraCounters cc = camera_->counters();
   if (status_output_) {
     std::string err = "n/a";
     if (last_encoder_.valid && last_.estimate.locked) {
       const double period = config_.estimator.mode == estimate::Mode::kPaper ? 180.0 : 360.0;
       err = fmt::format("{:+6.2f}°", wrap_deg((last_.estimate.angle_rad - (last_encoder_.body_rad - last_encoder_.disk_rad)) * kRadToDeg, period));
     }
-    fmt::print("[{:7.1f} s] angle {:+8.2f}° rate {:+8.1f}°/s err vs enc {} events {:7.1f}k/s lat p50 {:6.1f} µs p99 {:6.1f} µs drops {} missed {} {}{}\n",
+    fmt::print("[{:7.1f} s] angle {:+8.2f}° rate {:+8.1f}°/s err vs enc {} events {:7.1f}k/s lat p50 {:6.1f} µs p99 {:6.1f} µs drops {} missed {}{} {}{}\n",
                static_cast<double>(now - start_ns_) * 1e-9, last_.estimate.angle_rad * kRadToDeg,
                last_.estimate.rate_rad_s * kRadToDeg, err, rate / 1e3, period_latency_.quantile_ns(0.5) / 1e3,
                period_latency_.quantile_ns(0.99) / 1e3, drops, tick_.missed(),
+               cc.shed_transfers > 0 ? fmt::format(" SHED {} transfers (~{} events)", cc.shed_transfers, cc.shed_events)
+                                     : std::string(),
                camera_connected_ ? (last_.command.armed ? "armed" : "disarmed") : "NO CAMERA",
                uart_sink_ ? (uart_sink_->link_up() ? " uart up" : " UART DOWN") : "");
     std::fflush(stdout);
@@ -229,6 +241,31 @@ void Daemon::on_status() {
       if (!ec) on_status();
     });
   }
+}
+
+void Daemon::arm_overload_watch() {
+  overload_timer_.expires_after(std::chrono::seconds(1));
+  overload_timer_.async_wait([this](const boost::system::error_code& ec) {
+    if (!ec && !stopping_) on_overload_watch();
+  });
+}
+
+void Daemon::on_overload_watch() {
+  // At most one warning per second while the camera sheds stale transfers (never silent).
+  const CameraCounters cc = camera_->counters();
+  const std::int64_t now = monotonic_ns();
+  trace_.counter(Counter::kShedEvents, now, static_cast<std::int64_t>(cc.shed_events));
+  if (cc.shed_transfers > overload_last_.shed_transfers) {
+    const std::uint64_t t = cc.shed_transfers - overload_last_.shed_transfers;
+    const std::uint64_t in = t + (cc.packets - overload_last_.packets);
+    logger()->warn("overload: shed {} of {} camera transfers in the last second ({:.1f} MB, ~{:.2f} M events) unread: "
+                   "the host fell more than the estimator's {} ms window behind; {} shed in total, missed ticks {}",
+                   t, in, static_cast<double>(cc.shed_bytes - overload_last_.shed_bytes) / 1e6,
+                   static_cast<double>(cc.shed_events - overload_last_.shed_events) / 1e6,
+                   static_cast<double>(config_.estimator.window_us) / 1e3, cc.shed_transfers, tick_.missed());
+  }
+  overload_last_ = cc;
+  arm_overload_watch();
 }
 
 void Daemon::arm_signals() {
@@ -266,6 +303,7 @@ void Daemon::finish_stop() {
   status_timer_.cancel();
   duration_timer_.cancel();
   watchdog_timer_.cancel();
+  overload_timer_.cancel();
   signals_.cancel();
   reactor_.stop();
 }
@@ -304,6 +342,7 @@ int Daemon::run() {
       if (!ec) request_stop("duration reached");
     });
   }
+  arm_overload_watch();
   if (notifier_.watchdog_usec() > 0) {
     const auto period_us = std::chrono::microseconds(notifier_.watchdog_usec() / 2);
     std::function<void()> ping;
@@ -374,6 +413,9 @@ void Daemon::fill_summary() {
   s.events = cc.events;
   s.decode_violations = cc.decode_violations;
   s.device_drops = cc.device_drops;
+  s.shed_transfers = cc.shed_transfers;
+  s.shed_bytes = cc.shed_bytes;
+  s.shed_events = cc.shed_events;
   s.commands = commands_;
   s.armed_commands = armed_commands_;
   s.sink_drops = uart_sink_ ? uart_sink_->counters().dropped : 0;
@@ -399,12 +441,14 @@ std::string Daemon::summary_text() const {
       "  USB arrival -> command: p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n"
       "  estimator locked {:.1f}% of ticks; estimate vs encoder RMS {}\n"
       "  drops: uart {}, estimator {}, device {}, decode violations {}, encoder failures {}\n"
+      "  shed (stale, not decoded{}): {} transfers, {} bytes, ~{} events\n"
       "  RSS {} kB",
       s.stop_reason, s.wall_s, Reactor::backend_name(), to_string(config_.daemon.trigger), camera_->kind(),
       to_string(config_.motors), s.ticks, s.missed_ticks, s.packets, s.events, s.commands, s.armed_commands,
       s.latency_p50_us, s.latency_p99_us, s.latency_max_us, 100.0 * s.locked_fraction,
       s.est_rmse_deg >= 0 ? fmt::format("{:.2f}°", s.est_rmse_deg) : std::string("n/a"), s.sink_drops,
-      s.estimator_drops, s.device_drops, s.decode_violations, s.encoder_failures, s.rss_kb);
+      s.estimator_drops, s.device_drops, s.decode_violations, s.encoder_failures, shedding_ ? "" : "; shedding off",
+      s.shed_transfers, s.shed_bytes, s.shed_events, s.rss_kb);
   if (s.track_rmse_deg >= 0) o += fmt::format("\n  simulated tracking error (relative roll vs target) RMS {:.2f}°", s.track_rmse_deg);
   if (!s.trace_file.empty()) o += fmt::format("\n  trace: {}", s.trace_file);
   return o + "\n";
@@ -435,6 +479,10 @@ std::string Daemon::summary_json() const {
                    {"device_drops", s.device_drops},
                    {"decode_violations", s.decode_violations},
                    {"encoder_failures", s.encoder_failures},
+                   {"shedding", shedding_},
+                   {"shed_transfers", s.shed_transfers},
+                   {"shed_bytes", s.shed_bytes},
+                   {"shed_events", s.shed_events},
                    {"rss_kb", s.rss_kb},
                    {"trace_file", s.trace_file}};
   return j.dump(2);

@@ -10,6 +10,7 @@
 #include <boost/asio/post.hpp>
 #include <chrono>
 
+#include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/usb_context.hpp"
 
 namespace horizon::runtime {
@@ -207,6 +208,70 @@ DavisState davis_next_state(DavisState s, DavisEvent e) noexcept {
 
 // ---- DavisStream ----------------------------------------------------------------------
 
+WireSkip scan_wire_state(std::span<const std::byte> bytes, std::uint16_t width, std::uint16_t height) noexcept {
+  WireSkip k;
+  const std::size_t words = bytes.size() / 2;
+  const std::byte* p = bytes.data();
+  auto word = [p](std::size_t i) {
+    return static_cast<std::uint16_t>(std::to_integer<std::uint16_t>(p[2 * i]) |
+                                      (std::to_integer<std::uint16_t>(p[2 * i + 1]) << 8));
+  };
+  // Forward: resets and wraps (rare; the loop is one compare per word). `from` = first word
+  // after the last one that set the time base.
+  std::size_t from = 0;
+  for (std::size_t i = 0; i < words; ++i) {
+    const std::uint16_t w = word(i);
+    if ((w & 0xF000) == 0x7000) {
+      k.wraps += w & 0x0FFF;
+      from = i + 1;
+    } else if (w == protocol::wire::word(protocol::wire::kCodeSpecial, protocol::wire::kSpecialReset)) {
+      k.reset = true;
+      k.wraps = 0;
+      from = i + 1;
+    }
+  }
+  // Backward: the last timestamp after `from`, the last valid row and whether a column followed it.
+  bool seen_x = false;
+  bool need_ts = true, need_y = true;
+  for (std::size_t i = words; i-- > 0 && (need_ts || need_y);) {
+    const std::uint16_t w = word(i);
+    if (w & protocol::wire::kTimestampFlag) {
+      if (need_ts && i >= from) {
+        k.have_ts = true;
+        k.ts = static_cast<std::uint16_t>(w & 0x7FFF);
+      }
+      need_ts = false;  // an earlier timestamp is overridden by this one or by the base word
+      continue;
+    }
+    if (i < from) need_ts = false;
+    const std::uint16_t code = (w >> 12) & 0x7;
+    const std::uint16_t data = w & 0x0FFF;
+    if (!need_y) continue;
+    if ((code == protocol::wire::kCodeXOff || code == protocol::wire::kCodeXOn) && data < width) {
+      seen_x = true;
+    } else if (code == protocol::wire::kCodeY && data < height) {
+      k.have_y = true;
+      k.y = data;
+      k.x_after_y = seen_x;
+      need_y = false;
+    }
+  }
+  if (!k.have_y) k.x_after_y = seen_x;
+  // Does a column use the row the decoder already has, before any new row word?
+  for (std::size_t i = 0; i < words && k.have_y; ++i) {
+    const std::uint16_t w = word(i);
+    if (w & protocol::wire::kTimestampFlag) continue;
+    const std::uint16_t code = (w >> 12) & 0x7;
+    const std::uint16_t data = w & 0x0FFF;
+    if ((code == protocol::wire::kCodeXOff || code == protocol::wire::kCodeXOn) && data < width) {
+      k.x_before_y = true;
+      break;
+    }
+    if (code == protocol::wire::kCodeY && data < height) break;
+  }
+  return k;
+}
+
 DavisStream::DavisStream(TraceRing& trace, std::size_t max_transfer_bytes) : trace_(trace) {
   decoded_.resize(max_transfer_bytes / 2 + 2);
 }
@@ -215,44 +280,46 @@ void DavisStream::reset(std::uint16_t width, std::uint16_t height) {
   earlier_violations_ += decoder_.counters().total_violations();
   decoder_ = protocol::DavisWireDecoder(width, height);
   mapping_.reset();
+  behind_ = false;
+}
+
+void DavisStream::reserve(std::size_t max_transfer_bytes) {
+  if (decoded_.size() < max_transfer_bytes / 2 + 2) decoded_.resize(max_transfer_bytes / 2 + 2);
 }
 
 DavisStream::Verdict DavisStream::on_transfer(DavisTransferStatus status, std::span<const std::byte> bytes,
-                                              std::int64_t arrival_ns) noexcept {
+                                              std::int64_t arrival_ns, std::int64_t due_ns, bool newer_waiting) noexcept {
   ++transfers_;
   if (!bytes.empty()) {
     const std::uint64_t id = next_id_++;
-    if (tap_) tap_(arrival_ns, bytes);
+    if (tap_) tap_(arrival_ns, bytes);  // a recording keeps everything, shed or not
     counters_.bytes += bytes.size();
-    std::size_t total = 0;
-    // One word carries at most one event, so one pass normally fits; loop in case it does not.
-    std::span<const std::byte> rest = bytes;
-    std::size_t n = 0;
-    {
-      ScopedSpan span(trace_, Stage::kDecode, id);
-      const auto r = decoder_.decode(rest, std::span<events::Event>(decoded_.data(), decoded_.size()));
-      n = r.events;
-      rest = rest.subspan(r.bytes_consumed);
-      span.set_payload(static_cast<std::int64_t>(n));
+    bool stale = false;
+    if (shed_config_.enabled) {
+      if (due_ns != kDueUnknown) {
+        stale = arrival_ns - due_ns > shed_config_.stale_ns;
+      } else if (behind_ && mapping_.valid()) {
+        // Live camera known to be lagging: this transfer's newest timestamp, mapped to host time.
+        const WireSkip k = scan_wire_state(bytes.subspan(0, bytes.size() & ~std::size_t{1}), decoder_.width(),
+                                           decoder_.height());
+        if (k.have_ts && !k.reset && k.wraps == 0) {
+          const std::int64_t cur = decoder_.current_time_us();
+          const std::int64_t t = std::max(cur, (cur & ~std::int64_t{0x7FFF}) + k.ts);
+          stale = arrival_ns - mapping_.to_host_ns(t + offset_us_) > shed_config_.stale_ns;
+        }  // a wrap or reset inside (rare): decoded, which keeps this estimate simple
+      }
     }
-    counters_.packets += 1;
-    total += n;
-    if (n > 0) {
-      const events::EventPacket p{std::span<const events::Event>(decoded_.data(), n), arrival_ns, id};
-      mapping_.add(p.last_t_us(), arrival_ns);
-      if (on_packet_) on_packet_(p);
+    // Never starve the estimator: the newest stale data is decoded once per tick period, and
+    // something at least every max_gap_ns while the backlog lasts.
+    if (stale && arrival_ns - last_decode_arrival_ns_ >=
+                     (newer_waiting ? shed_config_.max_gap_ns : shed_config_.min_decode_period_ns))
+      stale = false;
+    if (stale) {
+      skip(bytes, id);
+    } else {
+      last_decode_arrival_ns_ = arrival_ns;
+      decode(bytes, arrival_ns, id);
     }
-    while (!rest.empty()) {  // output filled (not reachable with the sizing above): further packets
-      const std::uint64_t more = next_id_++;
-      const auto r = decoder_.decode(rest, std::span<events::Event>(decoded_.data(), decoded_.size()));
-      rest = rest.subspan(r.bytes_consumed);
-      total += r.events;
-      counters_.packets += 1;
-      if (r.events > 0 && on_packet_)
-        on_packet_(events::EventPacket{std::span<const events::Event>(decoded_.data(), r.events), arrival_ns, more});
-      if (r.bytes_consumed == 0 && r.events == 0) break;
-    }
-    counters_.events += total;
     counters_.decode_violations = earlier_violations_ + decoder_.counters().total_violations();
   } else {
     ++empty_transfers_;
@@ -263,6 +330,97 @@ DavisStream::Verdict DavisStream::on_transfer(DavisTransferStatus status, std::s
     case DavisTransferStatus::kCancelled: return Verdict::kRetire;
     default: ++failed_transfers_; return Verdict::kLost;
   }
+}
+
+void DavisStream::decode(std::span<const std::byte> bytes, std::int64_t arrival_ns, std::uint64_t id) noexcept {
+  std::size_t total = 0;
+  // One word carries at most one event, so one pass normally fits; loop in case it does not.
+  std::span<const std::byte> rest = bytes;
+  std::size_t n = 0;
+  {
+    ScopedSpan span(trace_, Stage::kDecode, id);
+    const auto r = decoder_.decode(rest, std::span<events::Event>(decoded_.data(), decoded_.size()));
+    n = r.events;
+    rest = rest.subspan(r.bytes_consumed);
+    if (offset_us_ != 0)
+      for (std::size_t i = 0; i < n; ++i) decoded_[i].t_us += offset_us_;
+    span.set_payload(static_cast<std::int64_t>(n));
+  }
+  counters_.packets += 1;
+  total += n;
+  if (n > 0) {
+    const events::EventPacket p{std::span<const events::Event>(decoded_.data(), n), arrival_ns, id};
+    mapping_.add(p.last_t_us(), arrival_ns);
+    // Did this transfer land later than the window after its newest event (the clock
+    // mapping's lower envelope is the on-time arrival)? Then the live stream is lagging.
+    if (shed_config_.enabled && mapping_.valid())
+      behind_ = arrival_ns - mapping_.to_host_ns(p.last_t_us()) > shed_config_.stale_ns;
+    if (on_packet_) on_packet_(p);
+  }
+  while (!rest.empty()) {  // output filled (not reachable with the sizing above): further packets
+    const std::uint64_t more = next_id_++;
+    const auto r = decoder_.decode(rest, std::span<events::Event>(decoded_.data(), decoded_.size()));
+    rest = rest.subspan(r.bytes_consumed);
+    if (offset_us_ != 0)
+      for (std::size_t i = 0; i < r.events; ++i) decoded_[i].t_us += offset_us_;
+    total += r.events;
+    counters_.packets += 1;
+    if (r.events > 0 && on_packet_)
+      on_packet_(events::EventPacket{std::span<const events::Event>(decoded_.data(), r.events), arrival_ns, more});
+    if (r.bytes_consumed == 0 && r.events == 0) break;
+  }
+  counters_.events += total;
+}
+
+void DavisStream::skip(std::span<const std::byte> bytes, std::uint64_t id) noexcept {
+  const std::int64_t begin = monotonic_ns();
+  std::span<const std::byte> rest = bytes;
+  events::Event scratch[2];
+  const std::span<events::Event> out(scratch, 2);
+  // A byte pending from the previous transfer completes its word with our first byte.
+  if (decoder_.has_pending_byte()) {
+    (void)decoder_.decode(rest.subspan(0, 1), out);
+    rest = rest.subspan(1);
+  }
+  const std::size_t even = rest.size() & ~std::size_t{1};
+  const WireSkip k = scan_wire_state(rest.subspan(0, even), decoder_.width(), decoder_.height());
+  // Replay the state-changing words only: reset, wraps, last timestamp, a column on the old
+  // row (when one used it), last row, a column on it (when one followed).
+  std::uint16_t words[16];
+  std::size_t nw = 0;
+  if (k.reset) words[nw++] = protocol::wire::word(protocol::wire::kCodeSpecial, protocol::wire::kSpecialReset);
+  std::uint64_t wraps = k.wraps;
+  // Wrap words carry 12 bits; more than 8 × 4095 units (~18 min of camera time) in one transfer is not a stream.
+  while (wraps > 0 && nw < 10) {
+    const auto u = static_cast<std::uint16_t>(std::min<std::uint64_t>(wraps, 0x0FFF));
+    words[nw++] = protocol::wire::word(protocol::wire::kCodeWrap, u);
+    wraps -= u;
+  }
+  if (k.have_ts) words[nw++] = static_cast<std::uint16_t>(protocol::wire::kTimestampFlag | k.ts);
+  if (k.x_before_y) words[nw++] = protocol::wire::word(protocol::wire::kCodeXOff, 0);
+  if (k.have_y) words[nw++] = protocol::wire::word(protocol::wire::kCodeY, k.y);
+  if (k.x_after_y) words[nw++] = protocol::wire::word(protocol::wire::kCodeXOff, 0);
+  std::byte synth[32];
+  for (std::size_t i = 0; i < nw; ++i) {
+    synth[2 * i] = static_cast<std::byte>(words[i] & 0xFF);
+    synth[2 * i + 1] = static_cast<std::byte>(words[i] >> 8);
+  }
+  (void)decoder_.decode(std::span<const std::byte>(synth, 2 * nw), out);
+  if (even < rest.size()) (void)decoder_.decode(rest.subspan(even), out);  // odd last byte stays pending
+  // Estimated events: this stream's decoded events per byte (a DVS event is 2–4 bytes; 4 before any decode).
+  const std::uint64_t decoded_bytes = counters_.bytes - shed_.bytes - bytes.size();
+  const std::uint64_t est = counters_.events > 0 && decoded_bytes > 0
+                                ? static_cast<std::uint64_t>(static_cast<double>(bytes.size()) *
+                                                             static_cast<double>(counters_.events) /
+                                                             static_cast<double>(decoded_bytes))
+                                : bytes.size() / 4;
+  ++shed_.transfers;
+  shed_.bytes += bytes.size();
+  shed_.events_estimate += est;
+  counters_.shed_transfers = shed_.transfers;
+  counters_.shed_bytes = shed_.bytes;
+  counters_.shed_events = shed_.events_estimate;
+  trace_.record(Stage::kShed, id, begin, monotonic_ns(), static_cast<std::int64_t>(bytes.size()));
 }
 
 // ---- DavisCamera ----------------------------------------------------------------------

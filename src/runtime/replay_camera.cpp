@@ -21,6 +21,7 @@
 #include "horizon/io/event_reader.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "horizon/runtime/clock.hpp"
+#include "horizon/runtime/davis_camera.hpp"
 
 namespace horizon::runtime {
 namespace {
@@ -31,6 +32,11 @@ constexpr std::size_t kRingBytes = std::size_t{4} << 20;     // read-ahead bytes
 constexpr std::size_t kMaxEventsPerPacket = std::size_t{1} << 15;  // split huge windows
 constexpr std::size_t kReaderBatchEvents = 4096;             // bounded work per file read
 constexpr std::int64_t kLateNs = 1'000'000;
+// Bounded work per reactor wake, so the tick, the UART and the stop / signal handlers get
+// their turn even when the host cannot keep up (deliveries still due re-arm the timerfd,
+// which fires at once, after the other ready handlers).
+constexpr std::size_t kMaxDeliveriesPerWake = 8;
+constexpr std::size_t kMaxReadsPerWake = 16;
 
 std::shared_ptr<spdlog::logger> logger() {
   auto l = spdlog::get("replay");
@@ -115,7 +121,7 @@ struct Slot {
 
 struct ReplayCamera::Impl {
   Impl(boost::asio::io_context& io_, const ReplaySection& c, TraceRing& t)
-      : io(io_), config(c), trace(t), timer(io_), decoder(240, 180) {}
+      : io(io_), config(c), trace(t), timer(io_), stream(t, std::size_t{1} << 15) {}
 
   boost::asio::io_context& io;
   ReplaySection config;
@@ -123,7 +129,6 @@ struct ReplayCamera::Impl {
   AbsTimer timer;
   PacketHandler on_packet;
   StateHandler on_state;
-  RawHandler tap;
 
   // source
   bool capture = false;
@@ -154,19 +159,17 @@ struct ReplayCamera::Impl {
   std::size_t head = 0, count = 0, ring_bytes = 0;
   bool refill_posted = false;
 
-  // delivery
-  protocol::DavisWireDecoder decoder;
+  // delivery: the host side of a transfer is DavisStream's, as for the real camera
+  DavisStream stream;
+  std::vector<std::byte> delivering;  // the slot's bytes, swapped out while they are handed on
   std::uint16_t width = 240, height = 180;
-  std::vector<events::Event> decoded;
   std::int64_t origin = 0;
   std::int64_t scheduled = 0;
-  std::int64_t shift_us = 0;       // added to decoded times (loops; event files: + t0)
-  std::int64_t pass_first_t = 0, pass_last_t = 0;
-  bool pass_has_t = false;
-  std::uint64_t next_id = 1;
+  std::int64_t shift_us = 0;       // loop shift of decoded times (event files add t0 on top)
+  std::int64_t pass_first_t = 0, pass_last_t = 0;  // device time of the pass (first event / newest timestamp)
+  bool pass_has_first = false, pass_has_t = false;
   bool running = false;
   bool stopped = false;
-  CameraCounters counters;
   ReplayStats stats;
 
   // ---- reading -------------------------------------------------------------
@@ -290,11 +293,13 @@ struct ReplayCamera::Impl {
     ++pass_items;
     ++count;
     ring_bytes += s.bytes.size();
+    stream.reserve(s.bytes.size());  // grows only for a transfer bigger than all before it
     return true;
   }
 
-  void refill() {
-    while (count < ring.size() && (ring_bytes < kRingBytes || count == 0))
+  /// Reads ahead until the ring is full, or at most `max_items` items.
+  void refill(std::size_t max_items = kRingSlots) {
+    for (std::size_t i = 0; i < max_items && count < ring.size() && (ring_bytes < kRingBytes || count == 0); ++i)
       if (!refill_one()) break;
   }
 
@@ -303,7 +308,9 @@ struct ReplayCamera::Impl {
     refill_posted = true;
     boost::asio::post(io, [this] {
       refill_posted = false;
-      if (!stopped) refill();
+      if (stopped) return;
+      refill(kMaxReadsPerWake);
+      if (count < ring.size() / 2) post_refill();  // the rest after the other ready handlers
     });
   }
 
@@ -314,16 +321,19 @@ struct ReplayCamera::Impl {
 
   void arm() {
     if (!running) return;
-    if (count == 0) refill();
+    if (count == 0) refill(kMaxReadsPerWake);
     if (count == 0) return;  // finished
     timer.arm(sched_ns(ring[head]));
   }
 
   void on_timer() {
     if (!running) return;
-    // Deliver everything due (a late wake catches up, each packet stamped when it is handed on).
-    for (;;) {
-      if (count == 0) refill();
+    // Deliver what is due, at most kMaxDeliveriesPerWake per wake (each packet stamped when it
+    // is handed on); a backlog re-arms the timerfd in the past, so it continues right after the
+    // other ready handlers. Transfers due longer ago than the estimator's window are shed unread
+    // by the stream (DavisStream, ShedConfig).
+    for (std::size_t i = 0; i < kMaxDeliveriesPerWake; ++i) {
+      if (count == 0) refill(kMaxReadsPerWake);
       if (count == 0 || !running) break;
       if (sched_ns(ring[head]) > monotonic_ns()) break;
       deliver();
@@ -340,50 +350,40 @@ struct ReplayCamera::Impl {
     const std::int64_t late = arrival - scheduled;
     stats.max_late_ns = std::max(stats.max_late_ns, late);
     if (late > kLateNs) ++stats.late;
-    const std::uint64_t id = next_id++;
-    const std::span<const std::byte> bytes(s.bytes.data(), s.bytes.size());
-    if (tap) tap(arrival, bytes);
     if (s.first_of_pass) {
       ++stats.passes_started;
       if (s.pass > 0) {
         if (pass_has_t) shift_us += pass_last_t - pass_first_t;
         shift_us += s.gap_us;
-        decoder.reset_state();
+        stream.restart_decoder();
       }
-      pass_has_t = false;
+      stream.set_time_offset_us(shift_us + (capture ? 0 : t0_us));
+      pass_has_first = pass_has_t = false;
     }
-    if (decoded.size() < bytes.size() / 2 + 2) decoded.resize(bytes.size() / 2 + 2);
-    std::size_t n = 0;
-    {
-      ScopedSpan span(trace, Stage::kDecode, id);
-      const auto r = decoder.decode(bytes, std::span<events::Event>(decoded.data(), decoded.size()));
-      n = r.events;
-      const std::int64_t add = shift_us + (capture ? 0 : t0_us);
-      if (add != 0)
-        for (std::size_t i = 0; i < n; ++i) decoded[i].t_us += add;
-      span.set_payload(static_cast<std::int64_t>(n));
-    }
-    if (n > 0) {
-      const std::int64_t first = decoded[0].t_us - shift_us, last = decoded[n - 1].t_us - shift_us;
-      if (!pass_has_t) {
-        pass_first_t = first;
-        pass_last_t = last;
-        pass_has_t = true;
-      } else {
-        pass_last_t = std::max(pass_last_t, last);
-      }
-    }
-    counters.packets += 1;
-    counters.events += n;
-    counters.bytes += bytes.size();
-    counters.decode_violations = decoder.counters().total_violations();
+    delivering.swap(s.bytes);
     ++stats.transfers;
-    ring_bytes -= s.bytes.size();
+    ring_bytes -= delivering.size();
     head = (head + 1) % ring.size();
     --count;
-    if (count == 0) refill();  // so finished() is exact when the last packet is handed on
-    if (n == 0) return;
-    const events::EventPacket p{std::span<const events::Event>(decoded.data(), n), arrival, id};
+    if (count == 0) refill(kMaxReadsPerWake);  // so finished() is exact when the last packet is handed on
+    const bool newer_due = count > 0 && sched_ns(ring[head]) <= arrival;  // supersedes this one if it is stale
+    (void)stream.on_transfer(DavisTransferStatus::kCompleted, delivering, arrival, scheduled, newer_due);
+    // The pass's device-time span, shed transfers included (the decoder's newest timestamp).
+    const std::int64_t t = stream.decoder_time_us();
+    if (!pass_has_first) {
+      pass_first_t = t;
+      pass_has_first = true;
+    }
+    pass_last_t = pass_has_t ? std::max(pass_last_t, t) : t;
+    pass_has_t = true;
+  }
+
+  /// The stream's packet handler: notes the pass's first event time, hands the packet on.
+  void on_stream_packet(const events::EventPacket& p) {
+    if (!pass_has_first) {
+      pass_first_t = p.events.front().t_us - stream.time_offset_us();
+      pass_has_first = true;
+    }
     if (on_packet) on_packet(p);
   }
 };
@@ -411,7 +411,8 @@ ReplayCamera::ReplayCamera(boost::asio::io_context& io, const ReplaySection& con
   } else {
     m.width = m.height = 4096;  // unknown: keep every 12-bit address (the estimator drops what lies outside)
   }
-  m.decoder = protocol::DavisWireDecoder(m.width, m.height);
+  m.stream.reset(m.width, m.height);
+  m.stream.set_packet_handler([&m](const events::EventPacket& p) { m.on_stream_packet(p); });
   // Read ahead now, so a file that is bad before its first packet fails at start-up
   // (an empty pass never starts another one, so this cannot loop).
   m.refill_one();
@@ -421,7 +422,6 @@ ReplayCamera::ReplayCamera(boost::asio::io_context& io, const ReplaySection& con
   }
   m.refill();
   m.timer.set_handler([&m] { m.on_timer(); });
-  m.decoded.resize(1 << 14);
 }
 
 ReplayCamera::~ReplayCamera() = default;
@@ -450,8 +450,10 @@ void ReplayCamera::stop() {
 
 bool ReplayCamera::finished() const noexcept { return impl_->exhausted && impl_->count == 0; }
 bool ReplayCamera::connected() const noexcept { return impl_->running; }
-CameraCounters ReplayCamera::counters() const noexcept { return impl_->counters; }
-void ReplayCamera::set_raw_tap(RawHandler tap) { impl_->tap = std::move(tap); }
+CameraCounters ReplayCamera::counters() const noexcept { return impl_->stream.counters(); }
+void ReplayCamera::set_raw_tap(RawHandler tap) { impl_->stream.set_raw_tap(std::move(tap)); }
+void ReplayCamera::set_shedding(const ShedConfig& c) noexcept { impl_->stream.set_shedding(c); }
+const DavisStream& ReplayCamera::stream() const noexcept { return impl_->stream; }
 const ReplayStats& ReplayCamera::stats() const noexcept { return impl_->stats; }
 bool ReplayCamera::from_capture() const noexcept { return impl_->capture; }
 std::int64_t ReplayCamera::current_scheduled_ns() const noexcept { return impl_->scheduled; }

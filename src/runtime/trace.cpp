@@ -7,9 +7,9 @@ namespace horizon::runtime {
 namespace {
 constexpr std::array<std::string_view, kStageCount> kStageNames = {
     "usb_complete", "decode",      "window_hough",  "tick_wake",    "peak_kalman", "pd_alloc",
-    "frame_encode", "uart_submit", "uart_complete", "telemetry_rx", "encoder_read"};
+    "frame_encode", "uart_submit", "uart_complete", "telemetry_rx", "encoder_read", "shed"};
 constexpr std::array<std::string_view, kCounterCount> kCounterNames = {"event_rate", "queue_depth", "drops",
-                                                                       "missed_ticks"};
+                                                                       "missed_ticks", "shed_events"};
 }  // namespace
 
 std::string_view stage_name(Stage s) noexcept {

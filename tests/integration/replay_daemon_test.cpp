@@ -112,8 +112,10 @@ class ReplayDaemon : public ::testing::Test {
                        << file.string() << "\"\nspeed = " << speed << "\n[motors]\nsink = \"uart\"\n[uart]\ndevice = \""
                        << pty_.slave_name << "\"\n[encoder]\nkind = \"none\"\n";
     const fs::path trace = dir_ / ("trace_" + trigger + ".json");
+    // --no-shed: every event must arrive even when the loaded test machine hands a transfer over
+    // late (shedding has its own test, overload_daemon_test.cpp).
     const pid_t pid = spawn({HORIZON_EXE, "run", "--config", cfg.string(), "--trace", trace.string(), "--json",
-                             (dir_ / "summary.json").string()},
+                             (dir_ / "summary.json").string(), "--no-shed"},
                             dir_ / "out.txt", dir_ / "err.txt");
     ASSERT_GT(pid, 0);
     const int status = run_to_end(pid, pty_.master, 60.0, &frames, &parser);

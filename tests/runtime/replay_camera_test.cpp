@@ -19,7 +19,9 @@
 #include "horizon/io/aedat4_writer.hpp"
 #include "horizon/io/capture.hpp"
 #include "horizon/protocol/davis_wire.hpp"
+#include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/config.hpp"
+#include "horizon/runtime/davis_camera.hpp"
 #include "horizon/runtime/reactor.hpp"
 #include "horizon/runtime/replay_camera.hpp"
 #include "horizon/runtime/trace.hpp"
@@ -82,8 +84,13 @@ struct Delivered {
   bool connected_reported = false;
 };
 
-// Runs the camera until `max_packets` packets or finished() (or a 20 s safety stop).
+// Runs the camera until `max_packets` packets or finished() (or a 20 s safety stop). These
+// tests check the schedule and that every event arrives, so load shedding is off here (a
+// loaded test machine may hand a transfer over > 3 ms late); it has its own test below.
 Delivered run_camera(ReplayCamera& cam, Reactor& r, std::size_t max_packets) {
+  ShedConfig no_shed;
+  no_shed.enabled = false;
+  cam.set_shedding(no_shed);
   Delivered d;
   boost::asio::steady_timer safety(r.io());
   safety.expires_after(std::chrono::seconds(20));
@@ -269,6 +276,62 @@ TEST(ReplayCamera, truncated_capture_delivers_everything_before_the_fault_then_f
   for (std::size_t i = 0; i < d.events.size(); ++i) ASSERT_EQ(d.events[i], g.events[i]) << i;
   EXPECT_EQ(cam.stats().read_errors, 1U);
   EXPECT_NE(cam.stats().last_error.find(t.string()), std::string::npos) << cam.stats().last_error;
+}
+
+TEST(ReplayCamera, a_stalled_host_sheds_the_transfers_due_longer_ago_than_the_window_and_counts_them) {
+  // Transfers ~100 µs apart; the packet handler stalls 4 ms on the 6th packet (an injected
+  // "host is slow"), so the next transfer is handed over ≥ 3.87 ms after it was due: stale.
+  const fs::path f = temp_path("stall.hcap");
+  const Generated g = write_capture(f, 200, 100, 9);
+  Reactor r;
+  TraceRing trace(1 << 12);
+  ReplayCamera cam(r.io(), replay(f), trace);
+  ShedConfig shed;
+  shed.stale_ns = 3'000'000;
+  shed.max_gap_ns = 1'000'000'000;  // the stall's length on a loaded machine must not matter
+  cam.set_shedding(shed);
+  std::vector<std::vector<Event>> got;
+  std::vector<std::uint64_t> ids;
+  cam.start(
+      [&](const events::EventPacket& p) {
+        got.emplace_back(p.events.begin(), p.events.end());
+        ids.push_back(p.id);
+        if (ids.size() == 6) {
+          const std::int64_t until = monotonic_ns() + 4'000'000;
+          while (monotonic_ns() < until) {
+          }
+        }
+        if (cam.finished()) r.stop();
+      },
+      [](bool, const std::string&) {});
+  boost::asio::steady_timer safety(r.io());
+  safety.expires_after(std::chrono::seconds(20));
+  safety.async_wait([&](const boost::system::error_code& ec) {
+    if (!ec) r.stop();
+  });
+  r.run();
+  ASSERT_TRUE(cam.finished());
+  // Every transfer has an id (shed ones too): the ids delivered say which were decoded, and
+  // each decoded one carries exactly its transfer's events.
+  const std::uint64_t shed_n = cam.counters().shed_transfers;
+  EXPECT_GE(shed_n, 1U);
+  EXPECT_EQ(ids.size() + shed_n, g.per_transfer.size());
+  EXPECT_EQ(cam.stats().transfers, g.per_transfer.size());
+  for (std::size_t i = 1; i < ids.size(); ++i) EXPECT_GT(ids[i], ids[i - 1]);
+  EXPECT_GT(ids[6] - ids[5], 1U) << "the transfer after the stall must be shed";
+  std::vector<std::size_t> first(g.per_transfer.size() + 1, 0);
+  for (std::size_t i = 0; i < g.per_transfer.size(); ++i) first[i + 1] = first[i] + g.per_transfer[i];
+  std::uint64_t decoded_events = 0;
+  for (std::size_t i = 0; i < ids.size(); ++i) {
+    const std::size_t k = ids[i] - 1;
+    ASSERT_LT(k, g.per_transfer.size());
+    ASSERT_EQ(got[i].size(), g.per_transfer[k]) << k;
+    for (std::size_t j = 0; j < got[i].size(); ++j) ASSERT_EQ(got[i][j], g.events[first[k] + j]) << k << " " << j;
+    decoded_events += got[i].size();
+  }
+  EXPECT_EQ(cam.counters().events, decoded_events);
+  EXPECT_GT(cam.counters().shed_bytes, 0U);
+  EXPECT_GT(cam.counters().shed_events, 0U);
 }
 
 void expect_bad(const fs::path& f, const std::string& fragment) {

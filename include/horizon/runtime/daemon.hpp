@@ -8,7 +8,10 @@
 // command. Every stage is traced. SIGINT/SIGTERM: motors to zero first, then
 // trace flush and exit; SIGUSR1: trace dump without stopping. A missing or
 // unplugged camera disarms the motors and waits for it. Once-per-second
-// status line and a final summary on stdout; logs on stderr.
+// status line and a final summary on stdout; logs on stderr. Overload: the
+// cameras shed stale transfers (DavisStream); the daemon counts them in the
+// status line, the summary and the trace (shed_events counter) and warns at
+// most once per second while it happens.
 #pragma once
 
 #include <boost/asio/signal_set.hpp>
@@ -34,6 +37,7 @@ namespace horizon::runtime {
 
 class SimulatedWorld;
 class UartMotorSink;
+struct ShedConfig;
 
 struct DaemonSummary {
   double wall_s = 0.0;
@@ -48,6 +52,9 @@ struct DaemonSummary {
   std::uint64_t decode_violations = 0;
   std::uint64_t device_drops = 0;
   std::uint64_t encoder_failures = 0;
+  std::uint64_t shed_transfers = 0;  ///< camera transfers shed unread (stale: host overloaded)
+  std::uint64_t shed_bytes = 0;
+  std::uint64_t shed_events = 0;     ///< estimated events in them
   double latency_p50_us = 0.0;   ///< USB arrival → motor command submitted
   double latency_p99_us = 0.0;
   double latency_max_us = 0.0;
@@ -88,6 +95,9 @@ class Daemon {
   void set_tick_probe(std::function<void(bool)> probe) { tick_probe_ = std::move(probe); }
   /// Status lines to stdout (default true).
   void set_status_output(bool on) noexcept { status_output_ = on; }
+  /// Load shedding of the DAVIS / replay camera (default: on, stale after estimator.window_us).
+  /// Off (`horizon run --no-shed`): every transfer is decoded however late it is handed over.
+  void set_shedding(const ShedConfig& c);
 
  private:
   void build_devices();
@@ -98,6 +108,8 @@ class Daemon {
   [[nodiscard]] bool armed_now(std::int64_t now_ns) const noexcept;
   void send_safe();
   void on_status();
+  void arm_overload_watch();
+  void on_overload_watch();
   void arm_signals();
   void finish_stop();
   void fill_summary();
@@ -116,6 +128,7 @@ class Daemon {
   boost::asio::steady_timer stop_timer_;
   boost::asio::steady_timer duration_timer_;
   boost::asio::steady_timer watchdog_timer_;
+  boost::asio::steady_timer overload_timer_;
   boost::asio::signal_set signals_;
   SystemdNotifier notifier_;
   ClockMapping mapping_;
@@ -138,12 +151,14 @@ class Daemon {
   bool stopping_ = false;
   bool camera_connected_ = false;
   bool status_output_ = true;
+  bool shedding_ = true;
   int exit_code_ = 0;
   ControlOutput last_;
   EncoderReading last_encoder_;
   std::uint64_t period_events_ = 0;
   std::int64_t period_start_ns_ = 0;
   std::uint64_t watchdog_last_ticks_ = 0;
+  CameraCounters overload_last_;  // camera counters at the last overload check (1 s)
   // accumulators
   std::uint64_t ticks_ = 0, commands_ = 0, armed_commands_ = 0, locked_ticks_ = 0;
   double est_sq_ = 0.0, track_sq_ = 0.0;

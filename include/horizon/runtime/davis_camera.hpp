@@ -17,6 +17,7 @@
 
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <climits>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -95,34 +96,85 @@ std::string davis_missing_message(const std::string& serial, bool hotplug, doubl
 enum class DavisTransferStatus : std::uint8_t { kCompleted, kTimedOut, kCancelled, kStall, kNoDevice, kOverflow, kError };
 std::string_view to_string(DavisTransferStatus s) noexcept;
 
-/// The transfer-completion logic: decode, stamp, count, tap, map clocks. No libusb.
+/// Load shedding (docs/daemon.md, "Overload"): a transfer whose newest data is already
+/// older than `stale_ns` when its turn comes can never be voted (the estimator keeps only
+/// events inside its window at the next tick), so it is not decoded: a cheap scan keeps the
+/// decoder's stream state (time base, row, odd byte) exact, the transfer is counted
+/// (transfers, bytes, events estimated from the decoded events/byte ratio) and traced
+/// (Stage::kShed), the raw tap still sees it, and no packet is handed on. Never all of them:
+/// a stale transfer is still decoded when nothing newer is waiting and none was decoded for
+/// min_decode_period_ns (the newest data the host could get to), and in any case when none
+/// was decoded for max_gap_ns (a backlog that never ends still feeds the estimator).
+struct ShedConfig {
+  bool enabled = true;
+  std::int64_t stale_ns = 3'000'000;              ///< the estimator's window (estimator.window_us)
+  std::int64_t min_decode_period_ns = 1'000'000;  ///< one tick
+  std::int64_t max_gap_ns = 4'000'000;            ///< longest run without a decoded transfer
+};
+
+/// What DavisStream shed (cumulative; also in CameraCounters).
+struct ShedCounters {
+  std::uint64_t transfers = 0;
+  std::uint64_t bytes = 0;
+  std::uint64_t events_estimate = 0;  ///< bytes × decoded events/byte so far (bytes / 4 before any decode)
+};
+
+/// The transfer-completion logic: decode, stamp, count, tap, map clocks, shed. No libusb.
+/// Shared by DavisCamera (libusb completions) and ReplayCamera (recorded transfers).
 class DavisStream {
  public:
   enum class Verdict : std::uint8_t { kResubmit, kRetire, kLost };
+  /// on_transfer()'s due_ns when the caller does not know when the data was due.
+  static constexpr std::int64_t kDueUnknown = INT64_MIN;
 
   /// max_transfer_bytes sizes the event buffer once (bytes/2 + 1 events: one word per event at most).
   DavisStream(TraceRing& trace, std::size_t max_transfer_bytes);
 
   /// A new connection: fresh decoder state for a width × height array (counters and packet ids continue).
   void reset(std::uint16_t width, std::uint16_t height);
+  /// Forgets the decoder's stream state only (a replay pass restarting the device clock).
+  void restart_decoder() noexcept { decoder_.reset_state(); }
+  /// Grows the event buffer for transfers of up to `max_transfer_bytes` (allocates; not on the hot path).
+  void reserve(std::size_t max_transfer_bytes);
   void set_packet_handler(CameraSource::PacketHandler h) { on_packet_ = std::move(h); }
   void set_raw_tap(CameraSource::RawHandler tap) { tap_ = std::move(tap); }
+  /// Added to every decoded event's time before it is handed on (replay: loop passes, file time base).
+  void set_time_offset_us(std::int64_t add_us) noexcept { offset_us_ = add_us; }
+  [[nodiscard]] std::int64_t time_offset_us() const noexcept { return offset_us_; }
+  void set_shedding(const ShedConfig& c) noexcept { shed_config_ = c; }
+  [[nodiscard]] const ShedConfig& shedding() const noexcept { return shed_config_; }
 
   /// One completed transfer: `bytes` landed at host time arrival_ns. Completed / timed-out
   /// transfers are decoded and should be resubmitted; cancelled ones are decoded and retired;
   /// stall / no-device / overflow / error mean the stream is lost (data still decoded).
-  /// Allocation-free; the packet handler runs inside.
-  Verdict on_transfer(DavisTransferStatus status, std::span<const std::byte> bytes, std::int64_t arrival_ns) noexcept;
+  /// due_ns: host time the transfer's newest data was due (replay: its scheduled time). Stale
+  /// when arrival_ns − due_ns > stale_ns. With kDueUnknown (live camera) due is the transfer's
+  /// newest timestamp through mapping() (the on-time arrival), found by a scan only while the
+  /// last decoded transfer showed the stream lagging by more than stale_ns (behind()).
+  /// newer_waiting: a newer transfer is already due (replay knows; live: assumed while behind).
+  /// A stale transfer is shed unless the last decoded one landed ≥ min_decode_period_ns before
+  /// it (nothing newer waiting) or ≥ max_gap_ns before it (newer waiting). Allocation-free;
+  /// the packet handler runs inside.
+  Verdict on_transfer(DavisTransferStatus status, std::span<const std::byte> bytes, std::int64_t arrival_ns,
+                      std::int64_t due_ns = kDueUnknown, bool newer_waiting = true) noexcept;
 
   [[nodiscard]] const CameraCounters& counters() const noexcept { return counters_; }
+  [[nodiscard]] const ShedCounters& shed() const noexcept { return shed_; }
   [[nodiscard]] const protocol::WireCounters& wire() const noexcept { return decoder_.counters(); }
   [[nodiscard]] const ClockMapping& mapping() const noexcept { return mapping_; }
   [[nodiscard]] std::uint64_t transfers() const noexcept { return transfers_; }
   [[nodiscard]] std::uint64_t empty_transfers() const noexcept { return empty_transfers_; }
   [[nodiscard]] std::uint64_t failed_transfers() const noexcept { return failed_transfers_; }
   [[nodiscard]] std::uint64_t next_packet_id() const noexcept { return next_id_; }
+  /// Camera time [µs] of the newest timestamp seen by the decoder (without the offset; shed transfers included).
+  [[nodiscard]] std::int64_t decoder_time_us() const noexcept { return decoder_.current_time_us(); }
+  /// True while the last decoded transfer of a live stream showed it lagging by more than stale_ns.
+  [[nodiscard]] bool behind() const noexcept { return behind_; }
 
  private:
+  void decode(std::span<const std::byte> bytes, std::int64_t arrival_ns, std::uint64_t id) noexcept;
+  void skip(std::span<const std::byte> bytes, std::uint64_t id) noexcept;
+
   TraceRing& trace_;
   protocol::DavisWireDecoder decoder_{240, 180};
   std::vector<events::Event> decoded_;
@@ -130,12 +182,32 @@ class DavisStream {
   CameraSource::RawHandler tap_;
   ClockMapping mapping_;
   CameraCounters counters_;
+  ShedCounters shed_;
+  ShedConfig shed_config_;
+  std::int64_t offset_us_ = 0;
+  std::int64_t last_decode_arrival_ns_ = INT64_MIN / 2;
   std::uint64_t earlier_violations_ = 0;  // violations of decoders of earlier connections
   std::uint64_t next_id_ = 1;
   std::uint64_t transfers_ = 0;
   std::uint64_t empty_transfers_ = 0;
   std::uint64_t failed_transfers_ = 0;
+  bool behind_ = false;
 };
+
+/// The decoder state a run of wire bytes leaves behind, found without decoding events:
+/// resets, wraps, the last timestamp word, the last row word and whether a column followed it.
+struct WireSkip {
+  bool reset = false;
+  std::uint64_t wraps = 0;        ///< wrap units after the last reset
+  bool have_ts = false;           ///< a timestamp word after the last reset / wrap
+  std::uint16_t ts = 0;           ///< its low 15 bits
+  bool have_y = false;
+  std::uint16_t y = 0;
+  bool x_after_y = false;         ///< a column word after the last row word (or any column, without a row)
+  bool x_before_y = false;        ///< a column word before the first row word (it used the previous row)
+};
+/// The WireSkip of `bytes` (whole 16-bit words: size must be even). Pure.
+WireSkip scan_wire_state(std::span<const std::byte> bytes, std::uint16_t width, std::uint16_t height) noexcept;
 
 /// Driver states. missing: never seen since start; opening: probing + configuring;
 /// streaming: configured, transfers cycling; lost: failed, waiting for in-flight
@@ -217,6 +289,8 @@ class DavisCamera final : public CameraSource {
   [[nodiscard]] CameraCounters counters() const noexcept override;
   [[nodiscard]] std::string_view kind() const noexcept override { return "davis"; }
   void set_raw_tap(RawHandler tap) override { stream_.set_raw_tap(std::move(tap)); }
+  /// Load shedding of stale transfers (on by default, stale after 3 ms).
+  void set_shedding(const ShedConfig& c) noexcept { stream_.set_shedding(c); }
 
   [[nodiscard]] DavisState state() const noexcept { return state_; }
   /// The device last opened (valid once streaming).

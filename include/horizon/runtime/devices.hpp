@@ -25,6 +25,9 @@ struct CameraCounters {
   std::uint64_t decode_violations = 0;  ///< wire-format violations (all kinds)
   std::uint64_t device_drops = 0;       ///< events the device reports dropped (DAVIS statistics)
   std::uint64_t disconnects = 0;
+  std::uint64_t shed_transfers = 0;     ///< transfers not decoded because their data was stale (host overloaded)
+  std::uint64_t shed_bytes = 0;
+  std::uint64_t shed_events = 0;        ///< estimated events in them (bytes × decoded events/byte)
 };
 
 class CameraSource {

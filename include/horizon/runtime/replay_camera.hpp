@@ -8,9 +8,13 @@
 // of time (the device side, untraced, as SimCamera does) and delivered when
 // its window closes. Delivery runs on the reactor from a one-shot absolute
 // CLOCK_MONOTONIC timerfd (no sleeps); on delivery the bytes are decoded with
-// protocol::DavisWireDecoder (decode span, like a real transfer), the packet
-// is stamped with the actual delivery time as host arrival and a new id, and
-// handed on. Read-ahead is bounded (a few dozen transfers / a few MiB), so
+// a DavisStream, exactly as the real camera's transfers are (raw tap, decode
+// span, counters, packet ids, load shedding): the packet is stamped with the
+// actual delivery time as host arrival and a new id, and handed on. At most a
+// few transfers are delivered (and read) per reactor wake; a transfer whose
+// scheduled time is older than the estimator's window when its turn comes is
+// shed unread and counted (ShedConfig), so an overloaded host falls behind by
+// at most that window and still stops, ticks and writes on time. Read-ahead is bounded (a few dozen transfers / a few MiB), so
 // memory is constant for any file length. loop = true replays forever with
 // camera time kept increasing across passes; otherwise finished() turns true
 // after the last packet (the Daemon then stops). A bad or empty file is a
@@ -21,6 +25,7 @@
 
 #include <boost/asio/io_context.hpp>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -30,6 +35,9 @@
 #include "horizon/runtime/trace.hpp"
 
 namespace horizon::runtime {
+
+class DavisStream;
+struct ShedConfig;
 
 struct ReplayStats {
   std::uint64_t passes_started = 0;  ///< passes over the file begun (1 without loop)
@@ -58,6 +66,10 @@ class ReplayCamera final : public CameraSource {
   [[nodiscard]] CameraCounters counters() const noexcept override;
   [[nodiscard]] std::string_view kind() const noexcept override { return "replay"; }
   void set_raw_tap(RawHandler tap) override;
+  /// Load shedding of transfers delivered later than their schedule + stale_ns (on by default, 3 ms).
+  void set_shedding(const ShedConfig& c) noexcept;
+  /// The host-side stream (decode, counters, shed counts).
+  [[nodiscard]] const DavisStream& stream() const noexcept;
 
   [[nodiscard]] const ReplayStats& stats() const noexcept;
   /// True when the file is a horizon capture (original USB transfers and arrival times).

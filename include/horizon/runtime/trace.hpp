@@ -33,6 +33,7 @@ enum class Stage : std::uint8_t {
   kUartComplete,      ///< async write completion
   kTelemetryRx,       ///< telemetry frame received from the FC
   kEncoderRead,       ///< encoder (SPI / sim) read
+  kShed,              ///< a stale transfer not decoded (host overloaded; payload: bytes)
   kCount
 };
 
@@ -42,6 +43,7 @@ enum class Counter : std::uint8_t {
   kQueueDepth,     ///< motor frames waiting in the sink queue
   kDrops,          ///< cumulative drops (sink + device + estimator)
   kMissedTicks,    ///< cumulative missed timer ticks
+  kShedEvents,     ///< cumulative events (estimated) in transfers shed unread
   kCount
 };
 
