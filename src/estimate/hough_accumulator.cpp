@@ -749,10 +749,25 @@ void HoughAccumulator::rebuild_planes() noexcept {
     std::memset(slot_state_.data(), kApplied, slots_);
     n = slots_;
   } else {
-    for (std::size_t s = 0; s < slots_; ++s) {
-      if (slot_state_[s] == kEmpty) continue;
+    // Eight slot states at a time: a window short of N by age leaves long
+    // runs of empty slots (kEmpty == 0), skipped a word at a time.
+    static_assert(kEmpty == 0);
+    std::uint8_t* st = slot_state_.data();
+    std::size_t s = 0;
+    for (; s + 8 <= slots_; s += 8) {
+      std::uint64_t word;
+      std::memcpy(&word, st + s, sizeof word);
+      if (word == 0) continue;
+      for (std::size_t j = s; j < s + 8; ++j) {
+        if (st[j] == kEmpty) continue;
+        live_list_[n++] = static_cast<std::uint16_t>(j);
+        st[j] = kApplied;
+      }
+    }
+    for (; s < slots_; ++s) {
+      if (st[s] == kEmpty) continue;
       live_list_[n++] = static_cast<std::uint16_t>(s);
-      slot_state_[s] = kApplied;
+      st[s] = kApplied;
     }
   }
   // The maximum comes for free; it is what a rescan would find (the lowest
