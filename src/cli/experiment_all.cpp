@@ -191,6 +191,14 @@ void setup_all(CLI::App* parent, int& exit_code) {
       bodes.push_back(bode_sim(paced, runtime::SimFeedback::kVision, bsp));
       bodes.back().label = "vision, paper-era paced loop";
       {
+        // What-if (not the default): the encoder read once per 10 ms packet
+        // container, i.e. a host loop that runs when libcaer hands over a container.
+        runtime::SimLoopConfig c100 = base_sim_config(pe);
+        c100.encoder.rate_hz = 1e6 / sim::TransportConfig::paper_era().container_interval_us;
+        bodes.push_back(bode_sim(pe, runtime::SimFeedback::kEncoder, bsp, &c100));
+        bodes.back().label = "encoder, paper-era actuator, what-if: encoder read once per container";
+      }
+      {
         // The same loop at the previous session's 10° amplitude (noisier points).
         BodeSweepOptions b10 = bsp;
         b10.amplitude_deg = 10.0;
@@ -403,18 +411,35 @@ void setup_all(CLI::App* parent, int& exit_code) {
           {"paper era (libcaer defaults, paced host loop, 4.1 kHz UART)", "vision", "paper_era_paced", "vision, paper-era paced loop",
            "paper_era_paced", true, "12 ± 1", "13.8"},
           {"paper era", "encoder", "", "encoder, paper-era actuator", "paper_era", false, "—", "5.9"},
+          {"paper era, what-if: encoder read once per 10 ms container", "encoder", "",
+           "encoder, paper-era actuator, what-if: encoder read once per container", "paper_era", false, "—", "5.9"},
           {"horizon low latency", "vision", "low_latency", "vision, low-latency", "low_latency", true, "—", "—"},
           {"horizon low latency", "encoder", "", "encoder, horizon actuator", "low_latency", false, "—", "—"},
       };
+      // The estimator's own lag under sinusoidal motion (which constant-rate spins
+      // do not show): model-free D of the low-latency vision loop minus that
+      // setting's delivery budget. Added to another setting's constant-rate
+      // budget it predicts that setting's model-free D (a check of additivity).
+      const BodeResult& ll_vis = find_bode("vision, low-latency");
+      const double est_lag_freq_ms =
+          ll_vis.has_ratio_delay ? ll_vis.ratio_delay.delay_s * 1e3 - find_lat("low_latency").estimation_ms : 0.0;
+      // Forward (actuation) dead time per actuator: the encoder loop's Td, true angle, paper's plain fit.
+      auto forward_td_ms = [&](bool paper_actuator) {
+        return find_bode(paper_actuator ? "encoder, paper-era actuator" : "encoder, horizon actuator").fit.model.delay_s * 1e3;
+      };
       md << "## 6. Summary: measured delays vs the paper\n\n"
-            "*Budget* = estimation-path stages (measured by ablation, section 5; vision only) + actuation stages (half-tick hold, "
-            "UART, firmware + DShot). It predicts the Bode Td with the feedback signal as the output (vision) and the forward "
-            "dead time (true angle as the output). The 30 ms motor lag is a pole (T), not dead time.\n\n"
-            "Bode columns: plain fit (the paper's method) of the true-angle / feedback-signal output; joint fit of both outputs "
-            "under the SNR rule (section 3c); model-free D = phase slope of feedback/true. For the feedback output the budget "
-            "predicts Td(feedback) ≈ Td(true) + estimation delay.\n\n"
-            "| setting | controller | RMSE-slope delay ms | mean-error delay ms | Bode Td ms plain, true / feedback | Bode Td ms joint (SNR rule), true / feedback | PD-loop joint Td + D ms | model-free D ms | "
-            "budget ms (estimation + actuation) | budget − Td(feedback, joint) ms | paper RMSE slope | paper Bode Td |\n"
+            "*Budget* = estimation-path stages (measured by ablation at constant rates, section 5; vision only) + actuation "
+            "stages (half-tick hold, UART, firmware + DShot). The 30 ms motor lag is a pole (T), not dead time.\n\n"
+            "Bode columns: plain fit (the paper's method) of the true-angle / feedback-signal output; joint third-order fit of "
+            "both outputs under the SNR rule (section 3c); model-free D = phase slope of feedback/true. *Bode budget*: the "
+            "constant-rate estimation budget + the estimator's lag under sinusoidal motion ("
+         << fmt(est_lag_freq_ms, 2)
+         << " ms: model-free D of the low-latency vision loop minus its delivery budget, so that row is the definition, "
+            "not a check) predicts D. *Td(feedback) predicted* = forward Td (encoder loop of the same actuator, plain fit) + "
+            "measured D: the Td a noise-free fit of the feedback-signal output would read.\n\n"
+            "| setting | controller | RMSE-slope delay ms | mean-error delay ms | Bode Td ms plain, true / feedback | Bode Td ms joint "
+            "(SNR rule), true / feedback | model-free D ms | budget ms (estimation + actuation) | Bode budget: predicted D / "
+            "measured D / difference ms | Td(feedback) predicted ms | paper RMSE slope | paper Bode Td |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
       for (const auto& r : rows) {
         const BodeResult& b = find_bode(r.bode_label);
@@ -430,18 +455,24 @@ void setup_all(CLI::App* parent, int& exit_code) {
         const double td_true = b.fit.model.delay_s * 1e3, td_fb = b.fit_feedback.model.delay_s * 1e3;
         const double jt = b.has_joint_weighted ? b.joint_weighted.model_a.delay_s * 1e3 : -1.0;
         const double jf = b.has_joint_weighted ? b.joint_weighted.model_b.delay_s * 1e3 : -1.0;
-        const std::string dmf = b.has_ratio_delay ? fmt(b.ratio_delay.delay_s * 1e3, 2) + " ± " + fmt(b.ratio_delay.delay_stderr_s * 1e3, 2) : "n/a";
+        const double d_meas = b.has_ratio_delay ? b.ratio_delay.delay_s * 1e3 : 0.0;
+        const std::string dmf = b.has_ratio_delay ? fmt(d_meas, 2) + " ± " + fmt(b.ratio_delay.delay_stderr_s * 1e3, 2) : "n/a";
+        const double d_pred = r.vision ? est + est_lag_freq_ms : 0.0;
+        const double fwd = forward_td_ms(r.setting.rfind("paper era", 0) == 0);
+        const double td_fb_pred = fwd + d_meas;
         md << "| " << r.setting << " | " << r.controller << " | " << slope << " | " << bias << " | " << fmt(td_true, 2) << " / "
-           << fmt(td_fb, 2) << " | " << (b.has_joint_weighted ? fmt(jt, 2) + " / **" + fmt(jf, 2) + "**" : "n/a") << " | "
-           << (b.has_loop_joint ? fmt((b.loop_joint.model.delay_s + b.loop_joint.model.feedback_delay_s) * 1e3, 2) : "n/a") << " | " << dmf << " | "
-           << fmt(est, 2) << " + " << fmt(l.actuation_ms, 2) << " = " << fmt(budget, 2) << " | "
-           << (b.has_joint_weighted ? fmt(budget - jf, 2) : "n/a") << " | " << r.paper_rmse << " | " << r.paper_td << " |\n";
+           << fmt(td_fb, 2) << " | " << (b.has_joint_weighted ? fmt(jt, 2) + " / " + fmt(jf, 2) : "n/a") << " | **" << dmf << "** | "
+           << fmt(est, 2) << " + " << fmt(l.actuation_ms, 2) << " = " << fmt(budget, 2) << " | " << fmt(d_pred, 2) << " / "
+           << fmt(d_meas, 2) << " / " << fmt(d_meas - d_pred, 2) << " | " << fmt(fwd, 2) << " + " << fmt(d_meas, 2) << " = **"
+           << fmt(td_fb_pred, 2) << "** | " << r.paper_rmse << " | " << r.paper_td << " |\n";
         res["summary"].push_back({{"setting", r.setting}, {"controller", r.controller}, {"bode_td_true_ms", td_true},
                                   {"bode_td_feedback_ms", td_fb}, {"bode_joint_td_true_ms", jt}, {"bode_joint_td_feedback_ms", jf},
-                                  {"model_free_delay_ms", b.has_ratio_delay ? b.ratio_delay.delay_s * 1e3 : -1.0},
+                                  {"model_free_delay_ms", b.has_ratio_delay ? d_meas : -1.0},
+                                  {"model_free_delay_stderr_ms", b.has_ratio_delay ? b.ratio_delay.delay_stderr_s * 1e3 : -1.0},
                                   {"pd_loop_joint_td_ms", b.has_loop_joint ? b.loop_joint.model.delay_s * 1e3 : -1.0},
                                   {"pd_loop_joint_d_ms", b.has_loop_joint ? b.loop_joint.model.feedback_delay_s * 1e3 : -1.0},
-                                  {"model_free_delay_stderr_ms", b.has_ratio_delay ? b.ratio_delay.delay_stderr_s * 1e3 : -1.0},
+                                  {"estimator_lag_at_frequency_ms", est_lag_freq_ms}, {"bode_budget_predicted_d_ms", d_pred},
+                                  {"forward_td_ms", fwd}, {"td_feedback_predicted_ms", td_fb_pred},
                                   {"budget_estimation_ms", est},
                                   {"budget_actuation_ms", l.actuation_ms}, {"budget_ms", budget},
                                   {"rmse_slope_ms", !r.rmse_key.empty() && rmse[r.rmse_key].linear.ok ? rmse[r.rmse_key].linear.delay_s * 1e3 : -1.0},
