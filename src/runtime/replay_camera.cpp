@@ -33,8 +33,8 @@ constexpr std::size_t kMaxEventsPerPacket = std::size_t{1} << 15;  // split huge
 constexpr std::size_t kReaderBatchEvents = 4096;             // bounded work per file read
 constexpr std::int64_t kLateNs = 1'000'000;
 // Bounded work per reactor wake, so the tick, the UART and the stop / signal handlers get
-// their turn even when the host cannot keep up (deliveries still due re-arm the timerfd,
-// which fires at once, after the other ready handlers).
+// their turn even when the host cannot keep up (deliveries still due continue in a posted
+// handler, after the reactor has polled the other descriptors).
 constexpr std::size_t kMaxDeliveriesPerWake = 8;
 constexpr std::size_t kMaxReadsPerWake = 16;
 
@@ -158,6 +158,7 @@ struct ReplayCamera::Impl {
   std::vector<Slot> ring = std::vector<Slot>(kRingSlots);
   std::size_t head = 0, count = 0, ring_bytes = 0;
   bool refill_posted = false;
+  bool continue_posted = false;
 
   // delivery: the host side of a transfer is DavisStream's, as for the real camera
   DavisStream stream;
@@ -329,17 +330,33 @@ struct ReplayCamera::Impl {
   void on_timer() {
     if (!running) return;
     // Deliver what is due, at most kMaxDeliveriesPerWake per wake (each packet stamped when it
-    // is handed on); a backlog re-arms the timerfd in the past, so it continues right after the
-    // other ready handlers. Transfers due longer ago than the estimator's window are shed unread
+    // is handed on); a backlog continues in a posted handler, which asio runs after the
+    // reactor has polled the other descriptors (tick timerfd, UART, signals). Transfers due longer ago than the estimator's window are shed unread
     // by the stream (DavisStream, ShedConfig).
+    bool backlog = true;
     for (std::size_t i = 0; i < kMaxDeliveriesPerWake; ++i) {
       if (count == 0) refill(kMaxReadsPerWake);
-      if (count == 0 || !running) break;
-      if (sched_ns(ring[head]) > monotonic_ns()) break;
+      if (count == 0 || !running || sched_ns(ring[head]) > monotonic_ns()) {
+        backlog = false;
+        break;
+      }
       deliver();
     }
-    arm();
+    if (backlog && running) {
+      post_continue();  // still due: continue after the other ready handlers (no timerfd syscall)
+    } else {
+      arm();
+    }
     if (count < ring.size() / 2) post_refill();
+  }
+
+  void post_continue() {
+    if (continue_posted) return;
+    continue_posted = true;
+    boost::asio::post(io, [this] {
+      continue_posted = false;
+      if (!stopped) on_timer();
+    });
   }
 
   void deliver() {
