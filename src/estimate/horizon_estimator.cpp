@@ -229,6 +229,24 @@ struct HorizonEstimator::Impl {
     return [this](std::size_t s, const WindowEvent&) { evict_one(s); };
   }
 
+  /// Evicts the n oldest events at once: the voted ones are the oldest
+  /// (size − unvoted), removed from the accumulator in at most two runs of
+  /// consecutive slots; the rest were never voted. Same effect as n calls of
+  /// evict_one, in the same order.
+  void evict_oldest(std::size_t n) noexcept {
+    if (n == 0) return;
+    const std::size_t voted = std::min(n, window.size() - unvoted);
+    const std::size_t first = window.slot_of(0);
+    const std::size_t run = std::min(voted, window.capacity() - first);
+    acc.remove_run(first, run);
+    acc.remove_run(0, voted - run);
+    unvoted -= n - voted;
+    window.evict_oldest(n, [](std::size_t, const WindowEvent&) {});
+  }
+
+  /// Evicts every event older than t_min_us (oldest first), as evict_oldest.
+  void evict_older_than(std::int64_t t_min_us) noexcept { evict_oldest(window.count_older_than(t_min_us)); }
+
   void push(const events::Event& e) noexcept {
     WindowEvent w;
     w.t_us = e.t_us;
@@ -317,7 +335,7 @@ struct HorizonEstimator::Impl {
         window.clear();
         unvoted = 0;
       } else {
-        window.evict_older_than(cutoff, evictor());
+        evict_older_than(cutoff);
       }
     }
     // Pass 2: skip events that would be evicted before the packet ends.
@@ -331,7 +349,7 @@ struct HorizonEstimator::Impl {
       while (i0 < evs.size() && evs[i0].t_us < cutoff) ++i0;
       const std::size_t n = evs.size() - i0;
       const std::size_t room = cap - window.size();
-      if (n > room) window.evict_oldest(n - room, evictor());
+      if (n > room) evict_oldest(n - room);
       const events::Event* src = evs.data() + i0;
       const float ccx = cx;
       const float ccy = cy;
@@ -586,7 +604,7 @@ struct HorizonEstimator::Impl {
   }
 
   Estimate on_tick(std::int64_t t_us, double input_accel) noexcept {
-    window.evict_expired(t_us, evictor());
+    evict_older_than(t_us - window.window_us());
     memory.evict_expired(t_us, [](std::size_t, const WindowEvent&) {});
     vote_pending();
     const bool refined = config.mode == Mode::kRefined;

@@ -701,6 +701,37 @@ void HoughAccumulator::remove(std::size_t slot) noexcept {
   ++n_removed_;
 }
 
+void HoughAccumulator::remove_run(std::size_t first_slot, std::size_t n) noexcept {
+  std::size_t s = first_slot;
+  const std::size_t end = first_slot + n;
+  // One by one while a removal may still need its row...
+  for (; s < end; ++s) {
+    if (use_planes_ && slot_state_[s] == kApplied &&
+        (n_removed_ + n_dropped_ + pending_adds_ + 1) * n_theta_ >= plane_cost()) {
+      break;
+    }
+    remove(s);
+  }
+  // ...then the rest without copies: the condition above only grows truer as
+  // removals add churn and lower the live count (what remove() would do).
+  const bool need_hit = !(dirty_ || untracked_ || dropped_hit_max_);
+  const std::uint8_t* r8 = slot_rho8_.data();
+  const std::size_t pad = n_theta_padded_;
+  const auto target = static_cast<std::size_t>(argmax_ - static_cast<std::size_t>(column_base_[argmax_col_]));
+  bool hit = false;
+  for (; s < end; ++s) {
+    --live_;
+    if (slot_state_[s] == kPending) {
+      --pending_adds_;
+    } else {
+      hit = hit || (need_hit && r8[s * pad + argmax_col_] == target);
+      ++n_dropped_;
+    }
+    slot_state_[s] = kEmpty;
+  }
+  dropped_hit_max_ = dropped_hit_max_ || hit;
+}
+
 namespace {
 HORIZON_ALWAYS_INLINE void apply_votes(std::uint16_t* counts, const std::uint16_t* flat, std::size_t n,
                                        int delta) noexcept {

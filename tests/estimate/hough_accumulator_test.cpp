@@ -348,8 +348,14 @@ TEST(HoughAccumulator, GIVEN_random_streams_WHEN_compared_with_the_reference_THE
         ++size;
       }
       const int evict = size > 0 ? static_cast<int>(rng() % (size + 1)) / (rng() % 3 == 0 ? 1 : 4) : 0;
+      if (step % 2 == 0) {  // bulk: remove_run over the (at most two) runs of slots
+        const auto ev = static_cast<std::size_t>(evict);
+        const std::size_t run = std::min(ev, slots - head);
+        acc.remove_run(head, run);
+        acc.remove_run(0, ev - run);
+      }
       for (int e = 0; e < evict; ++e) {
-        acc.remove(head);
+        if (step % 2 != 0) acc.remove(head);
         ref.remove(head);
         head = (head + 1) % slots;
         --size;

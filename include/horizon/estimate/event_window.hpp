@@ -67,6 +67,17 @@ class EventWindow {
     newest_t_us_ = ev[last].t_us;
   }
 
+  /// How many stored events have t_us < t_min_us (they are the oldest).
+  [[nodiscard]] std::size_t count_older_than(std::int64_t t_min_us) const noexcept {
+    std::size_t n = 0;
+    std::size_t slot = head_;
+    while (n < size_ && events_[slot].t_us < t_min_us) {
+      ++n;
+      slot = next(slot);
+    }
+    return n;
+  }
+
   /// Evicts the n oldest events (n ≤ size()), calling on_evict(slot, event) for each.
   template <class OnEvict>
   void evict_oldest(std::size_t n, OnEvict&& on_evict) noexcept {

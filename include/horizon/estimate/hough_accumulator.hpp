@@ -131,6 +131,9 @@ class HoughAccumulator {
   /// bins. Both give the same counts and the same peak (ties included) as
   /// applying every call at once.
   void remove(std::size_t slot) noexcept;
+  /// remove() for slots first_slot .. first_slot + n − 1, each voted (applied
+  /// or pending); the same effect as n calls, with less work per slot.
+  void remove_run(std::size_t first_slot, std::size_t n) noexcept;
   /// Zeroes all counts (every slot becomes un-voted). Cheaper than removing
   /// every event when the whole window is replaced at once.
   void clear() noexcept;
