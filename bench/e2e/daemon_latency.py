@@ -7,8 +7,13 @@ this script reads (counting CRC-valid 10-byte motor frames), once per trigger
 mode (tick, packet). From each run's trace (`horizon trace --json`):
 USB arrival -> UART write submitted / completed p50, p99, p99.9, max, the tick
 jitter (timerfd deadline -> wake), every stage's p50; from the summary: missed
-ticks, commands, drops; from wait4(): the peak RSS. Prints ONE JSON object on
-stdout (the tools/bench e2e contract); logs go to stderr and WORK.
+ticks, commands, drops, transfers shed under overload; from wait4(): the peak
+RSS (it includes the exit-time trace dump); from /proc/PID/status sampled every
+50 ms while it runs: the peak and steady (median of the second half) RSS before
+the dump. The load average is recorded before and after each mode. A daemon
+that has not exited `--cap-s` seconds after its duration is killed and reported
+as hung (the script never hangs). Prints ONE JSON object on stdout (the
+tools/bench e2e contract); logs go to stderr and WORK.
 
 Only the Python standard library (os.openpty, select, os.wait4).
 """
@@ -64,7 +69,8 @@ class FrameCounter:
         del self.buf[:i]
 
 
-def write_config(path, mode, recording, uart, duration_s, batch_us, trace_capacity, rt):
+def write_config(path, mode, recording, uart, duration_s, batch_us, trace_capacity, rt, speed):
+    trace = f"[trace]\ncapacity = {trace_capacity}\n" if trace_capacity > 0 else ""
     with open(path, "w") as f:
         f.write(f"""[daemon]
 duration_s = {duration_s}
@@ -73,13 +79,11 @@ status_period_s = 0
 arm_delay_s = 0.1
 [rt]
 enabled = {"true" if rt else "false"}
-[trace]
-capacity = {trace_capacity}
-[camera]
+{trace}[camera]
 kind = "replay"
 [camera.replay]
 file = "{recording}"
-speed = 1.0
+speed = {speed}
 loop = true
 batch_us = {batch_us}
 [motors]
@@ -105,7 +109,18 @@ def pct(s):
             "p99": round(s["p99_us"], 2), "p99.9": round(s["p999_us"], 2), "max": round(s["max_us"], 2)}
 
 
-def run_mode(exe, recording, work, mode, duration_s, batch_us, trace_capacity, rt):
+def vm_rss_kb(pid):
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1])
+    except OSError:
+        pass
+    return None
+
+
+def run_mode(exe, recording, work, mode, duration_s, batch_us, trace_capacity, rt, speed, cap_s):
     master, slave = os.openpty()
     tty.setraw(slave)
     uart = os.ttyname(slave)
@@ -114,28 +129,42 @@ def run_mode(exe, recording, work, mode, duration_s, batch_us, trace_capacity, r
     cfg = os.path.join(work, f"{mode}.toml")
     trace = os.path.join(work, f"trace_{mode}.json")
     summary_path = os.path.join(work, f"summary_{mode}.json")
-    write_config(cfg, mode, recording, uart, duration_s, batch_us, trace_capacity, rt)
+    write_config(cfg, mode, recording, uart, duration_s, batch_us, trace_capacity, rt, speed)
     counter = FrameCounter()
+    load_before = os.getloadavg()
+    rss_samples = []  # (t since start, VmRSS kB) while running
+    hung = False
     with open(os.path.join(work, f"{mode}.out"), "w") as out, open(os.path.join(work, f"{mode}.err"), "w") as err:
         proc = subprocess.Popen([exe, "run", "--config", cfg, "--trace", trace, "--json", summary_path, "-q"],
                                 stdout=out, stderr=err)
-        deadline = time.monotonic() + duration_s + 60
+        started = time.monotonic()
+        deadline = started + duration_s + cap_s
         status = None
         rusage = None
+        next_sample = started
         while status is None:
-            r, _, _ = select.select([master], [], [], 0.05)
+            r, _, _ = select.select([master], [], [], 0.02)
             if r:
                 try:
                     counter.feed(os.read(master, 65536))
                 except (BlockingIOError, OSError):
                     pass
+            now = time.monotonic()
+            if now >= next_sample and now - started <= duration_s:
+                kb = vm_rss_kb(proc.pid)
+                if kb is not None:
+                    rss_samples.append((now - started, kb))
+                next_sample = now + 0.05
             pid, st, ru = os.wait4(proc.pid, os.WNOHANG)
             if pid == proc.pid:
                 status, rusage = st, ru
-            elif time.monotonic() > deadline:
+            elif now > deadline:
                 proc.kill()
                 _, status, rusage = os.wait4(proc.pid, 0)
-                print(f"daemon_latency: {mode}: daemon did not stop; killed", file=sys.stderr)
+                hung = True
+                print(f"daemon_latency: {mode}: daemon did not stop within duration + {cap_s} s; killed (hung)",
+                      file=sys.stderr)
+        exit_s = time.monotonic() - started
         proc.returncode = os.waitstatus_to_exitcode(status)
     try:
         while True:
@@ -146,14 +175,30 @@ def run_mode(exe, recording, work, mode, duration_s, batch_us, trace_capacity, r
     except (BlockingIOError, OSError):
         pass
     os.close(master)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{mode}: horizon run exited {proc.returncode} (see {work}/{mode}.err)")
+    load_after = os.getloadavg()
+    second_half = sorted(kb for t, kb in rss_samples if t >= duration_s / 2)
+    base = {
+        "hung": hung,
+        "exit_code": proc.returncode,
+        "process_exit_s": round(exit_s, 3),
+        "load_avg_before": [round(x, 2) for x in load_before],
+        "load_avg_after": [round(x, 2) for x in load_after],
+        "rss_peak_kb": rusage.ru_maxrss if rusage else None,
+        "rss_running_peak_kb": max((kb for _, kb in rss_samples), default=None),
+        "rss_steady_kb": second_half[len(second_half) // 2] if second_half else None,
+        "frames_read_on_pty": counter.frames,
+    }
+    if hung or proc.returncode != 0:
+        print(f"daemon_latency: {mode}: horizon run exited {proc.returncode} (see {work}/{mode}.err)", file=sys.stderr)
+        base["stopped_on_time"] = False
+        return base
     with open(summary_path) as f:
         summary = json.load(f)
     budget = json.loads(subprocess.run([exe, "trace", trace, "--json"], check=True, capture_output=True,
                                        text=True).stdout)
     tick = pick(budget["stages"], "tick_wake")
-    result = {
+    result = dict(base)
+    result.update({
         "usb_arrival_to_uart_submit_us": pct(pick(budget["end_to_end"], "usb_arrival->uart_submit")),
         "usb_arrival_to_uart_complete_us": pct(pick(budget["end_to_end"], "usb_arrival->uart_complete")),
         "tick_jitter_us": {"p50": round(tick["p50_us"], 2), "p99": round(tick["p99_us"], 2),
@@ -163,20 +208,34 @@ def run_mode(exe, recording, work, mode, duration_s, batch_us, trace_capacity, r
         "packets": summary["packets"],
         "events": summary["events"],
         "commands": summary["commands"],
-        "frames_read_on_pty": counter.frames,
         "armed_frames_on_pty": counter.armed,
         "rejected_bytes_on_pty": counter.rejected,
         "sink_drops": summary["sink_drops"],
         "estimator_drops": summary["estimator_drops"],
-        "rss_peak_kb": rusage.ru_maxrss,
         "rss_end_kb": summary["rss_kb"],
         "wall_s": round(summary["wall_s"], 3),
         "stop_reason": summary["stop_reason"],
+        # stopped at its duration (20 ms stop sequence + slack), and the process exited soon after
+        "stopped_on_time": summary["stop_reason"] == "duration reached" and summary["wall_s"] <= duration_s + 0.5,
+        "shed_transfers": summary.get("shed_transfers"),
+        "shed_bytes": summary.get("shed_bytes"),
+        "shed_events_estimate": summary.get("shed_events"),
+        "shed_fraction_of_transfers": (round(summary["shed_transfers"] / max(summary["shed_transfers"] + summary["packets"], 1), 4)
+                                       if "shed_transfers" in summary else None),
+        "shed_warnings": count_warnings(os.path.join(work, f"{mode}.err")),
         "backend": summary["backend"],
         "stage_p50_us": {s["name"]: round(s["p50_us"], 3) for s in budget["stages"] if s["count"] > 0},
         "stage_p99_us": {s["name"]: round(s["p99_us"], 3) for s in budget["stages"] if s["count"] > 0},
-    }
+    })
     return result
+
+
+def count_warnings(path):
+    try:
+        with open(path) as f:
+            return sum(1 for line in f if "overload: shed" in line)
+    except OSError:
+        return None
 
 
 def main():
@@ -186,7 +245,9 @@ def main():
     ap.add_argument("--work", required=True)
     ap.add_argument("--duration-s", type=float, default=10.0)
     ap.add_argument("--batch-us", type=float, default=250.0)
-    ap.add_argument("--trace-capacity", type=int, default=1 << 19)
+    ap.add_argument("--trace-capacity", type=int, default=1 << 19, help="spans in the trace ring (0 = the default)")
+    ap.add_argument("--speed", type=float, default=1.0, help="replay speed (camera.replay.speed)")
+    ap.add_argument("--cap-s", type=float, default=30.0, help="kill (and report hung) this long after the duration")
     ap.add_argument("--no-rt", action="store_true")
     ap.add_argument("--modes", default="tick,packet")
     a = ap.parse_args()
@@ -196,16 +257,18 @@ def main():
         "recording": a.recording,
         "duration_s": a.duration_s,
         "batch_us": a.batch_us,
-        "trace_ring_kb": a.trace_capacity * 32 // 1024,
+        "trace_ring_kb": (a.trace_capacity or (1 << 18)) * 32 // 1024,
+        "speed": a.speed,
+        "rt": not a.no_rt,
         "target_packet_p50_us": 30.0,
         "modes": {},
     }
     for mode in a.modes.split(","):
         print(f"daemon_latency: {mode} mode, {a.duration_s} s ...", file=sys.stderr)
         out["modes"][mode] = run_mode(a.exe, a.recording, a.work, mode, a.duration_s, a.batch_us,
-                                      a.trace_capacity, not a.no_rt)
+                                      a.trace_capacity, not a.no_rt, a.speed, a.cap_s)
     if "packet" in out["modes"]:
-        p50 = out["modes"]["packet"]["usb_arrival_to_uart_submit_us"].get("p50")
+        p50 = out["modes"]["packet"].get("usb_arrival_to_uart_submit_us", {}).get("p50")
         out["packet_p50_target_met"] = p50 is not None and p50 <= 30.0
     print(json.dumps(out, indent=2, sort_keys=True))
 

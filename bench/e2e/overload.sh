@@ -18,10 +18,17 @@
 # camera playing the same capture at its arrival times (looped) and UART frames
 # to a pty, in packet and tick trigger modes, through bench/e2e/daemon_latency.py
 # (owned by the daemon benchmark; used here as a tool): missed ticks, tick
-# jitter, USB-arrival -> UART-write percentiles, estimator/sink drops, RSS.
+# jitter, USB-arrival -> UART-write percentiles, estimator/sink drops, the
+# transfers shed unread (stale: older than the estimator's window when their turn
+# came), whether the daemon stopped at its duration (it is killed OVERLOAD_CAP_S
+# after it and reported "hung" — the script never hangs), running peak and
+# steady RSS with the default trace ring, and the load average around each run.
 # Prints ONE JSON object. Environment: HORIZON_EXE, HORIZON_E2E_OVERLOAD_S
 # (default 2), HORIZON_E2E_TARGET_EPS (default 36e6), OVERLOAD_DAEMON_S
-# (default 5; 0 skips the daemon part).
+# (default 5; 0 skips the daemon part), OVERLOAD_RT (default 1: the config's
+# SCHED_FIFO 80 when permitted; 0 = --no-rt), OVERLOAD_CAP_S (default 30),
+# OVERLOAD_REUSE=1 (keep OUTDIR's streams when made for the same target and
+# length: skips the slow simulation).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 out=${1:-build/bench-results/e2e-overload}
@@ -36,7 +43,12 @@ target=${HORIZON_E2E_TARGET_EPS:-36e6}
 # refractory period: a DAVIS driven 3x past its specification. Calibrate the
 # spin rate to the target event rate (0.1 s runs, two steps; the count is not
 # linear in the rate).
+load_start=$(cut -d' ' -f1-3 /proc/loadavg)
 cfg=$out/overload.toml
+stamp="target=$target dur=$dur exe=$exe"
+if [[ ${OVERLOAD_REUSE:-0} == 1 && -f $out/stream.stamp && $(cat "$out/stream.stamp") == "$stamp" && -f $out/overload.cap ]]; then
+  read -r rate cal_eps <"$out/stream.params"
+else
 printf '# bench/e2e/overload.sh: pixels that may fire every 1 us\n[camera]\nrefractory_us = 1.0\n' >"$cfg"
 sim_eps() {  # sim_eps RATE -> events/s of a 0.1 s run
   "$exe" sim --config "$cfg" --scenario spin --max-rate-dps "$1" --duration-s 0.1 --events-out "$out/cal.cap" --quiet \
@@ -52,6 +64,9 @@ short=$(python3 -c "print($dur / 4)")
   >"$out/sim.log" 2>&1
 "$exe" sim --config "$cfg" --scenario spin --max-rate-dps "$rate" --duration-s "$short" --events-out "$out/overload_short.cap" \
   --quiet >"$out/sim_short.log" 2>&1
+echo "$rate $cal_eps" >"$out/stream.params"
+echo "$stamp" >"$out/stream.stamp"
+fi
 
 run() {  # run NAME FILE PACE
   /usr/bin/time -f '%M %e %U %S' -o "$out/$1.time" "$exe" replay "$2" --pace "$3" --json "$out/$1.json" >"$out/$1.log" 2>&1
@@ -60,17 +75,23 @@ run realtime "$out/overload.cap" realtime
 run max "$out/overload.cap" max
 run short_realtime "$out/overload_short.cap" realtime
 daemon_s=${OVERLOAD_DAEMON_S:-5}
+rt_flag=()
+[[ ${OVERLOAD_RT:-1} == 0 ]] && rt_flag=(--no-rt)
 if [[ $daemon_s != 0 && -f bench/e2e/daemon_latency.py ]]; then
+  # Default trace ring (--trace-capacity 0), so the RSS is the daemon's as configured by default.
   /usr/bin/python3 bench/e2e/daemon_latency.py --exe "$exe" --recording "$out/overload.cap" \
-    --work "$out/daemon" --duration-s "$daemon_s" >"$out/daemon.json" 2>"$out/daemon.err" || \
+    --work "$out/daemon" --duration-s "$daemon_s" --trace-capacity 0 --cap-s "${OVERLOAD_CAP_S:-30}" \
+    "${rt_flag[@]}" >"$out/daemon.json" 2>"$out/daemon.err" || \
     echo "{\"error\": \"daemon run failed, see $out/daemon.err\"}" >"$out/daemon.json"
 else
   echo '{"skipped": true}' >"$out/daemon.json"
 fi
 
-python3 - "$out" "$rate" "$cal_eps" "$dur" "$target" <<'PY'
+load_end=$(cut -d' ' -f1-3 /proc/loadavg)
+python3 - "$out" "$rate" "$cal_eps" "$dur" "$target" "$load_start" "$load_end" <<'PY'
 import json, os, sys
 out, rate, cal_eps, dur, target = sys.argv[1], float(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5])
+load_start, load_end = sys.argv[6].split(), sys.argv[7].split()
 def load(name):
     d = json.load(open(os.path.join(out, name + ".json")))
     rss, wall, user, sys_ = open(os.path.join(out, name + ".time")).read().split()[-4:]
@@ -106,6 +127,15 @@ print(json.dumps({
     "memory_bounded": {"rss_kib_full": rt["peak_rss_kib"], "rss_kib_quarter_length": short["peak_rss_kib"],
                        "growth_kib": rt["peak_rss_kib"] - short["peak_rss_kib"]},
     "deadlines_hold_replay": lag <= 0.05 * rec_s + 0.01,
+    "daemon_verdict": {m: {"stopped": "hung" if r.get("hung") else ("on time" if r.get("stopped_on_time") else "late or failed"),
+                           "missed_ticks": r.get("missed_ticks"), "ticks": r.get("ticks"),
+                           "shed_transfers": r.get("shed_transfers"), "decoded_transfers": r.get("packets"),
+                           "shed_events_estimate": r.get("shed_events_estimate"), "decoded_events": r.get("events"),
+                           "rss_running_peak_kb": r.get("rss_running_peak_kb"), "rss_steady_kb": r.get("rss_steady_kb"),
+                           "rss_peak_with_exit_dump_kb": r.get("rss_peak_kb"), "load_avg_before": r.get("load_avg_before")}
+                       for m, r in daemon.get("modes", {}).items()},
+    "load_avg_start": [float(x) for x in load_start],
+    "load_avg_end": [float(x) for x in load_end],
     "daemon": daemon,
 }, indent=1))
 PY
