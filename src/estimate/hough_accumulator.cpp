@@ -586,6 +586,7 @@ HoughAccumulator::HoughAccumulator(const HoughConfig& config, std::size_t slots)
   use_planes_ = planes_supported_for(isa_, n_rho_, slots_);
   // Rows: byte ρ bins with planes (all the plane kernels read), flat u16
   // indices otherwise (what the scalar count updates read).
+  add_counts_.assign(n_theta_padded_, 0);
   if (use_planes_) {
     planes_.assign(hough_plane_words(n_theta_), 0);
     live_list_.assign(slots_, 0);
@@ -625,38 +626,30 @@ void HoughAccumulator::add(std::size_t slot, float u_px, float v_px) noexcept {
   vote_bins(slot, 1, uv, sizeof uv);
   slot_state_[slot] = kApplied;
   ++live_;
-  // Padding columns are computed (harmless) but never voted. The running
-  // maximum and its first bin are kept with conditional moves (no second
-  // pass), in two chains (even and odd columns) so the compare/move latency
-  // overlaps; flat indices grow with the column, so on equal maxima the lower
-  // flat index is the first reached, as with one chain.
+  // Padding columns are computed (harmless) but never voted. The increments are
+  // independent (one count per column); the new counts go to a scratch row, whose
+  // maximum is a vectorisable reduction, and the first column holding it gives the
+  // bin: flat indices grow with the column, so that is the lowest flat index among
+  // the maxima, the bin the one-by-one order reaches first.
   std::uint16_t* counts = counts_.data();
+  std::uint16_t* got = add_counts_.data();
   const std::size_t nreal = n_theta_;
-  int m0 = 0;
-  int m1 = 0;
-  std::size_t f0 = 0;
-  std::size_t f1 = 0;
-  auto track = [&](std::size_t f, int& m, std::size_t& mf) {
-    const int cnt = ++counts[f];
-    const bool gt = cnt > m;
-    m = gt ? cnt : m;
-    mf = gt ? f : mf;
-  };
   const std::int32_t* base = column_base_.data();
-  const std::uint8_t* r8 = use_planes_ ? slot_rho8_.data() + slot * n_theta_padded_ : nullptr;
-  const std::uint16_t* flat = use_planes_ ? nullptr : slot_bins_.data() + slot * n_theta_padded_;
-  auto flat_of = [&](std::size_t k) {
-    return r8 != nullptr ? static_cast<std::size_t>(base[k]) + r8[k] : static_cast<std::size_t>(flat[k]);
-  };
-  std::size_t k = 0;
-  for (; k + 2 <= nreal; k += 2) {
-    track(flat_of(k), m0, f0);
-    track(flat_of(k + 1), m1, f1);
+  if (use_planes_) {
+    const std::uint8_t* r8 = slot_rho8_.data() + slot * n_theta_padded_;
+    for (std::size_t k = 0; k < nreal; ++k) got[k] = ++counts[static_cast<std::size_t>(base[k]) + r8[k]];
+  } else {
+    const std::uint16_t* flat = slot_bins_.data() + slot * n_theta_padded_;
+    for (std::size_t k = 0; k < nreal; ++k) got[k] = ++counts[flat[k]];
   }
-  if (k < nreal) track(flat_of(k), m0, f0);
-  const bool odd_wins = m1 > m0 || (m1 == m0 && m1 > 0 && f1 < f0);
-  const int m = odd_wins ? m1 : m0;
-  const std::size_t mf = odd_wins ? f1 : f0;
+  std::uint16_t top = 0;
+  for (std::size_t k = 0; k < nreal; ++k) top = got[k] > top ? got[k] : top;
+  std::size_t kmax = 0;
+  while (got[kmax] != top) ++kmax;
+  const int m = top;
+  const std::size_t mf = use_planes_
+                             ? static_cast<std::size_t>(base[kmax]) + slot_rho8_[slot * n_theta_padded_ + kmax]
+                             : static_cast<std::size_t>(slot_bins_[slot * n_theta_padded_ + kmax]);
   if (m > max_votes_) {
     // A new strict maximum is unique and exact even when the tracked one was stale.
     argmax_ = mf;

@@ -231,6 +231,7 @@ class HoughAccumulator {
   CountsIn counts_in_ = CountsIn::kArray;
   std::vector<std::uint64_t> planes_;     ///< [θ block][plane][column in block] (valid when kPlanes)
   std::vector<std::uint16_t> live_list_;  ///< scratch: live slots of a plane rebuild
+  std::vector<std::uint16_t> add_counts_;  ///< scratch: a tracked add's new count per θ column
   std::vector<std::uint8_t> slot_rho8_;     ///< with planes: [slot][θ column] → ρ bin (replaces slot_bins_)
   std::vector<std::uint8_t> removed_rho8_;  ///< with planes: ρ bins of removed counted slots (replaces removed_bins_)
   std::size_t planes_argmax_ = 0;         ///< lowest flat index of the planes' maximum
