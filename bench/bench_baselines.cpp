@@ -141,6 +141,20 @@ class RingWindow {
   std::size_t size_ = 0;
 };
 
+/// Feeds tick k's events into the window and ages it to 3 ms before the tick;
+/// past the stream's end the window restarts at tick 1, outside the timing.
+void feed_tick(benchmark::State& state, const Stream& s, RingWindow& window, std::size_t& k) {
+  if (k + 1 > s.tick_end.size()) {
+    state.PauseTiming();
+    window.clear();
+    k = 1;
+    state.ResumeTiming();
+  }
+  const std::int64_t t_us = static_cast<std::int64_t>(k) * 1000;
+  for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) window.push(s.events[i]);
+  window.evict_older_than(t_us - 3000);
+}
+
 void BM_OpenCvHoughLinesTick(benchmark::State& state) {
   const Stream& s = stream(static_cast<int>(state.range(0)));
   const double bin = static_cast<double>(state.range(1));
@@ -153,21 +167,12 @@ void BM_OpenCvHoughLinesTick(benchmark::State& state) {
   RingWindow window;
   std::vector<std::pair<int, int>> drawn;
   drawn.reserve(80);
-  const std::size_t ticks = s.tick_end.size() - 1;
   std::size_t k = 1;
   double err_sum = 0;
   double points = 0;
   std::int64_t lines = 0, n = 0;
   for (auto _ : state) {
-    if (k > ticks) {
-      state.PauseTiming();
-      window.clear();
-      k = 1;
-      state.ResumeTiming();
-    }
-    const std::int64_t t_us = static_cast<std::int64_t>(k) * 1000;
-    for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) window.push(s.events[i]);
-    window.evict_older_than(t_us - 3000);
+    feed_tick(state, s, window, k);
     for (const auto& [y, x] : drawn) img.at<std::uint8_t>(y, x) = 0;
     drawn.clear();
     window.for_each([&](const events::Event& e) {
@@ -207,20 +212,11 @@ void BM_OpenCvHoughLinesPointSetTick(benchmark::State& state) {
   RingWindow window;
   cv::Mat pts(80, 1, CV_32FC2);
   cv::Mat lines_out;
-  const std::size_t ticks = s.tick_end.size() - 1;
   std::size_t k = 1;
   double err_sum = 0;
   std::int64_t lines = 0, n = 0;
   for (auto _ : state) {
-    if (k > ticks) {
-      state.PauseTiming();
-      window.clear();
-      k = 1;
-      state.ResumeTiming();
-    }
-    const std::int64_t t_us = static_cast<std::int64_t>(k) * 1000;
-    for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) window.push(s.events[i]);
-    window.evict_older_than(t_us - 3000);
+    feed_tick(state, s, window, k);
     int np = 0;
     window.for_each([&](const events::Event& e) {
       pts.at<cv::Vec2f>(np++) = cv::Vec2f(static_cast<float>(e.x), static_cast<float>(e.y));
