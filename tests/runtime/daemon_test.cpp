@@ -167,22 +167,30 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
       if (::read(master, buf, sizeof buf) <= 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
     }
   });
-  DaemonConfig c = sim_config(1.5);
+  // Runs until 400 ticks after start-up have been counted, not for a fixed time, so a
+  // slow (ASan, loaded) machine counts as many; the duration is only a cap.
+  constexpr std::uint64_t kCounted = 400;
+  DaemonConfig c = sim_config(30.0);
   c.motors = SinkKind::kUart;
   c.uart.device = name;
   Reactor r;
   Daemon d(c, r);
   d.set_status_output(false);
   std::uint64_t ticks = 0, counted_ticks = 0;
+  bool stop_asked = false;
   d.set_tick_probe([&](bool entering) {
     if (entering) {
       ++ticks;
-      if (ticks > 300) {  // after start-up: filter locked, queues and asio handler memory warmed
+      if (ticks > 300 && counted_ticks < kCounted) {  // after start-up: filter locked, queues and asio handler memory warmed
         ++counted_ticks;
         g_counting = true;
       }
     } else {
       g_counting = false;
+      if (counted_ticks == kCounted && !stop_asked) {
+        stop_asked = true;
+        d.request_stop("test: enough ticks counted");
+      }
     }
   });
   EXPECT_EQ(d.run(), 0);
@@ -191,7 +199,8 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
   drain.join();
   ::close(master);
   ::close(slave);
-  EXPECT_GT(counted_ticks, 200U);  // wakes (a loaded machine merges late ticks into one wake)
+  EXPECT_EQ(counted_ticks, kCounted) << "the 30 s cap ended the run first";
+  EXPECT_TRUE(stop_asked);
   EXPECT_GT(d.summary().armed_commands, 200U);
   EXPECT_EQ(g_allocs.load(), 0U) << "operator new called on the tick path";
 }
