@@ -31,31 +31,11 @@
 namespace {
 
 using horizon::test::slurp;
+using horizon::test::Pty;
 using horizon::test::spawn;
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-struct Pty {
-  int master = -1;
-  std::string slave_name;
-  Pty() {
-    int slave = -1;
-    char name[256] = {};
-    if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) return;
-    termios t{};
-    ::tcgetattr(slave, &t);
-    ::cfmakeraw(&t);
-    ::tcsetattr(slave, TCSANOW, &t);
-    ::close(slave);  // the daemon opens it by name
-    slave_name = name;
-    ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
-    ::fcntl(master, F_SETFD, FD_CLOEXEC);  // the daemon must not inherit the FC end
-  }
-  ~Pty() {
-    if (master >= 0) ::close(master);
-  }
-};
 
 fs::path temp_dir() {
   fs::path d = fs::temp_directory_path() / ("horizon_daemon_pty_" + std::to_string(::getpid()));

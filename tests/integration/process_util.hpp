@@ -2,7 +2,10 @@
 #pragma once
 
 #include <fcntl.h>
+#include <pty.h>
 #include <spawn.h>
+#include <termios.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -13,6 +16,32 @@
 extern char** environ;
 
 namespace horizon::test {
+
+/// A raw pseudo-terminal standing in for the flight controller's UART: the
+/// daemon opens slave_name itself; master is non-blocking and not inherited.
+/// master stays -1 when no pty is available.
+struct Pty {
+  int master = -1;
+  std::string slave_name;
+  Pty() {
+    int slave = -1;
+    char name[256] = {};
+    if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) return;
+    termios t{};
+    ::tcgetattr(slave, &t);
+    ::cfmakeraw(&t);
+    ::tcsetattr(slave, TCSANOW, &t);
+    ::close(slave);  // the daemon opens it by name
+    slave_name = name;
+    ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
+    ::fcntl(master, F_SETFD, FD_CLOEXEC);  // the daemon must not inherit the FC end
+  }
+  ~Pty() {
+    if (master >= 0) ::close(master);
+  }
+  Pty(const Pty&) = delete;
+  Pty& operator=(const Pty&) = delete;
+};
 
 /// Whole file as a string ("" when unreadable).
 inline std::string slurp(const std::filesystem::path& p) {

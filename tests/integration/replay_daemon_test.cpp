@@ -34,6 +34,7 @@
 namespace {
 
 using horizon::test::slurp;
+using horizon::test::Pty;
 using horizon::test::spawn;
 
 namespace fs = std::filesystem;
@@ -68,27 +69,6 @@ int run_to_end(pid_t pid, int master, double timeout_s, std::vector<horizon::pro
   ADD_FAILURE() << "process did not exit within " << timeout_s << " s";
   return status;
 }
-
-struct Pty {
-  int master = -1;
-  std::string slave_name;
-  Pty() {
-    int slave = -1;
-    char name[256] = {};
-    if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) return;
-    termios t{};
-    ::tcgetattr(slave, &t);
-    ::cfmakeraw(&t);
-    ::tcsetattr(slave, TCSANOW, &t);
-    ::close(slave);
-    slave_name = name;
-    ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
-    ::fcntl(master, F_SETFD, FD_CLOEXEC);
-  }
-  ~Pty() {
-    if (master >= 0) ::close(master);
-  }
-};
 
 class ReplayDaemon : public ::testing::Test {
  protected:
