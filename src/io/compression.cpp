@@ -154,22 +154,25 @@ bool Lz4FrameDecoder::decompress(std::span<const std::byte> in, ByteBuffer& out,
   return true;
 }
 
-bool lz4_frame_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
-  Lz4FrameDecoder d;
+namespace {
+/// One-shot decompression into a vector with a fresh decoder (the free-function API).
+template <class Decoder>
+bool decompress_once(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
+  Decoder d;
   ByteBuffer buf;
   std::size_t n = 0;
   const bool ok = d.decompress(in, buf, n, why);
   out.assign(buf.data(), buf.data() + (ok ? n : 0));
   return ok;
 }
+}  // namespace
+
+bool lz4_frame_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
+  return decompress_once<Lz4FrameDecoder>(in, out, why);
+}
 
 bool zstd_decompress(std::span<const std::byte> in, std::vector<std::byte>& out, std::string& why) {
-  ZstdDecoder d;
-  ByteBuffer buf;
-  std::size_t n = 0;
-  const bool ok = d.decompress(in, buf, n, why);
-  out.assign(buf.data(), buf.data() + (ok ? n : 0));
-  return ok;
+  return decompress_once<ZstdDecoder>(in, out, why);
 }
 
 bool bz2_decompress(std::span<const std::byte> in, std::size_t size, std::vector<std::byte>& out, std::string& why) {
