@@ -407,7 +407,9 @@ void McapWriter::flush_chunk() {
   ci.compressed = records.size();
   ci.uncompressed = chunk_.size();
   const std::uint64_t index_start = offset_ + b.size();
-  for (const auto& [ch, entries] : chunk_index_) {
+  for (const auto& kv : chunk_index_) {  // not a structured binding: clang 14 cannot capture one
+    const std::uint16_t ch = kv.first;
+    const auto& entries = kv.second;
     ci.index_offsets[ch] = offset_ + b.size();
     w.record(kMessageIndex, [&] {
       w.put<std::uint16_t>(ch);
