@@ -6,10 +6,14 @@
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define HORIZON_CHECKS_X86 1
+#if defined(__clang__)
+#include <immintrin.h>
+#else  // GCC's -Wmaybe-uninitialized fires inside its own intrinsics headers (clang has no such group)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 #pragma GCC diagnostic pop
+#endif
 #else
 #define HORIZON_CHECKS_X86 0
 #endif

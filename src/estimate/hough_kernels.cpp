@@ -69,9 +69,14 @@ HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob job, std::size_t k0, flo
   F pu = uu * cc;
   F pv = vv * ss;
   if constexpr (kBarrier) {
-    // Rounded products, never fused into an FMA with the sum.
+    // Rounded products, never fused into an FMA with the sum. clang checks an
+    // asm operand against this (untargeted) function, where a 512-bit "v"
+    // register does not exist; it never fuses across statements (its
+    // -ffp-contract=on), so it needs no barrier.
+#if !defined(__clang__)
     asm("" : "+v"(pu));
     asm("" : "+v"(pv));
+#endif
   }
   I idx = __builtin_convertvector(pu + pv + bb, I);
   // Clamp so a caller that breaks the |ρ| ≤ max_rho precondition cannot
@@ -82,8 +87,11 @@ HORIZON_ALWAYS_INLINE void rho_bins_block(const BinsJob job, std::size_t k0, flo
     B r8 = __builtin_convertvector(idx, B);
     if constexpr (kBarrier) {
       // Narrow in a register, then a plain store (the narrowing store
-      // vpmovdb m, zmm is slow on Zen).
+      // vpmovdb m, zmm is slow on Zen). A speed hint only; clang cannot put
+      // an 8-byte vector in a "v" operand.
+#if !defined(__clang__)
       asm("" : "+v"(r8));
+#endif
     }
     std::memcpy(rho8 + k0, &r8, sizeof r8);
   }

@@ -10,11 +10,16 @@
 #define HORIZON_TARGET_AVX2 __attribute__((target("avx2")))
 #define HORIZON_TARGET_AVX512 __attribute__((target("avx2,avx512f,avx512bw,avx512vl")))
 // GCC 12 reports its own _mm512_undefined_* placeholders inside the intrinsic
-// headers as "maybe uninitialized" (a known false positive).
+// headers as "maybe uninitialized" (a known false positive; clang has no such
+// warning group).
+#if defined(__clang__)
+#include <immintrin.h>
+#else
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <immintrin.h>
 #pragma GCC diagnostic pop
+#endif
 #else
 #define HORIZON_HOUGH_X86 0
 #endif

@@ -72,8 +72,7 @@ sim::EncoderConfig encoder_config(std::uint64_t seed) {
 }  // namespace
 
 SimulatedWorld::SimulatedWorld(const DaemonConfig& config)
-    : config_(config),
-      disk_(disk_spec(config.scene)),
+    : disk_(disk_spec(config.scene)),
       plant_(plant_config(config)),
       camera_(camera_config(config), config.scene.initial_body_deg * units::kRadPerDeg - disk_.at(0.0).angle_rad),
       transport_(transport_config(config)),

@@ -21,7 +21,7 @@ bool is_transient(const boost::system::error_code& ec) {
 namespace asio = boost::asio;
 
 UartSink::UartSink(asio::io_context& io, UartSinkConfig config)
-    : io_(io), config_(std::move(config)), port_(io), reopen_timer_(io), backoff_(config_.reopen_initial) {
+    : config_(std::move(config)), port_(io), reopen_timer_(io), backoff_(config_.reopen_initial) {
   const std::size_t cap = std::max<std::size_t>(config_.max_raw_bytes, protocol::MotorFrameCodec::kSize);
   in_flight_.reserve(cap);
   pending_.reserve(cap);

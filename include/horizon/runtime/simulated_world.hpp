@@ -59,7 +59,6 @@ class SimulatedWorld {
   [[nodiscard]] const sim::CameraStats& camera_stats() const noexcept { return camera_.stats(); }
 
  private:
-  const DaemonConfig& config_;
   sim::MotionProfile disk_;
   sim::DualcopterPlant plant_;
   sim::EventCamera camera_;

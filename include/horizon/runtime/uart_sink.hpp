@@ -103,7 +103,6 @@ class UartSink {
   void start_write();
   void start_read();
 
-  boost::asio::io_context& io_;
   UartSinkConfig config_;
   boost::asio::serial_port port_;
   boost::asio::steady_timer reopen_timer_;
