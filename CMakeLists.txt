@@ -11,9 +11,12 @@ option(HORIZON_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(HORIZON_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(HORIZON_IO_URING "Build the reactor on io_uring instead of epoll" OFF)
 option(HORIZON_FUZZ "Build libFuzzer targets (needs clang)" OFF)
-option(HORIZON_WERROR "Treat warnings as errors on horizon targets" ON)
+# Off for users (a newer compiler's new warning must not break their build); the
+# CMake presets, and so CI and developers, turn it on.
+option(HORIZON_WERROR "Treat warnings as errors on horizon targets" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(HorizonDeps)
 include(HorizonLayers)
 
@@ -32,3 +35,5 @@ if(HORIZON_FUZZ)
   enable_testing()   # the short fuzz runs are CTest tests (testPreset "fuzz")
   add_subdirectory(tests/fuzz)
 endif()
+
+include(HorizonPackage)   # CPack: the .deb (docs/building.md)

@@ -28,3 +28,14 @@ endforeach()
 
 # STM32F405 firmware ELF for the QEMU integration tests (see firmware/).
 include(${PROJECT_SOURCE_DIR}/firmware/cmake/HorizonFirmwareExternal.cmake)
+
+# The install tree and the .deb, used as a user would (docs/building.md): both
+# need only the horizon executable, built as part of every test build.
+add_test(NAME install.tree
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install.sh ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION})
+add_test(NAME install.deb
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_deb.sh ${CMAKE_CPACK_COMMAND} ${PROJECT_BINARY_DIR}
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION})
+set_tests_properties(install.tree install.deb PROPERTIES LABELS install TIMEOUT 300)
+set_tests_properties(install.deb PROPERTIES SKIP_RETURN_CODE 77)

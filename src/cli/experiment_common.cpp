@@ -146,15 +146,30 @@ void add_output_flags(CLI::App* sub, OutputFlags& f) {
   sub->add_option("--plot", f.plot_dir, "write PNG plots and the JSON data behind them into DIR");
 }
 
+#ifndef HORIZON_DATA_RELDIR
+#define HORIZON_DATA_RELDIR "../share/horizon"  // set by cmake/HorizonInstall.cmake
+#endif
+
+namespace {
+
+// Where the plot scripts may be, in order: the installed layout beside the
+// executable (<bin>/../share/horizon/plot), then the build tree's staged copy
+// (<build>/share/horizon/plot next to <build>/horizon).
+std::vector<fs::path> plot_dir_candidates() {
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (ec) return {};
+  const fs::path dir = exe.parent_path();
+  return {(dir / HORIZON_DATA_RELDIR / "plot").lexically_normal(), dir / "share" / "horizon" / "plot"};
+}
+
+}  // namespace
+
 fs::path find_tools_dir() {
   if (const char* env = std::getenv("HORIZON_TOOLS_DIR"); env && *env) return fs::path(env);
   std::error_code ec;
-  fs::path p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) return {};
-  for (p = p.parent_path(); !p.empty(); p = p.parent_path()) {
-    if (fs::exists(p / "tools" / "plot_common.py", ec)) return p / "tools";
-    if (p == p.root_path()) break;
-  }
+  for (const fs::path& p : plot_dir_candidates())
+    if (fs::exists(p / "plot_common.py", ec)) return p;
   return {};
 }
 
@@ -191,7 +206,11 @@ std::string make_plot(const std::string& script, const fs::path& dir, const std:
   const fs::path json_path = dir / (stem + ".json");
   write_text(json_path, data.dump(1) + "\n");
   const fs::path tools = find_tools_dir();
-  if (tools.empty()) return "tools/plot_common.py not found (set HORIZON_TOOLS_DIR)";
+  if (tools.empty()) {
+    std::string where;
+    for (const fs::path& p : plot_dir_candidates()) where += (where.empty() ? "" : ", ") + p.string();
+    return "plot scripts (plot_common.py) not found in " + where + " (set HORIZON_TOOLS_DIR to their directory)";
+  }
   if (!plotting_available()) return "/usr/bin/python3 with matplotlib is not available (run tools/setup)";
   const fs::path png = dir / (stem + ".png");
   const int rc = spawn_python({"/usr/bin/python3", (tools / script).string(), json_path.string(), png.string()});

@@ -64,8 +64,9 @@ struct OutputFlags {
 };
 void add_output_flags(CLI::App* sub, OutputFlags& flags);
 
-/// Directory holding tools/plot_*.py: $HORIZON_TOOLS_DIR, else found upward
-/// from the executable. Empty if not found.
+/// Directory holding the plot_*.py scripts: $HORIZON_TOOLS_DIR, else
+/// <exe dir>/../share/horizon/plot (installed), else <exe dir>/share/horizon/plot
+/// (build tree). Empty if not found.
 std::filesystem::path find_tools_dir();
 /// True if /usr/bin/python3 can import matplotlib.
 bool plotting_available();

@@ -18,7 +18,7 @@ std::vector<CommandSetup>& command_registry() {
 int main(int argc, char** argv) {
   CLI::App app{"horizon — event-camera horizon tracking and roll control"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "horizon 0.1.0");
+  app.set_version_flag("--version", "horizon " HORIZON_VERSION);  // project(VERSION), CMakeLists.txt
   int exit_code = 0;
   for (auto& setup : horizon::cli::command_registry()) setup(app, exit_code);
   try {
