@@ -31,8 +31,12 @@ endif()
 if(HORIZON_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+# libFuzzer targets (HORIZON_FUZZ, clang), or in a normal test build the replay
+# of their committed corpora through the same entry points (tests/fuzz).
 if(HORIZON_FUZZ)
   enable_testing()   # the short fuzz runs are CTest tests (testPreset "fuzz")
+endif()
+if(HORIZON_FUZZ OR HORIZON_BUILD_TESTS)
   add_subdirectory(tests/fuzz)
 endif()
 

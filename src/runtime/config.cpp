@@ -379,11 +379,18 @@ void validate_config(const DaemonConfig& d) {
 std::string to_toml(const DaemonConfig& d) {
   std::string o;
   const auto b = [](bool v) { return v ? "true" : "false"; };
-  const auto q = [](const std::string& s) {
+  const auto q = [](const std::string& s) {  // a TOML basic string: control characters escaped too
     std::string r = "\"";
     for (char ch : s) {
-      if (ch == '"' || ch == '\\') r += '\\';
-      r += ch;
+      const auto u = static_cast<unsigned char>(ch);
+      if (ch == '"' || ch == '\\') {
+        r += '\\';
+        r += ch;
+      } else if (u < 0x20 || u == 0x7F) {
+        r += fmt::format("\\u{:04X}", static_cast<unsigned>(u));
+      } else {
+        r += ch;
+      }
     }
     return r + "\"";
   };

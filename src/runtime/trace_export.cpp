@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -92,11 +93,18 @@ std::error_code write_chrome_trace(const std::filesystem::path& path, const std:
 }
 
 std::vector<Span> read_chrome_trace(const std::filesystem::path& path, TraceMeta* meta) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(fmt::format("cannot open trace file '{}'", path.string()));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) throw std::runtime_error(fmt::format("cannot read trace file '{}'", path.string()));
+  return parse_chrome_trace(text, path.string(), meta);
+}
+
+std::vector<Span> parse_chrome_trace(std::string_view text, const std::string& source, TraceMeta* meta) {
+  const std::filesystem::path path(source);  // names the input in messages
   nlohmann::json j;
   try {
-    in >> j;
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(fmt::format("'{}' is not valid JSON: {}", path.string(), e.what()));
   }
@@ -108,51 +116,88 @@ std::vector<Span> read_chrome_trace(const std::filesystem::path& path, TraceMeta
   } else {
     throw std::runtime_error(fmt::format("'{}': no traceEvents array (not a Chrome trace)", path.string()));
   }
+  // Every field is checked before use: a wrong type, a non-finite or negative
+  // duration, or a time beyond ±2^60 ns (±36 years, so that no sum or
+  // difference of two times can overflow) is an error naming the event.
+  constexpr double kMaxAbsNs = 1152921504606846976.0;  // 2^60
+  const auto fail = [&](const std::string& where, const std::string& what) -> void {
+    throw std::runtime_error(fmt::format("'{}': {}: {}", path.string(), where, what));
+  };
+  const auto get_int = [&](const nlohmann::json& v, const std::string& where, const char* key) -> std::int64_t {
+    if (!v.is_number_integer() ||
+        (v.is_number_unsigned() &&
+         v.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max())))
+      fail(where, fmt::format("'{}' is not an integer", key));
+    return v.get<std::int64_t>();
+  };
+  const auto get_uint = [&](const nlohmann::json& v, const std::string& where, const char* key) -> std::uint64_t {
+    if (!v.is_number_unsigned()) fail(where, fmt::format("'{}' is not a non-negative integer", key));
+    return v.get<std::uint64_t>();
+  };
+  const auto get_string = [&](const nlohmann::json& v, const std::string& where, const char* key) -> std::string {
+    if (!v.is_string()) fail(where, fmt::format("'{}' is not a string", key));
+    return v.get<std::string>();
+  };
+  // A time in µs (Chrome's unit) → ns, finite and within ±2^60 ns.
+  const auto get_ns = [&](const nlohmann::json& v, const std::string& where, const char* key) -> std::int64_t {
+    if (!v.is_number()) fail(where, fmt::format("'{}' is not a number", key));
+    const double ns = v.get<double>() * 1000.0;
+    if (!std::isfinite(ns) || std::abs(ns) > kMaxAbsNs)
+      fail(where, fmt::format("'{}' = {} µs is out of range (±2^60 ns)", key, v.dump()));
+    return static_cast<std::int64_t>(std::llround(ns));
+  };
+
   std::int64_t base_ns = 0;
   if (j.is_object() && j.contains("otherData") && j["otherData"].is_object()) {
     const auto& od = j["otherData"];
-    base_ns = od.value("base_ns", std::int64_t{0});
-    if (meta != nullptr) {
-      meta->backend = od.value("backend", std::string{});
-      meta->trigger = od.value("trigger", std::string{});
-      meta->camera = od.value("camera", std::string{});
-      meta->overwritten = od.value("overwritten", std::uint64_t{0});
+    if (od.contains("base_ns")) {
+      base_ns = get_int(od["base_ns"], "otherData", "base_ns");
+      if (std::abs(static_cast<double>(base_ns)) > kMaxAbsNs) fail("otherData", "'base_ns' is out of range (±2^60 ns)");
     }
+    TraceMeta m;
+    if (od.contains("backend")) m.backend = get_string(od["backend"], "otherData", "backend");
+    if (od.contains("trigger")) m.trigger = get_string(od["trigger"], "otherData", "trigger");
+    if (od.contains("camera")) m.camera = get_string(od["camera"], "otherData", "camera");
+    if (od.contains("overwritten")) m.overwritten = get_uint(od["overwritten"], "otherData", "overwritten");
+    if (meta != nullptr) *meta = m;
   }
-  const auto to_ns = [](const nlohmann::json& v) {
-    return static_cast<std::int64_t>(std::llround(v.get<double>() * 1000.0));
-  };
   std::vector<Span> spans;
   spans.reserve(events->size());
   std::size_t index = 0;
   for (const auto& e : *events) {
-    ++index;
-    if (!e.is_object() || !e.contains("ph") || !e.contains("name")) continue;
-    const std::string ph = e["ph"].get<std::string>();
-    const std::string name = e["name"].get<std::string>();
-    if (ph != "X" && ph != "C") continue;
-    if (!e.contains("ts") || !e["ts"].is_number())
-      throw std::runtime_error(
-          fmt::format("'{}': traceEvents[{}] ('{}') has no numeric ts", path.string(), index - 1, name));
+    std::string where = fmt::format("traceEvents[{}]", index++);
+    if (!e.is_object()) fail(where, "not an object");
+    if (!e.contains("ph")) fail(where, "no 'ph' (event type)");
+    const std::string ph = get_string(e["ph"], where, "ph");
+    if (ph != "X" && ph != "C") continue;  // metadata, instant, flow ... events: not horizon spans
+    if (!e.contains("name")) fail(where, "no 'name'");
+    const std::string name = get_string(e["name"], where, "name");
+    where += fmt::format(" ('{}')", name);
+    const auto st = stage_from_name(name);
+    const auto c = counter_from_name(name);
+    if (ph == "X" ? !st : !c) continue;  // another program's event
+    if (!e.contains("ts")) fail(where, "has no numeric ts");
     Span s;
-    s.begin_ns = base_ns + to_ns(e["ts"]);
+    s.begin_ns = base_ns + get_ns(e["ts"], where, "ts");
+    const nlohmann::json* args = nullptr;
+    if (e.contains("args")) {
+      args = &e["args"];
+      if (!args->is_object()) fail(where, "'args' is not an object");
+    }
     if (ph == "X") {
-      const auto st = stage_from_name(name);
-      if (!st) continue;
       s.kind = 0;
       s.id = static_cast<std::uint8_t>(*st);
-      const std::int64_t d = e.contains("dur") && e["dur"].is_number() ? to_ns(e["dur"]) : 0;
-      s.duration_ns = static_cast<std::uint32_t>(std::clamp<std::int64_t>(d, 0, 0xFFFFFFFFLL));
-      if (e.contains("args") && e["args"].is_object()) {
-        s.packet_id = e["args"].value("packet", std::uint64_t{0});
-        s.payload = e["args"].value("payload", std::int64_t{0});
+      if (e.contains("dur")) {
+        const std::int64_t d = get_ns(e["dur"], where, "dur");
+        if (d < 0) fail(where, fmt::format("negative 'dur' {}", e["dur"].dump()));
+        s.duration_ns = static_cast<std::uint32_t>(std::min<std::int64_t>(d, 0xFFFFFFFFLL));  // saturated
       }
+      if (args != nullptr && args->contains("packet")) s.packet_id = get_uint((*args)["packet"], where, "packet");
+      if (args != nullptr && args->contains("payload")) s.payload = get_int((*args)["payload"], where, "payload");
     } else {
-      const auto c = counter_from_name(name);
-      if (!c) continue;
       s.kind = 1;
       s.id = static_cast<std::uint8_t>(*c);
-      if (e.contains("args") && e["args"].is_object()) s.payload = e["args"].value("value", std::int64_t{0});
+      if (args != nullptr && args->contains("value")) s.payload = get_int((*args)["value"], where, "value");
     }
     spans.push_back(s);
   }
@@ -194,6 +239,12 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
     bool completed = false;
   };
   std::unordered_map<std::uint64_t, Packet> packets;
+  // A camera time beyond ±2^50 µs (35 years) cannot come from a camera: treated
+  // as unknown, so that the mapping's sums and differences stay in range.
+  const auto camera_us = [](std::int64_t payload) {
+    constexpr std::int64_t kMaxAbsUs = std::int64_t{1} << 50;
+    return payload >= -kMaxAbsUs && payload <= kMaxAbsUs ? payload : events::kUnknownHostTime;
+  };
   std::int64_t t_min = std::numeric_limits<std::int64_t>::max(), t_max = std::numeric_limits<std::int64_t>::min();
   for (const Span& s : spans) {
     if (s.kind != 0 || s.id >= kStageCount) continue;
@@ -202,10 +253,10 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
       auto [it, inserted] = packets.try_emplace(s.packet_id);
       if (inserted) {
         it->second.arrival_ns = s.begin_ns;
-        it->second.t_us = s.payload;
-        if (s.payload != events::kUnknownHostTime) {
-          t_min = std::min(t_min, s.payload);
-          t_max = std::max(t_max, s.payload);
+        it->second.t_us = camera_us(s.payload);
+        if (it->second.t_us != events::kUnknownHostTime) {
+          t_min = std::min(t_min, it->second.t_us);
+          t_max = std::max(t_max, it->second.t_us);
         }
       }
     }
@@ -219,7 +270,7 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
   ClockMapping mapping(std::max<std::int64_t>(1000, range / 60 + 1), ClockMapping::kMaxBuckets);
   for (const Span& s : spans)
     if (s.kind == 0 && static_cast<Stage>(s.id) == Stage::kUsbComplete && s.packet_id != 0 &&
-        s.payload != events::kUnknownHostTime)
+        camera_us(s.payload) != events::kUnknownHostTime)
       mapping.add(s.payload, s.begin_ns);
   b.mapping_valid = mapping.valid();
   b.drift_ppm = mapping.drift_ppm();
@@ -227,7 +278,7 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
   std::vector<double> usb_submit, usb_complete, cam_usb, cam_uart;
   for (const auto& [id, p] : packets)
     if (b.mapping_valid && p.t_us != events::kUnknownHostTime)
-      cam_usb.push_back(static_cast<double>(p.arrival_ns - mapping.to_host_ns(p.t_us)));
+      cam_usb.push_back(static_cast<double>(p.arrival_ns) - static_cast<double>(mapping.to_host_ns(p.t_us)));
   for (const Span& s : spans) {
     if (s.kind != 0 || s.packet_id == 0) continue;
     const auto st = static_cast<Stage>(s.id);
@@ -241,7 +292,7 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
       p.submitted = true;
       usb_submit.push_back(static_cast<double>(end - p.arrival_ns));
       if (b.mapping_valid && p.t_us != events::kUnknownHostTime)
-        cam_uart.push_back(static_cast<double>(end - mapping.to_host_ns(p.t_us)));
+        cam_uart.push_back(static_cast<double>(end) - static_cast<double>(mapping.to_host_ns(p.t_us)));
     } else if (st == Stage::kUartComplete && !p.completed) {
       p.completed = true;
       usb_complete.push_back(static_cast<double>(end - p.arrival_ns));

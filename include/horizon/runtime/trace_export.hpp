@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <system_error>
 #include <vector>
 
@@ -34,6 +35,8 @@ struct TraceMeta {
 /// whose names are horizon stages/counters are kept). Throws std::runtime_error
 /// naming the file on unreadable or malformed input.
 std::vector<Span> read_chrome_trace(const std::filesystem::path& path, TraceMeta* meta = nullptr);
+/// The same on JSON text already in memory; `source` names it in messages.
+std::vector<Span> parse_chrome_trace(std::string_view json, const std::string& source, TraceMeta* meta = nullptr);
 
 /// Percentiles of one latency series [ns].
 struct LatencyStats {
