@@ -46,29 +46,25 @@ struct HorizonEstimator::Impl {
   detail::WindowIngest ingest;
   KalmanFilter kf;
 
-  bool ticked = false;
-  std::int64_t last_tick_us = 0;
-  int gate_misses = 0;
-  double side_evidence = 0.0;
-  double polarity_offset_px = 0.0;  ///< slow estimate of the ON/OFF line offset (n_ref frame)
-  std::uint64_t flips = 0;
-  int main_misses = 0;     ///< consecutive ticks without a line from the main window
-  double line_mu_u = 0.0;  ///< centroid of the last accepted fit [px]
-  double line_mu_v = 0.0;
-  double half_length_px = 0.0;  ///< half length of the last accepted fit's line [px]
+  /// What the fusion carries from tick to tick (besides the filter); reset() clears it.
+  struct Track {
+    bool ticked = false;
+    std::int64_t last_tick_us = 0;
+    int gate_misses = 0;
+    double side_evidence = 0.0;
+    double polarity_offset_px = 0.0;  ///< slow estimate of the ON/OFF line offset (n_ref frame)
+    int main_misses = 0;              ///< consecutive ticks without a line from the main window
+    double line_mu_u = 0.0;           ///< centroid of the last accepted fit [px]
+    double line_mu_v = 0.0;
+    double half_length_px = 0.0;  ///< half length of the last accepted fit's line [px]
+  };
+  Track track;
+  std::uint64_t flips = 0;  ///< side flips since construction (kept by reset())
 
   void reset_state() noexcept {
     ingest.clear();
     kf.reset();
-    ticked = false;
-    last_tick_us = 0;
-    gate_misses = 0;
-    side_evidence = 0.0;
-    polarity_offset_px = 0.0;
-    main_misses = 0;
-    line_mu_u = 0.0;
-    line_mu_v = 0.0;
-    half_length_px = 0.0;
+    track = Track{};
   }
 
   [[nodiscard]] bool refined() const noexcept { return config.mode == Mode::kRefined; }
@@ -78,17 +74,17 @@ struct HorizonEstimator::Impl {
   }
 
   void remember_line(double mu_u, double mu_v, double var_along) noexcept {
-    line_mu_u = mu_u;
-    line_mu_v = mu_v;
-    half_length_px = std::sqrt(3.0 * var_along);  // uniform along a segment: var = L²/12
+    track.line_mu_u = mu_u;
+    track.line_mu_v = mu_v;
+    track.half_length_px = std::sqrt(3.0 * var_along);  // uniform along a segment: var = L²/12
   }
 
   /// The Kalman prediction to t_us (dt from the previous tick, clamped).
   void predict(std::int64_t t_us, double input_accel) noexcept {
     std::int64_t dt_us = config.nominal_dt_us;
-    if (ticked) dt_us = std::clamp<std::int64_t>(t_us - last_tick_us, 0, config.max_dt_us);
-    ticked = true;
-    last_tick_us = t_us;
+    if (track.ticked) dt_us = std::clamp<std::int64_t>(t_us - track.last_tick_us, 0, config.max_dt_us);
+    track.ticked = true;
+    track.last_tick_us = t_us;
     if (kf.initialized()) kf.predict(static_cast<double>(dt_us) * 1e-6, input_accel);
   }
 
@@ -110,12 +106,12 @@ struct HorizonEstimator::Impl {
     const bool moving = std::abs(pred_rate * kDegPerRad) >= config.polarity_min_rate_dps;
     const bool use_offset = config.refine_split_polarity && kf.initialized();
     const detail::WindowFit rf = detail::fit_window_line(ingest.window(), ingest.accumulator(), pk, t_us, pred_angle,
-                                                         use_offset ? polarity_offset_px : 0.0, config.refine_inlier_px,
-                                                         config.refine_min_inliers);
+                                                         use_offset ? track.polarity_offset_px : 0.0,
+                                                         config.refine_inlier_px, config.refine_min_inliers);
     if (use_offset && moving && rf.ok && rf.offset_valid && rf.inliers >= config.refine_min_inliers) {
       // Slow estimate: the offset is a property of the sensor (contrast, blur), not of one tick.
-      polarity_offset_px += config.refine_offset_gain * rf.offset_residual_px;
-      polarity_offset_px = std::clamp(polarity_offset_px, -2.0, 2.0);
+      track.polarity_offset_px += config.refine_offset_gain * rf.offset_residual_px;
+      track.polarity_offset_px = std::clamp(track.polarity_offset_px, -2.0, 2.0);
     }
     // A thin main fit at slow motion (few inliers, window mostly noise) is left
     // to the line memory when that is on and holds more evidence.
@@ -155,9 +151,9 @@ struct HorizonEstimator::Impl {
   /// noise): the rate from the memory's event times or the event-count bound,
   /// then the memory's line as a measurement of the past.
   void update_from_memory(std::int64_t t_us, Estimate& out) noexcept {
-    const double shift = config.refine_split_polarity ? polarity_offset_px : 0.0;
+    const double shift = config.refine_split_polarity ? track.polarity_offset_px : 0.0;
     const detail::MemoryFit mf = detail::fit_line_memory(ingest.memory(), config, t_us, kf.angle(), shift);
-    const double bound = detail::rate_bound(config, half_length_px, mf.recent);
+    const double bound = detail::rate_bound(config, track.half_length_px, mf.recent);
     const double rate_floor = config.rate_floor_dps * kRadPerDeg;
     // The fitted rate is the mean over up to line_memory_us: used only if the
     // recent inflow could have come from it (a decelerating or reversing line
@@ -185,7 +181,7 @@ struct HorizonEstimator::Impl {
     out.from_line_memory = true;
     out.meas_valid = true;
     out.meas_angle_rad = z;
-    gate_misses = 0;
+    track.gate_misses = 0;
   }
 
   /// Feeds the main measurement (or counts a gated miss).
@@ -198,11 +194,11 @@ struct HorizonEstimator::Impl {
         m.angle = unwrap_to(m.angle, kf.angle(), units::kPi);
         kf.update(m.angle, m.r);
       }
-      gate_misses = 0;
+      track.gate_misses = 0;
       out.meas_valid = true;
       out.meas_angle_rad = m.angle;
     } else if (gated && !out.from_line_memory) {
-      ++gate_misses;
+      ++track.gate_misses;
     }
   }
 
@@ -211,7 +207,7 @@ struct HorizonEstimator::Impl {
   void set_memory_band() noexcept {
     const double alpha = kf.angle();
     ingest.set_band(static_cast<float>(std::sin(alpha)), static_cast<float>(std::cos(alpha)),
-                    static_cast<float>(line_mu_u * std::sin(alpha) + line_mu_v * std::cos(alpha)));
+                    static_cast<float>(track.line_mu_u * std::sin(alpha) + track.line_mu_v * std::cos(alpha)));
   }
 
   Estimate on_tick(std::int64_t t_us, double input_accel) noexcept {
@@ -219,23 +215,23 @@ struct HorizonEstimator::Impl {
     Estimate out;
     out.t_us = t_us;
     predict(t_us, input_accel);
-    const bool gated = refined() && kf.initialized() && gate_misses < config.reacquire_ticks;
+    const bool gated = refined() && kf.initialized() && track.gate_misses < config.reacquire_ticks;
     const HoughPeak pk = find_peak(gated);
     out.gated = gated;
     out.votes = pk.votes;
     out.window_size = ingest.window().size();
     const Measurement m = measure(pk, t_us, out);
-    main_misses = m.valid ? 0 : main_misses + 1;
+    track.main_misses = m.valid ? 0 : track.main_misses + 1;
     if (refined() && config.line_memory && kf.initialized() && !m.valid &&
-        main_misses >= config.line_memory_after_misses) {
+        track.main_misses >= config.line_memory_after_misses) {
       update_from_memory(t_us, out);
     }
     update(m, gated, out);
     out.locked = kf.initialized();
     out.line_memory_size = ingest.memory().size();
     if (refined() && config.line_memory && out.locked) set_memory_band();
-    out.side_evidence = side_evidence;
-    out.polarity_offset_px = polarity_offset_px;
+    out.side_evidence = track.side_evidence;
+    out.polarity_offset_px = track.polarity_offset_px;
     out.angle_rad = kf.angle();
     out.rate_rad_s = kf.rate();
     if (refined() && out.locked) out.angle_rad += kf.rate() * config.latency_compensation_us * 1e-6;
@@ -256,13 +252,13 @@ struct HorizonEstimator::Impl {
     const double beta_rate_sign = rate_dps > 0.0 ? -1.0 : 1.0;  // β̇ = −α̇
     // Consistent with the current side: Σ sign(r)·pol has the sign of −β̇.
     const double e = -beta_rate_sign * dir_sign * rf.polarity_sum / rf.polarity_n;
-    side_evidence = config.polarity_decay * side_evidence + e;
-    if (side_evidence < -config.polarity_flip_threshold) {
+    track.side_evidence = config.polarity_decay * track.side_evidence + e;
+    if (track.side_evidence < -config.polarity_flip_threshold) {
       const double shift = kf.angle() > 0.0 ? -units::kPi : units::kPi;
       kf.shift_angle(shift);
       meas += shift;
-      side_evidence = -side_evidence;
-      polarity_offset_px = -polarity_offset_px;
+      track.side_evidence = -track.side_evidence;
+      track.polarity_offset_px = -track.polarity_offset_px;
       ++flips;
     }
   }

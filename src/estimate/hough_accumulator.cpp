@@ -395,21 +395,22 @@ void HoughAccumulator::flush() noexcept {
   } else {
     for (std::size_t i = 0; i < n_add_list_; ++i) in_add_list_[add_list_[i]] = 0;
   }
+  forget_deferred();
+  dirty_ = stale;
+}
+
+void HoughAccumulator::forget_deferred() noexcept {
   n_add_list_ = 0;
   n_removed_ = 0;
   n_dropped_ = 0;
   pending_adds_ = 0;
-  dirty_ = stale;
 }
 
 void HoughAccumulator::clear() noexcept {
   counts_in_ = CountsIn::kZero;  // zeroed lazily, if the array is ever needed
   std::memset(slot_state_.data(), kEmpty, slot_state_.size());
   std::memset(in_add_list_.data(), 0, in_add_list_.size());
-  n_add_list_ = 0;
-  n_removed_ = 0;
-  n_dropped_ = 0;
-  pending_adds_ = 0;
+  forget_deferred();
   live_ = 0;
   max_votes_ = 0;
   argmax_ = 0;

@@ -30,21 +30,14 @@ namespace {
 
 using detail::BinsJob;
 
+/// W lanes of float, int32, uint16, uint8 (GNU vector extensions; a dependent
+/// vector_size needs the typedef form).
 template <int W>
-struct Vec;
-template <>
-struct Vec<8> {
-  using F = float __attribute__((vector_size(32)));
-  using I = std::int32_t __attribute__((vector_size(32)));
-  using U = std::uint16_t __attribute__((vector_size(16)));
-  using B = std::uint8_t __attribute__((vector_size(8)));
-};
-template <>
-struct Vec<16> {
-  using F = float __attribute__((vector_size(64)));
-  using I = std::int32_t __attribute__((vector_size(64)));
-  using U = std::uint16_t __attribute__((vector_size(32)));
-  using B = std::uint8_t __attribute__((vector_size(16)));
+struct Vec {
+  typedef float F __attribute__((vector_size(4 * W)));
+  typedef std::int32_t I __attribute__((vector_size(4 * W)));
+  typedef std::uint16_t U __attribute__((vector_size(2 * W)));
+  typedef std::uint8_t B __attribute__((vector_size(W)));
 };
 
 /// One block of W columns at k0 (W = 8 or 16) of one event.

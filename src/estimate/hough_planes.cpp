@@ -38,6 +38,24 @@ HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE __m512i one_hot_avx512(const std::ui
   return _mm512_sllv_epi64(one, _mm512_cvtepu8_epi64(_mm_cvtsi64_si128(r8)));
 }
 
+/// Half a Harley–Seal step: 8 events (i .. i + 7) into ones, twos, fours; eights out.
+template <bool kChecked, bool kIndexed>
+HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void csa8_avx512(const std::uint8_t* rho8, std::size_t stride,
+                                                             const std::uint16_t* index, std::size_t rows, __m512i one,
+                                                             std::size_t i, __m512i& ones, __m512i& twos,
+                                                             __m512i& fours, __m512i& eights) noexcept {
+#define hot(q) one_hot_avx512<kChecked, kIndexed>(rho8, stride, index, rows, one, i + (q))
+  __m512i twos_a, twos_b, fours_a, fours_b;
+  HORIZON_CSA(twos_a, ones, hot(0), hot(1));
+  HORIZON_CSA(twos_b, ones, hot(2), hot(3));
+  HORIZON_CSA(fours_a, twos, twos_a, twos_b);
+  HORIZON_CSA(twos_a, ones, hot(4), hot(5));
+  HORIZON_CSA(twos_b, ones, hot(6), hot(7));
+  HORIZON_CSA(fours_b, twos, twos_a, twos_b);
+  HORIZON_CSA(eights, fours, fours_a, fours_b);
+#undef hot
+}
+
 /// Harley–Seal step: 16 events (i .. i + 15) into ones..eights, sixteens out.
 template <bool kChecked, bool kIndexed>
 HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void csa16_avx512(const std::uint8_t* rho8, std::size_t stride,
@@ -45,24 +63,17 @@ HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void csa16_avx512(const std::uint8_t
                                                               std::size_t i, __m512i& ones, __m512i& twos,
                                                               __m512i& fours, __m512i& eights,
                                                               __m512i& sixteens) noexcept {
-#define hot(q) one_hot_avx512<kChecked, kIndexed>(rho8, stride, index, rows, one, i + (q))
-  __m512i twos_a, twos_b, fours_a, fours_b, eights_a, eights_b;
-  HORIZON_CSA(twos_a, ones, hot(0), hot(1));
-  HORIZON_CSA(twos_b, ones, hot(2), hot(3));
-  HORIZON_CSA(fours_a, twos, twos_a, twos_b);
-  HORIZON_CSA(twos_a, ones, hot(4), hot(5));
-  HORIZON_CSA(twos_b, ones, hot(6), hot(7));
-  HORIZON_CSA(fours_b, twos, twos_a, twos_b);
-  HORIZON_CSA(eights_a, fours, fours_a, fours_b);
-  HORIZON_CSA(twos_a, ones, hot(8), hot(9));
-  HORIZON_CSA(twos_b, ones, hot(10), hot(11));
-  HORIZON_CSA(fours_a, twos, twos_a, twos_b);
-  HORIZON_CSA(twos_a, ones, hot(12), hot(13));
-  HORIZON_CSA(twos_b, ones, hot(14), hot(15));
-  HORIZON_CSA(fours_b, twos, twos_a, twos_b);
-  HORIZON_CSA(eights_b, fours, fours_a, fours_b);
+  __m512i eights_a, eights_b;
+  csa8_avx512<kChecked, kIndexed>(rho8, stride, index, rows, one, i, ones, twos, fours, eights_a);
+  csa8_avx512<kChecked, kIndexed>(rho8, stride, index, rows, one, i + 8, ones, twos, fours, eights_b);
   HORIZON_CSA(sixteens, eights, eights_a, eights_b);
-#undef hot
+}
+
+/// plane += carry (bitwise, 64 bins per lane), the carry out replaces carry.
+HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void half_add_avx512(__m512i& plane, __m512i& carry) noexcept {
+  const __m512i out = _mm512_and_si512(plane, carry);
+  plane = _mm512_xor_si512(plane, carry);
+  carry = out;
 }
 
 /// Planes of one 8-column block (rho8 already offset to the block's columns).
@@ -83,21 +94,12 @@ HORIZON_TARGET_AVX512 HORIZON_ALWAYS_INLINE void planes_block_avx512(const std::
     }
     // Ripple the sixteens into planes 4..9 (counts ≤ 1023: no carry out of 9).
     __m512i c = sixteens;
-    __m512i t = _mm512_and_si512(p4, c);
-    p4 = _mm512_xor_si512(p4, c);
-    c = t;
-    t = _mm512_and_si512(p5, c);
-    p5 = _mm512_xor_si512(p5, c);
-    c = t;
-    t = _mm512_and_si512(p6, c);
-    p6 = _mm512_xor_si512(p6, c);
-    c = t;
-    t = _mm512_and_si512(p7, c);
-    p7 = _mm512_xor_si512(p7, c);
-    c = t;
-    t = _mm512_and_si512(p8, c);
-    p8 = _mm512_xor_si512(p8, c);
-    p9 = _mm512_xor_si512(p9, t);
+    half_add_avx512(p4, c);
+    half_add_avx512(p5, c);
+    half_add_avx512(p6, c);
+    half_add_avx512(p7, c);
+    half_add_avx512(p8, c);
+    p9 = _mm512_xor_si512(p9, c);
   }
   static_assert(kHoughPlanes == 10);
   const __m512i pl[kHoughPlanes] = {ones, twos, fours, eights, p4, p5, p6, p7, p8, p9};

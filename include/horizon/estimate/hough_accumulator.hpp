@@ -122,6 +122,8 @@ class HoughAccumulator {
   void revote_live() noexcept;
   /// flush(): apply the pending removals and adds to the array one by one.
   void apply_deferred() noexcept;
+  /// Empties the deferred-work lists (the add-list marks are the caller's).
+  void forget_deferred() noexcept;
   /// Constructor parts: the cos/sin tables and column offsets; every buffer.
   void build_tables();
   void allocate_state();
