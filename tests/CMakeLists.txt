@@ -15,11 +15,36 @@ set(deps_integration horizon::runtime)
 
 foreach(layer events estimate control protocol firmware sim io analysis runtime cli integration)
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
+  list(FILTER srcs EXCLUDE REGEX "_umockdev_test\\.cpp$")
   horizon_test(test_${layer} SOURCES ${srcs} DEPS ${deps_${layer}} LABELS ${layer})
 endforeach()
 
+# Tests against devices emulated with umockdev (docs/umockdev.md): the
+# *_umockdev_test.cpp files of a folder form test_<folder>_umockdev, which CTest
+# runs under umockdev-wrapper (the preload library then serves the test process
+# and every program it starts). Without libumockdev they are one skipped test.
+foreach(layer runtime integration)
+  file(GLOB_RECURSE usrcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*_umockdev_test.cpp)
+  if(NOT usrcs)
+    continue()
+  endif()
+  if(TARGET horizon_umockdev_support)
+    set(CMAKE_CROSSCOMPILING_EMULATOR ${UMOCKDEV_WRAPPER})
+    if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")  # the preload library comes before the ASan runtime
+      set(CMAKE_CROSSCOMPILING_EMULATOR env ASAN_OPTIONS=verify_asan_link_order=0 ${UMOCKDEV_WRAPPER})
+    endif()
+    horizon_test(test_${layer}_umockdev SOURCES ${usrcs} DEPS ${deps_${layer}} horizon_umockdev_support
+                 LABELS "${layer};umockdev")
+    unset(CMAKE_CROSSCOMPILING_EMULATOR)
+  else()
+    add_test(NAME test_${layer}_umockdev_skipped
+             COMMAND sh -c "echo 'libumockdev / umockdev-wrapper not found: the emulated-device tests in tests/${layer}/*_umockdev_test.cpp were not built (tools/setup installs umockdev and libumockdev-dev)'; exit 77")
+    set_tests_properties(test_${layer}_umockdev_skipped PROPERTIES SKIP_RETURN_CODE 77 LABELS "${layer};umockdev")
+  endif()
+endforeach()
+
 # Tests that run the horizon executable (CLI, pty, QEMU, daemon runs).
-foreach(layer cli integration)
+foreach(layer cli integration integration_umockdev)
   if(TARGET test_${layer})
     add_dependencies(test_${layer} horizon)
     target_compile_definitions(test_${layer} PRIVATE HORIZON_EXE="$<TARGET_FILE:horizon>")

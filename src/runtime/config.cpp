@@ -310,6 +310,9 @@ void read_all(Ctx& c, const toml::table* root, DaemonConfig& d) {
     s.get("body_zero_deg", e.body_zero_deg, -360.0, 360.0);
     s.get("disk_zero_deg", e.disk_zero_deg, -360.0, 360.0);
     s.get("helper_thread", e.helper_thread);
+    s.get_int("max_missed_reads", e.max_missed_reads, 0, 1'000'000);
+    s.get_int("stuck_reads", e.stuck_reads, 0, 100'000'000);
+    s.get("reopen_s", e.reopen_s, 0.001, 60.0);
   }
 }
 
@@ -453,9 +456,10 @@ std::string to_toml(const DaemonConfig& d) {
   const auto& en = d.encoder;
   o += fmt::format(
       "[encoder]\nkind = \"{}\"\nbody_device = {}\ndisk_device = {}\nspeed_hz = {}\nresolution_bits = "
-      "{}\nbody_zero_deg = {}\ndisk_zero_deg = {}\nhelper_thread = {}\n",
+      "{}\nbody_zero_deg = {}\ndisk_zero_deg = {}\nhelper_thread = {}\nmax_missed_reads = {}\nstuck_reads = "
+      "{}\nreopen_s = {}\n",
       to_string(en.kind), q(en.body_device), q(en.disk_device), en.speed_hz, en.resolution_bits, en.body_zero_deg,
-      en.disk_zero_deg, b(en.helper_thread));
+      en.disk_zero_deg, b(en.helper_thread), en.max_missed_reads, en.stuck_reads, en.reopen_s);
   return o;
 }
 

@@ -106,7 +106,8 @@ void Daemon::set_shedding(const ShedConfig& c) {
 }
 
 bool Daemon::armed_now(std::int64_t now_ns) const noexcept {
-  return config_.daemon.arm && !stopping_ && camera_connected_ && now_ns >= arm_after_ns_;
+  return config_.daemon.arm && !stopping_ && camera_connected_ && now_ns >= arm_after_ns_ &&
+         !encoder_guard_.blocks_arming();
 }
 
 void Daemon::on_camera_state(bool connected, const std::string& message) {
@@ -179,8 +180,12 @@ void Daemon::on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64
   ++ticks_;
   if (encoder_) {
     ScopedSpan span(trace_, Stage::kEncoderRead, 0);
+    encoder_->set_motors_armed(last_.command.armed);
     const EncoderReading r = encoder_->read();
-    if (r.valid) last_encoder_ = r;  // an invalid read is never used as truth
+    span.set_payload(r.valid ? std::llround((r.body_rad - r.disk_rad) * 1e9) : kEncoderInvalidPayload);
+    last_encoder_ = encoder_guard_.update(r, wake_ns);  // an invalid read is never used as truth
+    if (encoder_guard_.regained() && config_.control.feedback == "encoder")
+      arm_after_ns_ = std::max(arm_after_ns_, wake_ns + static_cast<std::int64_t>(config_.daemon.arm_delay_s * 1e9));
   }
   if (!stopping_) {
     const bool run_control = config_.daemon.trigger == Trigger::kTick || !commanded_since_tick_;
@@ -241,13 +246,14 @@ void Daemon::on_status() {
     }
     fmt::print(
         "[{:7.1f} s] angle {:+8.2f}° rate {:+8.1f}°/s err vs enc {} events {:7.1f}k/s lat p50 {:6.1f} µs p99 {:6.1f} "
-        "µs drops {} missed {}{} {}{}\n",
+        "µs drops {} missed {}{} {}{}{}\n",
         static_cast<double>(now - start_ns_) * 1e-9, last_.estimate.angle_rad * units::kDegPerRad,
         last_.estimate.rate_rad_s * units::kDegPerRad, err, rate / 1e3, period_latency_.quantile_ns(0.5) / 1e3,
         period_latency_.quantile_ns(0.99) / 1e3, drops, tick_.missed(),
         cc.shed_transfers > 0 ? fmt::format(" SHED {} transfers (~{} events)", cc.shed_transfers, cc.shed_events)
                               : std::string(),
         camera_connected_ ? (last_.command.armed ? "armed" : "disarmed") : "NO CAMERA",
+        encoder_guard_.lost() && encoder_ ? " ENCODER LOST" : "",
         uart_sink_ ? (uart_sink_->link_up() ? " uart up" : " UART DOWN") : "");
     std::fflush(stdout);
   }
@@ -448,7 +454,9 @@ void Daemon::fill_summary() {
   s.armed_commands = armed_commands_;
   s.sink_drops = uart_sink_ ? uart_sink_->counters().dropped : 0;
   s.estimator_drops = pipeline_.estimator().dropped_events();
-  s.encoder_failures = encoder_ ? encoder_->counters().failures + encoder_->counters().bad_check_bits : 0;
+  if (encoder_) s.encoder = encoder_->counters();
+  s.encoder_failures = s.encoder.invalid_reads;
+  s.encoder_losses = encoder_guard_.losses();
   s.latency_p50_us = total_latency_.quantile_ns(0.5) / 1e3;
   s.latency_p99_us = total_latency_.quantile_ns(0.99) / 1e3;
   s.latency_max_us = static_cast<double>(total_latency_.max_ns()) / 1e3;
@@ -508,6 +516,18 @@ std::string Daemon::summary_json() const {
                    {"device_drops", s.device_drops},
                    {"decode_violations", s.decode_violations},
                    {"encoder_failures", s.encoder_failures},
+                   {"encoder",
+                    {{"reads", s.encoder.reads},
+                     {"invalid_reads", s.encoder.invalid_reads},
+                     {"failures", s.encoder.failures},
+                     {"bad_check_bits", s.encoder.bad_check_bits},
+                     {"all_ones", s.encoder.all_ones},
+                     {"all_zeros", s.encoder.all_zeros},
+                     {"implausible", s.encoder.implausible},
+                     {"stuck", s.encoder.stuck},
+                     {"lost", s.encoder.lost},
+                     {"reopened", s.encoder.reopened},
+                     {"losses", s.encoder_losses}}},
                    {"shedding", shedding_},
                    {"shed_transfers", s.shed_transfers},
                    {"shed_bytes", s.shed_bytes},

@@ -8,8 +8,8 @@
 #include "horizon/units.hpp"
 
 namespace horizon::runtime {
-namespace {
-sim::ProfileSpec disk_spec(const SceneSection& s) {
+
+sim::ProfileSpec disk_profile_spec(const SceneSection& s) {
   sim::ProfileSpec p;
   p.offset_rad = s.offset_deg * units::kRadPerDeg;
   p.rate_rad_s = s.rate_dps * units::kRadPerDeg;
@@ -44,6 +44,7 @@ sim::PlantConfig plant_config(const DaemonConfig& c) {
   return p;
 }
 
+namespace {
 sim::CameraConfig camera_config(const DaemonConfig& c) {
   sim::CameraConfig k;
   k.contrast_on = k.contrast_off = c.sim_camera.contrast;
@@ -72,7 +73,7 @@ sim::EncoderConfig encoder_config(std::uint64_t seed) {
 }  // namespace
 
 SimulatedWorld::SimulatedWorld(const DaemonConfig& config)
-    : disk_(disk_spec(config.scene)),
+    : disk_(disk_profile_spec(config.scene)),
       plant_(plant_config(config)),
       camera_(camera_config(config), config.scene.initial_body_deg * units::kRadPerDeg - disk_.at(0.0).angle_rad),
       transport_(transport_config(config)),

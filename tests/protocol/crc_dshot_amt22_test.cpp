@@ -136,7 +136,8 @@ TEST(Amt22, position_and_turns) {
   EXPECT_EQ(hp::amt22_position(w14, 14).value, 0x1234);
   EXPECT_EQ(hp::amt22_position(w14, 14).status, hp::Amt22Status::kOk);
   EXPECT_EQ(hp::amt22_position(w14, 12).value, 0x1234 >> 2);
-  EXPECT_EQ(hp::amt22_position(0x0000, 14).status, hp::Amt22Status::kBadCheckBits);
+  EXPECT_EQ(hp::amt22_position(0x0000, 14).status, hp::Amt22Status::kAllZeros);
+  EXPECT_EQ(hp::amt22_position(0xC001, 14).status, hp::Amt22Status::kBadCheckBits);
   EXPECT_EQ(hp::amt22_turns(hp::amt22_with_check_bits(0x3FFF)).value, -1);
   EXPECT_EQ(hp::amt22_turns(hp::amt22_with_check_bits(0x2000)).value, -8192);
   EXPECT_EQ(hp::amt22_turns(hp::amt22_with_check_bits(5)).value, 5);

@@ -142,6 +142,9 @@ struct EncoderSection {
   double body_zero_deg = 0.0;
   double disk_zero_deg = 0.0;
   bool helper_thread = false;  ///< read on a pinned helper thread (SPSC handoff)
+  int max_missed_reads = 5;    ///< encoder feedback: disarm after more invalid reads than this in a row
+  int stuck_reads = 200;       ///< body word identical for more reads than this while armed = frozen (0 = off)
+  double reopen_s = 0.1;       ///< a vanished node is retried this often
 };
 
 struct DaemonConfig {

@@ -29,6 +29,7 @@
 #include "horizon/runtime/config.hpp"
 #include "horizon/runtime/control_pipeline.hpp"
 #include "horizon/runtime/devices.hpp"
+#include "horizon/runtime/encoder_guard.hpp"
 #include "horizon/runtime/latency_histogram.hpp"
 #include "horizon/runtime/lifecycle.hpp"
 #include "horizon/runtime/reactor.hpp"
@@ -69,8 +70,10 @@ struct DaemonSummary {
   std::uint64_t estimator_drops = 0;
   std::uint64_t decode_violations = 0;
   std::uint64_t device_drops = 0;
-  std::uint64_t encoder_failures = 0;
-  std::uint64_t shed_transfers = 0;  ///< camera transfers shed unread (stale: host overloaded)
+  std::uint64_t encoder_failures = 0;  ///< encoder reads not used (EncoderCounters::invalid_reads)
+  EncoderCounters encoder;             ///< the encoder's counters by kind
+  std::uint64_t encoder_losses = 0;    ///< times more than encoder.max_missed_reads reads in a row were invalid
+  std::uint64_t shed_transfers = 0;    ///< camera transfers shed unread (stale: host overloaded)
   std::uint64_t shed_bytes = 0;
   std::uint64_t shed_events = 0;  ///< estimated events in them
   double latency_p50_us = 0.0;    ///< USB arrival → motor command submitted
@@ -178,7 +181,8 @@ class Daemon {
   bool shedding_ = true;
   int exit_code_ = 0;
   ControlOutput last_;
-  EncoderReading last_encoder_;
+  EncoderReading last_encoder_;  // what the guard hands out: valid, held, or lost (invalid)
+  EncoderGuard encoder_guard_{config_.encoder.max_missed_reads, config_.control.feedback == "encoder"};
   std::uint64_t period_events_ = 0;
   std::int64_t period_start_ns_ = 0;
   std::chrono::microseconds watchdog_period_{0};

@@ -114,8 +114,15 @@ struct EncoderReading {
 
 struct EncoderCounters {
   std::uint64_t reads = 0;
-  std::uint64_t failures = 0;        ///< ioctl errors
-  std::uint64_t bad_check_bits = 0;  ///< K1/K0 mismatch
+  std::uint64_t invalid_reads = 0;   ///< reads that returned valid = false (any cause below)
+  std::uint64_t failures = 0;        ///< ioctl errors (EIO, node vanished, ...) and reads while the node was closed
+  std::uint64_t bad_check_bits = 0;  ///< K1/K0 mismatch (or a 12-bit word with its low bits set)
+  std::uint64_t all_ones = 0;        ///< 0xFFFF words: MISO floating
+  std::uint64_t all_zeros = 0;       ///< 0x0000 words: MISO held low
+  std::uint64_t implausible = 0;     ///< valid words jumping faster than the part can turn
+  std::uint64_t stuck = 0;           ///< words rejected as frozen (encoder.stuck_reads)
+  std::uint64_t lost = 0;            ///< times a node was closed after it vanished or kept failing
+  std::uint64_t reopened = 0;        ///< times it was reopened and reconfigured
 };
 
 class EncoderSource {
@@ -125,6 +132,8 @@ class EncoderSource {
   virtual EncoderReading read() noexcept = 0;
   [[nodiscard]] virtual EncoderCounters counters() const noexcept = 0;
   [[nodiscard]] virtual std::string_view kind() const noexcept = 0;
+  /// Whether the motors are armed now (a frozen-word check only makes sense while they spin).
+  virtual void set_motors_armed(bool armed) noexcept { (void)armed; }
 };
 
 }  // namespace horizon::runtime

@@ -37,6 +37,10 @@ struct WorldTruth {
   [[nodiscard]] double relative_rad() const noexcept { return body_rad - disk_rad; }
 };
 
+/// The sim layer's disk profile and plant for a config (the world below uses them, so can other rigs).
+sim::ProfileSpec disk_profile_spec(const SceneSection& scene);
+sim::PlantConfig plant_config(const DaemonConfig& config);
+
 class SimulatedWorld {
  public:
   /// Throws std::invalid_argument (naming the field) on a bad config.

@@ -32,7 +32,7 @@ enum class Stage : std::uint8_t {
   kUartSubmit,       ///< motor frame handed to the sink (async write started)
   kUartComplete,     ///< async write completion
   kTelemetryRx,      ///< telemetry frame received from the FC
-  kEncoderRead,      ///< encoder (SPI / sim) read
+  kEncoderRead,      ///< encoder (SPI / sim) read (payload: body − disk read [nrad]; INT64_MIN when invalid)
   kShed,             ///< a stale transfer not decoded (host overloaded; payload: bytes)
   kCount
 };
