@@ -25,10 +25,11 @@ function(horizon_layer name)
   add_library(horizon::${name} ALIAS horizon_${name})
 endfunction()
 
-# horizon_test(<name> SOURCES <files...> DEPS <targets...>) adds one GoogleTest
-# executable and registers its tests with CTest.
+# horizon_test(<name> SOURCES <files...> DEPS <targets...> [LABELS ...] [PROPERTIES ...])
+# adds one GoogleTest executable and registers its tests with CTest (PROPERTIES: extra
+# CTest properties for every test in it, e.g. RUN_SERIAL TRUE).
 function(horizon_test name)
-  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(T "" "" "SOURCES;DEPS;LABELS;PROPERTIES" ${ARGN})
   if(NOT T_SOURCES)
     return()
   endif()
@@ -39,5 +40,5 @@ function(horizon_test name)
     HORIZON_BINARY_DIR="${PROJECT_BINARY_DIR}"
     HORIZON_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   include(GoogleTest)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABELS}" ${T_PROPERTIES})
 endfunction()

@@ -33,13 +33,18 @@ foreach(layer runtime integration)
     if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")  # the preload library comes before the ASan runtime
       set(CMAKE_CROSSCOMPILING_EMULATOR env ASAN_OPTIONS=verify_asan_link_order=0 ${UMOCKDEV_WRAPPER})
     endif()
+    # The integration ones fly a real-time loop through the emulation: alone, not beside another test.
+    set(serial "")
+    if(layer STREQUAL "integration")
+      set(serial RUN_SERIAL TRUE)
+    endif()
     horizon_test(test_${layer}_umockdev SOURCES ${usrcs} DEPS ${deps_${layer}} horizon_umockdev_support
-                 LABELS "${layer};umockdev")
+                 LABELS ${layer}_umockdev PROPERTIES ${serial})
     unset(CMAKE_CROSSCOMPILING_EMULATOR)
   else()
     add_test(NAME test_${layer}_umockdev_skipped
              COMMAND sh -c "echo 'libumockdev / umockdev-wrapper not found: the emulated-device tests in tests/${layer}/*_umockdev_test.cpp were not built (tools/setup installs umockdev and libumockdev-dev)'; exit 77")
-    set_tests_properties(test_${layer}_umockdev_skipped PROPERTIES SKIP_RETURN_CODE 77 LABELS "${layer};umockdev")
+    set_tests_properties(test_${layer}_umockdev_skipped PROPERTIES SKIP_RETURN_CODE 77 LABELS ${layer}_umockdev)
   endif()
 endforeach()
 

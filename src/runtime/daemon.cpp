@@ -174,19 +174,23 @@ void Daemon::control_and_send(std::int64_t t_us, std::int64_t now_ns) {
   }
 }
 
+void Daemon::read_encoder(std::int64_t wake_ns) noexcept {
+  ScopedSpan span(trace_, Stage::kEncoderRead, 0);
+  encoder_->set_motors_armed(last_.command.armed);
+  const EncoderReading r = encoder_->read();
+  span.set_payload(r.valid ? std::llround((r.body_rad - r.disk_rad) * 1e9) : kEncoderInvalidPayload);
+  last_encoder_ = encoder_guard_.update(r, wake_ns);  // an invalid read is never used as truth
+  if (encoder_guard_.regained() && encoder_guard_.drives_control())
+    arm_after_ns_ = std::max(arm_after_ns_, wake_ns + static_cast<std::int64_t>(config_.daemon.arm_delay_s * 1e9));
+}
+
 void Daemon::on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64_t expirations) {
   if (tick_probe_) tick_probe_(true);
   trace_.record(Stage::kTickWake, newest_packet_, deadline_ns, wake_ns, static_cast<std::int64_t>(expirations));
   ++ticks_;
-  if (encoder_) {
-    ScopedSpan span(trace_, Stage::kEncoderRead, 0);
-    encoder_->set_motors_armed(last_.command.armed);
-    const EncoderReading r = encoder_->read();
-    span.set_payload(r.valid ? std::llround((r.body_rad - r.disk_rad) * 1e9) : kEncoderInvalidPayload);
-    last_encoder_ = encoder_guard_.update(r, wake_ns);  // an invalid read is never used as truth
-    if (encoder_guard_.regained() && config_.control.feedback == "encoder")
-      arm_after_ns_ = std::max(arm_after_ns_, wake_ns + static_cast<std::int64_t>(config_.daemon.arm_delay_s * 1e9));
-  }
+  // The encoder-driven controller needs this tick's reading before its command; as ground truth
+  // only, the reading is taken after the command has left (docs/daemon.md, encoders).
+  if (encoder_ && encoder_guard_.drives_control()) read_encoder(wake_ns);
   if (!stopping_) {
     const bool run_control = config_.daemon.trigger == Trigger::kTick || !commanded_since_tick_;
     if (run_control) {
@@ -199,6 +203,7 @@ void Daemon::on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64
       }
     }
     commanded_since_tick_ = false;
+    if (encoder_ && !encoder_guard_.drives_control()) read_encoder(wake_ns);
     // Scoring (no formatting here): estimate vs encoder, truth in simulation.
     const double now_s = static_cast<double>(wake_ns - start_ns_) * 1e-9;
     if (last_.estimate.locked) ++locked_ticks_;

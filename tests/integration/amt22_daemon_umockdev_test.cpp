@@ -68,9 +68,44 @@ struct DaemonRun {
   std::vector<Frame> frames;
   nlohmann::json summary;
   std::string err, out;
-  std::vector<runtime::Span> reads;  // encoder_read spans
+  std::vector<runtime::Span> reads;    // encoder_read spans
+  std::vector<runtime::Span> wakes;    // tick_wake spans
+  std::vector<runtime::Span> submits;  // uart_submit spans
+  std::vector<runtime::Span> steps;    // pd_alloc spans (the control step)
   std::int64_t spawn_ns = 0;
 };
+
+// Per tick (between two tick wakes): did the encoder read start before the control step?
+// And how long from the tick's deadline to the command's submission.
+struct Order {
+  std::size_t read_first = 0, step_first = 0;
+  std::vector<double> deadline_to_submit_us;
+};
+Order tick_order(const DaemonRun& r) {
+  Order o;
+  std::size_t i = 0, j = 0, q = 0;
+  const auto first_in = [](const std::vector<runtime::Span>& v, std::size_t& at, std::int64_t a, std::int64_t b) {
+    while (at < v.size() && v[at].begin_ns < a) ++at;
+    return at < v.size() && v[at].begin_ns < b ? &v[at] : nullptr;
+  };
+  for (std::size_t k = 0; k + 1 < r.wakes.size(); ++k) {
+    // tick_wake spans run from the deadline to the wake: a tick's work lies between two wakes
+    const std::int64_t a = r.wakes[k].begin_ns + r.wakes[k].duration_ns;
+    const std::int64_t b = r.wakes[k + 1].begin_ns + r.wakes[k + 1].duration_ns;
+    const runtime::Span* read = first_in(r.reads, i, a, b);
+    const runtime::Span* step = first_in(r.steps, j, a, b);
+    const runtime::Span* submit = first_in(r.submits, q, a, b);
+    if (read == nullptr || step == nullptr) continue;
+    if (read->begin_ns < step->begin_ns) {
+      ++o.read_first;
+    } else {
+      ++o.step_first;
+    }
+    if (submit != nullptr && submit->begin_ns > step->begin_ns)
+      o.deadline_to_submit_us.push_back(static_cast<double>(submit->begin_ns - r.wakes[k].begin_ns) / 1e3);
+  }
+  return o;
+}
 
 // The rig's world: the disk spins at 90°/s, the body starts at 0 (the daemon's simulated camera
 // gets `scene`: it only feeds the estimator, which the encoder-driven controller does not use).
@@ -197,7 +232,14 @@ class Amt22Daemon : public ::testing::Test {
     if (fs::exists(json)) r.summary = nlohmann::json::parse(slurp(json));
     if (fs::exists(trace)) {
       for (const runtime::Span& s : runtime::read_chrome_trace(trace))
-        if (s.kind == 0 && s.id == static_cast<std::uint8_t>(runtime::Stage::kEncoderRead)) r.reads.push_back(s);
+        if (s.kind == 0 && s.id == static_cast<std::uint8_t>(runtime::Stage::kEncoderRead))
+          r.reads.push_back(s);
+        else if (s.kind == 0 && s.id == static_cast<std::uint8_t>(runtime::Stage::kTickWake))
+          r.wakes.push_back(s);
+        else if (s.kind == 0 && s.id == static_cast<std::uint8_t>(runtime::Stage::kUartSubmit))
+          r.submits.push_back(s);
+        else if (s.kind == 0 && s.id == static_cast<std::uint8_t>(runtime::Stage::kPdAlloc))
+          r.steps.push_back(s);
     }
     return r;
   }
@@ -337,6 +379,11 @@ TEST_F(Amt22Daemon, flies_the_encoder_driven_controller_for_10_s_at_1_khz_with_e
   ASSERT_GT(n, 1000U);
   const double track_emulated = std::sqrt(sq / static_cast<double>(n));
 
+  // The encoder-driven controller reads before it commands (this tick's reading, not the last one's).
+  const Order order = tick_order(r);
+  EXPECT_GT(order.read_first, 4'000U);
+  EXPECT_EQ(order.step_first, 0U);
+
   // Reference: the same loop on the daemon's own simulated encoder and plant.
   const std::string ref_text = config_text("/dev/null", 5.0);
   std::string ref = ref_text;
@@ -363,6 +410,27 @@ TEST_F(Amt22Daemon, flies_the_encoder_driven_controller_for_10_s_at_1_khz_with_e
   for (const runtime::Span& s : r.reads) us.push_back(static_cast<double>(s.duration_ns) / 1e3);
   std::printf("encoder_read under umockdev (2 reads): p50 %.1f us, p99 %.1f us over %zu ticks\n", percentile(us, 0.5),
               percentile(us, 0.99), us.size());
+}
+
+// With vision feedback the encoders are ground truth only: they are read after the command left.
+TEST_F(Amt22Daemon, with_vision_feedback_the_reads_come_after_the_command) {
+  std::string text = config_text(uart_.string(), 3.0, "", kDaemonScene);
+  text.replace(text.find("feedback = \"encoder\""), 20, "feedback = \"vision\" ");
+  make_rig(config_text(uart_.string(), 3.0));
+  const DaemonRun r = run(text, 30.0);
+  ASSERT_TRUE(WIFEXITED(r.status)) << r.err;
+  ASSERT_EQ(WEXITSTATUS(r.status), 0) << r.err;
+  const Order order = tick_order(r);
+  EXPECT_GT(order.step_first, 1'000U);
+  EXPECT_EQ(order.read_first, 0U);
+  std::vector<double> us;
+  for (const runtime::Span& sp : r.reads) us.push_back(static_cast<double>(sp.duration_ns) / 1e3);
+  std::printf(
+      "vision feedback, tick trigger: tick deadline -> uart_submit p50 %.1f us, p99 %.1f us; encoder_read (after "
+      "it) p50 %.1f us over %zu ticks\n",
+      percentile(order.deadline_to_submit_us, 0.5), percentile(order.deadline_to_submit_us, 0.99), percentile(us, 0.5),
+      order.deadline_to_submit_us.size());
+  EXPECT_EQ(r.summary["encoder"]["invalid_reads"].get<std::uint64_t>(), 0U);
 }
 
 TEST_F(Amt22Daemon, every_fault_is_counted_logged_never_used_and_disarms_until_reads_are_good) {
@@ -439,7 +507,10 @@ TEST_F(Amt22Daemon, every_fault_is_counted_logged_never_used_and_disarms_until_r
   EXPECT_GE(enc["stuck"].get<std::uint64_t>() + 50, frozen);
   EXPECT_GT(pair_->node(1).stats().failed, 0U);
   EXPECT_GE(enc["failures"].get<std::uint64_t>(), pair_->node(1).stats().failed);
-  EXPECT_EQ(enc["implausible"].get<std::uint64_t>(), 0U);
+  EXPECT_EQ(enc["implausible"].get<std::uint64_t>(), 0U) << r.err;
+  for (const auto* log : {&body, &disk})
+    for (const Amt22Message& m : *log)
+      ASSERT_EQ(m.violations, 0U) << amt22_violation_names(m.violations) << " at " << m.t_ns - r.spawn_ns << " ns";
   EXPECT_GE(enc["lost"].get<std::uint64_t>(), 1U);      // the vanished node (and EIO past 100 in a row)
   EXPECT_GE(enc["reopened"].get<std::uint64_t>(), 1U);  // and back
   EXPECT_EQ(enc["losses"].get<std::uint64_t>(), w.size());

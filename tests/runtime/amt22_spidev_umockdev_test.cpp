@@ -202,16 +202,26 @@ TEST_F(Amt22Spidev, a_frozen_body_word_is_rejected_after_stuck_reads_while_armed
 
 TEST_F(Amt22Spidev, a_word_jumping_faster_than_the_part_can_turn_is_rejected_until_time_allows_it) {
   Amt22Encoder enc(section());
-  ASSERT_TRUE(enc.read().valid);
-  sleep_ms(2);
-  body_ = body_ + 2.5;  // 143° since the last read: needs ≥ 6 ms at 4000 rpm
-  const std::int64_t t0 = runtime::monotonic_ns();
-  EXPECT_FALSE(enc.read().valid);
-  EXPECT_EQ(enc.counters().implausible, 1U);
-  while (runtime::monotonic_ns() - t0 < 8'000'000) sleep_ms(1);
-  const runtime::EncoderReading r = enc.read();
-  ASSERT_TRUE(r.valid);
-  EXPECT_DOUBLE_EQ(r.body_rad, quantised(body_.load(), 14));
+  // 170° between two reads needs ≥ 7.1 ms at 4000 rpm; retried if this machine stalled that long.
+  bool rejected = false;
+  for (int attempt = 0; attempt < 20 && !rejected; ++attempt) {
+    const std::int64_t t0 = runtime::monotonic_ns();
+    ASSERT_TRUE(enc.read().valid);
+    body_ = body_ + 170.0 * units::kRadPerDeg;
+    const bool valid = enc.read().valid;
+    if (runtime::monotonic_ns() - t0 < 6'000'000) {
+      EXPECT_FALSE(valid);
+      rejected = !valid;
+    }
+    if (valid) continue;
+    EXPECT_GE(enc.counters().implausible, 1U);
+    const std::int64_t t1 = runtime::monotonic_ns();
+    while (runtime::monotonic_ns() - t1 < 8'000'000) sleep_ms(1);
+    const runtime::EncoderReading r = enc.read();  // now the part could have turned that far
+    ASSERT_TRUE(r.valid);
+    EXPECT_DOUBLE_EQ(r.body_rad, quantised(body_.load(), 14));
+  }
+  EXPECT_TRUE(rejected);
 }
 
 TEST_F(Amt22Spidev, ioctl_errors_are_counted_and_the_next_good_read_is_used) {

@@ -130,6 +130,7 @@ class Daemon {
   void on_camera_state(bool connected, const std::string& message);
   void on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64_t expirations);
   void control_and_send(std::int64_t t_us, std::int64_t now_ns);
+  void read_encoder(std::int64_t wake_ns) noexcept;
   [[nodiscard]] bool armed_now(std::int64_t now_ns) const noexcept;
   void send_safe();
   void on_status();

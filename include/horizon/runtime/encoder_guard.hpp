@@ -37,6 +37,8 @@ class EncoderGuard {
   const EncoderReading& update(const EncoderReading& read, std::int64_t now_ns) noexcept;
 
   [[nodiscard]] bool lost() const noexcept { return lost_; }
+  /// The controller's feedback is the encoder.
+  [[nodiscard]] bool drives_control() const noexcept { return drives_control_; }
   /// True when a loss blocks arming (encoder feedback and lost).
   [[nodiscard]] bool blocks_arming() const noexcept { return drives_control_ && lost_; }
   /// True right after the update that ended a loss (not for the very first valid reading).
