@@ -196,10 +196,13 @@ void Amt22Encoder::lose(Channel& c, std::int64_t now_ns, int err) noexcept {
   ++counters_.lost;
   ++c.cycles;
   if (now_ns - c.state_logged_ns < kLogPeriodNs) return;  // a storm: summed up in the next message
+  char times[48] = "";
+  if (c.cycles > 1) {
+    const auto n = fmt::format_to_n(times, sizeof times - 1, " ({} times since the last message)", c.cycles).size;
+    times[std::min<std::size_t>(n, sizeof times - 1)] = '\0';
+  }
   log_->warn("encoder {} ({}): {} — node closed{}; reopening every {:.0f} ms until it is back", c.role, c.dev.path(),
-             std::strerror(err),
-             c.cycles > 1 ? fmt::format(" ({} times since the last message)", c.cycles) : std::string(),
-             config_.reopen_s * 1e3);
+             std::strerror(err), times, config_.reopen_s * 1e3);
   c.state_logged_ns = now_ns;
   c.cycles = 0;
 }
