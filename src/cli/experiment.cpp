@@ -2,26 +2,9 @@
 //
 // Subcommands: rmse-speed, step, bode, inertia, thrust-map, latency, all (see
 // docs/experiments.md). Each lives in its own experiment_*.cpp; this file only
-// registers the parent command and the shared error handling.
-#include <cstdio>
-#include <exception>
-
+// registers the parent command. Every subcommand runs in cli::on_run() (guarded.hpp).
 #include "command.hpp"
 #include "experiment_common.hpp"
-
-namespace horizon::cli::exp {
-
-int guarded(const char* name, int& exit_code, const std::function<int()>& body) {
-  try {
-    exit_code = body();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "horizon experiment %s: error: %s\n", name, e.what());
-    exit_code = 1;
-  }
-  return exit_code;
-}
-
-}  // namespace horizon::cli::exp
 
 namespace {
 

@@ -13,6 +13,8 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+
+#include "horizon/error.hpp"
 #include "horizon/units.hpp"
 
 extern char** environ;
@@ -28,7 +30,17 @@ std::string trim(std::string s) {
   return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
 }
 
-std::vector<std::string> split(const std::string& line) {
+}  // namespace
+
+bool next_csv_row(std::istream& in, std::string& line, std::size_t& line_no) {
+  while (std::getline(in, line)) {
+    ++line_no;
+    if (!trim(line).empty() && trim(line)[0] != '#') return true;
+  }
+  return false;
+}
+
+std::vector<std::string> split_csv_row(const std::string& line) {
   std::vector<std::string> out;
   std::string cell;
   std::istringstream in(line);
@@ -37,11 +49,9 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
-}  // namespace
-
 std::string read_text(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open for reading");
+  if (!in) throw InputError(path.string() + ": cannot open for reading");
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
@@ -52,92 +62,105 @@ void write_text(const fs::path& path, const std::string& text) {
   const fs::path tmp = path.string() + ".tmp";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot open for writing");
+    if (!out) throw RuntimeFailure(tmp.string() + ": cannot open for writing");
     out << text;
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
+    if (!out) throw RuntimeFailure(tmp.string() + ": write failed");
   }
   fs::rename(tmp, path);
 }
 
-TickLog read_tick_log(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open tick log");
-  TickLog log;
-  log.source = path.string();
-  std::string line;
-  std::size_t line_no = 0;
-  std::vector<std::string> header;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (trim(line).empty() || trim(line)[0] == '#') continue;
-    header = split(line);
-    break;
-  }
-  if (header.empty()) throw std::runtime_error(path.string() + ": empty file, expected a CSV header row");
-  std::map<std::string, std::size_t> col;
-  for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
-  auto find = [&](std::initializer_list<const char*> names) -> std::optional<std::size_t> {
-    for (const char* n : names) {
-      if (auto it = col.find(n); it != col.end()) return it->second;
-    }
-    return std::nullopt;
-  };
-  const auto c_tus = find({"t_us"}), c_ts = find({"t_s"});
-  const auto c_est = find({"est_angle_deg"});
-  if (!c_tus && !c_ts)
-    throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": header has no t_us or t_s column");
-  if (!c_est)
-    throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": header has no est_angle_deg column");
-  const auto c_rate = find({"est_rate_dps"}), c_valid = find({"meas_valid"});
-  const auto c_true = find({"true_angle_deg"}), c_trate = find({"true_rate_dps"});
-  const auto c_ref = find({"ref_angle_deg", "angle_des_deg", "target_angle_deg"});
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::size_t truth_cells = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (trim(line).empty() || trim(line)[0] == '#') continue;
-    const auto cells = split(line);
-    auto num = [&](std::size_t c, const char* name, bool allow_empty) {
-      if (c >= cells.size() || cells[c].empty()) {
-        if (allow_empty) return nan;
-        throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": column '" + name + "' is empty");
+namespace {
+
+/// Where the tick-log columns are (header row at `line_no`).
+struct LogColumns {
+  std::optional<std::size_t> t_us, t_s, est, rate, valid, truth, true_rate, ref;
+
+  LogColumns(const std::vector<std::string>& header, const std::string& file, std::size_t line_no) {
+    std::map<std::string, std::size_t> col;
+    for (std::size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+    auto find = [&](std::initializer_list<const char*> names) -> std::optional<std::size_t> {
+      for (const char* n : names) {
+        if (auto it = col.find(n); it != col.end()) return it->second;
       }
-      char* end = nullptr;
-      const double v = std::strtod(cells[c].c_str(), &end);
-      if (end == cells[c].c_str() || *end != '\0') {
-        throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": column '" + name + "': '" +
-                                 cells[c] + "' is not a number");
-      }
-      return v;
+      return std::nullopt;
     };
-    log.t_s.push_back(c_tus ? num(*c_tus, "t_us", false) * 1e-6 : num(*c_ts, "t_s", false));
-    log.est_angle_rad.push_back(num(*c_est, "est_angle_deg", false) * units::kRadPerDeg);
-    if (c_rate) log.est_rate_rad_s.push_back(num(*c_rate, "est_rate_dps", true) * units::kRadPerDeg);
-    if (c_valid) log.meas_valid.push_back(num(*c_valid, "meas_valid", true) > 0.5 ? 1 : 0);
-    if (c_true) {
-      const double v = num(*c_true, "true_angle_deg", true);
-      if (std::isfinite(v)) ++truth_cells;
-      log.true_angle_rad.push_back(v * units::kRadPerDeg);
-    }
-    if (c_trate) log.true_rate_rad_s.push_back(num(*c_trate, "true_rate_dps", true) * units::kRadPerDeg);
-    if (c_ref) log.ref_angle_rad.push_back(num(*c_ref, "ref_angle_deg", true) * units::kRadPerDeg);
-    if (log.t_s.size() > 1 && !(log.t_s.back() > log.t_s[log.t_s.size() - 2])) {
-      throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": time does not increase");
-    }
+    t_us = find({"t_us"});
+    t_s = find({"t_s"});
+    est = find({"est_angle_deg"});
+    if (!t_us && !t_s) throw InputError(file + ":" + std::to_string(line_no) + ": header has no t_us or t_s column");
+    if (!est) throw InputError(file + ":" + std::to_string(line_no) + ": header has no est_angle_deg column");
+    rate = find({"est_rate_dps"});
+    valid = find({"meas_valid"});
+    truth = find({"true_angle_deg"});
+    true_rate = find({"true_rate_dps"});
+    ref = find({"ref_angle_deg", "angle_des_deg", "target_angle_deg"});
   }
-  if (log.t_s.empty()) throw std::runtime_error(path.string() + ": no data rows after the header");
+};
+
+/// Cell `c` of a row as a number; NaN for an empty cell if `allow_empty`.
+double cell_number(const std::vector<std::string>& cells, std::size_t c, const char* name, bool allow_empty,
+                   const std::string& file, std::size_t line_no) {
+  if (c >= cells.size() || cells[c].empty()) {
+    if (allow_empty) return std::numeric_limits<double>::quiet_NaN();
+    throw InputError(file + ":" + std::to_string(line_no) + ": column '" + name + "' is empty");
+  }
+  char* end = nullptr;
+  const double v = std::strtod(cells[c].c_str(), &end);
+  if (end == cells[c].c_str() || *end != '\0')
+    throw InputError(file + ":" + std::to_string(line_no) + ": column '" + name + "': '" + cells[c] +
+                     "' is not a number");
+  return v;
+}
+
+/// No truth at all: no truth columns. Truth without a rate: the rate by central differences.
+void finish_truth(TickLog& log, std::size_t truth_cells) {
   if (truth_cells == 0) {
     log.true_angle_rad.clear();
     log.true_rate_rad_s.clear();
   } else if (log.true_rate_rad_s.empty()) {
-    // Derive the true rate by central differences when the log lacks it.
     const std::size_t n = log.size();
-    log.true_rate_rad_s.assign(n, nan);
+    log.true_rate_rad_s.assign(n, std::numeric_limits<double>::quiet_NaN());
     for (std::size_t i = 1; i + 1 < n; ++i) {
       log.true_rate_rad_s[i] =
           (log.true_angle_rad[i + 1] - log.true_angle_rad[i - 1]) / (log.t_s[i + 1] - log.t_s[i - 1]);
     }
   }
+}
+
+}  // namespace
+
+TickLog read_tick_log(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path.string() + ": cannot open tick log");
+  TickLog log;
+  log.source = path.string();
+  const std::string& file = log.source;
+  std::string line;
+  std::size_t line_no = 0;
+  if (!next_csv_row(in, line, line_no)) throw InputError(file + ": empty file, expected a CSV header row");
+  const LogColumns c(split_csv_row(line), file, line_no);
+  std::size_t truth_cells = 0;
+  while (next_csv_row(in, line, line_no)) {
+    const auto cells = split_csv_row(line);
+    auto num = [&](std::size_t col, const char* name, bool allow_empty) {
+      return cell_number(cells, col, name, allow_empty, file, line_no);
+    };
+    log.t_s.push_back(c.t_us ? num(*c.t_us, "t_us", false) * 1e-6 : num(*c.t_s, "t_s", false));
+    log.est_angle_rad.push_back(num(*c.est, "est_angle_deg", false) * units::kRadPerDeg);
+    if (c.rate) log.est_rate_rad_s.push_back(num(*c.rate, "est_rate_dps", true) * units::kRadPerDeg);
+    if (c.valid) log.meas_valid.push_back(num(*c.valid, "meas_valid", true) > 0.5 ? 1 : 0);
+    if (c.truth) {
+      const double v = num(*c.truth, "true_angle_deg", true);
+      if (std::isfinite(v)) ++truth_cells;
+      log.true_angle_rad.push_back(v * units::kRadPerDeg);
+    }
+    if (c.true_rate) log.true_rate_rad_s.push_back(num(*c.true_rate, "true_rate_dps", true) * units::kRadPerDeg);
+    if (c.ref) log.ref_angle_rad.push_back(num(*c.ref, "ref_angle_deg", true) * units::kRadPerDeg);
+    if (log.t_s.size() > 1 && !(log.t_s.back() > log.t_s[log.t_s.size() - 2]))
+      throw InputError(file + ":" + std::to_string(line_no) + ": time does not increase");
+  }
+  if (log.t_s.empty()) throw InputError(file + ": no data rows after the header");
+  finish_truth(log, truth_cells);
   return log;
 }
 
@@ -200,8 +223,7 @@ bool plotting_available() {
   return ok;
 }
 
-std::string make_plot(const std::string& script, const fs::path& dir, const std::string& stem,
-                      const nlohmann::json& data) {
+void make_plot(const std::string& script, const fs::path& dir, const std::string& stem, const nlohmann::json& data) {
   fs::create_directories(dir);
   const fs::path json_path = dir / (stem + ".json");
   write_text(json_path, data.dump(1) + "\n");
@@ -209,18 +231,30 @@ std::string make_plot(const std::string& script, const fs::path& dir, const std:
   if (tools.empty()) {
     std::string where;
     for (const fs::path& p : plot_dir_candidates()) where += (where.empty() ? "" : ", ") + p.string();
-    return "plot scripts (plot_common.py) not found in " + where + " (set HORIZON_TOOLS_DIR to their directory)";
+    throw RuntimeFailure("plot scripts (plot_common.py) not found in " + where +
+                         " (set HORIZON_TOOLS_DIR to their directory)");
   }
-  if (!plotting_available()) return "/usr/bin/python3 with matplotlib is not available (run tools/setup)";
+  if (!plotting_available())
+    throw RuntimeFailure("/usr/bin/python3 with matplotlib is not available (run tools/setup)");
   const fs::path png = dir / (stem + ".png");
   const int rc = spawn_python({"/usr/bin/python3", (tools / script).string(), json_path.string(), png.string()});
-  if (rc != 0) return script + " failed (exit " + std::to_string(rc) + ")";
-  if (!fs::exists(png) || fs::file_size(png) == 0) return script + " produced no " + png.string();
-  return {};
+  if (rc != 0) throw RuntimeFailure(script + " failed (exit " + std::to_string(rc) + ")");
+  if (!fs::exists(png) || fs::file_size(png) == 0) throw RuntimeFailure(script + " produced no " + png.string());
+}
+
+bool plot_or_warn(const std::string& command, const std::string& script, const fs::path& dir, const std::string& stem,
+                  const nlohmann::json& data) {
+  try {
+    make_plot(script, dir, stem, data);
+    return true;
+  } catch (const Error& e) {
+    std::fprintf(stderr, "horizon %s: plot %s skipped: %s\n", command.c_str(), stem.c_str(), e.what());
+    return false;
+  }
 }
 
 std::vector<double> angle_errors(const TickLog& log, double skip_s, bool wrap_180, std::vector<double>* rates) {
-  if (!log.has_truth()) throw std::runtime_error(log.source + ": no ground-truth (true_angle_deg) values");
+  if (!log.has_truth()) throw InputError(log.source + ": no ground-truth (true_angle_deg) values");
   std::vector<double> e;
   if (rates) rates->clear();
   const double t0 = log.t_s.front();

@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <istream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -19,6 +20,7 @@
 #include "horizon/analysis/delay_regression.hpp"
 #include "horizon/analysis/metrics.hpp"
 #include "horizon/analysis/step_metrics.hpp"
+#include "horizon/error.hpp"
 #include "horizon/units.hpp"
 
 namespace horizon::cli::exp {
@@ -53,9 +55,14 @@ struct TickLog {
 
 /// Reads a tick log: header row with at least `t_us` (or `t_s`) and
 /// `est_angle_deg`; optional `est_rate_dps`, `meas_valid`, `true_angle_deg`,
-/// `true_rate_dps`, `ref_angle_deg`. Throws std::runtime_error naming the file,
+/// `true_rate_dps`, `ref_angle_deg`. Throws InputError naming the file,
 /// line and column on unreadable or malformed input.
 TickLog read_tick_log(const std::filesystem::path& path);
+
+/// The next line of a CSV file that is not blank or a # comment (line_no counts every line); false at the end.
+bool next_csv_row(std::istream& in, std::string& line, std::size_t& line_no);
+/// The cells of a CSV row, blanks and double quotes trimmed; a trailing comma gives a last empty cell.
+std::vector<std::string> split_csv_row(const std::string& line);
 
 /// Output options every subcommand has.
 struct OutputFlags {
@@ -71,9 +78,13 @@ std::filesystem::path find_tools_dir();
 /// True if /usr/bin/python3 can import matplotlib.
 bool plotting_available();
 /// Writes `data` to <dir>/<stem>.json and runs tools/<script> on it to produce
-/// <dir>/<stem>.png. Returns an empty string on success, else the reason.
-std::string make_plot(const std::string& script, const std::filesystem::path& dir, const std::string& stem,
-                      const nlohmann::json& data);
+/// <dir>/<stem>.png. Throws RuntimeFailure saying why a plot could not be drawn.
+void make_plot(const std::string& script, const std::filesystem::path& dir, const std::string& stem,
+               const nlohmann::json& data);
+/// make_plot(), but a plot that cannot be drawn is a warning on stderr
+/// ("horizon <command>: plot <stem> skipped: <why>"), not a failure. True if drawn.
+bool plot_or_warn(const std::string& command, const std::string& script, const std::filesystem::path& dir,
+                  const std::string& stem, const nlohmann::json& data);
 
 void write_text(const std::filesystem::path& path, const std::string& text);
 std::string read_text(const std::filesystem::path& path);
@@ -102,7 +113,7 @@ struct RmseSpeedOptions {
 };
 
 /// Bins one or more logs with ground truth by |true rate| and fits the delay.
-/// Throws std::runtime_error if a log has no truth columns.
+/// Throws InputError if a log has no truth columns.
 RmseSpeedResult rmse_speed_from_logs(const std::vector<TickLog>& logs, const RmseSpeedOptions& options);
 nlohmann::json to_json(const RmseSpeedResult& r);
 /// Fits −bias = a + τ·v over the points (sets bias_fit, bias_ok).
@@ -122,10 +133,6 @@ std::string fmt(double v, int prec = 2);
 }  // namespace horizon::cli::exp
 
 namespace horizon::cli::exp {
-
-/// Runs `body`; on an exception prints "horizon experiment <name>: error: ..." and
-/// stores exit code 1. Returns the exit code.
-int guarded(const char* name, int& exit_code, const std::function<int()>& body);
 
 // Subcommand set-up functions (one per experiment_*.cpp file).
 void setup_rmse_speed(CLI::App* parent, int& exit_code);

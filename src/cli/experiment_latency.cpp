@@ -14,6 +14,7 @@
 #include "experiment_common.hpp"
 #include "experiment_latency.hpp"
 #include "experiment_sim.hpp"
+#include "guarded.hpp"
 #include "horizon/analysis/latency_budget.hpp"
 #include "horizon/runtime/trace_export.hpp"
 #include "horizon/units.hpp"
@@ -44,36 +45,29 @@ double sweep_delay_ms(const SimOptions& sim, const RmseSweepOptions& sw, const r
   return res.bias_ok ? res.bias_fit.b * 1e3 : 0.0;
 }
 
-}  // namespace
+/// A device/host stage measured by ablation: the sweep with `apply` (the stage ideal) against the sweep with all on.
+struct Ablation {
+  const char* name;
+  std::function<void(runtime::SimLoopConfig&)> apply;
+  bool active;
+  std::string note;
+};
 
-LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, const std::string& trace_path) {
-  LatencyResult r;
-  r.label = sim.driver + (sim.window_ref == "newest" ? " (window from newest event)" : "") +
-            (sim.host_loop == "paced" ? " (paced host loop)" : "") +
-            (sim.extra_delay_ms > 0 ? " +" + fmt(sim.extra_delay_ms, 1) + " ms" : "");
-  const runtime::SimLoopConfig full = base_sim_config(sim);
-  progress(sim, "latency [" + r.label + "]: all stages on");
-  r.measured_ms = sweep_delay_ms(sim, sw, full, &r.sweep);
+// Ideal versions of each stage (what is left when it costs nothing).
+void ideal_flush(runtime::SimLoopConfig& c) { c.transport.early_packet_slices = 1; }
+void ideal_usb(runtime::SimLoopConfig& c) {
+  c.transport.usb_latency_us = 0.0;
+  c.transport.usb_bandwidth_mb_s = 1e6;
+}
+void ideal_batch(runtime::SimLoopConfig& c) {
+  c.transport.container_interval_us = 0.0;
+  c.transport.container_max_events = 0;
+}
 
-  // Ideal versions of each stage (what is left when it costs nothing).
-  auto ideal_flush = [](runtime::SimLoopConfig& c) { c.transport.early_packet_slices = 1; };
-  auto ideal_usb = [](runtime::SimLoopConfig& c) {
-    c.transport.usb_latency_us = 0.0;
-    c.transport.usb_bandwidth_mb_s = 1e6;
-  };
-  auto ideal_batch = [](runtime::SimLoopConfig& c) {
-    c.transport.container_interval_us = 0.0;
-    c.transport.container_max_events = 0;
-  };
-  auto ideal_extra = [&](runtime::SimLoopConfig& c) {
+std::vector<Ablation> ablations(const runtime::SimLoopConfig& full) {
+  const auto ideal_extra = [](runtime::SimLoopConfig& c) {
     c.estimator.window_us -= static_cast<std::int64_t>(std::llround(c.extra_delay_us));
     c.extra_delay_us = 0.0;
-  };
-  struct Ablation {
-    const char* name;
-    std::function<void(runtime::SimLoopConfig&)> apply;
-    bool active;
-    std::string note;
   };
   const auto& t = full.transport;
   // A paced host loop hides the device/host stages behind its fixed lag: every
@@ -81,7 +75,7 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
   // value: the worst-case delivery delay), and the stages inside it are listed
   // in its note instead of being ablated.
   const bool paced = t.paced_lag_us > 0.0;
-  std::vector<Ablation> abl{
+  return {
       {"device flush (early packet)", ideal_flush, !paced && t.early_packet_slices > 1,
        std::to_string(t.early_packet_slices) + " × 125 µs vs 1 slice; closed form P/2 = " +
            fmt(analysis::periodic_release_mean_wait_s(t.early_packet_slices * 125e-6) * 1e3, 3) + " ms"},
@@ -97,6 +91,15 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
       {"injected extra delay", ideal_extra, full.extra_delay_us > 0,
        fmt(full.extra_delay_us / 1000, 2) + " ms injected"},
   };
+}
+
+/// Sensor, paced lag (a model value), the ablated stages and the estimator's share; `full` is the all-on config.
+void add_estimation_stages(const SimOptions& sim, const RmseSweepOptions& sw, const runtime::SimLoopConfig& full,
+                           LatencyResult& r) {
+  const auto& t = full.transport;
+  // A paced host loop hides the device/host stages behind its fixed lag (see ablations()).
+  const bool paced = t.paced_lag_us > 0.0;
+  std::vector<Ablation> abl = ablations(full);
   const double sensor_ms = (full.camera.latency_us + full.camera.jitter_mean_us) / 1000.0;
   r.budget.add({"sensor (pixel latency + arbitration)", sensor_ms, 0.0, analysis::StageSource::kModel,
                 analysis::StagePath::kEstimation,
@@ -142,10 +145,10 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
                             1e3,
                         3) +
                     " ms"});
-  r.estimation_ms = r.budget.total_ms(analysis::StagePath::kEstimation);
-  r.check = analysis::check_budget(r.estimation_ms, r.measured_ms, 0.5);
+}
 
-  // Actuation path: estimate → thrust (model values of the simulator).
+/// Actuation path: estimate → thrust (model values of the simulator).
+void add_actuation_stages(const runtime::SimLoopConfig& full, LatencyResult& r) {
   const double tick_ms = 1000.0 / full.tick_hz;
   if (full.control_per_packet && full.transport.container_interval_us > 0.0) {
     // --host-loop container: the control step runs once per packet container and
@@ -172,49 +175,65 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
                 "one DShot150 frame is " + fmt(analysis::dshot_frame_s(150000) * 1e6, 1) + " µs"});
   r.motor_tau_ms = full.plant.motor_tau_s * 1000;
   r.encoder_filter_ms = 1000.0 / (2 * units::kPi * full.encoder_rate_cutoff_hz);
+}
 
-  if (!trace_path.empty()) {
-    const std::string text = read_text(trace_path);
-    nlohmann::json tj;
-    try {
-      tj = nlohmann::json::parse(text);
-    } catch (const std::exception& e) {
-      throw std::runtime_error(trace_path + ": not JSON: " + e.what());
-    }
-    std::vector<std::pair<std::string, double>> stage_us;
-    if (tj.contains("traceEvents")) {
-      const auto spans = runtime::read_chrome_trace(trace_path);
-      const auto b = runtime::compute_budget(spans);
-      for (const auto& s : b.stages) stage_us.emplace_back(s.name, s.count ? s.mean_ns / 1e3 : -1.0);
-      for (const auto& s : b.end_to_end) {
-        if (s.count > 0) r.trace_end_to_end_us[s.name] = s.mean_ns / 1e3;
-      }
-    } else if (tj.contains("stages") && tj["stages"].is_array()) {
-      for (const auto& s : tj["stages"]) {
-        if (!s.contains("name") || !s.contains("mean_us"))
-          throw std::runtime_error(trace_path + ": stage without name/mean_us");
-        stage_us.emplace_back(s["name"].get<std::string>(), s.value("count", 1) ? s["mean_us"].get<double>() : -1.0);
-      }
-      if (tj.contains("end_to_end")) {
-        for (const auto& s : tj["end_to_end"]) {
-          if (s.value("count", 0) > 0) r.trace_end_to_end_us[s.value("name", "?")] = s.value("mean_us", 0.0);
-        }
-      }
-    } else {
-      throw std::runtime_error(trace_path +
-                               ": neither a Chrome trace (traceEvents) nor `horizon trace --json` output (stages)");
-    }
-    for (const auto& [name, us] : stage_us) {
-      if (us < 0) continue;
-      const bool actuation =
-          name == "pd_alloc" || name == "frame_encode" || name == "uart_submit" || name == "uart_complete";
-      const bool estimation = name == "decode" || name == "window_hough" || name == "peak_kalman";
-      if (!actuation && !estimation) continue;
-      r.host.push_back({"host " + name, us / 1000.0, 0.0, analysis::StageSource::kTrace,
-                        actuation ? analysis::StagePath::kActuation : analysis::StagePath::kEstimation,
-                        "mean span duration in " + trace_path});
-    }
+/// --trace: host compute stages from a daemon trace (Chrome JSON or `horizon trace --json`).
+void add_trace_stages(const std::string& trace_path, LatencyResult& r) {
+  const std::string text = read_text(trace_path);
+  nlohmann::json tj;
+  try {
+    tj = nlohmann::json::parse(text);
+  } catch (const std::exception& e) {
+    throw InputError(trace_path + ": not JSON: " + e.what());
   }
+  std::vector<std::pair<std::string, double>> stage_us;
+  if (tj.contains("traceEvents")) {
+    const auto spans = runtime::read_chrome_trace(trace_path);
+    const auto b = runtime::compute_budget(spans);
+    for (const auto& s : b.stages) stage_us.emplace_back(s.name, s.count ? s.mean_ns / 1e3 : -1.0);
+    for (const auto& s : b.end_to_end) {
+      if (s.count > 0) r.trace_end_to_end_us[s.name] = s.mean_ns / 1e3;
+    }
+  } else if (tj.contains("stages") && tj["stages"].is_array()) {
+    for (const auto& s : tj["stages"]) {
+      if (!s.contains("name") || !s.contains("mean_us")) throw InputError(trace_path + ": stage without name/mean_us");
+      stage_us.emplace_back(s["name"].get<std::string>(), s.value("count", 1) ? s["mean_us"].get<double>() : -1.0);
+    }
+    if (tj.contains("end_to_end")) {
+      for (const auto& s : tj["end_to_end"]) {
+        if (s.value("count", 0) > 0) r.trace_end_to_end_us[s.value("name", "?")] = s.value("mean_us", 0.0);
+      }
+    }
+  } else {
+    throw InputError(trace_path + ": neither a Chrome trace (traceEvents) nor `horizon trace --json` output (stages)");
+  }
+  for (const auto& [name, us] : stage_us) {
+    if (us < 0) continue;
+    const bool actuation =
+        name == "pd_alloc" || name == "frame_encode" || name == "uart_submit" || name == "uart_complete";
+    const bool estimation = name == "decode" || name == "window_hough" || name == "peak_kalman";
+    if (!actuation && !estimation) continue;
+    r.host.push_back({"host " + name, us / 1000.0, 0.0, analysis::StageSource::kTrace,
+                      actuation ? analysis::StagePath::kActuation : analysis::StagePath::kEstimation,
+                      "mean span duration in " + trace_path});
+  }
+}
+
+}  // namespace
+
+LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, const std::string& trace_path) {
+  LatencyResult r;
+  r.label = sim.driver + (sim.window_ref == "newest" ? " (window from newest event)" : "") +
+            (sim.host_loop == "paced" ? " (paced host loop)" : "") +
+            (sim.extra_delay_ms > 0 ? " +" + fmt(sim.extra_delay_ms, 1) + " ms" : "");
+  const runtime::SimLoopConfig full = base_sim_config(sim);
+  progress(sim, "latency [" + r.label + "]: all stages on");
+  r.measured_ms = sweep_delay_ms(sim, sw, full, &r.sweep);
+  add_estimation_stages(sim, sw, full, r);
+  r.estimation_ms = r.budget.total_ms(analysis::StagePath::kEstimation);
+  r.check = analysis::check_budget(r.estimation_ms, r.measured_ms, 0.5);
+  add_actuation_stages(full, r);
+  if (!trace_path.empty()) add_trace_stages(trace_path, r);
   r.actuation_ms = r.budget.total_ms(analysis::StagePath::kActuation);
   return r;
 }
@@ -307,30 +326,26 @@ void setup_latency(CLI::App* parent, int& exit_code) {
       ->check(CLI::ExistingFile);
   c->add_flag("--both", o->both, "budget both driver presets (paper-era and low-latency)");
   add_output_flags(c, o->out);
-  c->callback([o, &exit_code] {
-    guarded("latency", exit_code, [&] {
-      std::vector<LatencyResult> rs;
-      std::vector<std::string> drivers =
-          o->both ? std::vector<std::string>{"paper-era", "low-latency"} : std::vector<std::string>{o->sim.driver};
-      for (const auto& d : drivers) {
-        SimOptions s = o->sim;
-        s.driver = d;
-        rs.push_back(latency_sim(s, o->sweep, o->trace));
-      }
-      nlohmann::json j = {{"budgets", nlohmann::json::array()}};
-      for (const auto& r : rs) j["budgets"].push_back(to_json(r));
-      if (!o->out.plot_dir.empty()) {
-        if (auto err = make_plot("plot_latency.py", o->out.plot_dir, "latency", latency_plot_json(rs)); !err.empty()) {
-          std::fprintf(stderr, "horizon experiment latency: plot skipped: %s\n", err.c_str());
-        }
-      }
-      if (o->out.json) {
-        std::cout << j.dump(2) << "\n";
-      } else {
-        for (const auto& r : rs) print_latency(r);
-      }
-      return 0;
-    });
+  on_run(c, exit_code, [o] {
+    std::vector<LatencyResult> rs;
+    std::vector<std::string> drivers =
+        o->both ? std::vector<std::string>{"paper-era", "low-latency"} : std::vector<std::string>{o->sim.driver};
+    for (const auto& d : drivers) {
+      SimOptions s = o->sim;
+      s.driver = d;
+      rs.push_back(latency_sim(s, o->sweep, o->trace));
+    }
+    nlohmann::json j = {{"budgets", nlohmann::json::array()}};
+    for (const auto& r : rs) j["budgets"].push_back(to_json(r));
+    if (!o->out.plot_dir.empty()) {
+      plot_or_warn("experiment latency", "plot_latency.py", o->out.plot_dir, "latency", latency_plot_json(rs));
+    }
+    if (o->out.json) {
+      std::cout << j.dump(2) << "\n";
+    } else {
+      for (const auto& r : rs) print_latency(r);
+    }
+    return 0;
   });
 }
 

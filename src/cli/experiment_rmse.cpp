@@ -11,6 +11,7 @@
 
 #include "experiment_common.hpp"
 #include "experiment_sim.hpp"
+#include "guarded.hpp"
 #include "horizon/units.hpp"
 
 namespace horizon::cli::exp {
@@ -86,46 +87,42 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
   c->add_option("--min-samples", o->log_opts.min_samples, "logs: minimum ticks per bin")->capture_default_str();
   c->add_flag("--wrap-180", o->wrap_180, "logs: compare angles modulo 180° (paper-mode estimates)");
   add_output_flags(c, o->out);
-  c->callback([o, &exit_code] {
-    guarded("rmse-speed", exit_code, [&] {
-      RmseSpeedResult r;
-      std::vector<TickLog> logs;
-      std::string what;
-      if (!o->logs.empty()) {
-        for (const auto& f : o->logs) logs.push_back(read_tick_log(f));
-        RmseSpeedOptions lo = o->log_opts;
-        lo.skip_s = o->sweep.skip_s;
-        lo.floor_ratio = o->sweep.floor_ratio;
-        lo.wrap_180 = o->wrap_180;
-        r = rmse_speed_from_logs(logs, lo);
-        what = std::to_string(logs.size()) + " log(s)";
-      } else {
-        (void)base_sim_config(o->sim);  // validate flags before the long run
-        r = rmse_speed_sim(o->sim, o->sweep, &logs);
-        what = "simulation, driver " + o->sim.driver + ", extra delay " + fmt(o->sim.extra_delay_ms, 1) + " ms, mode " +
-               o->sim.mode;
+  on_run(c, exit_code, [o] {
+    RmseSpeedResult r;
+    std::vector<TickLog> logs;
+    std::string what;
+    if (!o->logs.empty()) {
+      for (const auto& f : o->logs) logs.push_back(read_tick_log(f));
+      RmseSpeedOptions lo = o->log_opts;
+      lo.skip_s = o->sweep.skip_s;
+      lo.floor_ratio = o->sweep.floor_ratio;
+      lo.wrap_180 = o->wrap_180;
+      r = rmse_speed_from_logs(logs, lo);
+      what = std::to_string(logs.size()) + " log(s)";
+    } else {
+      (void)base_sim_config(o->sim);  // validate flags before the long run
+      r = rmse_speed_sim(o->sim, o->sweep, &logs);
+      what = "simulation, driver " + o->sim.driver + ", extra delay " + fmt(o->sim.extra_delay_ms, 1) + " ms, mode " +
+             o->sim.mode;
+    }
+    nlohmann::json j = to_json(r);
+    j["source"] = what;
+    if (!o->out.plot_dir.empty()) {
+      nlohmann::json pj = j;
+      pj["label"] = o->logs.empty() ? o->sim.driver : std::string("log");
+      for (const auto& [stem, script, data] :
+           {std::tuple{std::string("rmse_speed"), std::string("plot_rmse_speed.py"), pj},
+            std::tuple{std::string("angle"), std::string("plot_angle.py"),
+                       angle_plot_json(logs.back(), "estimated vs true angle (" + what + ")", 2.0)}}) {
+        plot_or_warn("experiment rmse-speed", script, o->out.plot_dir, stem, data);
       }
-      nlohmann::json j = to_json(r);
-      j["source"] = what;
-      if (!o->out.plot_dir.empty()) {
-        nlohmann::json pj = j;
-        pj["label"] = o->logs.empty() ? o->sim.driver : std::string("log");
-        for (const auto& [stem, script, data] :
-             {std::tuple{std::string("rmse_speed"), std::string("plot_rmse_speed.py"), pj},
-              std::tuple{std::string("angle"), std::string("plot_angle.py"),
-                         angle_plot_json(logs.back(), "estimated vs true angle (" + what + ")", 2.0)}}) {
-          if (auto err = make_plot(script, o->out.plot_dir, stem, data); !err.empty()) {
-            std::fprintf(stderr, "horizon experiment rmse-speed: plot skipped: %s\n", err.c_str());
-          }
-        }
-      }
-      if (o->out.json) {
-        std::cout << j.dump(2) << "\n";
-      } else {
-        print_text(r, what);
-      }
-      return r.linear.ok || r.quadrature.ok ? 0 : 3;
-    });
+    }
+    if (o->out.json) {
+      std::cout << j.dump(2) << "\n";
+    } else {
+      print_text(r, what);
+    }
+    return r.linear.ok || r.quadrature.ok ? 0 : 3;
   });
 }
 

@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <stdexcept>
+#include <tuple>
 
 #include "horizon/analysis/metrics.hpp"
 #include "horizon/units.hpp"
@@ -41,7 +42,7 @@ void add_sim_flags(CLI::App* sub, SimOptions& o) {
 sim::TransportConfig driver_preset(const std::string& name) {
   if (name == "paper-era" || name == "paper") return sim::TransportConfig::paper_era();
   if (name == "low-latency" || name == "horizon") return sim::TransportConfig::low_latency();
-  throw std::runtime_error("--driver: unknown preset '" + name + "' (expected paper-era or low-latency)");
+  throw UsageError("--driver: unknown preset '" + name + "' (expected paper-era or low-latency)");
 }
 
 runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
@@ -55,9 +56,9 @@ runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
   } else if (o.actuator == "horizon" || o.actuator == "auto") {
     if (o.actuator == "horizon") c.flight_controller = sim::FlightControllerConfig::horizon();
   } else {
-    throw std::runtime_error("--actuator: unknown value '" + o.actuator + "' (expected auto, paper-era or horizon)");
+    throw UsageError("--actuator: unknown value '" + o.actuator + "' (expected auto, paper-era or horizon)");
   }
-  if (!(o.extra_delay_ms >= 0.0)) throw std::runtime_error("--extra-delay-ms must be ≥ 0");
+  if (!(o.extra_delay_ms >= 0.0)) throw UsageError("--extra-delay-ms must be ≥ 0");
   c.extra_delay_us = o.extra_delay_ms * 1000.0;
   // The estimator caps its window at window_us before the tick. An injected
   // transport delay d would push every event past that cap, so the cap moves by
@@ -74,8 +75,7 @@ runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
     // per container; the estimator ticks as in the immediate loop.
     c.control_per_packet = true;
   } else if (o.host_loop != "immediate") {
-    throw std::runtime_error("--host-loop: unknown value '" + o.host_loop +
-                             "' (expected immediate, paced or container)");
+    throw UsageError("--host-loop: unknown value '" + o.host_loop + "' (expected immediate, paced or container)");
   }
   if (o.window_ref == "newest") {
     // Emulate a cap measured from the newest event: widen by the worst-case
@@ -83,7 +83,7 @@ runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
     widen_us += static_cast<std::int64_t>(
         std::llround(c.transport.container_interval_us + 125.0 * c.transport.early_packet_slices));
   } else if (o.window_ref != "tick") {
-    throw std::runtime_error("--window-ref: unknown value '" + o.window_ref + "' (expected tick or newest)");
+    throw UsageError("--window-ref: unknown value '" + o.window_ref + "' (expected tick or newest)");
   }
   c.estimator.window_us += widen_us;
   if (o.mode == "paper") {
@@ -91,7 +91,7 @@ runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
   } else if (o.mode == "refined") {
     c.estimator.mode = estimate::Mode::kRefined;
   } else {
-    throw std::runtime_error("--mode: unknown estimator mode '" + o.mode + "' (expected paper or refined)");
+    throw UsageError("--mode: unknown estimator mode '" + o.mode + "' (expected paper or refined)");
   }
   c.seed = o.seed;
   return c;
@@ -124,13 +124,13 @@ TickLog run_sim(const runtime::SimLoopConfig& config, runtime::SimSummary* summa
 }
 
 RmseSpeedResult rmse_speed_sim(const SimOptions& sim, const RmseSweepOptions& sw, std::vector<TickLog>* logs) {
-  if (sw.rates_dps.size() < 3) throw std::runtime_error("--rates-dps: need at least 3 rates");
+  if (sw.rates_dps.size() < 3) throw UsageError("--rates-dps: need at least 3 rates");
   RmseSpeedResult res;
   std::size_t valid = 0, total = 0;
   const bool wrap180 = sim.mode == "paper";
   for (std::size_t i = 0; i < sw.rates_dps.size(); ++i) {
     const double rate = sw.rates_dps[i];
-    if (!(rate >= 0.0)) throw std::runtime_error("--rates-dps: rates must be ≥ 0");
+    if (!(rate >= 0.0)) throw UsageError("--rates-dps: rates must be ≥ 0");
     runtime::SimLoopConfig c = base_sim_config(sim);
     c.loop = runtime::SimLoopKind::kEstimate;
     c.profile = {};
@@ -256,12 +256,12 @@ void fit_additions(BodeResult& r, const BodeSweepOptions& sw) {
 BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const BodeSweepOptions& sw,
                     const runtime::SimLoopConfig* override_config) {
   if (!(sw.w_min > 0) || !(sw.w_max > sw.w_min) || sw.points < 4) {
-    throw std::runtime_error("bode: need 0 < --w-min < --w-max and --points ≥ 4");
+    throw UsageError("bode: need 0 < --w-min < --w-max and --points ≥ 4");
   }
-  if (sw.min_periods < 1 || sw.segments < 2)
-    throw std::runtime_error("bode: need --min-periods ≥ 1 and --segments ≥ 2");
+  if (sw.min_periods < 1 || sw.segments < 2) throw UsageError("bode: need --min-periods ≥ 1 and --segments ≥ 2");
   BodeResult res;
   res.label = feedback == runtime::SimFeedback::kVision ? "vision" : "encoder";
+  res.feedback = feedback;
   const auto grid = log_grid(sw.w_min, sw.w_max, sw.points);
   for (std::size_t i = 0; i < grid.size(); ++i) {
     const double w = grid[i];
@@ -334,105 +334,114 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
   return res;
 }
 
-nlohmann::json to_json(const BodeResult& r) {
+namespace {
+
+nlohmann::json points_json(const std::vector<analysis::BodePoint>& points,
+                           const std::vector<analysis::FrequencyPoint>& raw, const std::vector<double>& rel_sigma,
+                           const std::vector<bool>& kept) {
   nlohmann::json pts = nlohmann::json::array();
-  for (std::size_t i = 0; i < r.points.size(); ++i) {
-    pts.push_back({{"omega_rad_s", r.points[i].omega_rad_s},
-                   {"gain_db", r.points[i].gain_db},
-                   {"phase_deg", r.points[i].phase_deg},
-                   {"coherence", i < r.raw.size() ? r.raw[i].coherence : 1.0}});
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    pts.push_back({{"omega_rad_s", points[i].omega_rad_s},
+                   {"gain_db", points[i].gain_db},
+                   {"phase_deg", points[i].phase_deg},
+                   {"coherence", i < raw.size() ? raw[i].coherence : 1.0}});
   }
+  for (std::size_t i = 0; i < pts.size() && i < rel_sigma.size(); ++i) {
+    pts[i]["rel_sigma"] = rel_sigma[i];
+    pts[i]["gain_sigma_db"] = 20.0 / std::log(10.0) * rel_sigma[i];
+    pts[i]["phase_sigma_deg"] = std::min(180.0, rel_sigma[i] * 180.0 / units::kPi);
+    if (i < kept.size()) pts[i]["kept"] = static_cast<bool>(kept[i]);
+  }
+  return pts;
+}
+
+nlohmann::json loop_fit_json(const analysis::PdLoopFit& f) {
+  const auto& m = f.model;
+  return {{"kp", m.kp},
+          {"kd", m.kd},
+          {"J_kg_m2", m.inertia_kg_m2},
+          {"tau_m_s", m.motor_tau_s},
+          {"Td_s", m.delay_s},
+          {"rate_feedforward", m.rate_feedforward},
+          {"cost", f.cost},
+          {"mean_abs_gain_db", f.mean_abs_gain_db},
+          {"mean_abs_phase_deg", f.mean_abs_phase_deg}};
+}
+
+nlohmann::json loop_joint_json(const analysis::PdLoopJointFit& f) {
+  const auto& m = f.model;
+  return {{"kp", m.kp},
+          {"kd", m.kd},
+          {"J_kg_m2", m.inertia_kg_m2},
+          {"tau_m_s", m.motor_tau_s},
+          {"Td_s", m.delay_s},
+          {"D_s", m.feedback_delay_s},
+          {"rate_feedforward", m.rate_feedforward},
+          {"cost", f.cost},
+          {"mean_abs_gain_db_true", f.mean_abs_gain_db_a},
+          {"mean_abs_phase_deg_true", f.mean_abs_phase_deg_a},
+          {"mean_abs_gain_db_feedback", f.mean_abs_gain_db_b},
+          {"mean_abs_phase_deg_feedback", f.mean_abs_phase_deg_b}};
+}
+
+nlohmann::json joint_json(const analysis::JointBodeFit& f) {
+  return {{"model_true", to_json(f.model_a)},
+          {"model_feedback", to_json(f.model_b)},
+          {"Td_true_s", f.model_a.delay_s},
+          {"Td_feedback_s", f.model_b.delay_s},
+          {"Td_difference_s", f.delay_difference_s()},
+          {"cost", f.cost},
+          {"mean_abs_gain_db_true", f.mean_abs_gain_db_a},
+          {"mean_abs_phase_deg_true", f.mean_abs_phase_deg_a},
+          {"mean_abs_gain_db_feedback", f.mean_abs_gain_db_b},
+          {"mean_abs_phase_deg_feedback", f.mean_abs_phase_deg_b}};
+}
+
+nlohmann::json ratio_json(const BodeResult& r) {
+  nlohmann::json rp = nlohmann::json::array();
+  for (std::size_t i = 0; i < r.ratio.size(); ++i) {
+    const auto& q = r.ratio[i];
+    rp.push_back({{"omega_rad_s", q.point.omega_rad_s},
+                  {"gain_db", q.point.gain_db},
+                  {"phase_deg", q.point.phase_deg},
+                  {"rel_sigma", q.rel_sigma},
+                  {"phase_sigma_deg", q.phase_sigma_deg},
+                  {"segments", q.segments},
+                  {"kept", i < r.kept_ratio.size() && r.kept_ratio[i]}});
+  }
+  nlohmann::json j = {{"points", rp}};
+  if (r.has_ratio_delay) {
+    j["delay_s"] = r.ratio_delay.delay_s;
+    j["delay_stderr_s"] = r.ratio_delay.delay_stderr_s;
+    j["chi2_per_dof"] = r.ratio_delay.chi2_per_dof;
+    j["n"] = r.ratio_delay.n;
+  }
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json to_json(const BodeResult& r) {
   nlohmann::json j = {{"label", r.label},
-                      {"points", pts},
+                      {"points", points_json(r.points, r.raw, r.rel_sigma, r.kept)},
                       {"fit", to_json(r.fit)},
                       {"sim_seconds", r.sim_seconds},
                       {"rate_feedforward", r.rate_feedforward}};
   if (r.has_pd_fit) j["fit_pd"] = to_json(r.fit_pd);
-  if (r.has_loop_fit) {
-    const auto& m = r.loop_fit.model;
-    j["fit_loop"] = {{"kp", m.kp},
-                     {"kd", m.kd},
-                     {"J_kg_m2", m.inertia_kg_m2},
-                     {"tau_m_s", m.motor_tau_s},
-                     {"Td_s", m.delay_s},
-                     {"rate_feedforward", m.rate_feedforward},
-                     {"cost", r.loop_fit.cost},
-                     {"mean_abs_gain_db", r.loop_fit.mean_abs_gain_db},
-                     {"mean_abs_phase_deg", r.loop_fit.mean_abs_phase_deg}};
-  }
-  auto add_sigma = [](nlohmann::json& pts_j, const std::vector<double>& rs, const std::vector<bool>& kept) {
-    for (std::size_t i = 0; i < pts_j.size() && i < rs.size(); ++i) {
-      pts_j[i]["rel_sigma"] = rs[i];
-      pts_j[i]["gain_sigma_db"] = 20.0 / std::log(10.0) * rs[i];
-      pts_j[i]["phase_sigma_deg"] = std::min(180.0, rs[i] * 180.0 / units::kPi);
-      if (i < kept.size()) pts_j[i]["kept"] = static_cast<bool>(kept[i]);
-    }
-  };
-  add_sigma(j["points"], r.rel_sigma, r.kept);
+  if (r.has_loop_fit) j["fit_loop"] = loop_fit_json(r.loop_fit);
   if (r.has_weighted) j["fit_weighted"] = to_json(r.fit_weighted);
   if (r.has_joint_weighted) j["fit_joint"] = {{"model", to_json(r.joint_weighted.model_a)}};
   if (!r.points_feedback.empty()) {
-    nlohmann::json fpts = nlohmann::json::array();
-    for (std::size_t i = 0; i < r.points_feedback.size(); ++i) {
-      fpts.push_back({{"omega_rad_s", r.points_feedback[i].omega_rad_s},
-                      {"gain_db", r.points_feedback[i].gain_db},
-                      {"phase_deg", r.points_feedback[i].phase_deg},
-                      {"coherence", i < r.raw_feedback.size() ? r.raw_feedback[i].coherence : 1.0}});
-    }
-    add_sigma(fpts, r.rel_sigma_feedback, r.kept_feedback);
-    j["feedback_output"] = {{"points", fpts}, {"fit", to_json(r.fit_feedback)}};
+    j["feedback_output"] = {
+        {"points", points_json(r.points_feedback, r.raw_feedback, r.rel_sigma_feedback, r.kept_feedback)},
+        {"fit", to_json(r.fit_feedback)}};
     if (r.has_weighted && !r.kept_feedback.empty())
       j["feedback_output"]["fit_weighted"] = to_json(r.fit_feedback_weighted);
   }
-  auto joint_json = [](const analysis::JointBodeFit& f) {
-    return nlohmann::json{{"model_true", to_json(f.model_a)},
-                          {"model_feedback", to_json(f.model_b)},
-                          {"Td_true_s", f.model_a.delay_s},
-                          {"Td_feedback_s", f.model_b.delay_s},
-                          {"Td_difference_s", f.delay_difference_s()},
-                          {"cost", f.cost},
-                          {"mean_abs_gain_db_true", f.mean_abs_gain_db_a},
-                          {"mean_abs_phase_deg_true", f.mean_abs_phase_deg_a},
-                          {"mean_abs_gain_db_feedback", f.mean_abs_gain_db_b},
-                          {"mean_abs_phase_deg_feedback", f.mean_abs_phase_deg_b}};
-  };
   if (r.has_joint) j["joint"] = joint_json(r.joint);
-  if (r.has_loop_joint) {
-    const auto& m = r.loop_joint.model;
-    j["fit_loop_joint"] = {{"kp", m.kp},
-                           {"kd", m.kd},
-                           {"J_kg_m2", m.inertia_kg_m2},
-                           {"tau_m_s", m.motor_tau_s},
-                           {"Td_s", m.delay_s},
-                           {"D_s", m.feedback_delay_s},
-                           {"rate_feedforward", m.rate_feedforward},
-                           {"cost", r.loop_joint.cost},
-                           {"mean_abs_gain_db_true", r.loop_joint.mean_abs_gain_db_a},
-                           {"mean_abs_phase_deg_true", r.loop_joint.mean_abs_phase_deg_a},
-                           {"mean_abs_gain_db_feedback", r.loop_joint.mean_abs_gain_db_b},
-                           {"mean_abs_phase_deg_feedback", r.loop_joint.mean_abs_phase_deg_b}};
-  }
+  if (r.has_loop_joint) j["fit_loop_joint"] = loop_joint_json(r.loop_joint);
   if (r.has_joint_weighted) j["joint_weighted"] = joint_json(r.joint_weighted);
-  if (!r.ratio.empty()) {
-    nlohmann::json rp = nlohmann::json::array();
-    for (std::size_t i = 0; i < r.ratio.size(); ++i) {
-      const auto& q = r.ratio[i];
-      rp.push_back({{"omega_rad_s", q.point.omega_rad_s},
-                    {"gain_db", q.point.gain_db},
-                    {"phase_deg", q.point.phase_deg},
-                    {"rel_sigma", q.rel_sigma},
-                    {"phase_sigma_deg", q.phase_sigma_deg},
-                    {"segments", q.segments},
-                    {"kept", i < r.kept_ratio.size() && r.kept_ratio[i]}});
-    }
-    j["ratio"] = {{"points", rp}};
-    if (r.has_ratio_delay) {
-      j["ratio"]["delay_s"] = r.ratio_delay.delay_s;
-      j["ratio"]["delay_stderr_s"] = r.ratio_delay.delay_stderr_s;
-      j["ratio"]["chi2_per_dof"] = r.ratio_delay.chi2_per_dof;
-      j["ratio"]["n"] = r.ratio_delay.n;
-    }
-  }
+  if (!r.ratio.empty()) j["ratio"] = ratio_json(r);
   return j;
 }
 
@@ -445,44 +454,52 @@ BodeRepeat bode_repeat(const std::vector<BodeResult>& runs, const std::vector<st
   out.label = runs.front().label;
   out.seeds = seeds;
   using Get = std::function<std::optional<double>(const BodeResult&)>;
+  using Q = RepeatQuantity;
   // A fitted delay in ms when the run produced that fit, else nothing.
   auto in_ms = [](bool have, double seconds) { return have ? std::optional<double>(seconds * 1e3) : std::nullopt; };
-  const std::vector<std::pair<std::string, Get>> getters = {
-      {"plain fit Td, true angle [ms]", [&](const BodeResult& r) { return in_ms(true, r.fit.model.delay_s); }},
-      {"plain fit Td, feedback signal [ms]",
+  const std::vector<std::tuple<Q, std::string, Get>> getters = {
+      {Q::kPlainTdTrue, "plain fit Td, true angle [ms]",
+       [&](const BodeResult& r) { return in_ms(true, r.fit.model.delay_s); }},
+      {Q::kPlainTdFeedback, "plain fit Td, feedback signal [ms]",
        [&](const BodeResult& r) { return in_ms(!r.points_feedback.empty(), r.fit_feedback.model.delay_s); }},
-      {"weighted fit Td, true angle [ms]",
+      {Q::kWeightedTdTrue, "weighted fit Td, true angle [ms]",
        [&](const BodeResult& r) { return in_ms(r.has_weighted, r.fit_weighted.model.delay_s); }},
-      {"weighted fit Td, feedback signal [ms]",
+      {Q::kWeightedTdFeedback, "weighted fit Td, feedback signal [ms]",
        [&](const BodeResult& r) {
          return in_ms(r.has_weighted && !r.kept_feedback.empty(), r.fit_feedback_weighted.model.delay_s);
        }},
-      {"joint fit Td (SNR rule), true angle [ms]",
+      {Q::kJointTdTrue, "joint fit Td (SNR rule), true angle [ms]",
        [&](const BodeResult& r) { return in_ms(r.has_joint_weighted, r.joint_weighted.model_a.delay_s); }},
-      {"joint fit Td (SNR rule), feedback signal [ms]",
+      {Q::kJointTdFeedback, "joint fit Td (SNR rule), feedback signal [ms]",
        [&](const BodeResult& r) { return in_ms(r.has_joint_weighted, r.joint_weighted.model_b.delay_s); }},
-      {"PD-loop joint fit, forward Td [ms]",
+      {Q::kLoopForwardTd, "PD-loop joint fit, forward Td [ms]",
        [&](const BodeResult& r) { return in_ms(r.has_loop_joint, r.loop_joint.model.delay_s); }},
-      {"PD-loop joint fit, feedback delay D [ms]",
+      {Q::kLoopFeedbackD, "PD-loop joint fit, feedback delay D [ms]",
        [&](const BodeResult& r) { return in_ms(r.has_loop_joint, r.loop_joint.model.feedback_delay_s); }},
-      {"model-free D (feedback behind true) [ms]",
+      {Q::kModelFreeD, "model-free D (feedback behind true) [ms]",
        [&](const BodeResult& r) { return in_ms(r.has_ratio_delay, r.ratio_delay.delay_s); }},
-      {"plain fit ωn, true angle [rad/s]",
+      {Q::kPlainWnTrue, "plain fit ωn, true angle [rad/s]",
        [](const BodeResult& r) { return std::optional<double>(r.fit.model.wn_rad_s); }},
   };
-  for (const auto& [name, get] : getters) {
+  for (const auto& [id, name, get] : getters) {
     std::vector<double> v;
     for (const auto& r : runs) {
       if (auto x = get(r); x && std::isfinite(*x)) v.push_back(*x);
     }
-    if (!v.empty()) out.quantities.emplace_back(name, std::move(v));
+    if (!v.empty()) out.quantities.push_back({id, name, std::move(v)});
   }
   return out;
 }
 
+const BodeRepeat::Quantity* BodeRepeat::find(RepeatQuantity id) const {
+  for (const auto& q : quantities)
+    if (q.id == id) return &q;
+  return nullptr;
+}
+
 nlohmann::json to_json(const BodeRepeat& r) {
   nlohmann::json q = nlohmann::json::array();
-  for (const auto& [name, v] : r.quantities) {
+  for (const auto& [id, name, v] : r.quantities) {
     const analysis::Spread s = analysis::spread(v);
     q.push_back({{"name", name},
                  {"values", v},
@@ -498,7 +515,7 @@ nlohmann::json to_json(const BodeRepeat& r) {
 
 std::string repeat_markdown(const BodeRepeat& r) {
   std::string md = "| quantity | median | IQR | range | per seed |\n|---|---|---|---|---|\n";
-  for (const auto& [name, v] : r.quantities) {
+  for (const auto& [id, name, v] : r.quantities) {
     const analysis::Spread s = analysis::spread(v);
     std::string per;
     for (double x : v) per += (per.empty() ? "" : ", ") + fmt(x, 2);

@@ -31,10 +31,10 @@ struct SimOptions {
 void add_sim_flags(CLI::App* sub, SimOptions& options);
 
 /// The SimLoopConfig for these options (TOML, then driver preset, delay, mode).
-/// Throws std::runtime_error naming the bad flag.
+/// Throws UsageError naming the bad flag.
 runtime::SimLoopConfig base_sim_config(const SimOptions& options);
 
-/// Transport preset by name; throws std::runtime_error on an unknown name.
+/// Transport preset by name; throws UsageError on an unknown name.
 sim::TransportConfig driver_preset(const std::string& name);
 
 /// Runs one simulation and returns its ticks as a TickLog (SI units).
@@ -78,6 +78,7 @@ struct BodeSweepOptions {
 };
 struct BodeResult {
   std::string label;
+  runtime::SimFeedback feedback = runtime::SimFeedback::kEncoder;  ///< the loop's feedback (bode_model: kEncoder)
   std::vector<analysis::FrequencyPoint> raw;
   std::vector<analysis::BodePoint> points;  ///< unwrapped
   analysis::BodeFit fit;                    ///< the paper's model
@@ -133,11 +134,30 @@ nlohmann::json to_json(const BodeResult& r);
 /// The same Bode sweep repeated with different seeds: every fitted delay (and
 /// the plain fit's ωn) per seed, so a reader can see which numbers are
 /// repeatable and which are where the noise put them.
+enum class RepeatQuantity {
+  kPlainTdTrue,         ///< plain fit Td, true angle [ms]
+  kPlainTdFeedback,     ///< plain fit Td, feedback signal [ms]
+  kWeightedTdTrue,      ///< weighted fit Td, true angle [ms]
+  kWeightedTdFeedback,  ///< weighted fit Td, feedback signal [ms]
+  kJointTdTrue,         ///< joint fit Td (SNR rule), true angle [ms]
+  kJointTdFeedback,     ///< joint fit Td (SNR rule), feedback signal [ms]
+  kLoopForwardTd,       ///< PD-loop joint fit, forward Td [ms]
+  kLoopFeedbackD,       ///< PD-loop joint fit, feedback delay D [ms]
+  kModelFreeD,          ///< model-free D (feedback behind true) [ms]
+  kPlainWnTrue,         ///< plain fit ωn, true angle [rad/s]
+};
 struct BodeRepeat {
+  struct Quantity {
+    RepeatQuantity id;
+    std::string name;            ///< with its unit, as the tables show it
+    std::vector<double> values;  ///< one per seed that produced it
+  };
   std::string label;
   std::vector<std::uint64_t> seeds;
-  /// (name, value per seed); a quantity a run did not produce is left out of that row.
-  std::vector<std::pair<std::string, std::vector<double>>> quantities;
+  /// In RepeatQuantity order; a quantity no run produced is left out.
+  std::vector<Quantity> quantities;
+  /// The quantity `id`, or nullptr if no run produced it.
+  [[nodiscard]] const Quantity* find(RepeatQuantity id) const;
 };
 /// Collects the quantities of `runs` (one BodeResult per seed, same loop). Throws
 /// std::invalid_argument if the sizes differ or runs is empty.

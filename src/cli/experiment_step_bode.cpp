@@ -13,6 +13,7 @@
 
 #include "experiment_common.hpp"
 #include "experiment_sim.hpp"
+#include "guarded.hpp"
 #include "horizon/analysis/inertia.hpp"
 #include "horizon/analysis/metrics.hpp"
 #include "horizon/analysis/sine_fit.hpp"
@@ -25,7 +26,7 @@ std::vector<runtime::SimFeedback> parse_feedback(const std::string& f) {
   if (f == "vision") return {runtime::SimFeedback::kVision};
   if (f == "encoder") return {runtime::SimFeedback::kEncoder};
   if (f == "both") return {runtime::SimFeedback::kVision, runtime::SimFeedback::kEncoder};
-  throw std::runtime_error("--feedback: unknown value '" + f + "' (expected vision, encoder or both)");
+  throw UsageError("--feedback: unknown value '" + f + "' (expected vision, encoder or both)");
 }
 
 BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOptions& sw, double noise_deg,
@@ -78,7 +79,8 @@ BodeResult bode_model(const analysis::ThirdOrderDelay& truth, const BodeSweepOpt
 
 namespace {
 
-void print_bode(const BodeResult& r) {
+/// The fits of the true-angle output.
+void print_true_output_fits(const BodeResult& r) {
   std::printf("Bode (%s): %zu frequencies, %.0f s simulated\n", r.label.c_str(), r.points.size(), r.sim_seconds);
   std::printf("  %10s %9s %10s\n", "ω rad/s", "gain dB", "phase °");
   for (const auto& p : r.points) std::printf("  %10.3f %9.3f %10.2f\n", p.omega_rad_s, p.gain_db, p.phase_deg);
@@ -113,41 +115,46 @@ void print_bode(const BodeResult& r) {
         kept, r.points.size(), m2.wn_rad_s, m2.zeta, m2.t_pole_s * 1e3, m2.delay_s * 1e3,
         r.fit_weighted.mean_abs_gain_db, r.fit_weighted.mean_abs_phase_deg);
   }
-  if (!r.points_feedback.empty()) {
-    const auto& fm = r.fit_feedback.model;
+}
+
+/// The fits of the feedback-signal output and both outputs point by point.
+void print_feedback_output(const BodeResult& r) {
+  const auto& fm = r.fit_feedback.model;
+  std::printf(
+      "  output = the feedback signal (%s): fit K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| "
+      "%.3f, mean |Δφ| %.2f°)\n",
+      r.feedback == runtime::SimFeedback::kVision ? "vision estimate" : "encoder reading", fm.gain, fm.wn_rad_s,
+      fm.zeta, fm.t_pole_s * 1e3, fm.delay_s * 1e3, r.fit_feedback.mean_abs_gain_db, r.fit_feedback.mean_abs_phase_deg);
+  if (!r.kept_feedback.empty()) {
+    int kept = 0;
+    for (bool k : r.kept_feedback) kept += k ? 1 : 0;
+    const auto& m2 = r.fit_feedback_weighted.model;
     std::printf(
-        "  output = the feedback signal (%s): fit K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| "
+        "  feedback output, weighted fit (%d of %zu kept): ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| "
         "%.3f, mean |Δφ| %.2f°)\n",
-        r.label.find("vision") != std::string::npos ? "vision estimate" : "encoder reading", fm.gain, fm.wn_rad_s,
-        fm.zeta, fm.t_pole_s * 1e3, fm.delay_s * 1e3, r.fit_feedback.mean_abs_gain_db,
-        r.fit_feedback.mean_abs_phase_deg);
-    if (!r.kept_feedback.empty()) {
-      int kept = 0;
-      for (bool k : r.kept_feedback) kept += k ? 1 : 0;
-      const auto& m2 = r.fit_feedback_weighted.model;
-      std::printf(
-          "  feedback output, weighted fit (%d of %zu kept): ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| "
-          "%.3f, mean |Δφ| %.2f°)\n",
-          kept, r.points_feedback.size(), m2.wn_rad_s, m2.zeta, m2.t_pole_s * 1e3, m2.delay_s * 1e3,
-          r.fit_feedback_weighted.mean_abs_gain_db, r.fit_feedback_weighted.mean_abs_phase_deg);
-    }
-    std::printf("  %10s %9s %8s %10s %8s %6s | %9s %8s %10s %8s %6s | %9s %8s %6s\n", "ω rad/s", "true dB", "σ dB",
-                "true °", "σ °", "kept", "fb dB", "σ dB", "fb °", "σ °", "kept", "fb/true °", "σ °", "kept");
-    for (std::size_t i = 0; i < r.points.size(); ++i) {
-      auto sg = [](const std::vector<double>& v, std::size_t k, double scale) {
-        return k < v.size() ? v[k] * scale : 0.0;
-      };
-      auto kp = [](const std::vector<bool>& v, std::size_t k) { return k < v.size() ? (v[k] ? "yes" : "no") : "-"; };
-      const double dbs = 20.0 / std::log(10.0), degs = 180.0 / units::kPi;
-      std::printf("  %10.3f %9.3f %8.3f %10.2f %8.2f %6s | %9.3f %8.3f %10.2f %8.2f %6s | %9.2f %8.2f %6s\n",
-                  r.points[i].omega_rad_s, r.points[i].gain_db, sg(r.rel_sigma, i, dbs), r.points[i].phase_deg,
-                  sg(r.rel_sigma, i, degs), kp(r.kept, i), r.points_feedback[i].gain_db,
-                  sg(r.rel_sigma_feedback, i, dbs), r.points_feedback[i].phase_deg, sg(r.rel_sigma_feedback, i, degs),
-                  kp(r.kept_feedback, i), i < r.ratio.size() ? r.ratio[i].point.phase_deg : 0.0,
-                  i < r.ratio.size() ? r.ratio[i].phase_sigma_deg : 0.0, kp(r.kept_ratio, i));
-    }
+        kept, r.points_feedback.size(), m2.wn_rad_s, m2.zeta, m2.t_pole_s * 1e3, m2.delay_s * 1e3,
+        r.fit_feedback_weighted.mean_abs_gain_db, r.fit_feedback_weighted.mean_abs_phase_deg);
   }
-  auto print_joint = [](const char* what, const analysis::JointBodeFit& f) {
+  std::printf("  %10s %9s %8s %10s %8s %6s | %9s %8s %10s %8s %6s | %9s %8s %6s\n", "ω rad/s", "true dB", "σ dB",
+              "true °", "σ °", "kept", "fb dB", "σ dB", "fb °", "σ °", "kept", "fb/true °", "σ °", "kept");
+  for (std::size_t i = 0; i < r.points.size(); ++i) {
+    auto sg = [](const std::vector<double>& v, std::size_t k, double scale) {
+      return k < v.size() ? v[k] * scale : 0.0;
+    };
+    auto kp = [](const std::vector<bool>& v, std::size_t k) { return k < v.size() ? (v[k] ? "yes" : "no") : "-"; };
+    const double dbs = 20.0 / std::log(10.0), degs = 180.0 / units::kPi;
+    std::printf("  %10.3f %9.3f %8.3f %10.2f %8.2f %6s | %9.3f %8.3f %10.2f %8.2f %6s | %9.2f %8.2f %6s\n",
+                r.points[i].omega_rad_s, r.points[i].gain_db, sg(r.rel_sigma, i, dbs), r.points[i].phase_deg,
+                sg(r.rel_sigma, i, degs), kp(r.kept, i), r.points_feedback[i].gain_db, sg(r.rel_sigma_feedback, i, dbs),
+                r.points_feedback[i].phase_deg, sg(r.rel_sigma_feedback, i, degs), kp(r.kept_feedback, i),
+                i < r.ratio.size() ? r.ratio[i].point.phase_deg : 0.0,
+                i < r.ratio.size() ? r.ratio[i].phase_sigma_deg : 0.0, kp(r.kept_ratio, i));
+  }
+}
+
+/// The joint fits of both outputs and the model-free delay.
+void print_joint_fits(const BodeResult& r) {
+  const auto print_joint = [](const char* what, const analysis::JointBodeFit& f) {
     const auto& ma = f.model_a;
     std::printf(
         "  joint fit, %s (K, ωn, ζ, T shared): K %.4f, ωn %.3f rad/s, ζ %.3f, T %.2f ms; Td true %.2f ms, Td feedback "
@@ -174,6 +181,12 @@ void print_bode(const BodeResult& r) {
                 r.ratio_delay.n, r.ratio_delay.delay_s * 1e3, r.ratio_delay.delay_stderr_s * 1e3,
                 r.ratio_delay.chi2_per_dof);
   }
+}
+
+void print_bode(const BodeResult& r) {
+  print_true_output_fits(r);
+  if (!r.points_feedback.empty()) print_feedback_output(r);
+  print_joint_fits(r);
 }
 
 BodeSweepOptions paper_method_sweep() {
@@ -237,18 +250,18 @@ void add_seeds_flag(CLI::App* c, BodeFlags& b) {
 
 std::vector<BodeResult> run_bode(const SimOptions& sim, const BodeFlags& b) {
   std::vector<BodeResult> out;
-  if (b.sweep.segments < 2) throw std::runtime_error("--segments must be ≥ 2");
-  if (b.sweep.min_periods < 1) throw std::runtime_error("--min-periods must be ≥ 1");
-  if (!(b.sweep.snr_rule.min_snr > 0)) throw std::runtime_error("--min-snr must be > 0");
+  if (b.sweep.segments < 2) throw UsageError("--segments must be ≥ 2");
+  if (b.sweep.min_periods < 1) throw UsageError("--min-periods must be ≥ 1");
+  if (!(b.sweep.snr_rule.min_snr > 0)) throw UsageError("--min-snr must be > 0");
   if (b.plant == "model") {
     if (!(b.model.wn_rad_s > 0) || !(b.model.zeta > 0) || b.model.t_pole_s < 0 || b.model.delay_s < 0) {
-      throw std::runtime_error("--model-*: need ωn > 0, ζ > 0, T ≥ 0, Td ≥ 0");
+      throw UsageError("--model-*: need ωn > 0, ζ > 0, T ≥ 0, Td ≥ 0");
     }
-    if (b.model_feedback_delay_s < 0) throw std::runtime_error("--model-feedback-delay-s must be ≥ 0");
+    if (b.model_feedback_delay_s < 0) throw UsageError("--model-feedback-delay-s must be ≥ 0");
     out.push_back(bode_model(b.model, b.sweep, b.noise_deg, sim.seed, b.model_feedback_delay_s));
     return out;
   }
-  if (b.plant != "sim") throw std::runtime_error("--plant: unknown value '" + b.plant + "' (expected sim or model)");
+  if (b.plant != "sim") throw UsageError("--plant: unknown value '" + b.plant + "' (expected sim or model)");
   for (auto fb : parse_feedback(b.feedback)) {
     runtime::SimLoopConfig c = base_sim_config(sim);
     if (b.plant_inertia > 0) c.plant.inertia_kg_m2 = b.plant_inertia;
@@ -258,6 +271,41 @@ std::vector<BodeResult> run_bode(const SimOptions& sim, const BodeFlags& b) {
 }
 
 }  // namespace
+
+/// Step metrics of closed-loop logs: the step is where the reference first moves by half its final change.
+std::vector<StepRun> steps_from_logs(const std::vector<std::string>& logs) {
+  std::vector<StepRun> runs;
+  for (const auto& f : logs) {
+    StepRun r;
+    r.label = f;
+    r.log = read_tick_log(f);
+    if (!r.log.has_ref() || !r.log.has_truth())
+      throw InputError(f + ": needs ref_angle_deg and true_angle_deg columns");
+    const double y0 = r.log.ref_angle_rad.front(), y1 = r.log.ref_angle_rad.back();
+    if (y1 == y0) throw InputError(f + ": the reference never steps");
+    std::size_t k = 0;
+    while (k < r.log.size() && std::abs(r.log.ref_angle_rad[k] - y0) < 0.5 * std::abs(y1 - y0)) ++k;
+    analysis::StepOptions so;
+    so.t_step_s = r.log.t_s[k];
+    so.y0 = y0;
+    so.y_ref = y1;
+    so.steady_window_s = std::min(1.0, 0.3 * (r.log.t_s.back() - so.t_step_s));
+    r.metrics = analysis::step_metrics(r.log.t_s, r.log.true_angle_rad, so);
+    runs.push_back(std::move(r));
+  }
+  return runs;
+}
+
+void print_steps(const std::vector<StepRun>& runs, double step_deg, const std::string& driver) {
+  std::printf("Step %.0f° (driver %s):\n  %-10s %9s %10s %11s %12s %12s\n", step_deg, driver.c_str(), "feedback",
+              "rise ms", "overshoot", "settle ms", "fluct rms °", "fluct p-p °");
+  for (const auto& r : runs) {
+    const auto& m = r.metrics;
+    std::printf("  %-10s %9.0f %9.1f%% %11s %12.3f %12.3f\n", r.label.c_str(), m.rise_time_s * 1e3, m.overshoot_pct,
+                m.settled ? fmt(m.settling_time_s * 1e3, 0).c_str() : "never", m.steady_fluct_rms / units::kRadPerDeg,
+                m.steady_fluct_pp / units::kRadPerDeg);
+  }
+}
 
 void setup_step(CLI::App* parent, int& exit_code) {
   struct Opts {
@@ -277,57 +325,55 @@ void setup_step(CLI::App* parent, int& exit_code) {
   c->add_option("--log-in", o->logs, "analyse closed-loop logs with ref_angle_deg / angle_des_deg and true_angle_deg")
       ->check(CLI::ExistingFile);
   add_output_flags(c, o->out);
-  c->callback([o, &exit_code] {
-    guarded("step", exit_code, [&] {
-      if (!(o->duration_s > 1.5)) throw std::runtime_error("--duration-s must be > 1.5");
-      if (o->step_deg == 0.0) throw std::runtime_error("--step-deg must not be 0");
-      std::vector<StepRun> runs;
-      if (!o->logs.empty()) {
-        for (const auto& f : o->logs) {
-          StepRun r;
-          r.label = f;
-          r.log = read_tick_log(f);
-          if (!r.log.has_ref() || !r.log.has_truth())
-            throw std::runtime_error(f + ": needs ref_angle_deg and true_angle_deg columns");
-          // The step is where the reference first moves by half its final change.
-          const double y0 = r.log.ref_angle_rad.front(), y1 = r.log.ref_angle_rad.back();
-          if (y1 == y0) throw std::runtime_error(f + ": the reference never steps");
-          std::size_t k = 0;
-          while (k < r.log.size() && std::abs(r.log.ref_angle_rad[k] - y0) < 0.5 * std::abs(y1 - y0)) ++k;
-          analysis::StepOptions so;
-          so.t_step_s = r.log.t_s[k];
-          so.y0 = y0;
-          so.y_ref = y1;
-          so.steady_window_s = std::min(1.0, 0.3 * (r.log.t_s.back() - so.t_step_s));
-          r.metrics = analysis::step_metrics(r.log.t_s, r.log.true_angle_rad, so);
-          runs.push_back(std::move(r));
-        }
-      } else {
-        for (auto fb : parse_feedback(o->feedback)) runs.push_back(step_sim(o->sim, fb, o->step_deg, o->duration_s));
-      }
-      nlohmann::json j = {{"step_deg", o->step_deg}, {"driver", o->sim.driver}, {"runs", nlohmann::json::array()}};
-      for (const auto& r : runs) j["runs"].push_back({{"label", r.label}, {"metrics", to_json(r.metrics)}});
-      if (!o->out.plot_dir.empty()) {
-        if (auto err = make_plot("plot_step.py", o->out.plot_dir, "step", step_plot_json(runs, o->step_deg));
-            !err.empty()) {
-          std::fprintf(stderr, "horizon experiment step: plot skipped: %s\n", err.c_str());
-        }
-      }
-      if (o->out.json) {
-        std::cout << j.dump(2) << "\n";
-      } else {
-        std::printf("Step %.0f° (driver %s):\n  %-10s %9s %10s %11s %12s %12s\n", o->step_deg, o->sim.driver.c_str(),
-                    "feedback", "rise ms", "overshoot", "settle ms", "fluct rms °", "fluct p-p °");
-        for (const auto& r : runs) {
-          const auto& m = r.metrics;
-          std::printf("  %-10s %9.0f %9.1f%% %11s %12.3f %12.3f\n", r.label.c_str(), m.rise_time_s * 1e3,
-                      m.overshoot_pct, m.settled ? fmt(m.settling_time_s * 1e3, 0).c_str() : "never",
-                      m.steady_fluct_rms / units::kRadPerDeg, m.steady_fluct_pp / units::kRadPerDeg);
-        }
-      }
-      return 0;
-    });
+  on_run(c, exit_code, [o] {
+    if (!(o->duration_s > 1.5)) throw UsageError("--duration-s must be > 1.5");
+    if (o->step_deg == 0.0) throw UsageError("--step-deg must not be 0");
+    std::vector<StepRun> runs;
+    if (!o->logs.empty()) {
+      runs = steps_from_logs(o->logs);
+    } else {
+      for (auto fb : parse_feedback(o->feedback)) runs.push_back(step_sim(o->sim, fb, o->step_deg, o->duration_s));
+    }
+    nlohmann::json j = {{"step_deg", o->step_deg}, {"driver", o->sim.driver}, {"runs", nlohmann::json::array()}};
+    for (const auto& r : runs) j["runs"].push_back({{"label", r.label}, {"metrics", to_json(r.metrics)}});
+    if (!o->out.plot_dir.empty()) {
+      plot_or_warn("experiment step", "plot_step.py", o->out.plot_dir, "step", step_plot_json(runs, o->step_deg));
+    }
+    if (o->out.json) {
+      std::cout << j.dump(2) << "\n";
+    } else {
+      print_steps(runs, o->step_deg, o->sim.driver);
+    }
+    return 0;
   });
+}
+
+/// --seeds N: the same sweeps with seeds --seed+1 … --seed+N−1, one BodeRepeat per series of `first`.
+std::vector<BodeRepeat> repeat_over_seeds(const SimOptions& sim, const BodeFlags& bode,
+                                          const std::vector<BodeResult>& first) {
+  std::vector<std::vector<BodeResult>> runs(first.size());  // runs[series][seed]
+  std::vector<std::uint64_t> seeds{sim.seed};
+  for (std::size_t i = 0; i < first.size(); ++i) runs[i].push_back(first[i]);
+  for (int k = 1; k < bode.seeds; ++k) {
+    SimOptions sk = sim;
+    sk.seed = sim.seed + static_cast<std::uint64_t>(k);
+    seeds.push_back(sk.seed);
+    progress(sim, "bode: seed " + std::to_string(sk.seed));
+    auto more = run_bode(sk, bode);
+    for (std::size_t i = 0; i < more.size() && i < runs.size(); ++i) runs[i].push_back(std::move(more[i]));
+  }
+  std::vector<BodeRepeat> out;
+  for (const auto& rs : runs) out.push_back(bode_repeat(rs, seeds));
+  return out;
+}
+
+void print_repeat(const BodeRepeat& rep) {
+  std::printf("Repeatability (%s), %zu seeds from %llu:\n  %-46s %9s %17s %17s\n", rep.label.c_str(), rep.seeds.size(),
+              static_cast<unsigned long long>(rep.seeds.front()), "quantity", "median", "IQR", "range");
+  for (const auto& [id, name, v] : rep.quantities) {
+    const analysis::Spread sp = analysis::spread(v);
+    std::printf("  %-46s %9.2f %8.2f–%-8.2f %8.2f–%-8.2f\n", name.c_str(), sp.median, sp.q1, sp.q3, sp.min, sp.max);
+  }
 }
 
 void setup_bode(CLI::App* parent, int& exit_code) {
@@ -344,82 +390,142 @@ void setup_bode(CLI::App* parent, int& exit_code) {
   add_bode_flags(c, o->bode);
   add_seeds_flag(c, o->bode);
   add_output_flags(c, o->out);
-  c->callback([o, &exit_code] {
-    guarded("bode", exit_code, [&] {
-      if (o->bode.seeds < 1) throw std::runtime_error("--seeds must be ≥ 1");
-      const auto results = run_bode(o->sim, o->bode);
-      nlohmann::json j = {{"driver", o->sim.driver}, {"plant", o->bode.plant}, {"series", nlohmann::json::array()}};
-      for (const auto& r : results) j["series"].push_back(to_json(r));
-      std::vector<BodeRepeat> repeats;
-      if (o->bode.seeds > 1) {
-        // runs[label index][seed index]
-        std::vector<std::vector<BodeResult>> runs(results.size());
-        std::vector<std::uint64_t> seeds{o->sim.seed};
-        for (std::size_t i = 0; i < results.size(); ++i) runs[i].push_back(results[i]);
-        for (int k = 1; k < o->bode.seeds; ++k) {
-          SimOptions sk = o->sim;
-          sk.seed = o->sim.seed + static_cast<std::uint64_t>(k);
-          seeds.push_back(sk.seed);
-          progress(o->sim, "bode: seed " + std::to_string(sk.seed));
-          auto more = run_bode(sk, o->bode);
-          for (std::size_t i = 0; i < more.size() && i < runs.size(); ++i) runs[i].push_back(std::move(more[i]));
-        }
-        j["repeat"] = nlohmann::json::array();
-        for (const auto& rs : runs) {
-          repeats.push_back(bode_repeat(rs, seeds));
-          j["repeat"].push_back(to_json(repeats.back()));
-        }
+  on_run(c, exit_code, [o] {
+    if (o->bode.seeds < 1) throw UsageError("--seeds must be ≥ 1");
+    const auto results = run_bode(o->sim, o->bode);
+    nlohmann::json j = {{"driver", o->sim.driver}, {"plant", o->bode.plant}, {"series", nlohmann::json::array()}};
+    for (const auto& r : results) j["series"].push_back(to_json(r));
+    const std::vector<BodeRepeat> repeats =
+        o->bode.seeds > 1 ? repeat_over_seeds(o->sim, o->bode, results) : std::vector<BodeRepeat>{};
+    if (!repeats.empty()) {
+      j["repeat"] = nlohmann::json::array();
+      for (const auto& r : repeats) j["repeat"].push_back(to_json(r));
+    }
+    if (o->bode.plant == "model") j["true_model"] = to_json(o->bode.model);
+    j["paper"] = {{"vision_td_ms", Paper::bode_vision_td_ms},
+                  {"encoder_td_ms", Paper::bode_encoder_td_ms},
+                  {"wn_rad_s", Paper::wn_rad_s}};
+    if (!o->out.plot_dir.empty()) {
+      plot_or_warn("experiment bode", "plot_bode.py", o->out.plot_dir, "bode", j);
+      if (j.contains("repeat")) {
+        const nlohmann::json rj = {
+            {"series", j["repeat"]},
+            {"paper_td_ms", {{"vision", Paper::bode_vision_td_ms}, {"encoder", Paper::bode_encoder_td_ms}}}};
+        plot_or_warn("experiment bode", "plot_repeat.py", o->out.plot_dir, "bode_repeat", rj);
       }
-      if (o->bode.plant == "model") j["true_model"] = to_json(o->bode.model);
-      j["paper"] = {{"vision_td_ms", Paper::bode_vision_td_ms},
-                    {"encoder_td_ms", Paper::bode_encoder_td_ms},
-                    {"wn_rad_s", Paper::wn_rad_s}};
-      if (!o->out.plot_dir.empty()) {
-        if (auto err = make_plot("plot_bode.py", o->out.plot_dir, "bode", j); !err.empty()) {
-          std::fprintf(stderr, "horizon experiment bode: plot skipped: %s\n", err.c_str());
-        }
-        if (j.contains("repeat")) {
-          const nlohmann::json rj = {
-              {"series", j["repeat"]},
-              {"paper_td_ms", {{"vision", Paper::bode_vision_td_ms}, {"encoder", Paper::bode_encoder_td_ms}}}};
-          if (auto err = make_plot("plot_repeat.py", o->out.plot_dir, "bode_repeat", rj); !err.empty()) {
-            std::fprintf(stderr, "horizon experiment bode: repeat plot skipped: %s\n", err.c_str());
-          }
-        }
+    }
+    if (o->out.json) {
+      std::cout << j.dump(2) << "\n";
+    } else {
+      for (const auto& r : results) print_bode(r);
+      for (const auto& rep : repeats) print_repeat(rep);
+      if (o->bode.plant == "model") {
+        const auto& m = o->bode.model;
+        std::printf("  true model: ωn %.3f, ζ %.3f, T %.2f ms, Td %.2f ms\n", m.wn_rad_s, m.zeta, m.t_pole_s * 1e3,
+                    m.delay_s * 1e3);
       }
-      if (o->out.json) {
-        std::cout << j.dump(2) << "\n";
-      } else {
-        for (const auto& r : results) print_bode(r);
-        for (const auto& rep : repeats) {
-          std::printf("Repeatability (%s), %zu seeds from %llu:\n  %-46s %9s %17s %17s\n", rep.label.c_str(),
-                      rep.seeds.size(), static_cast<unsigned long long>(rep.seeds.front()), "quantity", "median", "IQR",
-                      "range");
-          for (const auto& [name, v] : rep.quantities) {
-            const analysis::Spread sp = analysis::spread(v);
-            std::printf("  %-46s %9.2f %8.2f–%-8.2f %8.2f–%-8.2f\n", name.c_str(), sp.median, sp.q1, sp.q3, sp.min,
-                        sp.max);
-          }
-        }
-        if (o->bode.plant == "model") {
-          const auto& m = o->bode.model;
-          std::printf("  true model: ωn %.3f, ζ %.3f, T %.2f ms, Td %.2f ms\n", m.wn_rad_s, m.zeta, m.t_pole_s * 1e3,
-                      m.delay_s * 1e3);
-        }
-      }
-      return 0;
-    });
+    }
+    return 0;
   });
 }
 
+struct InertiaOpts {
+  SimOptions sim;
+  BodeFlags bode;
+  OutputFlags out;
+  double wn = 0.0, kp = Paper::kp, kd = Paper::kd;
+};
+
+/// J from ωn (given, or fitted to a Bode sweep of the PD loop), with the plant's J when simulated.
+struct InertiaEstimate {
+  double wn = 0.0;
+  double true_j = 0.0;  ///< the simulated plant's inertia (0: unknown)
+  double loop_j = 0.0;  ///< J of the PD-loop fit (0: none)
+  std::optional<nlohmann::json> bode;
+  std::string wn_from;
+  std::optional<analysis::ThirdOrderDelay> fitted;  ///< the paper model's fit (no PD zero)
+  analysis::PdInertia pd;
+  std::optional<analysis::ThirdOrderInertia> third;
+};
+
+InertiaEstimate estimate_inertia(InertiaOpts& o) {
+  InertiaEstimate e;
+  e.wn = o.wn;
+  if (!(e.wn > 0.0)) {
+    if (o.bode.feedback == "both") o.bode.feedback = "encoder";
+    const auto results = run_bode(o.sim, o.bode);
+    const BodeResult& b = results.front();
+    e.wn = b.has_pd_fit ? b.fit_pd.model.wn_rad_s : b.fit.model.wn_rad_s;
+    e.wn_from = b.has_pd_fit ? "fit with the PD zero" : "paper model fit";
+    e.bode = to_json(b);
+    if (!b.has_pd_fit) e.fitted = b.fit.model;
+    if (o.bode.plant == "sim")
+      e.true_j = o.bode.plant_inertia > 0 ? o.bode.plant_inertia : base_sim_config(o.sim).plant.inertia_kg_m2;
+    if (e.bode->contains("fit_loop")) e.loop_j = (*e.bode)["fit_loop"]["J_kg_m2"].get<double>();
+  }
+  e.pd = analysis::inertia_from_pd(o.kp, o.kd, e.wn);
+  // The paper's model fitted to the no-feed-forward loop: its lag T is the
+  // actuator lag inside the loop; matching the cubic's coefficients corrects J.
+  if (e.fitted)
+    e.third = analysis::inertia_from_third_order(o.kp, e.fitted->wn_rad_s, e.fitted->zeta, e.fitted->t_pole_s);
+  return e;
+}
+
+nlohmann::json inertia_json(const InertiaEstimate& e, const InertiaOpts& o) {
+  nlohmann::json j;
+  const auto error_pct = [&e](double v) { return 100.0 * (v - e.true_j) / e.true_j; };
+  if (e.bode) {
+    j["wn_from"] = e.wn_from;
+    j["bode"] = *e.bode;
+  }
+  if (e.loop_j > 0) {
+    j["loop_fit_inertia_kg_m2"] = e.loop_j;
+    if (e.true_j > 0) j["loop_fit_inertia_error_pct"] = error_pct(e.loop_j);
+  }
+  j["wn_rad_s"] = e.pd.wn_rad_s;
+  j["tau_s"] = e.pd.tau_s;
+  j["inertia_kg_m2"] = e.pd.inertia_kg_m2;
+  j["zeta_implied"] = e.pd.zeta_implied;
+  j["kp"] = o.kp;
+  j["kd"] = o.kd;
+  if (e.true_j > 0) {
+    j["plant_inertia_kg_m2"] = e.true_j;
+    j["inertia_error_pct"] = error_pct(e.pd.inertia_kg_m2);
+  }
+  j["paper"] = {{"wn_rad_s", Paper::wn_rad_s}, {"tau_s", Paper::tau_s}, {"inertia_kg_m2", Paper::inertia_kg_m2}};
+  if (e.third) {
+    j["third_order"] = {{"inertia_kg_m2", e.third->inertia_kg_m2},
+                        {"motor_tau_s", e.third->motor_tau_s},
+                        {"kd_implied", e.third->kd_implied},
+                        {"T_s", e.fitted->t_pole_s},
+                        {"zeta", e.fitted->zeta}};
+    if (e.true_j > 0) j["third_order"]["inertia_error_pct"] = error_pct(e.third->inertia_kg_m2);
+  }
+  return j;
+}
+
+void print_inertia(const InertiaEstimate& e, const InertiaOpts& o) {
+  const double true_j = e.true_j;
+  std::printf("Inertia from ωn: ωn %.3f rad/s → τ %.4f s → J = kp/ωn² = %.6f kg·m² (kp %.3f; implied ζ %.3f)\n",
+              e.pd.wn_rad_s, e.pd.tau_s, e.pd.inertia_kg_m2, o.kp, e.pd.zeta_implied);
+  if (true_j > 0)
+    std::printf("  plant inertia %.6f kg·m²: error %+.2f %%\n", true_j, 100.0 * (e.pd.inertia_kg_m2 - true_j) / true_j);
+  if (e.third) {
+    std::printf("  with the fitted lag T %.2f ms in the loop: J = kp·(1 + 2ζωn·T)/ωn² = %.6f kg·m²",
+                e.fitted->t_pole_s * 1e3, e.third->inertia_kg_m2);
+    if (true_j > 0) std::printf(" (error %+.2f %%)", 100.0 * (e.third->inertia_kg_m2 - true_j) / true_j);
+    std::printf(", τm %.2f ms, implied kd %.4f (known %.4f)\n", e.third->motor_tau_s * 1e3, e.third->kd_implied, o.kd);
+  }
+  if (e.loop_j > 0) {
+    std::printf("  PD-loop fit (J, motor lag, Td free; kp, kd known): J %.6f kg·m²", e.loop_j);
+    if (true_j > 0) std::printf(", error %+.2f %%", 100.0 * (e.loop_j - true_j) / true_j);
+    std::printf("\n");
+  }
+  std::printf("  paper: %.2f rad/s → %.3f s → %.5f kg·m²\n", Paper::wn_rad_s, Paper::tau_s, Paper::inertia_kg_m2);
+}
+
 void setup_inertia(CLI::App* parent, int& exit_code) {
-  struct Opts {
-    SimOptions sim;
-    BodeFlags bode;
-    OutputFlags out;
-    double wn = 0.0, kp = Paper::kp, kd = Paper::kd;
-  };
-  auto o = std::make_shared<Opts>();
+  auto o = std::make_shared<InertiaOpts>();
   o->bode.feedback = "encoder";
   CLI::App* c = parent->add_subcommand(
       "inertia",
@@ -430,81 +536,18 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
   c->add_option("--kp", o->kp, "PD proportional gain [N·m/rad]")->capture_default_str();
   c->add_option("--kd", o->kd, "PD derivative gain [N·m·s/rad]")->capture_default_str();
   add_output_flags(c, o->out);
-  c->callback([o, &exit_code] {
-    guarded("inertia", exit_code, [&] {
-      nlohmann::json j;
-      double wn = o->wn;
-      double true_j = 0.0;
-      std::optional<analysis::ThirdOrderDelay> fitted;
-      if (!(wn > 0.0)) {
-        if (o->bode.feedback == "both") o->bode.feedback = "encoder";
-        const auto results = run_bode(o->sim, o->bode);
-        wn = results.front().has_pd_fit ? results.front().fit_pd.model.wn_rad_s : results.front().fit.model.wn_rad_s;
-        j["wn_from"] = results.front().has_pd_fit ? "fit with the PD zero" : "paper model fit";
-        j["bode"] = to_json(results.front());
-        if (!results.front().has_pd_fit) fitted = results.front().fit.model;
-        if (o->bode.plant == "sim")
-          true_j = o->bode.plant_inertia > 0 ? o->bode.plant_inertia : base_sim_config(o->sim).plant.inertia_kg_m2;
-      }
-      const analysis::PdInertia pi = analysis::inertia_from_pd(o->kp, o->kd, wn);
-      double loop_j = 0.0;
-      if (j.contains("bode") && j["bode"].contains("fit_loop")) loop_j = j["bode"]["fit_loop"]["J_kg_m2"].get<double>();
-      if (loop_j > 0) {
-        j["loop_fit_inertia_kg_m2"] = loop_j;
-        if (true_j > 0) j["loop_fit_inertia_error_pct"] = 100.0 * (loop_j - true_j) / true_j;
-      }
-      j["wn_rad_s"] = pi.wn_rad_s;
-      j["tau_s"] = pi.tau_s;
-      j["inertia_kg_m2"] = pi.inertia_kg_m2;
-      j["zeta_implied"] = pi.zeta_implied;
-      j["kp"] = o->kp;
-      j["kd"] = o->kd;
-      if (true_j > 0) {
-        j["plant_inertia_kg_m2"] = true_j;
-        j["inertia_error_pct"] = 100.0 * (pi.inertia_kg_m2 - true_j) / true_j;
-      }
-      j["paper"] = {{"wn_rad_s", Paper::wn_rad_s}, {"tau_s", Paper::tau_s}, {"inertia_kg_m2", Paper::inertia_kg_m2}};
-      // The paper's model fitted to the no-feed-forward loop: its lag T is the
-      // actuator lag inside the loop; matching the cubic's coefficients corrects J.
-      std::optional<analysis::ThirdOrderInertia> ti;
-      if (fitted) {
-        ti = analysis::inertia_from_third_order(o->kp, fitted->wn_rad_s, fitted->zeta, fitted->t_pole_s);
-        j["third_order"] = {{"inertia_kg_m2", ti->inertia_kg_m2},
-                            {"motor_tau_s", ti->motor_tau_s},
-                            {"kd_implied", ti->kd_implied},
-                            {"T_s", fitted->t_pole_s},
-                            {"zeta", fitted->zeta}};
-        if (true_j > 0) j["third_order"]["inertia_error_pct"] = 100.0 * (ti->inertia_kg_m2 - true_j) / true_j;
-      }
-      if (!o->out.plot_dir.empty() && j.contains("bode")) {
-        nlohmann::json pj = {{"series", nlohmann::json::array({j["bode"]})}};
-        if (auto err = make_plot("plot_bode.py", o->out.plot_dir, "inertia_bode", pj); !err.empty()) {
-          std::fprintf(stderr, "horizon experiment inertia: plot skipped: %s\n", err.c_str());
-        }
-      }
-      if (o->out.json) {
-        std::cout << j.dump(2) << "\n";
-      } else {
-        std::printf("Inertia from ωn: ωn %.3f rad/s → τ %.4f s → J = kp/ωn² = %.6f kg·m² (kp %.3f; implied ζ %.3f)\n",
-                    pi.wn_rad_s, pi.tau_s, pi.inertia_kg_m2, o->kp, pi.zeta_implied);
-        if (true_j > 0)
-          std::printf("  plant inertia %.6f kg·m²: error %+.2f %%\n", true_j,
-                      100.0 * (pi.inertia_kg_m2 - true_j) / true_j);
-        if (ti) {
-          std::printf("  with the fitted lag T %.2f ms in the loop: J = kp·(1 + 2ζωn·T)/ωn² = %.6f kg·m²",
-                      fitted->t_pole_s * 1e3, ti->inertia_kg_m2);
-          if (true_j > 0) std::printf(" (error %+.2f %%)", 100.0 * (ti->inertia_kg_m2 - true_j) / true_j);
-          std::printf(", τm %.2f ms, implied kd %.4f (known %.4f)\n", ti->motor_tau_s * 1e3, ti->kd_implied, o->kd);
-        }
-        if (loop_j > 0) {
-          std::printf("  PD-loop fit (J, motor lag, Td free; kp, kd known): J %.6f kg·m²", loop_j);
-          if (true_j > 0) std::printf(", error %+.2f %%", 100.0 * (loop_j - true_j) / true_j);
-          std::printf("\n");
-        }
-        std::printf("  paper: %.2f rad/s → %.3f s → %.5f kg·m²\n", Paper::wn_rad_s, Paper::tau_s, Paper::inertia_kg_m2);
-      }
-      return 0;
-    });
+  on_run(c, exit_code, [o] {
+    const InertiaEstimate e = estimate_inertia(*o);
+    const nlohmann::json j = inertia_json(e, *o);
+    if (!o->out.plot_dir.empty() && e.bode) {
+      const nlohmann::json pj = {{"series", nlohmann::json::array({*e.bode})}};
+      plot_or_warn("experiment inertia", "plot_bode.py", o->out.plot_dir, "inertia_bode", pj);
+    }
+    if (o->out.json)
+      std::cout << j.dump(2) << "\n";
+    else
+      print_inertia(e, *o);
+    return 0;
   });
 }
 

@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "experiment_common.hpp"
+#include "guarded.hpp"
 #include "horizon/analysis/thrust_map_fit.hpp"
 #include "horizon/control/thrust_map.hpp"
 
@@ -22,79 +23,72 @@ struct ThrustData {
   std::map<int, std::vector<analysis::ThrustSample>> by_rotor;  ///< -1 = no rotor column
 };
 
+/// The columns of the header row.
+struct ThrustColumns {
+  int duty = -1, thrust = -1, rotor = -1;
+  double thrust_scale = 1.0;  ///< to newtons (thrust_g: grams-force)
+};
+
+ThrustColumns thrust_columns(const std::vector<std::string>& header, const std::string& file, std::size_t line_no) {
+  ThrustColumns c;
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    const auto& h = header[i];
+    if (h == "duty") c.duty = static_cast<int>(i);
+    if (h == "thrust_n") c.thrust = static_cast<int>(i);
+    if (h == "thrust_g") {
+      c.thrust = static_cast<int>(i);
+      c.thrust_scale = 9.80665e-3;
+    }
+    if (h == "rotor") c.rotor = static_cast<int>(i);
+  }
+  if (c.duty < 0 || c.thrust < 0) {
+    throw InputError(file + ":" + std::to_string(line_no) +
+                     ": header must name columns 'duty' and 'thrust_n' (or 'thrust_g')");
+  }
+  return c;
+}
+
+/// One data row: (rotor, sample); rotor −1 without a rotor column.
+std::pair<int, analysis::ThrustSample> thrust_row(const std::vector<std::string>& cells, const ThrustColumns& c,
+                                                  const std::string& file, std::size_t line_no) {
+  const std::string where = file + ":" + std::to_string(line_no) + ": ";
+  auto num = [&](int col, const char* name) {
+    if (col >= static_cast<int>(cells.size()) || cells[static_cast<std::size_t>(col)].empty())
+      throw InputError(where + "column '" + name + "' is missing");
+    const std::string& s = cells[static_cast<std::size_t>(col)];
+    char* end = nullptr;
+    const double v = std::strtod(s.c_str(), &end);
+    if (end == s.c_str() || *end != '\0' || !std::isfinite(v))
+      throw InputError(where + "column '" + name + "': '" + s + "' is not a number");
+    return v;
+  };
+  const double duty = num(c.duty, "duty");
+  if (duty < 0.0 || duty > 1.0)
+    throw InputError(where + "duty " + cells[static_cast<std::size_t>(c.duty)] + " is outside [0, 1]");
+  const double thrust = num(c.thrust, "thrust") * c.thrust_scale;
+  int rotor = -1;
+  if (c.rotor >= 0) {
+    const double r = num(c.rotor, "rotor");
+    if (r != 0.0 && r != 1.0) throw InputError(where + "rotor must be 0 or 1");
+    rotor = static_cast<int>(r);
+  }
+  return {rotor, {duty, thrust}};
+}
+
 ThrustData read_thrust_csv(const std::filesystem::path& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open thrust data");
+  if (!in) throw InputError(path.string() + ": cannot open thrust data");
   std::string line;
   std::size_t line_no = 0;
   std::vector<std::string> header;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> out;
-    std::string cell;
-    std::istringstream ss(s);
-    while (std::getline(ss, cell, ',')) {
-      const auto b = cell.find_first_not_of(" \t\r"), e = cell.find_last_not_of(" \t\r");
-      out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
-    }
-    return out;
-  };
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line[0] == '#') continue;
-    header = split(line);
-    break;
-  }
-  int c_duty = -1, c_thrust = -1, c_rotor = -1;
-  double thrust_scale = 1.0;
-  for (std::size_t i = 0; i < header.size(); ++i) {
-    const auto& h = header[i];
-    if (h == "duty") c_duty = static_cast<int>(i);
-    if (h == "thrust_n") c_thrust = static_cast<int>(i);
-    if (h == "thrust_g") {
-      c_thrust = static_cast<int>(i);
-      thrust_scale = 9.80665e-3;
-    }
-    if (h == "rotor") c_rotor = static_cast<int>(i);
-  }
-  if (c_duty < 0 || c_thrust < 0) {
-    throw std::runtime_error(path.string() + ":" + std::to_string(line_no) +
-                             ": header must name columns 'duty' and 'thrust_n' (or 'thrust_g')");
-  }
+  if (next_csv_row(in, line, line_no)) header = split_csv_row(line);
+  const ThrustColumns c = thrust_columns(header, path.string(), line_no);
   ThrustData d;
-  while (std::getline(in, line)) {
-    ++line_no;
-    if (line.empty() || line[0] == '#' || line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto cells = split(line);
-    auto num = [&](int c, const char* name) {
-      if (c >= static_cast<int>(cells.size()) || cells[static_cast<std::size_t>(c)].empty()) {
-        throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": column '" + name + "' is missing");
-      }
-      const std::string& s = cells[static_cast<std::size_t>(c)];
-      char* end = nullptr;
-      const double v = std::strtod(s.c_str(), &end);
-      if (end == s.c_str() || *end != '\0' || !std::isfinite(v)) {
-        throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": column '" + name + "': '" + s +
-                                 "' is not a number");
-      }
-      return v;
-    };
-    const double duty = num(c_duty, "duty");
-    if (duty < 0.0 || duty > 1.0) {
-      throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": duty " +
-                               cells[static_cast<std::size_t>(c_duty)] + " is outside [0, 1]");
-    }
-    const double thrust = num(c_thrust, "thrust") * thrust_scale;
-    int rotor = -1;
-    if (c_rotor >= 0) {
-      const double r = num(c_rotor, "rotor");
-      if (r != 0.0 && r != 1.0) {
-        throw std::runtime_error(path.string() + ":" + std::to_string(line_no) + ": rotor must be 0 or 1");
-      }
-      rotor = static_cast<int>(r);
-    }
-    d.by_rotor[rotor].push_back({duty, thrust});
+  while (next_csv_row(in, line, line_no)) {
+    const auto [rotor, sample] = thrust_row(split_csv_row(line), c, path.string(), line_no);
+    d.by_rotor[rotor].push_back(sample);
   }
-  if (d.by_rotor.empty()) throw std::runtime_error(path.string() + ": no data rows");
+  if (d.by_rotor.empty()) throw InputError(path.string() + ": no data rows");
   return d;
 }
 
@@ -102,6 +96,41 @@ std::string quad_toml(const analysis::QuadraticThrustFit& f) {
   char buf[160];
   std::snprintf(buf, sizeof buf, "[%.6g, %.6g, %.6g]", f.a2, f.a1, f.a0);
   return buf;
+}
+
+/// One quadratic per rotor of the data (−1: all rotors), each usable as a control::ThrustMap.
+std::map<int, analysis::QuadraticThrustFit> fit_rotors(const ThrustData& d, const std::string& file) {
+  std::map<int, analysis::QuadraticThrustFit> fits;
+  for (const auto& [rotor, samples] : d.by_rotor) {
+    try {
+      fits[rotor] = analysis::fit_thrust_quadratic(samples);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(file + (rotor >= 0 ? " rotor " + std::to_string(rotor) : std::string()) + ": " + e.what());
+    }
+    // The control layer needs a strictly increasing map; reject the fit here rather than at daemon start.
+    const auto& f = fits[rotor];
+    try {
+      (void)control::ThrustMap(control::QuadraticThrust{f.a2, f.a1, f.a0});
+    } catch (const std::invalid_argument& e) {
+      throw InputError(file + ": the fitted map is not usable: " + e.what());
+    }
+  }
+  return fits;
+}
+
+nlohmann::json thrust_plot_json(const ThrustData& d, const std::map<int, analysis::QuadraticThrustFit>& fits) {
+  nlohmann::json pj = {{"series", nlohmann::json::array()}};
+  for (const auto& [rotor, samples] : d.by_rotor) {
+    nlohmann::json s = {{"label", rotor < 0 ? std::string("all") : "rotor" + std::to_string(rotor)}};
+    for (const auto& p : samples) {
+      s["duty"].push_back(p.duty);
+      s["thrust_n"].push_back(p.thrust_n);
+    }
+    const auto& f = fits.at(rotor);
+    s["fit"] = {{"a", f.a2}, {"b", f.a1}, {"c", f.a0}};
+    pj["series"].push_back(s);
+  }
+  return pj;
 }
 
 }  // namespace
@@ -118,69 +147,38 @@ void setup_thrust_map(CLI::App* parent, int& exit_code) {
   c->add_option("--data", o->data, "CSV with columns duty, thrust_n (or thrust_g), optional rotor (0/1)")->required();
   c->add_option("--out", o->out, "also write the TOML section to this file");
   add_output_flags(c, o->output);
-  c->callback([o, &exit_code] {
-    guarded("thrust-map", exit_code, [&] {
-      const ThrustData d = read_thrust_csv(o->data);
-      std::map<int, analysis::QuadraticThrustFit> fits;
-      for (const auto& [rotor, samples] : d.by_rotor) {
-        try {
-          fits[rotor] = analysis::fit_thrust_quadratic(samples);
-        } catch (const std::invalid_argument& e) {
-          throw std::runtime_error(o->data + (rotor >= 0 ? " rotor " + std::to_string(rotor) : std::string()) + ": " +
-                                   e.what());
-        }
-        // The control layer needs a strictly increasing map; reject the fit here rather than at daemon start.
-        const auto& f = fits[rotor];
-        try {
-          (void)control::ThrustMap(control::QuadraticThrust{f.a2, f.a1, f.a0});
-        } catch (const std::invalid_argument& e) {
-          throw std::runtime_error(o->data + ": the fitted map is not usable: " + e.what());
-        }
-      }
-      auto fit_for = [&](int rotor) -> const analysis::QuadraticThrustFit& {
-        if (fits.count(rotor)) return fits.at(rotor);
-        if (fits.count(-1)) return fits.at(-1);
-        throw std::runtime_error(o->data + ": no samples for rotor " + std::to_string(rotor));
-      };
-      std::string toml = "# fitted by `horizon experiment thrust-map --data " + o->data + "`\n[thrust_map]\n";
-      toml += "rotor0 = " + quad_toml(fit_for(0)) + "  # thrust [N] = a·d² + b·d + c, rms residual " +
-              fmt(fit_for(0).rms_residual_n, 4) + " N\n";
-      toml += "rotor1 = " + quad_toml(fit_for(1)) + "  # rms residual " + fmt(fit_for(1).rms_residual_n, 4) + " N\n";
-      if (!o->out.empty()) write_text(o->out, toml);
-      nlohmann::json j;
-      for (int r = 0; r < 2; ++r) {
-        const auto& f = fit_for(r);
-        j["rotor" + std::to_string(r)] = {{"a", f.a2},
-                                          {"b", f.a1},
-                                          {"c", f.a0},
-                                          {"rms_residual_n", f.rms_residual_n},
-                                          {"max_residual_n", f.max_residual_n},
-                                          {"samples", f.n}};
-      }
-      j["toml"] = toml;
-      if (!o->output.plot_dir.empty()) {
-        nlohmann::json pj = {{"series", nlohmann::json::array()}};
-        for (const auto& [rotor, samples] : d.by_rotor) {
-          nlohmann::json s = {{"label", rotor < 0 ? std::string("all") : "rotor" + std::to_string(rotor)}};
-          for (const auto& p : samples) {
-            s["duty"].push_back(p.duty);
-            s["thrust_n"].push_back(p.thrust_n);
-          }
-          const auto& f = fits.at(rotor);
-          s["fit"] = {{"a", f.a2}, {"b", f.a1}, {"c", f.a0}};
-          pj["series"].push_back(s);
-        }
-        if (auto err = make_plot("plot_thrust_map.py", o->output.plot_dir, "thrust_map", pj); !err.empty()) {
-          std::fprintf(stderr, "horizon experiment thrust-map: plot skipped: %s\n", err.c_str());
-        }
-      }
-      if (o->output.json) {
-        std::cout << j.dump(2) << "\n";
-      } else {
-        std::cout << toml;
-      }
-      return 0;
-    });
+  on_run(c, exit_code, [o] {
+    const ThrustData d = read_thrust_csv(o->data);
+    const auto fits = fit_rotors(d, o->data);
+    auto fit_for = [&](int rotor) -> const analysis::QuadraticThrustFit& {
+      if (fits.count(rotor)) return fits.at(rotor);
+      if (fits.count(-1)) return fits.at(-1);
+      throw InputError(o->data + ": no samples for rotor " + std::to_string(rotor));
+    };
+    std::string toml = "# fitted by `horizon experiment thrust-map --data " + o->data + "`\n[thrust_map]\n";
+    toml += "rotor0 = " + quad_toml(fit_for(0)) + "  # thrust [N] = a·d² + b·d + c, rms residual " +
+            fmt(fit_for(0).rms_residual_n, 4) + " N\n";
+    toml += "rotor1 = " + quad_toml(fit_for(1)) + "  # rms residual " + fmt(fit_for(1).rms_residual_n, 4) + " N\n";
+    if (!o->out.empty()) write_text(o->out, toml);
+    nlohmann::json j;
+    for (int r = 0; r < 2; ++r) {
+      const auto& f = fit_for(r);
+      j["rotor" + std::to_string(r)] = {{"a", f.a2},
+                                        {"b", f.a1},
+                                        {"c", f.a0},
+                                        {"rms_residual_n", f.rms_residual_n},
+                                        {"max_residual_n", f.max_residual_n},
+                                        {"samples", f.n}};
+    }
+    j["toml"] = toml;
+    if (!o->output.plot_dir.empty())
+      plot_or_warn("experiment thrust-map", "plot_thrust_map.py", o->output.plot_dir, "thrust_map",
+                   thrust_plot_json(d, fits));
+    if (o->output.json)
+      std::cout << j.dump(2) << "\n";
+    else
+      std::cout << toml;
+    return 0;
   });
 }
 

@@ -19,6 +19,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "guarded.hpp"
 #include "horizon/io/capture.hpp"
 #include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/config.hpp"
@@ -80,88 +81,106 @@ io::CaptureHeader make_header(const runtime::DaemonConfig& cfg, runtime::CameraS
   return h;
 }
 
+runtime::DaemonConfig record_config(const RecordOptions& o) {
+  using namespace horizon::runtime;
+  DaemonConfig cfg = o.config.empty() ? parse_config("", "") : load_config(o.config);
+  if (o.duration_s >= 0) cfg.daemon.duration_s = o.duration_s;
+  if (o.no_rt) cfg.rt.enabled = false;
+  validate_config(cfg);
+  return cfg;
+}
+
+/// The capture being written. Its calls run in the camera's completion handler
+/// and the flush timer, where nothing may throw: a write failure is kept in
+/// `error` and stops the daemon.
+class Recorder {
+ public:
+  Recorder(const RecordOptions& o, const runtime::DaemonConfig& cfg, runtime::Daemon& daemon)
+      : o_(o), cfg_(cfg), daemon_(daemon) {}
+
+  /// Buffered copy; a 1 MiB chunk write now and then.
+  void on_transfer(events::HostTimeNs arrival_ns, std::span<const std::byte> b) noexcept {
+    if (!error_.empty()) return;
+    try {
+      open();
+      writer_->write_transfer(arrival_ns, b);
+      bytes_ += b.size();
+    } catch (const std::exception& e) {
+      fail(e.what());
+    }
+  }
+  void flush() noexcept {
+    if (!writer_ || !error_.empty()) return;
+    try {
+      writer_->flush();
+    } catch (const std::exception& e) {
+      fail(e.what());
+    }
+  }
+  /// Writes the index (creating the file if no transfer ever came); throws RuntimeFailure on any write failure.
+  void close() {
+    try {
+      open();
+      writer_->close();
+    } catch (const std::exception& e) {
+      if (error_.empty()) error_ = e.what();
+    }
+    if (!error_.empty()) throw RuntimeFailure(error_);
+  }
+  [[nodiscard]] std::uint64_t transfers() const { return writer_ ? writer_->transfers() : 0; }
+  [[nodiscard]] std::uint64_t bytes() const { return bytes_; }
+
+ private:
+  void open() {
+    if (!writer_)
+      writer_ = std::make_unique<io::CaptureWriter>(o_.out, make_header(cfg_, daemon_.camera()),
+                                                    io::CaptureWriterOptions{o_.zstd, 3, std::size_t{1} << 20});
+  }
+  void fail(const char* what) {
+    error_ = what;
+    daemon_.request_stop("capture write failed");
+  }
+  const RecordOptions& o_;
+  const runtime::DaemonConfig& cfg_;
+  runtime::Daemon& daemon_;
+  std::unique_ptr<io::CaptureWriter> writer_;
+  std::string error_;
+  std::uint64_t bytes_ = 0;
+};
+
 int run_record(const RecordOptions& o) {
   using namespace horizon::runtime;
-  DaemonConfig cfg;
-  try {
-    cfg = o.config.empty() ? parse_config("", "") : load_config(o.config);
-    if (o.duration_s >= 0) cfg.daemon.duration_s = o.duration_s;
-    if (o.no_rt) cfg.rt.enabled = false;
-    validate_config(cfg);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "horizon record: %s\n", e.what());
-    return 2;
-  }
+  const DaemonConfig cfg = record_config(o);
   {
     std::ofstream probe(o.out, std::ios::binary | std::ios::trunc);  // fail before starting, not at the first transfer
-    if (!probe) {
-      std::fprintf(stderr, "horizon record: --out '%s': cannot create the file\n", o.out.c_str());
-      return 1;
-    }
+    if (!probe) throw UsageError("--out '" + o.out + "': cannot create the file");
   }
-  try {
-    Reactor reactor;
-    Daemon daemon(cfg, reactor);
-    daemon.set_status_output(!o.quiet);
-    std::unique_ptr<io::CaptureWriter> writer;
-    const io::CaptureWriterOptions wopt{o.zstd, 3, std::size_t{1} << 20};
-    std::string write_error;
-    std::uint64_t bytes = 0;
-    // Runs inside the camera's completion handler: buffered copy; a 1 MiB chunk write now and then.
-    daemon.camera().set_raw_tap([&](events::HostTimeNs arrival_ns, std::span<const std::byte> b) {
-      if (!write_error.empty()) return;
-      try {
-        if (!writer) writer = std::make_unique<io::CaptureWriter>(o.out, make_header(cfg, daemon.camera()), wopt);
-        writer->write_transfer(arrival_ns, b);
-        bytes += b.size();
-      } catch (const std::exception& e) {
-        write_error = e.what();
-        daemon.request_stop("capture write failed");
-      }
+  Reactor reactor;
+  Daemon daemon(cfg, reactor);
+  daemon.set_status_output(!o.quiet);
+  Recorder recorder(o, cfg, daemon);
+  daemon.camera().set_raw_tap([&recorder](events::HostTimeNs arrival_ns, std::span<const std::byte> b) {
+    recorder.on_transfer(arrival_ns, b);
+  });
+  boost::asio::steady_timer flush_timer(reactor.io());
+  std::function<void()> arm_flush = [&] {
+    flush_timer.expires_after(std::chrono::seconds(1));
+    flush_timer.async_wait([&](const boost::system::error_code& ec) {
+      if (ec) return;
+      recorder.flush();
+      arm_flush();
     });
-    boost::asio::steady_timer flush_timer(reactor.io());
-    std::function<void()> arm_flush = [&] {
-      flush_timer.expires_after(std::chrono::seconds(1));
-      flush_timer.async_wait([&](const boost::system::error_code& ec) {
-        if (ec) return;
-        if (writer && write_error.empty()) {
-          try {
-            writer->flush();
-          } catch (const std::exception& e) {
-            write_error = e.what();
-            daemon.request_stop("capture write failed");
-            return;
-          }
-        }
-        arm_flush();
-      });
-    };
-    arm_flush();
-    int rc = daemon.run();
-    flush_timer.cancel();
-    daemon.camera().set_raw_tap({});  // the writer goes away before the daemon
-    try {
-      if (!writer) writer = std::make_unique<io::CaptureWriter>(o.out, make_header(cfg, daemon.camera()), wopt);
-      writer->close();
-    } catch (const std::exception& e) {
-      if (write_error.empty()) write_error = e.what();
-    }
-    std::fputs(daemon.summary_text().c_str(), stdout);
-    if (!write_error.empty()) {
-      std::fprintf(stderr, "horizon record: %s\n", write_error.c_str());
-      return 1;
-    }
-    std::printf("horizon record: %llu transfers, %llu bytes -> %s\n",
-                static_cast<unsigned long long>(writer->transfers()), static_cast<unsigned long long>(bytes),
-                o.out.c_str());
-    return rc;
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "horizon record: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "horizon record: error: %s\n", e.what());
-    return 1;
-  }
+  };
+  arm_flush();
+  const int rc = daemon.run();
+  flush_timer.cancel();
+  daemon.camera().set_raw_tap({});  // the recorder goes away before the daemon
+  std::fputs(daemon.summary_text().c_str(), stdout);
+  recorder.close();
+  std::printf("horizon record: %llu transfers, %llu bytes -> %s\n",
+              static_cast<unsigned long long>(recorder.transfers()), static_cast<unsigned long long>(recorder.bytes()),
+              o.out.c_str());
+  return rc == 0 ? 0 : static_cast<int>(ErrorKind::kRuntime);
 }
 
 void setup_record(CLI::App& app, int& exit_code) {
@@ -175,7 +194,7 @@ void setup_record(CLI::App& app, int& exit_code) {
   cmd->add_flag("--zstd", opts->zstd, "Compress chunks with zstd (costs CPU on the loop)");
   cmd->add_flag("--no-rt", opts->no_rt, "Skip SCHED_FIFO / affinity / mlockall");
   cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");
-  cmd->callback([opts, &exit_code] { exit_code = run_record(*opts); });
+  on_run(cmd, exit_code, [opts] { return run_record(*opts); });
 }
 
 }  // namespace

@@ -23,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "guarded.hpp"
 #include "horizon/estimate/horizon_estimator.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/units.hpp"
@@ -30,6 +31,9 @@
 #include "io_replay.hpp"
 
 namespace {
+using horizon::RuntimeFailure;
+using horizon::UsageError;
+
 const auto g_process_t0 = std::chrono::steady_clock::now();
 
 double process_cpu_s() {
@@ -86,119 +90,164 @@ class TruthTrack {
   std::size_t k_ = 0;
 };
 
-int run(const ReplayOptions& o) {
+/// The estimator the flags ask for; throws UsageError on a bad flag.
+horizon::estimate::EstimatorConfig estimator_config(const ReplayOptions& o) {
   using namespace horizon;
-  const auto open_t0 = std::chrono::steady_clock::now();
-  auto reader = io::open_reader(o.file, cli::reader_options(o.format, o.keep_going));
-  const double open_s = since(open_t0);
   estimate::EstimatorConfig cfg;
   if (o.mode == "paper")
     cfg.mode = estimate::Mode::kPaper;
   else if (o.mode == "refined")
     cfg.mode = estimate::Mode::kRefined;
   else
-    throw std::runtime_error("--mode " + o.mode + ": expected paper or refined");
-  if (o.pace != "max" && o.pace != "realtime")
-    throw std::runtime_error("--pace " + o.pace + ": expected max or realtime");
-  if (!(o.rate_hz > 0 && o.rate_hz <= 1e6)) throw std::runtime_error("--rate-hz: expected 0 < rate ≤ 1e6");
+    throw UsageError("--mode " + o.mode + ": expected paper or refined");
+  if (o.pace != "max" && o.pace != "realtime") throw UsageError("--pace " + o.pace + ": expected max or realtime");
+  if (!(o.rate_hz > 0 && o.rate_hz <= 1e6)) throw UsageError("--rate-hz: expected 0 < rate ≤ 1e6");
+  return cfg;
+}
+
+/// --log: one CSV row per tick; the IMU columns appear when the first tick
+/// already has IMU data (IMU streams start with the events).
+class TickCsv {
+ public:
+  TickCsv(const std::string& path, const std::vector<horizon::io::PoseSample>& truth) : path_(path), truth_(truth) {
+    if (path.empty()) return;
+    f_ = std::fopen(path.c_str(), "wb");
+    if (!f_) throw UsageError("--log " + path + ": cannot create");
+  }
+  ~TickCsv() {
+    if (f_) std::fclose(f_);
+  }
+  TickCsv(const TickCsv&) = delete;
+  TickCsv& operator=(const TickCsv&) = delete;
+
+  void write(const horizon::cli::ReplayTick& t) {
+    using horizon::units::kDegPerRad;
+    if (!f_) return;
+    if (!header_done_) {
+      imu_cols_ = t.imu != nullptr;
+      std::fprintf(f_, "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps%s\n",
+                   imu_cols_ ? ",gyro_z_dps,gyro_z_angle_deg" : "");
+      header_done_ = true;
+    }
+    std::fprintf(f_, "%lld,%.6f,%.6f,%d,%d,", static_cast<long long>(t.est.t_us), t.est.angle_rad * kDegPerRad,
+                 t.est.rate_rad_s * kDegPerRad, t.est.meas_valid ? 1 : 0, t.est.votes);
+    double ta = 0, tr = 0;
+    if (!truth_.empty() && truth_.at(t.est.t_us, ta, tr))
+      std::fprintf(f_, "%.6f,%.6f", ta, tr);
+    else
+      std::fputc(',', f_);
+    if (imu_cols_) {
+      const double g = t.imu ? t.imu->gyro_dps[2] : 0.0;
+      if (last_tick_ != INT64_MIN) gyro_angle_ += g * static_cast<double>(t.est.t_us - last_tick_) * 1e-6;
+      std::fprintf(f_, ",%.6f,%.6f", g, gyro_angle_);
+    }
+    last_tick_ = t.est.t_us;
+    std::fputc('\n', f_);
+  }
+  /// Throws RuntimeFailure if the file could not be written completely.
+  void close() {
+    if (!f_) return;
+    const int rc = std::fclose(f_);
+    f_ = nullptr;
+    if (rc != 0) throw RuntimeFailure(path_ + ": write failed");
+  }
+
+ private:
+  std::string path_;
+  TruthTrack truth_;
+  std::FILE* f_ = nullptr;
+  bool header_done_ = false, imu_cols_ = false;
+  double gyro_angle_ = 0.0;
+  std::int64_t last_tick_ = INT64_MIN;
+};
+
+/// The replay loop's own throughput and the whole process's (start-up and open included).
+struct Throughput {
+  double open_s = 0.0, loop_cpu_s = 0.0, process_wall_s = 0.0, process_cpu_s = 0.0;
+  long peak_rss_kib = 0;
+};
+
+nlohmann::json summary_json(const ReplayOptions& o, const horizon::io::EventReader& reader,
+                            const horizon::estimate::HorizonEstimator& est, const horizon::cli::ReplayStats& s,
+                            const Throughput& t, double mean_rate_dps) {
+  using namespace horizon;
+  const auto per_s = [&s](double seconds) { return seconds > 0 ? static_cast<double>(s.events) / seconds : 0.0; };
+  nlohmann::json j;
+  j["file"] = reader.info().file;
+  j["format"] = std::string(io::to_string(reader.info().format));
+  j["mode"] = o.mode;
+  j["pace"] = o.pace;
+  j["events"] = s.events;
+  j["ticks"] = s.ticks;
+  j["valid_ticks"] = s.valid_ticks;
+  j["valid_fraction"] = s.ticks ? static_cast<double>(s.valid_ticks) / static_cast<double>(s.ticks) : 0.0;
+  j["imu_samples"] = s.imu_samples;
+  j["mean_est_rate_dps"] = mean_rate_dps;
+  // The loop's own throughput (events / loop wall time; file open excluded).
+  j["wall_s"] = s.wall_s;
+  j["events_per_s"] = per_s(s.wall_s);
+  j["loop_wall_s"] = s.wall_s;
+  j["loop_events_per_s"] = per_s(s.wall_s);
+  j["loop_ns_per_event"] = s.events ? s.wall_s * 1e9 / static_cast<double>(s.events) : 0.0;
+  j["loop_cpu_s"] = t.loop_cpu_s;
+  j["loop_cpu_events_per_s"] = per_s(t.loop_cpu_s);
+  j["open_s"] = t.open_s;
+  // The whole process: start-up (from static initialisation), open, loop.
+  j["process_wall_s"] = t.process_wall_s;
+  j["process_events_per_s"] = per_s(t.process_wall_s);
+  j["process_cpu_s"] = t.process_cpu_s;
+  j["process_cpu_events_per_s"] = per_s(t.process_cpu_s);
+  j["peak_rss_kib"] = t.peak_rss_kib;
+  j["dropped_events"] = est.dropped_events();
+  j["complete"] = s.complete;
+  return j;
+}
+
+int run(const ReplayOptions& o) {
+  using namespace horizon;
+  estimate::EstimatorConfig cfg = estimator_config(o);
+  Throughput tp;
+  const auto open_t0 = std::chrono::steady_clock::now();
+  auto reader = io::open_reader(o.file, cli::reader_options(o.format, o.keep_going));
+  tp.open_s = since(open_t0);
   cfg.geometry = reader->info().geometry;
   estimate::HorizonEstimator est(cfg);
-
-  std::FILE* log = nullptr;
-  if (!o.log.empty()) {
-    log = std::fopen(o.log.c_str(), "wb");
-    if (!log) throw std::runtime_error(o.log + ": cannot create");
-  }
-  TruthTrack truth(reader->ground_truth());
-  bool header_done = false;
-  bool imu_cols = false;
-  double gyro_angle = 0.0;
-  std::int64_t last_tick = INT64_MIN;
+  TickCsv csv(o.log, reader->ground_truth());
   double rate_sum = 0.0;
   std::uint64_t locked_ticks = 0;
-  auto on_tick = [&](const cli::ReplayTick& t) {
-    if (t.est.locked) {
-      rate_sum += t.est.rate_rad_s * horizon::units::kDegPerRad;
-      ++locked_ticks;
-    }
-    if (!log) return;
-    if (!header_done) {
-      // IMU columns appear when the first tick already has IMU data (IMU streams start with the events).
-      imu_cols = t.imu != nullptr;
-      std::fprintf(log, "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps%s\n",
-                   imu_cols ? ",gyro_z_dps,gyro_z_angle_deg" : "");
-      header_done = true;
-    }
-    std::fprintf(log, "%lld,%.6f,%.6f,%d,%d,", static_cast<long long>(t.est.t_us),
-                 t.est.angle_rad * horizon::units::kDegPerRad, t.est.rate_rad_s * horizon::units::kDegPerRad,
-                 t.est.meas_valid ? 1 : 0, t.est.votes);
-    double ta = 0, tr = 0;
-    if (!truth.empty() && truth.at(t.est.t_us, ta, tr))
-      std::fprintf(log, "%.6f,%.6f", ta, tr);
-    else
-      std::fputc(',', log);
-    if (imu_cols) {
-      const double g = t.imu ? t.imu->gyro_dps[2] : 0.0;
-      if (last_tick != INT64_MIN) gyro_angle += g * static_cast<double>(t.est.t_us - last_tick) * 1e-6;
-      std::fprintf(log, ",%.6f,%.6f", g, gyro_angle);
-    }
-    last_tick = t.est.t_us;
-    std::fputc('\n', log);
-  };
   const auto tick_us = static_cast<std::int64_t>(std::llround(1e6 / o.rate_hz));
   const double cpu0 = process_cpu_s();
-  const auto s = cli::run_replay(*reader, est, tick_us, o.pace == "realtime", on_tick);
-  const double loop_cpu_s = process_cpu_s() - cpu0;
-  if (log && std::fclose(log) != 0) throw std::runtime_error(o.log + ": write failed");
-  const double valid_fraction = s.ticks ? static_cast<double>(s.valid_ticks) / static_cast<double>(s.ticks) : 0.0;
-  const auto per_s = [&s](double t) { return t > 0 ? static_cast<double>(s.events) / t : 0.0; };
-  const double eps = per_s(s.wall_s);
+  const auto s = cli::run_replay(*reader, est, tick_us, o.pace == "realtime", [&](const cli::ReplayTick& t) {
+    if (t.est.locked) {
+      rate_sum += t.est.rate_rad_s * units::kDegPerRad;
+      ++locked_ticks;
+    }
+    csv.write(t);
+  });
+  tp.loop_cpu_s = process_cpu_s() - cpu0;
+  csv.close();
   // Whole process so far (the JSON write below is not counted).
-  const double process_wall_s = since(g_process_t0);
-  const double process_cpu = process_cpu_s();  // since exec, dynamic loader included
+  tp.process_wall_s = since(g_process_t0);
+  tp.process_cpu_s = process_cpu_s();  // since exec, dynamic loader included
   rusage ru{};
   ::getrusage(RUSAGE_SELF, &ru);
+  tp.peak_rss_kib = ru.ru_maxrss;
+  const nlohmann::json j =
+      summary_json(o, *reader, est, s, tp, locked_ticks ? rate_sum / static_cast<double>(locked_ticks) : 0.0);
   if (!o.json.empty()) {
-    nlohmann::json j;
-    j["file"] = reader->info().file;
-    j["format"] = std::string(io::to_string(reader->info().format));
-    j["mode"] = o.mode;
-    j["pace"] = o.pace;
-    j["events"] = s.events;
-    j["ticks"] = s.ticks;
-    j["valid_ticks"] = s.valid_ticks;
-    j["valid_fraction"] = valid_fraction;
-    j["imu_samples"] = s.imu_samples;
-    j["mean_est_rate_dps"] = locked_ticks ? rate_sum / static_cast<double>(locked_ticks) : 0.0;
-    // The loop's own throughput (events / loop wall time; file open excluded).
-    j["wall_s"] = s.wall_s;
-    j["events_per_s"] = eps;
-    j["loop_wall_s"] = s.wall_s;
-    j["loop_events_per_s"] = eps;
-    j["loop_ns_per_event"] = s.events ? s.wall_s * 1e9 / static_cast<double>(s.events) : 0.0;
-    j["loop_cpu_s"] = loop_cpu_s;
-    j["loop_cpu_events_per_s"] = per_s(loop_cpu_s);
-    j["open_s"] = open_s;
-    // The whole process: start-up (from static initialisation), open, loop.
-    j["process_wall_s"] = process_wall_s;
-    j["process_events_per_s"] = per_s(process_wall_s);
-    j["process_cpu_s"] = process_cpu;
-    j["process_cpu_events_per_s"] = per_s(process_cpu);
-    j["peak_rss_kib"] = ru.ru_maxrss;
-    j["dropped_events"] = est.dropped_events();
-    j["complete"] = s.complete;
     std::ofstream f(o.json);
     f << j.dump(2) << "\n";
-    if (!f) throw std::runtime_error(o.json + ": write failed");
+    if (!f) throw RuntimeFailure(o.json + ": write failed");
   }
   std::fprintf(stderr,
                "horizon replay: %llu events, %llu ticks, valid %.1f %%, loop %.3f s wall, %.2f M events/s "
                "(%.2f M per CPU s); process %.3f s, %.2f M events/s\n",
                static_cast<unsigned long long>(s.events), static_cast<unsigned long long>(s.ticks),
-               100.0 * valid_fraction, s.wall_s, eps * 1e-6, per_s(loop_cpu_s) * 1e-6, process_wall_s,
-               per_s(process_wall_s) * 1e-6);
+               100.0 * j["valid_fraction"].get<double>(), s.wall_s, j["loop_events_per_s"].get<double>() * 1e-6,
+               j["loop_cpu_events_per_s"].get<double>() * 1e-6, tp.process_wall_s,
+               j["process_events_per_s"].get<double>() * 1e-6);
   for (const auto& e : reader->errors()) std::fprintf(stderr, "horizon replay: error: %s\n", e.message().c_str());
-  return s.complete ? 0 : 2;
+  return s.complete ? 0 : static_cast<int>(ErrorKind::kInput);
 }
 
 void setup_replay(CLI::App& app, int& exit_code) {
@@ -213,14 +262,7 @@ void setup_replay(CLI::App& app, int& exit_code) {
   c->add_option("--rate-hz", o->rate_hz, "tick rate in recording time (default 1000)");
   c->add_option("--format", o->format, "override input format detection");
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
-  c->callback([o, &exit_code] {
-    try {
-      exit_code = run(*o);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "horizon replay: error: %s\n", e.what());
-      exit_code = 1;
-    }
-  });
+  horizon::cli::on_run(c, exit_code, [o] { return run(*o); });
 }
 
 HORIZON_REGISTER_COMMAND(setup_replay);

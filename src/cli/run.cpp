@@ -5,6 +5,8 @@
 #include <fstream>
 
 #include "command.hpp"
+#include "flag_values.hpp"
+#include "guarded.hpp"
 #include "horizon/runtime/config.hpp"
 #include "horizon/runtime/daemon.hpp"
 #include "horizon/runtime/davis_camera.hpp"
@@ -29,79 +31,57 @@ struct RunOptions {
   bool quiet = false;
 };
 
+/// Defaults (or --config), then the flags; validated.
+runtime::DaemonConfig daemon_config(const RunOptions& o) {
+  using namespace horizon::runtime;
+  DaemonConfig cfg = o.config.empty() ? parse_config("", "") : load_config(o.config);
+  if (o.duration_s >= 0) cfg.daemon.duration_s = o.duration_s;
+  if (!o.trace.empty()) cfg.trace.file = o.trace;
+  if (!o.trigger.empty())
+    cfg.daemon.trigger =
+        choose<Trigger>("--trigger", o.trigger, {{"tick", Trigger::kTick}, {"packet", Trigger::kPacket}});
+  if (!o.uart.empty()) cfg.uart.device = o.uart;
+  if (!o.motors.empty()) {
+    cfg.motors = choose<SinkKind>(
+        "--motors", o.motors,
+        {{"sim", SinkKind::kSim}, {"uart", SinkKind::kUart}, {"both", SinkKind::kBoth}, {"none", SinkKind::kNone}});
+  }
+  if (!o.replay.empty()) {  // replay camera: no simulated world, so no sim plant or encoder
+    cfg.camera = CameraKind::kReplay;
+    cfg.replay.file = o.replay;
+    if (o.motors.empty() && (cfg.motors == SinkKind::kSim || cfg.motors == SinkKind::kBoth))
+      cfg.motors = cfg.motors == SinkKind::kBoth ? SinkKind::kUart : SinkKind::kNone;
+    if (cfg.encoder.kind == EncoderKind::kSim) cfg.encoder.kind = EncoderKind::kNone;
+  }
+  if (o.replay_loop) cfg.replay.loop = true;
+  if (o.no_rt) cfg.rt.enabled = false;
+  validate_config(cfg);
+  return cfg;
+}
+
 int run_daemon(const RunOptions& o) {
   using namespace horizon::runtime;
-  DaemonConfig cfg;
-  try {
-    cfg = o.config.empty() ? parse_config("", "") : load_config(o.config);
-    if (o.duration_s >= 0) cfg.daemon.duration_s = o.duration_s;
-    if (!o.trace.empty()) cfg.trace.file = o.trace;
-    if (!o.trigger.empty()) {
-      if (o.trigger == "tick")
-        cfg.daemon.trigger = Trigger::kTick;
-      else if (o.trigger == "packet")
-        cfg.daemon.trigger = Trigger::kPacket;
-      else
-        throw ConfigError("--trigger", fmt::format("--trigger: '{}' is not one of: tick, packet", o.trigger));
-    }
-    if (!o.uart.empty()) cfg.uart.device = o.uart;
-    if (!o.motors.empty()) {
-      if (o.motors == "sim")
-        cfg.motors = SinkKind::kSim;
-      else if (o.motors == "uart")
-        cfg.motors = SinkKind::kUart;
-      else if (o.motors == "both")
-        cfg.motors = SinkKind::kBoth;
-      else if (o.motors == "none")
-        cfg.motors = SinkKind::kNone;
-      else
-        throw ConfigError("--motors", fmt::format("--motors: '{}' is not one of: sim, uart, both, none", o.motors));
-    }
-    if (!o.replay.empty()) {  // replay camera: no simulated world, so no sim plant or encoder
-      cfg.camera = CameraKind::kReplay;
-      cfg.replay.file = o.replay;
-      if (o.motors.empty() && (cfg.motors == SinkKind::kSim || cfg.motors == SinkKind::kBoth))
-        cfg.motors = cfg.motors == SinkKind::kBoth ? SinkKind::kUart : SinkKind::kNone;
-      if (cfg.encoder.kind == EncoderKind::kSim) cfg.encoder.kind = EncoderKind::kNone;
-    }
-    if (o.replay_loop) cfg.replay.loop = true;
-    if (o.no_rt) cfg.rt.enabled = false;
-    validate_config(cfg);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "horizon run: %s\n", e.what());
-    return 2;
-  }
+  const DaemonConfig cfg = daemon_config(o);
   if (o.print_config) {
     std::fputs(to_toml(cfg).c_str(), stdout);
     return 0;
   }
-  try {
-    Reactor reactor;
-    Daemon daemon(cfg, reactor);
-    daemon.set_status_output(!o.quiet);
-    if (o.no_shed) {
-      ShedConfig off;
-      off.enabled = false;
-      daemon.set_shedding(off);
-    }
-    const int rc = daemon.run();
-    std::fputs(daemon.summary_text().c_str(), stdout);
-    if (!o.json.empty()) {
-      std::ofstream out(o.json);
-      out << daemon.summary_json() << "\n";
-      if (!out) {
-        std::fprintf(stderr, "horizon run: cannot write summary '%s'\n", o.json.c_str());
-        return 1;
-      }
-    }
-    return rc;
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "horizon run: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "horizon run: error: %s\n", e.what());
-    return 1;
+  Reactor reactor;
+  Daemon daemon(cfg, reactor);
+  daemon.set_status_output(!o.quiet);
+  if (o.no_shed) {
+    ShedConfig off;
+    off.enabled = false;
+    daemon.set_shedding(off);
   }
+  const int rc = daemon.run();  // non-zero: the trace could not be written at exit
+  std::fputs(daemon.summary_text().c_str(), stdout);
+  if (!o.json.empty()) {
+    std::ofstream out(o.json);
+    out << daemon.summary_json() << "\n";
+    if (!out) throw RuntimeFailure("cannot write summary '" + o.json + "'");
+  }
+  return rc == 0 ? 0 : static_cast<int>(ErrorKind::kRuntime);
 }
 
 void setup_run(CLI::App& app, int& exit_code) {
@@ -127,7 +107,7 @@ void setup_run(CLI::App& app, int& exit_code) {
   cmd->add_flag("--no-shed", opts->no_shed,
                 "Camera: decode every transfer however late (no shedding of data older than the estimator's window)");
   cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");
-  cmd->callback([opts, &exit_code] { exit_code = run_daemon(*opts); });
+  on_run(cmd, exit_code, [opts] { return run_daemon(*opts); });
 }
 
 }  // namespace

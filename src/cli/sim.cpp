@@ -14,6 +14,8 @@
 #include <string>
 
 #include "command.hpp"
+#include "flag_values.hpp"
+#include "guarded.hpp"
 #include "horizon/io/capture.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "horizon/runtime/sim_loop.hpp"
@@ -37,10 +39,8 @@ struct SimFlags {
 /// encoded as DAVIS wire transfers with their virtual arrival times.
 int write_events(const SimFlags& fl, const SimSettings& st) {
   const runtime::SimLoopConfig& c = st.loop;
-  if (c.loop != runtime::SimLoopKind::kEstimate) {
-    std::fprintf(stderr, "horizon sim: error: --events-out needs an estimation-only run (--loop estimate)\n");
-    return 2;
-  }
+  if (c.loop != runtime::SimLoopKind::kEstimate)
+    throw UsageError("--events-out needs an estimation-only run (--loop estimate)");
   const auto wall0 = std::chrono::steady_clock::now();
   const sim::MotionProfile profile = c.recorded_profile ? *c.recorded_profile : sim::MotionProfile(c.profile);
   sim::CameraConfig cam = c.camera;
@@ -55,46 +55,41 @@ int write_events(const SimFlags& fl, const SimSettings& st) {
   h.config.emplace_back("seed", std::to_string(c.seed));
   h.config.emplace_back("duration_s", std::to_string(c.duration_s));
   std::uint64_t events = 0, transfers = 0;
-  try {
-    io::CaptureWriter writer(fl.events_out, h, {true, 3, std::size_t{1} << 20});
-    protocol::DavisWireEncoder enc;
-    std::vector<std::byte> bytes;
-    std::vector<events::Event> buf;
-    buf.reserve(1 << 14);
-    const auto ticks = static_cast<std::int64_t>(std::llround(c.duration_s * c.tick_hz));
-    const double tick_s = 1.0 / c.tick_hz;
-    for (std::int64_t k = 1; k <= ticks; ++k) {
-      const double t = static_cast<double>(k) * tick_s;
-      const sim::MotionSample m = profile.at(t);
-      camera.advance(t, m.angle_rad, m.rate_rad_s, buf);
-      transport.push(buf);
-      buf.clear();
-      const auto t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
-      transport.advance(t_us);
-      events::EventPacket pkt;
-      while (transport.pop_ready(t_us * 1000, pkt)) {
-        std::span<const events::Event> rest = pkt.events;
-        // Worst case per event: Y word + X word + timestamp words.
-        bytes.resize(rest.size() * 2 * protocol::DavisWireEncoder::kMaxFixedWordsPerEvent + 64);
-        while (!rest.empty()) {
-          const auto r = enc.encode(rest, std::span<std::byte>(bytes));
-          if (r.items_consumed == 0) throw std::runtime_error("wire encoder made no progress");
-          writer.write_transfer(pkt.arrival_ns, std::span<const std::byte>(bytes.data(), r.bytes_written));
-          ++transfers;
-          rest = rest.subspan(r.items_consumed);
-        }
-        events += pkt.size();
+  io::CaptureWriter writer(fl.events_out, h, {true, 3, std::size_t{1} << 20});
+  protocol::DavisWireEncoder enc;
+  std::vector<std::byte> bytes;
+  std::vector<events::Event> buf;
+  buf.reserve(1 << 14);
+  const auto ticks = static_cast<std::int64_t>(std::llround(c.duration_s * c.tick_hz));
+  const double tick_s = 1.0 / c.tick_hz;
+  for (std::int64_t k = 1; k <= ticks; ++k) {
+    const double t = static_cast<double>(k) * tick_s;
+    const sim::MotionSample m = profile.at(t);
+    camera.advance(t, m.angle_rad, m.rate_rad_s, buf);
+    transport.push(buf);
+    buf.clear();
+    const auto t_us = static_cast<std::int64_t>(std::llround(t * 1e6));
+    transport.advance(t_us);
+    events::EventPacket pkt;
+    while (transport.pop_ready(t_us * 1000, pkt)) {
+      std::span<const events::Event> rest = pkt.events;
+      // Worst case per event: Y word + X word + timestamp words.
+      bytes.resize(rest.size() * 2 * protocol::DavisWireEncoder::kMaxFixedWordsPerEvent + 64);
+      while (!rest.empty()) {
+        const auto r = enc.encode(rest, std::span<std::byte>(bytes));
+        if (r.items_consumed == 0) throw RuntimeFailure("wire encoder made no progress");
+        writer.write_transfer(pkt.arrival_ns, std::span<const std::byte>(bytes.data(), r.bytes_written));
+        ++transfers;
+        rest = rest.subspan(r.items_consumed);
       }
-      if (!fl.quiet && k % 2000 == 0) {
-        std::fprintf(stderr, "\rhorizon sim: %.1f / %.1f s written", t, c.duration_s);
-        std::fflush(stderr);
-      }
+      events += pkt.size();
     }
-    writer.close();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "\nhorizon sim: error: %s\n", e.what());
-    return 2;
+    if (!fl.quiet && k % 2000 == 0) {
+      std::fprintf(stderr, "\rhorizon sim: %.1f / %.1f s written", t, c.duration_s);
+      std::fflush(stderr);
+    }
   }
+  writer.close();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (!fl.quiet) std::fprintf(stderr, "\n");
   std::printf(
@@ -147,148 +142,95 @@ nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg
   return j;
 }
 
-int run_sim(const SimFlags& fl) {
+/// Defaults → --config TOML → flags, finalised; throws UsageError / InputError.
+SimSettings sim_settings(const SimFlags& fl) {
   SimSettings st;
   try {
     st.scenario.scenario = runtime::parse_scenario(fl.scenario);
-    if (!fl.config_path.empty()) load_sim_toml(fl.config_path, st);
-    if (fl.mode) {
-      if (*fl.mode == "paper")
-        st.loop.estimator.mode = estimate::Mode::kPaper;
-      else if (*fl.mode == "refined")
-        st.loop.estimator.mode = estimate::Mode::kRefined;
-      else
-        throw std::runtime_error("--mode: expected paper or refined, got '" + *fl.mode + "'");
-    }
-    if (fl.loop) {
-      if (*fl.loop == "estimate")
-        st.scenario.loop = runtime::SimLoopKind::kEstimate;
-      else if (*fl.loop == "closed")
-        st.scenario.loop = runtime::SimLoopKind::kClosed;
-      else
-        throw std::runtime_error("--loop: expected estimate or closed, got '" + *fl.loop + "'");
-    }
-    if (fl.feedback) {
-      if (*fl.feedback == "vision")
-        st.loop.feedback = runtime::SimFeedback::kVision;
-      else if (*fl.feedback == "encoder")
-        st.loop.feedback = runtime::SimFeedback::kEncoder;
-      else
-        throw std::runtime_error("--feedback: expected vision or encoder, got '" + *fl.feedback + "'");
-    }
-    if (fl.fc) {
-      if (*fl.fc == "firmware")
-        st.loop.firmware_in_loop = true;
-      else if (*fl.fc == "delayed")
-        st.loop.firmware_in_loop = false;
-      else
-        throw std::runtime_error("--fc: expected delayed or firmware, got '" + *fl.fc + "'");
-    }
-    if (fl.transport) {
-      if (*fl.transport == "low_latency")
-        st.loop.transport = sim::TransportConfig::low_latency();
-      else if (*fl.transport == "paper_era")
-        st.loop.transport = sim::TransportConfig::paper_era();
-      else
-        throw std::runtime_error("--transport: expected low_latency or paper_era, got '" + *fl.transport + "'");
-    }
-    if (fl.max_rate_dps) {
-      if (!(*fl.max_rate_dps >= 0.0))
-        throw std::runtime_error("--max-rate-dps must be >= 0, got " + std::to_string(*fl.max_rate_dps));
-      st.scenario.max_rate_dps = *fl.max_rate_dps;
-    }
-    if (fl.amplitude_deg) {
-      if (!(*fl.amplitude_deg >= 0.0))
-        throw std::runtime_error("--amplitude-deg must be >= 0, got " + std::to_string(*fl.amplitude_deg));
-      st.scenario.amplitude_deg = *fl.amplitude_deg;
-    }
-    if (fl.freq_hz) {
-      if (!(*fl.freq_hz >= 0.0)) throw std::runtime_error("--freq-hz must be >= 0, got " + std::to_string(*fl.freq_hz));
-      st.scenario.freq_hz = *fl.freq_hz;
-    }
-    if (fl.duration_s) {
-      if (!(*fl.duration_s > 0.0))
-        throw std::runtime_error("--duration-s must be > 0, got " + std::to_string(*fl.duration_s));
-      st.scenario.duration_s = *fl.duration_s;
-    }
-    if (fl.extra_delay_us) {
-      if (!(*fl.extra_delay_us >= 0.0))
-        throw std::runtime_error("--extra-delay-us must be >= 0, got " + std::to_string(*fl.extra_delay_us));
-      st.loop.extra_delay_us = *fl.extra_delay_us;
-    }
-    if (fl.speed_bin_dps) {
-      if (!(*fl.speed_bin_dps > 0.0)) throw std::runtime_error("--speed-bin-dps must be > 0");
-      st.loop.speed_bin_dps = *fl.speed_bin_dps;
-    }
-    if (fl.seed) st.loop.seed = *fl.seed;
-    finalize_sim_settings(st);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "horizon sim: error: %s\n", e.what());
-    return 2;
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--scenario: ") + e.what());
   }
-  if (!fl.events_out.empty()) return write_events(fl, st);
+  if (!fl.config_path.empty()) load_sim_toml(fl.config_path, st);
+  if (fl.mode)
+    st.loop.estimator.mode = choose<estimate::Mode>(
+        "--mode", *fl.mode, {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}});
+  if (fl.loop)
+    st.scenario.loop = choose<runtime::SimLoopKind>(
+        "--loop", *fl.loop, {{"estimate", runtime::SimLoopKind::kEstimate}, {"closed", runtime::SimLoopKind::kClosed}});
+  if (fl.feedback)
+    st.loop.feedback = choose<runtime::SimFeedback>(
+        "--feedback", *fl.feedback,
+        {{"vision", runtime::SimFeedback::kVision}, {"encoder", runtime::SimFeedback::kEncoder}});
+  if (fl.fc) st.loop.firmware_in_loop = choose<bool>("--fc", *fl.fc, {{"delayed", false}, {"firmware", true}});
+  if (fl.transport)
+    st.loop.transport = choose<sim::TransportConfig>(
+        "--transport", *fl.transport,
+        {{"low_latency", sim::TransportConfig::low_latency()}, {"paper_era", sim::TransportConfig::paper_era()}});
+  if (fl.max_rate_dps) st.scenario.max_rate_dps = at_least("--max-rate-dps", *fl.max_rate_dps, 0.0);
+  if (fl.amplitude_deg) st.scenario.amplitude_deg = at_least("--amplitude-deg", *fl.amplitude_deg, 0.0);
+  if (fl.freq_hz) st.scenario.freq_hz = at_least("--freq-hz", *fl.freq_hz, 0.0);
+  if (fl.duration_s) st.scenario.duration_s = at_least("--duration-s", *fl.duration_s, 0.0, true);
+  if (fl.extra_delay_us) st.loop.extra_delay_us = at_least("--extra-delay-us", *fl.extra_delay_us, 0.0);
+  if (fl.speed_bin_dps) st.loop.speed_bin_dps = at_least("--speed-bin-dps", *fl.speed_bin_dps, 0.0, true);
+  if (fl.seed) st.loop.seed = *fl.seed;
+  finalize_sim_settings(st);
+  return st;
+}
 
-  std::FILE* log = nullptr;
-  if (!fl.log_path.empty()) {
-    log = std::fopen(fl.log_path.c_str(), "w");
-    if (!log) {
-      std::fprintf(stderr, "horizon sim: error: %s: cannot open log file for writing\n", fl.log_path.c_str());
-      return 2;
-    }
-    std::setvbuf(log, nullptr, _IOFBF, 1 << 20);
-    write_csv_header(log);
+/// --log: the tick CSV (closed on destruction; close() reports a failed write).
+class TickLogFile {
+ public:
+  explicit TickLogFile(const std::string& path) : path_(path) {
+    if (path.empty()) return;
+    f_ = std::fopen(path.c_str(), "w");
+    if (!f_) throw UsageError("--log " + path + ": cannot open for writing");
+    std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
+    write_csv_header(f_);
   }
-  // Check the JSON path before a long run, not after.
-  if (!fl.json_path.empty()) {
-    std::ofstream probe(fl.json_path, std::ios::app);
-    if (!probe) {
-      std::fprintf(stderr, "horizon sim: error: %s: cannot open JSON file for writing\n", fl.json_path.c_str());
-      if (log) std::fclose(log);
-      return 2;
-    }
+  ~TickLogFile() {
+    if (f_) std::fclose(f_);
+  }
+  TickLogFile(const TickLogFile&) = delete;
+  TickLogFile& operator=(const TickLogFile&) = delete;
+  void write(const runtime::TickRecord& r) {
+    if (f_) write_csv_row(f_, r);
+  }
+  void close() {
+    if (!f_) return;
+    const int rc = std::fclose(f_);
+    f_ = nullptr;
+    if (rc != 0) throw RuntimeFailure(path_ + ": write failed");
   }
 
-  runtime::SimSummary sum;
+ private:
+  std::string path_;
+  std::FILE* f_ = nullptr;
+};
+
+/// Runs the loop, with a progress line on stderr every 2 s of wall time (unless quiet).
+runtime::SimSummary run_loop(const SimSettings& st, TickLogFile& log, bool quiet) {
+  runtime::SimLoop loop(st.loop);
   const auto wall0 = std::chrono::steady_clock::now();
-  try {
-    runtime::SimLoop loop(st.loop);
-    auto last_report = wall0;
-    bool reported = false;
-    sum = loop.run(
-        [log](const runtime::TickRecord& r) {
-          if (log) write_csv_row(log, r);
-        },
-        [&](double t, double total) {
-          if (fl.quiet) return;
-          const auto now = std::chrono::steady_clock::now();
-          if (now - last_report > std::chrono::seconds(2)) {
-            std::fprintf(stderr, "\rhorizon sim: %.1f / %.1f s simulated (%.0f%%)", t, total, 100.0 * t / total);
-            std::fflush(stderr);
-            last_report = now;
-            reported = true;
-          }
-        });
-    if (reported) std::fprintf(stderr, "\n");
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "horizon sim: error: %s\n", e.what());
-    if (log) std::fclose(log);
-    return 2;
-  }
+  auto last_report = wall0;
+  bool reported = false;
+  runtime::SimSummary sum =
+      loop.run([&log](const runtime::TickRecord& r) { log.write(r); },
+               [&](double t, double total) {
+                 if (quiet) return;
+                 const auto now = std::chrono::steady_clock::now();
+                 if (now - last_report > std::chrono::seconds(2)) {
+                   std::fprintf(stderr, "\rhorizon sim: %.1f / %.1f s simulated (%.0f%%)", t, total, 100.0 * t / total);
+                   std::fflush(stderr);
+                   last_report = now;
+                   reported = true;
+                 }
+               });
+  if (reported) std::fprintf(stderr, "\n");
   sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  if (log && std::fclose(log) != 0) {
-    std::fprintf(stderr, "horizon sim: error: %s: write failed\n", fl.log_path.c_str());
-    return 1;
-  }
-  const nlohmann::json j = summary_json(sum, st);
-  if (!fl.json_path.empty()) {
-    std::ofstream out(fl.json_path, std::ios::trunc);
-    out << j.dump(2) << "\n";
-    if (!out) {
-      std::fprintf(stderr, "horizon sim: error: %s: write failed\n", fl.json_path.c_str());
-      return 1;
-    }
-  }
+  return sum;
+}
 
+void print_summary(const runtime::SimSummary& sum, const SimSettings& st) {
   const bool closed = st.loop.loop == runtime::SimLoopKind::kClosed;
   std::printf(
       "horizon sim: scenario %s, %s loop%s, %s estimator, %.2f s simulated in %.2f s wall (%.1fx real time)\n",
@@ -307,17 +249,35 @@ int run_sim(const SimFlags& fl) {
     for (const auto& b : sum.rmse_by_speed) std::printf(" %.0f:%.2f", b.speed_dps, b.rmse_deg);
     std::printf("  (deg/s centre: deg)\n");
   }
-  if (closed) {
-    std::printf("  tracking: RMS(alpha - alpha_des) %.3f deg, final error %.3f deg", sum.tracking_rmse_deg,
-                sum.final_error_deg);
-    if (st.loop.reference.kind == sim::ProfileKind::kStep) {
-      if (sum.settling_time_s >= 0)
-        std::printf(", settled within %.1f deg after %.3f s", st.loop.settle_band_deg, sum.settling_time_s);
-      else
-        std::printf(", did not settle within %.1f deg", st.loop.settle_band_deg);
-    }
-    std::printf("\n");
+  if (!closed) return;
+  std::printf("  tracking: RMS(alpha - alpha_des) %.3f deg, final error %.3f deg", sum.tracking_rmse_deg,
+              sum.final_error_deg);
+  if (st.loop.reference.kind == sim::ProfileKind::kStep) {
+    if (sum.settling_time_s >= 0)
+      std::printf(", settled within %.1f deg after %.3f s", st.loop.settle_band_deg, sum.settling_time_s);
+    else
+      std::printf(", did not settle within %.1f deg", st.loop.settle_band_deg);
   }
+  std::printf("\n");
+}
+
+int run_sim(const SimFlags& fl) {
+  const SimSettings st = sim_settings(fl);
+  if (!fl.events_out.empty()) return write_events(fl, st);
+  TickLogFile log(fl.log_path);
+  // Check the JSON path before a long run, not after.
+  if (!fl.json_path.empty()) {
+    std::ofstream probe(fl.json_path, std::ios::app);
+    if (!probe) throw UsageError("--json " + fl.json_path + ": cannot open for writing");
+  }
+  const runtime::SimSummary sum = run_loop(st, log, fl.quiet);
+  log.close();
+  if (!fl.json_path.empty()) {
+    std::ofstream out(fl.json_path, std::ios::trunc);
+    out << summary_json(sum, st).dump(2) << "\n";
+    if (!out) throw RuntimeFailure(fl.json_path + ": write failed");
+  }
+  print_summary(sum, st);
   return 0;
 }
 
@@ -349,7 +309,7 @@ void setup_sim(CLI::App& app, int& exit_code) {
                   "write the simulated camera packets to FILE (horizon capture) instead of running the estimator; "
                   "estimation-only scenarios");
   cmd->add_flag("--quiet", flags->quiet, "no progress output on stderr");
-  cmd->callback([flags, &exit_code]() { exit_code = run_sim(*flags); });
+  on_run(cmd, exit_code, [flags] { return run_sim(*flags); });
 }
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include "horizon/error.hpp"
 #include "horizon/units.hpp"
 
 namespace horizon::cli {
@@ -76,15 +77,12 @@ Setter quadratic(control::QuadraticThrust& q) {
   };
 }
 
-std::map<std::string, Setter> setters(SimSettings& s) {
+using Setters = std::map<std::string, Setter>;
+
+/// [sim] keys.
+void add_sim_keys(Setters& m, SimSettings& s) {
   runtime::SimLoopConfig& c = s.loop;
   runtime::ScenarioOptions& o = s.scenario;
-  estimate::EstimatorConfig& e = c.estimator;
-  sim::CameraConfig& cam = c.camera;
-  sim::TransportConfig& tr = c.transport;
-  sim::PlantConfig& pl = c.plant;
-  std::map<std::string, Setter> m;
-  // [sim]
   m["sim.scenario"] = text([&o](const std::string& v, const std::string& k) {
     try {
       o.scenario = runtime::parse_scenario(v);
@@ -125,7 +123,11 @@ std::map<std::string, Setter> setters(SimSettings& s) {
   m["sim.settle_band_deg"] = num(c.settle_band_deg, 0.0, true);
   m["sim.initial_body_deg"] = deg(c.initial_body_rad);
   m["sim.profile_csv"] = text([&s](const std::string& v, const std::string&) { s.profile_csv = v; });
-  // [estimator]
+}
+
+/// [estimator] keys.
+void add_estimator_keys(Setters& m, SimSettings& s) {
+  estimate::EstimatorConfig& e = s.loop.estimator;
   m["estimator.mode"] = text([&e](const std::string& v, const std::string& k) {
     if (v == "paper")
       e.mode = estimate::Mode::kPaper;
@@ -147,7 +149,11 @@ std::map<std::string, Setter> setters(SimSettings& s) {
     s.latency_compensation_us = as_number(n, k);
   };
   m["estimator.polarity_disambiguation"] = boolean(e.polarity_disambiguation);
-  // [camera]
+}
+
+/// [camera] keys.
+void add_camera_keys(Setters& m, SimSettings& s) {
+  sim::CameraConfig& cam = s.loop.camera;
   m["camera.contrast_on"] = num(cam.contrast_on, 0.0, true);
   m["camera.contrast_off"] = num(cam.contrast_off, 0.0, true);
   m["camera.contrast_sigma"] = num(cam.contrast_sigma, 0.0);
@@ -163,7 +169,11 @@ std::map<std::string, Setter> setters(SimSettings& s) {
   m["camera.band_sigmas"] = num(cam.band_sigmas, 0.0, true);
   m["camera.random_initial_reference"] = boolean(cam.random_initial_reference);
   m["camera.seed"] = integer(cam.seed, 0, std::numeric_limits<long long>::max());
-  // [transport]
+}
+
+/// [transport] keys.
+void add_transport_keys(Setters& m, SimSettings& s) {
+  sim::TransportConfig& tr = s.loop.transport;
   m["transport.preset"] = text([&tr](const std::string& v, const std::string& k) {
     if (v == "low_latency")
       tr = sim::TransportConfig::low_latency();
@@ -181,7 +191,11 @@ std::map<std::string, Setter> setters(SimSettings& s) {
   m["transport.container_interval_us"] = num(tr.container_interval_us, 0.0);
   m["transport.container_max_events"] = integer(tr.container_max_events, 0, 1 << 24);
   m["transport.extra_delay_us"] = num(tr.extra_delay_us, 0.0);
-  // [plant]
+}
+
+/// [plant] keys.
+void add_plant_keys(Setters& m, SimSettings& s) {
+  sim::PlantConfig& pl = s.loop.plant;
   m["plant.inertia_kg_m2"] = num(pl.inertia_kg_m2, 0.0, true);
   m["plant.motor_tau_s"] = num(pl.motor_tau_s, 0.0);
   m["plant.imbalance_torque_nm"] = num(pl.imbalance_torque_nm);
@@ -193,17 +207,29 @@ std::map<std::string, Setter> setters(SimSettings& s) {
   m["plant.seed"] = integer(pl.seed, 0, std::numeric_limits<long long>::max());
   m["plant.rotor0"] = quadratic(pl.rotor[0]);
   m["plant.rotor1"] = quadratic(pl.rotor[1]);
-  // [encoder]
+}
+
+/// [encoder] keys.
+void add_encoder_keys(Setters& m, SimSettings& s) {
+  runtime::SimLoopConfig& c = s.loop;
   m["encoder.bits"] = integer(c.encoder.bits, 8, 16);
   m["encoder.harmonic1_deg"] = num(c.encoder.harmonic1_deg, 0.0);
   m["encoder.harmonic2_deg"] = num(c.encoder.harmonic2_deg, 0.0);
   m["encoder.noise_deg"] = num(c.encoder.noise_deg, 0.0);
   m["encoder.rate_hz"] = num(c.encoder.rate_hz, 0.0, true);
   m["encoder.seed"] = integer(c.encoder.seed, 0, std::numeric_limits<long long>::max());
-  // [flight_controller]
+}
+
+/// [flight_controller] keys.
+void add_flight_controller_keys(Setters& m, SimSettings& s) {
+  runtime::SimLoopConfig& c = s.loop;
   m["flight_controller.uart_delay_us"] = num(c.flight_controller.uart_delay_us, 0.0);
   m["flight_controller.dshot_delay_us"] = num(c.flight_controller.dshot_delay_us, 0.0);
-  // [control]
+}
+
+/// [control] keys.
+void add_control_keys(Setters& m, SimSettings& s) {
+  runtime::SimLoopConfig& c = s.loop;
   m["control.kp"] = num(c.pd.gains.kp, 0.0);
   m["control.kd"] = num(c.pd.gains.kd, 0.0);
   m["control.torque_limit_nm"] = num(c.pd.torque_limit_nm);
@@ -215,15 +241,27 @@ std::map<std::string, Setter> setters(SimSettings& s) {
   m["control.base_thrust_n"] = num(c.allocation.base_thrust_n, 0.0);
   m["control.min_thrust_n"] = num(c.allocation.min_thrust_n, 0.0);
   m["control.max_thrust_n"] = num(c.allocation.max_thrust_n, 0.0, true);
+}
+
+Setters setters(SimSettings& s) {
+  Setters m;
+  add_sim_keys(m, s);
+  add_estimator_keys(m, s);
+  add_camera_keys(m, s);
+  add_transport_keys(m, s);
+  add_plant_keys(m, s);
+  add_encoder_keys(m, s);
+  add_flight_controller_keys(m, s);
+  add_control_keys(m, s);
   return m;
 }
 
 std::string read_file(const std::string& path, const char* what) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path + ": cannot open " + what);
+  if (!in) throw InputError(path + ": cannot open " + what);
   std::ostringstream os;
   os << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(path + ": read error");
+  if (in.bad()) throw InputError(path + ": read error");
   return os.str();
 }
 
@@ -237,7 +275,7 @@ void load_sim_toml(const std::string& path, SimSettings& settings) {
   } catch (const toml::parse_error& e) {
     std::ostringstream os;
     os << path << ":" << e.source().begin.line << ":" << e.source().begin.column << ": " << e.description();
-    throw std::runtime_error(os.str());
+    throw InputError(os.str());
   }
   auto m = setters(settings);
   try {
@@ -256,7 +294,7 @@ void load_sim_toml(const std::string& path, SimSettings& settings) {
       }
     }
   } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(path + ": " + e.what());
+    throw InputError(path + ": " + e.what());
   }
 }
 
@@ -264,14 +302,14 @@ void finalize_sim_settings(SimSettings& s) {
   try {
     runtime::apply_scenario(s.scenario, s.loop);
   } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(e.what());
+    throw UsageError(e.what());
   }
   if (!s.profile_csv.empty()) {
     const std::string text = read_file(s.profile_csv, "profile CSV");
     try {
       s.loop.recorded_profile = sim::MotionProfile::from_csv(text, s.profile_csv);
     } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(e.what());
+      throw InputError(e.what());
     }
   }
   if (s.control_from_inertia) {

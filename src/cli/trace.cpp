@@ -2,6 +2,7 @@
 #include <cstdio>
 
 #include "command.hpp"
+#include "guarded.hpp"
 #include "horizon/runtime/trace_export.hpp"
 
 namespace horizon::cli {
@@ -17,25 +18,20 @@ void setup_trace(CLI::App& app, int& exit_code) {
       app.add_subcommand("trace", "Latency budget (per stage and end to end) of a `horizon run --trace` file");
   cmd->add_option("file", o->file, "Chrome Trace Event JSON written by horizon run --trace")->required();
   cmd->add_flag("--json", o->json, "Print the budget as JSON");
-  cmd->callback([o, &exit_code] {
+  on_run(cmd, exit_code, [o] {
     using namespace horizon::runtime;
-    try {
-      TraceMeta meta;
-      const auto spans = read_chrome_trace(o->file, &meta);
-      const LatencyBudget b = compute_budget(spans);
-      if (o->json) {
-        std::printf("%s\n", budget_json(b).c_str());
-      } else {
-        std::printf("horizon trace %s: %zu spans (backend %s, trigger %s, camera %s%s)\n\n", o->file.c_str(),
-                    spans.size(), meta.backend.c_str(), meta.trigger.c_str(), meta.camera.c_str(),
-                    meta.overwritten ? ", ring wrapped: oldest spans lost" : "");
-        std::fputs(format_budget(b).c_str(), stdout);
-      }
-      exit_code = 0;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "horizon trace: %s\n", e.what());
-      exit_code = 1;
+    TraceMeta meta;
+    const auto spans = read_chrome_trace(o->file, &meta);
+    const LatencyBudget b = compute_budget(spans);
+    if (o->json) {
+      std::printf("%s\n", budget_json(b).c_str());
+    } else {
+      std::printf("horizon trace %s: %zu spans (backend %s, trigger %s, camera %s%s)\n\n", o->file.c_str(),
+                  spans.size(), meta.backend.c_str(), meta.trigger.c_str(), meta.camera.c_str(),
+                  meta.overwritten ? ", ring wrapped: oldest spans lost" : "");
+      std::fputs(format_budget(b).c_str(), stdout);
     }
+    return 0;
   });
 }
 

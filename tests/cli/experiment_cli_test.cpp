@@ -103,7 +103,7 @@ TEST(ExperimentCli, thrust_map_fits_and_writes_config_section) {
     f << "duty,thrust_n\n0.1,0.2\n1.5,3\n";
   }
   const Result bad = run_err("experiment thrust-map --data " + (d / "bad.csv").string());
-  EXPECT_NE(bad.code, 0);
+  EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.out.find("bad.csv:3"), std::string::npos) << bad.out;
 }
 
@@ -150,14 +150,15 @@ TEST(ExperimentCli, rmse_speed_rejects_a_log_without_truth) {
     f << "t_us,est_angle_deg\n1000,1\n2000,2\n";
   }
   const Result r = run_err("experiment rmse-speed --log-in " + (d / "log.csv").string());
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 2);  // bad input data (docs/cli.md)
+  EXPECT_NE(r.out.find("horizon experiment rmse-speed: error: "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("true_angle_deg"), std::string::npos) << r.out;
   {
     std::ofstream f(d / "broken.csv");
     f << "t_us,est_angle_deg,true_angle_deg\n1000,1,1\n2000,x,2\n";
   }
   const Result b = run_err("experiment rmse-speed --log-in " + (d / "broken.csv").string());
-  EXPECT_NE(b.code, 0);
+  EXPECT_EQ(b.code, 2);
   EXPECT_NE(b.out.find("broken.csv:3"), std::string::npos) << b.out;
 }
 
@@ -371,25 +372,30 @@ TEST(ExperimentCli, latency_budget_sums_its_stages) {
 
 TEST(ExperimentCli, bad_flags_give_clear_errors) {
   Result r = run_err("experiment rmse-speed --driver warp-drive");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("warp-drive"), std::string::npos) << r.out;
   r = run_err("experiment bode --plant sim --feedback telepathy");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("telepathy"), std::string::npos) << r.out;
   r = run_err("experiment rmse-speed --host-loop sometimes");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("sometimes"), std::string::npos) << r.out;
   r = run_err("experiment bode --actuator pigeon");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("pigeon"), std::string::npos) << r.out;
   r = run_err("experiment bode --plant model --model-feedback-delay-s -1");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("--model-feedback-delay-s"), std::string::npos) << r.out;
   r = run_err("experiment bode --plant model --segments 1");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("--segments"), std::string::npos) << r.out;
+  r = run_err("experiment bode --w-min 10 --w-max 1");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("horizon experiment bode: error: "), std::string::npos) << r.out;
+  r = run_err("experiment bode --no-such-flag");
+  EXPECT_EQ(r.code, 1);  // CLI11's own parse error
   r = run_err("experiment thrust-map --data /nonexistent/file.csv");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 2);  // an input file that cannot be read
 }
 
 }  // namespace

@@ -66,19 +66,20 @@ TEST(SimCli, writes_csv_log_and_json_summary) {
 
 TEST(SimCli, unknown_scenario_fails_with_a_message) {
   const Result r = run("--scenario twirl");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);  // bad usage (docs/cli.md)
+  EXPECT_NE(r.out.find("horizon sim: error: --scenario"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("twirl"), std::string::npos) << r.out;
 }
 
 TEST(SimCli, negative_rate_fails_with_a_message) {
   const Result r = run("--scenario spin --max-rate-dps -10");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("max-rate-dps"), std::string::npos) << r.out;
 }
 
 TEST(SimCli, unreadable_config_fails_naming_the_file) {
   const Result r = run("--config /nonexistent/dir/sim.toml");
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 2);  // bad input data
   EXPECT_NE(r.out.find("/nonexistent/dir/sim.toml"), std::string::npos) << r.out;
 }
 
@@ -86,18 +87,35 @@ TEST(SimCli, invalid_config_names_the_key) {
   const auto cfg = tmp("bad.toml");
   { std::ofstream(cfg) << "[camera]\ncontrast_on = -0.2\n"; }
   Result r = run("--config " + cfg.string());
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("camera.contrast_on"), std::string::npos) << r.out;
   { std::ofstream(cfg) << "[camera]\ncontrast = 0.2\n"; }
   r = run("--config " + cfg.string());
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find("camera.contrast"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("unknown key"), std::string::npos) << r.out;
   { std::ofstream(cfg) << "[camera\n"; }
   r = run("--config " + cfg.string());
-  EXPECT_NE(r.code, 0);
+  EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.out.find(cfg.string()), std::string::npos) << r.out;
   std::filesystem::remove(cfg);
+}
+
+TEST(SimCli, usage_errors_exit_1_with_one_line_naming_the_flag) {
+  Result r = run("--scenario hold --events-out x.hcap");  // --events-out needs an estimation-only run
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("--events-out"), std::string::npos) << r.out;
+  r = run("--scenario spin --mode fancy");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("--mode: 'fancy' is not one of: paper, refined"), std::string::npos) << r.out;
+  r = run("--scenario spin --duration-s nan");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.out.find("--duration-s"), std::string::npos) << r.out;
+  r = run("--no-such-flag");
+  EXPECT_EQ(r.code, 1);  // CLI11's own parse error
+  r = run("--scenario spin --duration-s 0.1 --quiet --log /nonexistent/dir/log.csv");
+  EXPECT_EQ(r.code, 1);  // an output path that cannot be created before the run
+  EXPECT_NE(r.out.find("/nonexistent/dir/log.csv"), std::string::npos) << r.out;
 }
 
 TEST(SimCli, default_config_file_is_accepted) {
