@@ -355,33 +355,34 @@ nlohmann::json points_json(const std::vector<analysis::BodePoint>& points,
   return pts;
 }
 
-nlohmann::json loop_fit_json(const analysis::PdLoopFit& f) {
-  const auto& m = f.model;
+/// The PD-loop model's parameters (both PD-loop fits).
+template <class Model>
+nlohmann::json pd_loop_json(const Model& m) {
   return {{"kp", m.kp},
           {"kd", m.kd},
           {"J_kg_m2", m.inertia_kg_m2},
           {"tau_m_s", m.motor_tau_s},
           {"Td_s", m.delay_s},
-          {"rate_feedforward", m.rate_feedforward},
-          {"cost", f.cost},
-          {"mean_abs_gain_db", f.mean_abs_gain_db},
-          {"mean_abs_phase_deg", f.mean_abs_phase_deg}};
+          {"rate_feedforward", m.rate_feedforward}};
+}
+
+nlohmann::json loop_fit_json(const analysis::PdLoopFit& f) {
+  nlohmann::json j = pd_loop_json(f.model);
+  j["cost"] = f.cost;
+  j["mean_abs_gain_db"] = f.mean_abs_gain_db;
+  j["mean_abs_phase_deg"] = f.mean_abs_phase_deg;
+  return j;
 }
 
 nlohmann::json loop_joint_json(const analysis::PdLoopJointFit& f) {
-  const auto& m = f.model;
-  return {{"kp", m.kp},
-          {"kd", m.kd},
-          {"J_kg_m2", m.inertia_kg_m2},
-          {"tau_m_s", m.motor_tau_s},
-          {"Td_s", m.delay_s},
-          {"D_s", m.feedback_delay_s},
-          {"rate_feedforward", m.rate_feedforward},
-          {"cost", f.cost},
-          {"mean_abs_gain_db_true", f.mean_abs_gain_db_a},
-          {"mean_abs_phase_deg_true", f.mean_abs_phase_deg_a},
-          {"mean_abs_gain_db_feedback", f.mean_abs_gain_db_b},
-          {"mean_abs_phase_deg_feedback", f.mean_abs_phase_deg_b}};
+  nlohmann::json j = pd_loop_json(f.model);
+  j["D_s"] = f.model.feedback_delay_s;
+  j["cost"] = f.cost;
+  j["mean_abs_gain_db_true"] = f.mean_abs_gain_db_a;
+  j["mean_abs_phase_deg_true"] = f.mean_abs_phase_deg_a;
+  j["mean_abs_gain_db_feedback"] = f.mean_abs_gain_db_b;
+  j["mean_abs_phase_deg_feedback"] = f.mean_abs_phase_deg_b;
+  return j;
 }
 
 nlohmann::json joint_json(const analysis::JointBodeFit& f) {

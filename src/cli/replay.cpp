@@ -22,6 +22,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "c_file.hpp"
 #include "command.hpp"
 #include "guarded.hpp"
 #include "horizon/estimate/horizon_estimator.hpp"
@@ -109,53 +110,40 @@ horizon::estimate::EstimatorConfig estimator_config(const ReplayOptions& o) {
 /// already has IMU data (IMU streams start with the events).
 class TickCsv {
  public:
-  TickCsv(const std::string& path, const std::vector<horizon::io::PoseSample>& truth) : path_(path), truth_(truth) {
-    if (path.empty()) return;
-    f_ = std::fopen(path.c_str(), "wb");
-    if (!f_) throw UsageError("--log " + path + ": cannot create");
-  }
-  ~TickCsv() {
-    if (f_) std::fclose(f_);
-  }
-  TickCsv(const TickCsv&) = delete;
-  TickCsv& operator=(const TickCsv&) = delete;
+  TickCsv(const std::string& path, const std::vector<horizon::io::PoseSample>& truth)
+      : f_(path, "--log", "wb"), truth_(truth) {}
 
   void write(const horizon::cli::ReplayTick& t) {
     using horizon::units::kDegPerRad;
     if (!f_) return;
+    std::FILE* f = f_.get();
     if (!header_done_) {
       imu_cols_ = t.imu != nullptr;
-      std::fprintf(f_, "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps%s\n",
+      std::fprintf(f, "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps%s\n",
                    imu_cols_ ? ",gyro_z_dps,gyro_z_angle_deg" : "");
       header_done_ = true;
     }
-    std::fprintf(f_, "%lld,%.6f,%.6f,%d,%d,", static_cast<long long>(t.est.t_us), t.est.angle_rad * kDegPerRad,
+    std::fprintf(f, "%lld,%.6f,%.6f,%d,%d,", static_cast<long long>(t.est.t_us), t.est.angle_rad * kDegPerRad,
                  t.est.rate_rad_s * kDegPerRad, t.est.meas_valid ? 1 : 0, t.est.votes);
     double ta = 0, tr = 0;
     if (!truth_.empty() && truth_.at(t.est.t_us, ta, tr))
-      std::fprintf(f_, "%.6f,%.6f", ta, tr);
+      std::fprintf(f, "%.6f,%.6f", ta, tr);
     else
-      std::fputc(',', f_);
+      std::fputc(',', f);
     if (imu_cols_) {
       const double g = t.imu ? t.imu->gyro_dps[2] : 0.0;
       if (last_tick_ != INT64_MIN) gyro_angle_ += g * static_cast<double>(t.est.t_us - last_tick_) * 1e-6;
-      std::fprintf(f_, ",%.6f,%.6f", g, gyro_angle_);
+      std::fprintf(f, ",%.6f,%.6f", g, gyro_angle_);
     }
     last_tick_ = t.est.t_us;
-    std::fputc('\n', f_);
+    std::fputc('\n', f);
   }
   /// Throws RuntimeFailure if the file could not be written completely.
-  void close() {
-    if (!f_) return;
-    const int rc = std::fclose(f_);
-    f_ = nullptr;
-    if (rc != 0) throw RuntimeFailure(path_ + ": write failed");
-  }
+  void close() { f_.close(); }
 
  private:
-  std::string path_;
+  horizon::cli::CFile f_;
   TruthTrack truth_;
-  std::FILE* f_ = nullptr;
   bool header_done_ = false, imu_cols_ = false;
   double gyro_angle_ = 0.0;
   std::int64_t last_tick_ = INT64_MIN;

@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "c_file.hpp"
 #include "command.hpp"
 #include "flag_values.hpp"
 #include "guarded.hpp"
@@ -177,34 +178,21 @@ SimSettings sim_settings(const SimFlags& fl) {
   return st;
 }
 
-/// --log: the tick CSV (closed on destruction; close() reports a failed write).
+/// --log: the tick CSV.
 class TickLogFile {
  public:
-  explicit TickLogFile(const std::string& path) : path_(path) {
-    if (path.empty()) return;
-    f_ = std::fopen(path.c_str(), "w");
-    if (!f_) throw UsageError("--log " + path + ": cannot open for writing");
-    std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
-    write_csv_header(f_);
-  }
-  ~TickLogFile() {
-    if (f_) std::fclose(f_);
-  }
-  TickLogFile(const TickLogFile&) = delete;
-  TickLogFile& operator=(const TickLogFile&) = delete;
-  void write(const runtime::TickRecord& r) {
-    if (f_) write_csv_row(f_, r);
-  }
-  void close() {
+  explicit TickLogFile(const std::string& path) : f_(path, "--log") {
     if (!f_) return;
-    const int rc = std::fclose(f_);
-    f_ = nullptr;
-    if (rc != 0) throw RuntimeFailure(path_ + ": write failed");
+    std::setvbuf(f_.get(), nullptr, _IOFBF, 1 << 20);
+    write_csv_header(f_.get());
   }
+  void write(const runtime::TickRecord& r) {
+    if (f_) write_csv_row(f_.get(), r);
+  }
+  void close() { f_.close(); }
 
  private:
-  std::string path_;
-  std::FILE* f_ = nullptr;
+  CFile f_;
 };
 
 /// Runs the loop, with a progress line on stderr every 2 s of wall time (unless quiet).

@@ -371,31 +371,27 @@ TEST(ExperimentCli, latency_budget_sums_its_stages) {
 }
 
 TEST(ExperimentCli, bad_flags_give_clear_errors) {
-  Result r = run_err("experiment rmse-speed --driver warp-drive");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("warp-drive"), std::string::npos) << r.out;
-  r = run_err("experiment bode --plant sim --feedback telepathy");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("telepathy"), std::string::npos) << r.out;
-  r = run_err("experiment rmse-speed --host-loop sometimes");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("sometimes"), std::string::npos) << r.out;
-  r = run_err("experiment bode --actuator pigeon");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("pigeon"), std::string::npos) << r.out;
-  r = run_err("experiment bode --plant model --model-feedback-delay-s -1");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("--model-feedback-delay-s"), std::string::npos) << r.out;
-  r = run_err("experiment bode --plant model --segments 1");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("--segments"), std::string::npos) << r.out;
-  r = run_err("experiment bode --w-min 10 --w-max 1");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("horizon experiment bode: error: "), std::string::npos) << r.out;
-  r = run_err("experiment bode --no-such-flag");
-  EXPECT_EQ(r.code, 1);  // CLI11's own parse error
-  r = run_err("experiment thrust-map --data /nonexistent/file.csv");
-  EXPECT_EQ(r.code, 2);  // an input file that cannot be read
+  // Exit codes of docs/cli.md: 1 for what was typed, 2 for a file that cannot be read; one line naming the flag.
+  struct Case {
+    const char* args;
+    int code;
+    const char* needle;
+  };
+  for (const Case& c : {
+           Case{"experiment rmse-speed --driver warp-drive", 1, "warp-drive"},
+           Case{"experiment bode --plant sim --feedback telepathy", 1, "telepathy"},
+           Case{"experiment rmse-speed --host-loop sometimes", 1, "sometimes"},
+           Case{"experiment bode --actuator pigeon", 1, "pigeon"},
+           Case{"experiment bode --plant model --model-feedback-delay-s -1", 1, "--model-feedback-delay-s"},
+           Case{"experiment bode --plant model --segments 1", 1, "--segments"},
+           Case{"experiment bode --w-min 10 --w-max 1", 1, "horizon experiment bode: error: "},
+           Case{"experiment bode --no-such-flag", 1, "--no-such-flag"},  // CLI11's own parse error
+           Case{"experiment thrust-map --data /nonexistent/file.csv", 2, "/nonexistent/file.csv"},
+       }) {
+    const Result r = run_err(c.args);
+    EXPECT_EQ(r.code, c.code) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.needle), std::string::npos) << c.args << "\n" << r.out;
+  }
 }
 
 }  // namespace

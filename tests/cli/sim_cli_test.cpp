@@ -102,20 +102,22 @@ TEST(SimCli, invalid_config_names_the_key) {
 }
 
 TEST(SimCli, usage_errors_exit_1_with_one_line_naming_the_flag) {
-  Result r = run("--scenario hold --events-out x.hcap");  // --events-out needs an estimation-only run
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("--events-out"), std::string::npos) << r.out;
-  r = run("--scenario spin --mode fancy");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("--mode: 'fancy' is not one of: paper, refined"), std::string::npos) << r.out;
-  r = run("--scenario spin --duration-s nan");
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.out.find("--duration-s"), std::string::npos) << r.out;
-  r = run("--no-such-flag");
-  EXPECT_EQ(r.code, 1);  // CLI11's own parse error
-  r = run("--scenario spin --duration-s 0.1 --quiet --log /nonexistent/dir/log.csv");
-  EXPECT_EQ(r.code, 1);  // an output path that cannot be created before the run
-  EXPECT_NE(r.out.find("/nonexistent/dir/log.csv"), std::string::npos) << r.out;
+  struct Case {
+    const char* args;
+    const char* needle;
+  };
+  for (const Case& c : {
+           Case{"--scenario hold --events-out x.hcap", "--events-out"},  // needs an estimation-only run
+           Case{"--scenario spin --mode fancy", "--mode: 'fancy' is not one of: paper, refined"},
+           Case{"--scenario spin --duration-s nan", "--duration-s"},
+           Case{"--no-such-flag", "--no-such-flag"},  // CLI11's own parse error
+           // An output path that cannot be created is refused before the run.
+           Case{"--scenario spin --duration-s 0.1 --quiet --log /nonexistent/dir/log.csv", "/nonexistent/dir/log.csv"},
+       }) {
+    const Result r = run(c.args);
+    EXPECT_EQ(r.code, 1) << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.needle), std::string::npos) << c.args << "\n" << r.out;
+  }
 }
 
 TEST(SimCli, default_config_file_is_accepted) {
