@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "guarded.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/io/safe_output.hpp"
 #include "horizon/io/writer.hpp"
@@ -166,14 +167,9 @@ void setup_convert(CLI::App& app, int& exit_code) {
   c->add_option("--polarity", o->polarity, "keep only ON or OFF events: on|off");
   c->add_option("--format", o->format, "override input format detection");
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
-  c->callback([o, &exit_code] {
-    try {
-      exit_code = run_convert(*o);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "horizon convert: error: %s\n", e.what());
-      exit_code = 1;
-    }
-  });
+  // Unclassified failures keep exit code 1 until the io code throws horizon::Error (guarded.hpp).
+  horizon::cli::on_run(
+      c, exit_code, [o] { return run_convert(*o); }, horizon::ErrorKind::kUsage);
 }
 
 HORIZON_REGISTER_COMMAND(setup_convert);

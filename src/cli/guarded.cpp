@@ -7,7 +7,7 @@
 
 namespace horizon::cli {
 
-int guarded(const std::string& command, const std::function<int()>& body) noexcept {
+int guarded(const std::string& command, const std::function<int()>& body, ErrorKind unclassified) noexcept {
   const auto report = [&command](const char* what) {
     std::fprintf(stderr, "horizon %s: error: %s\n", command.c_str(), what);
   };
@@ -18,10 +18,10 @@ int guarded(const std::string& command, const std::function<int()>& body) noexce
     return static_cast<int>(e.kind());
   } catch (const std::exception& e) {
     report(e.what());
-    return static_cast<int>(ErrorKind::kRuntime);
+    return static_cast<int>(unclassified);
   } catch (...) {
     report("unknown exception");
-    return static_cast<int>(ErrorKind::kRuntime);
+    return static_cast<int>(unclassified);
   }
 }
 
@@ -32,8 +32,10 @@ std::string command_path(const CLI::App* cmd) {
   return path;
 }
 
-void on_run(CLI::App* cmd, int& exit_code, std::function<int()> body) {
-  cmd->callback([name = command_path(cmd), &exit_code, body = std::move(body)] { exit_code = guarded(name, body); });
+void on_run(CLI::App* cmd, int& exit_code, std::function<int()> body, ErrorKind unclassified) {
+  cmd->callback([name = command_path(cmd), &exit_code, body = std::move(body), unclassified] {
+    exit_code = guarded(name, body, unclassified);
+  });
 }
 
 }  // namespace horizon::cli

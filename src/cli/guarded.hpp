@@ -16,13 +16,17 @@
 namespace horizon::cli {
 
 /// Runs `body` and returns its exit code, or the code of the exception it threw
-/// (after printing "horizon <command>: error: <what>" on stderr).
-int guarded(const std::string& command, const std::function<int()>& body) noexcept;
+/// (after printing "horizon <command>: error: <what>" on stderr). An exception
+/// that is not a horizon::Error exits with `unclassified` (kRuntime by the
+/// convention; `info` and `convert` pass kUsage, their exit code from before the
+/// convention, until the io code they call throws horizon::Error).
+int guarded(const std::string& command, const std::function<int()>& body,
+            ErrorKind unclassified = ErrorKind::kRuntime) noexcept;
 
 /// "run", "experiment all": the subcommand path of `cmd` below the `horizon` app.
 std::string command_path(const CLI::App* cmd);
 
-/// Sets the callback of `cmd`: guarded(command_path(cmd), body), the result in `exit_code`.
-void on_run(CLI::App* cmd, int& exit_code, std::function<int()> body);
+/// Sets the callback of `cmd`: guarded(command_path(cmd), body, unclassified), the result in `exit_code`.
+void on_run(CLI::App* cmd, int& exit_code, std::function<int()> body, ErrorKind unclassified = ErrorKind::kRuntime);
 
 }  // namespace horizon::cli

@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "guarded.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/io/summary.hpp"
 #include "io_common.hpp"
@@ -232,14 +233,9 @@ void setup_info(CLI::App& app, int& exit_code) {
       "--format", o->format,
       "override content detection: aedat2|aedat3|aedat4|text|rosbag1|rosbag2|mcap|evt2|evt3|dat|hdf5|capture");
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
-  c->callback([o, &exit_code] {
-    try {
-      exit_code = run_info(*o);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "horizon info: error: %s\n", e.what());
-      exit_code = 1;
-    }
-  });
+  // Unclassified failures keep exit code 1 until the io code throws horizon::Error (guarded.hpp).
+  horizon::cli::on_run(
+      c, exit_code, [o] { return run_info(*o); }, horizon::ErrorKind::kUsage);
 }
 
 HORIZON_REGISTER_COMMAND(setup_info);
