@@ -4,6 +4,7 @@
 // control requests and bulk transfers are asynchronous and complete inside
 // UsbContext::handle_events() on the reactor. Only shutdown() waits (bounded) for
 // cancelled transfers, because libusb must not free or close with transfers pending.
+// The only file that knows libusb's codes: every result leaves as a DavisTransferStatus.
 #include <fmt/format.h>
 
 #include <boost/asio/post.hpp>
@@ -11,15 +12,18 @@
 #include <memory>
 #include <vector>
 
+#include "horizon/protocol/davis_registers.hpp"
 #include "horizon/runtime/clock.hpp"
-#include "horizon/runtime/davis_camera.hpp"
+#include "horizon/runtime/davis_port.hpp"
 #include "horizon/runtime/usb_context.hpp"
 
 namespace horizon::runtime {
 namespace {
 
-constexpr unsigned char kDataEndpoint = 0x82;
+namespace pd = protocol::davis;
+constexpr unsigned char kDataEndpoint = pd::kDataEndpoint;
 constexpr unsigned kControlTimeoutMs = 1000;
+constexpr unsigned kStopTimeoutMs = 200;
 
 DavisTransferStatus map_status(libusb_transfer_status s) noexcept {
   switch (s) {
@@ -34,17 +38,9 @@ DavisTransferStatus map_status(libusb_transfer_status s) noexcept {
   return DavisTransferStatus::kError;
 }
 
-int control_rc(libusb_transfer_status s) noexcept {
-  switch (s) {
-    case LIBUSB_TRANSFER_COMPLETED: return 0;
-    case LIBUSB_TRANSFER_TIMED_OUT: return LIBUSB_ERROR_TIMEOUT;
-    case LIBUSB_TRANSFER_CANCELLED: return LIBUSB_ERROR_INTERRUPTED;
-    case LIBUSB_TRANSFER_STALL: return LIBUSB_ERROR_PIPE;
-    case LIBUSB_TRANSFER_NO_DEVICE: return LIBUSB_ERROR_NO_DEVICE;
-    case LIBUSB_TRANSFER_OVERFLOW: return LIBUSB_ERROR_OVERFLOW;
-    case LIBUSB_TRANSFER_ERROR: break;
-  }
-  return LIBUSB_ERROR_IO;
+// A transfer that could not be submitted.
+DavisTransferStatus map_submit_error(int e) noexcept {
+  return e == LIBUSB_ERROR_NO_DEVICE ? DavisTransferStatus::kNoDevice : DavisTransferStatus::kError;
 }
 
 class LibusbDavisPort final : public DavisPort {
@@ -66,57 +62,7 @@ class LibusbDavisPort final : public DavisPort {
     libusb_device** list = nullptr;
     const ssize_t n = libusb_get_device_list(usb_.get(), &list);
     std::string failures;
-    for (ssize_t i = 0; i < n && handle_ == nullptr; ++i) {
-      libusb_device_descriptor d{};
-      if (libusb_get_device_descriptor(list[i], &d) != 0 || d.idVendor != kDavisVid ||
-          (d.idProduct != kDavisPidFx2 && d.idProduct != kDavisPidFx3))
-        continue;
-      const std::uint8_t bus = libusb_get_bus_number(list[i]);
-      const std::uint8_t addr = libusb_get_device_address(list[i]);
-      const std::string where =
-          fmt::format("DAVIS {:04x}:{:04x} at bus {} address {}", d.idVendor, d.idProduct, bus, addr);
-      libusb_device_handle* h = nullptr;
-      if (const int e = libusb_open(list[i], &h); e != 0) {
-        failures +=
-            fmt::format("{}{}: cannot open ({}){}", failures.empty() ? "" : "; ", where, libusb_error_name(e),
-                        e == LIBUSB_ERROR_ACCESS ? " — install tools/99-horizon.rules (udev) or run as root" : "");
-        continue;
-      }
-      unsigned char sn[64] = {0};
-      if (d.iSerialNumber != 0) {
-        const int len = libusb_get_string_descriptor_ascii(h, d.iSerialNumber, sn, sizeof(sn) - 1);
-        if (len < 0) sn[0] = 0;
-      }
-      const std::string got(reinterpret_cast<const char*>(sn));
-      if (!serial.empty() && got != serial) {
-        libusb_close(h);
-        continue;
-      }
-      int cfg = 0;
-      if (libusb_get_configuration(h, &cfg) == 0 && cfg != 1) {
-        if (const int e = libusb_set_configuration(h, 1); e != 0) {
-          failures += fmt::format("{}{}: cannot set configuration 1 ({})", failures.empty() ? "" : "; ", where,
-                                  libusb_error_name(e));
-          libusb_close(h);
-          continue;
-        }
-      }
-      if (const int e = libusb_claim_interface(h, 0); e != 0) {
-        failures += fmt::format("{}{}: cannot claim interface 0 ({}){}", failures.empty() ? "" : "; ", where,
-                                libusb_error_name(e),
-                                e == LIBUSB_ERROR_BUSY ? " — another program (DV, jAER, a second horizon) has it" : "");
-        libusb_close(h);
-        continue;
-      }
-      handle_ = h;
-      gone_ = false;
-      r.kind = OpenResult::Kind::kOpened;
-      r.info.pid = d.idProduct;
-      r.info.serial = got;
-      r.info.firmware_version = d.bcdDevice & 0xFFU;
-      r.info.bus = bus;
-      r.info.address = addr;
-    }
+    for (ssize_t i = 0; i < n && handle_ == nullptr; ++i) try_open(list[i], serial, r, failures);
     if (list != nullptr) libusb_free_device_list(list, 1);
     if (handle_ == nullptr && !failures.empty()) {
       r.kind = OpenResult::Kind::kFailed;
@@ -147,8 +93,9 @@ class LibusbDavisPort final : public DavisPort {
       return;
     }
     // Report the failure from the loop, never re-entrantly from inside control().
-    boost::asio::post(io_, [op, rc, alive = std::weak_ptr<int>(alive_)] {
-      if (!alive.expired() && op->done) op->done(rc, {});
+    const DavisTransferStatus status = map_submit_error(rc);
+    boost::asio::post(io_, [op, status, alive = std::weak_ptr<int>(alive_)] {
+      if (!alive.expired() && op->done) op->done(status, {});
       if (op->t != nullptr) libusb_free_transfer(op->t);
       delete op;
     });
@@ -201,7 +148,7 @@ class LibusbDavisPort final : public DavisPort {
     if (in_flight() != 0) return;  // precondition violated: keep everything alive rather than free in-flight memory
     free_transfers();
     if (handle_ != nullptr) {
-      libusb_release_interface(handle_, 0);
+      libusb_release_interface(handle_, pd::kInterface);
       libusb_close(handle_);
       handle_ = nullptr;
     }
@@ -212,7 +159,7 @@ class LibusbDavisPort final : public DavisPort {
     if (!gone_) {
       std::vector<unsigned char> data(req.data.begin(), req.data.end());
       (void)libusb_control_transfer(handle_, req.request_type, req.request, req.value, req.index, data.data(),
-                                    static_cast<std::uint16_t>(data.size()), 200);
+                                    static_cast<std::uint16_t>(data.size()), kStopTimeoutMs);
     }
     cancel_all();
     // Bounded wait for the cancellations: libusb must not close a handle with transfers pending.
@@ -229,13 +176,76 @@ class LibusbDavisPort final : public DavisPort {
     if (!UsbContext::hotplug_supported()) return false;
     if (hotplug_registered_) return true;
     const int rc = libusb_hotplug_register_callback(
-        usb_.get(), LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED, LIBUSB_HOTPLUG_NO_FLAGS, kDavisVid, LIBUSB_HOTPLUG_MATCH_ANY,
+        usb_.get(), LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED, LIBUSB_HOTPLUG_NO_FLAGS, pd::kVid, LIBUSB_HOTPLUG_MATCH_ANY,
         LIBUSB_HOTPLUG_MATCH_ANY, &LibusbDavisPort::on_hotplug, this, &hotplug_handle_);
     hotplug_registered_ = rc == LIBUSB_SUCCESS;
     return hotplug_registered_;
   }
 
  private:
+  // Opens and claims `dev` when it is a DAVIS with the wanted serial (fills `r`); why it could
+  // not be used is appended to `failures`.
+  void try_open(libusb_device* dev, const std::string& serial, OpenResult& r, std::string& failures) {
+    libusb_device_descriptor d{};
+    if (libusb_get_device_descriptor(dev, &d) != 0 || d.idVendor != pd::kVid ||
+        (d.idProduct != pd::kPidFx2 && d.idProduct != pd::kPidFx3))
+      return;
+    const std::uint8_t bus = libusb_get_bus_number(dev);
+    const std::uint8_t addr = libusb_get_device_address(dev);
+    const std::string where =
+        fmt::format("DAVIS {:04x}:{:04x} at bus {} address {}", d.idVendor, d.idProduct, bus, addr);
+    const auto add_failure = [&](const std::string& what) {
+      failures += (failures.empty() ? "" : "; ") + where + ": " + what;
+    };
+    libusb_device_handle* h = nullptr;
+    if (const int e = libusb_open(dev, &h); e != 0) {
+      add_failure(
+          fmt::format("cannot open ({}){}", libusb_error_name(e),
+                      e == LIBUSB_ERROR_ACCESS ? " — install tools/99-horizon.rules (udev) or run as root" : ""));
+      return;
+    }
+    const std::string got = serial_of(h, d);
+    if (!serial.empty() && got != serial) {
+      libusb_close(h);
+      return;
+    }
+    if (const std::string why = claim(h); !why.empty()) {
+      add_failure(why);
+      libusb_close(h);
+      return;
+    }
+    handle_ = h;
+    gone_ = false;
+    r.kind = OpenResult::Kind::kOpened;
+    r.info.pid = d.idProduct;
+    r.info.serial = got;
+    r.info.firmware_version = d.bcdDevice & 0xFFU;
+    r.info.bus = bus;
+    r.info.address = addr;
+  }
+
+  static std::string serial_of(libusb_device_handle* h, const libusb_device_descriptor& d) {
+    unsigned char sn[64] = {0};
+    if (d.iSerialNumber != 0) {
+      const int len = libusb_get_string_descriptor_ascii(h, d.iSerialNumber, sn, sizeof(sn) - 1);
+      if (len < 0) sn[0] = 0;
+    }
+    return std::string(reinterpret_cast<const char*>(sn));
+  }
+
+  // Configuration 1 (set when another one is active), then interface 0. "" = claimed.
+  static std::string claim(libusb_device_handle* h) {
+    int cfg = 0;
+    if (libusb_get_configuration(h, &cfg) == 0 && cfg != pd::kConfiguration) {
+      if (const int e = libusb_set_configuration(h, pd::kConfiguration); e != 0)
+        return fmt::format("cannot set configuration {} ({})", pd::kConfiguration, libusb_error_name(e));
+    }
+    if (const int e = libusb_claim_interface(h, pd::kInterface); e != 0)
+      return fmt::format("cannot claim interface {} ({}){}", pd::kInterface, libusb_error_name(e),
+                         e == LIBUSB_ERROR_BUSY ? " — another program (DV, jAER, a second horizon) has it" : "");
+    return {};
+  }
+
   struct ControlOp {
     LibusbDavisPort* self = nullptr;
     libusb_transfer* t = nullptr;
@@ -254,10 +264,9 @@ class LibusbDavisPort final : public DavisPort {
     LibusbDavisPort* self = op->self;
     std::erase(self->controls_, op);
     if (t->status == LIBUSB_TRANSFER_NO_DEVICE) self->gone_ = true;
-    const int rc = control_rc(t->status);
     const std::span<const std::uint8_t> in(libusb_control_transfer_get_data(t),
                                            static_cast<std::size_t>(std::max(t->actual_length, 0)));
-    if (op->done) op->done(rc, in);
+    if (op->done) op->done(map_status(t->status), in);
     libusb_free_transfer(t);
     delete op;
   }
@@ -277,7 +286,7 @@ class LibusbDavisPort final : public DavisPort {
   static int LIBUSB_CALL on_hotplug(libusb_context*, libusb_device* dev, libusb_hotplug_event, void* user) {
     auto* self = static_cast<LibusbDavisPort*>(user);
     libusb_device_descriptor d{};
-    if (libusb_get_device_descriptor(dev, &d) == 0 && (d.idProduct == kDavisPidFx2 || d.idProduct == kDavisPidFx3)) {
+    if (libusb_get_device_descriptor(dev, &d) == 0 && (d.idProduct == pd::kPidFx2 || d.idProduct == pd::kPidFx3)) {
       // Never open from inside libusb's callback: let the reactor do it.
       boost::asio::post(self->io_, [self, alive = std::weak_ptr<int>(self->alive_)] {
         if (!alive.expired() && self->on_arrival_) self->on_arrival_();

@@ -1,129 +1,234 @@
-// src/runtime/davis_protocol.cpp — DAVIS240C control requests and defaults.
+// src/runtime/davis_protocol.cpp — DAVIS240C requests, probe, start sequence, header pairs, states.
 #include "horizon/runtime/davis_protocol.hpp"
 
 #include <fmt/format.h>
 
-#include <cmath>
+#include <algorithm>
 #include <stdexcept>
 
-#include "horizon/runtime/usb_context.hpp"
+namespace horizon::runtime {
+namespace pd = protocol::davis;
 
-namespace horizon::runtime::davis {
-namespace {
-void put_be32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  out.push_back(static_cast<std::uint8_t>(v >> 24));
-  out.push_back(static_cast<std::uint8_t>(v >> 16));
-  out.push_back(static_cast<std::uint8_t>(v >> 8));
-  out.push_back(static_cast<std::uint8_t>(v));
-}
-}  // namespace
+namespace davis {
 
 ControlRequest config_write(std::uint8_t module, std::uint8_t param, std::uint32_t value) {
-  ControlRequest r{0x40, kRequestConfig, module, param, {}};
-  put_be32(r.data, value);
+  ControlRequest r{pd::kRequestTypeOut, pd::kRequestConfig, module, param, std::vector<std::uint8_t>(pd::kValueBytes)};
+  pd::put_be32(value, r.data.data());
   return r;
 }
 
 ControlRequest config_read(std::uint8_t module, std::uint8_t param) {
-  return ControlRequest{0xC0, kRequestConfig, module, param, std::vector<std::uint8_t>(4, 0)};
+  return ControlRequest{pd::kRequestTypeIn, pd::kRequestConfig, module, param,
+                        std::vector<std::uint8_t>(pd::kValueBytes, 0)};
 }
 
-ControlRequest config_write_multiple(const std::vector<ParamWrite>& writes) {
-  if (writes.empty() || writes.size() > 85)
-    throw std::invalid_argument(
-        fmt::format("config_write_multiple: {} records (1..85 fit one 512-byte request)", writes.size()));
-  ControlRequest r{0x40, kRequestConfigMultiple, static_cast<std::uint16_t>(writes.size()), 0, {}};
-  for (const ParamWrite& w : writes) {
-    r.data.push_back(w.module);
-    r.data.push_back(w.param);
-    put_be32(r.data, w.value);
-  }
+ControlRequest config_write_multiple(std::span<const ParamWrite> writes) {
+  if (writes.empty() || writes.size() > pd::kMaxRecords)
+    throw std::invalid_argument(fmt::format("config_write_multiple: {} records (1..{} fit one 512-byte request)",
+                                            writes.size(), pd::kMaxRecords));
+  ControlRequest r{pd::kRequestTypeOut, pd::kRequestConfigMultiple, static_cast<std::uint16_t>(writes.size()), 0,
+                   std::vector<std::uint8_t>(writes.size() * pd::kRecordBytes)};
+  (void)pd::encode_records(writes, r.data);
   return r;
-}
-
-std::uint32_t be32(const std::uint8_t* p) noexcept {
-  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) | std::uint32_t{p[3]};
-}
-
-std::uint16_t coarse_fine_bias(int coarse, int fine, bool n_type, bool normal_type, bool enabled,
-                               bool normal_current) noexcept {
-  unsigned v = 0;
-  v |= enabled ? 1U : 0U;
-  v |= (n_type ? 1U : 0U) << 1;
-  v |= (normal_type ? 1U : 0U) << 2;
-  v |= (normal_current ? 1U : 0U) << 3;
-  v |= (static_cast<unsigned>(fine) & 0xFFU) << 4;
-  v |= (static_cast<unsigned>(coarse) & 0x7U) << 12;
-  return static_cast<std::uint16_t>(v);
-}
-
-std::uint16_t shifted_source_bias(int ref, int reg) noexcept {
-  // mode SHIFTED_SOURCE = 0 (bits 1..0), voltage SPLIT_GATE = 0 (bits 3..2)
-  return static_cast<std::uint16_t>(((static_cast<unsigned>(ref) & 0x3FU) << 4) |
-                                    ((static_cast<unsigned>(reg) & 0x3FU) << 10));
-}
-
-std::uint32_t early_packet_cycles(int slices, std::uint32_t usb_clock_mhz, std::uint32_t deviation_x1000) noexcept {
-  const double usb_actual = static_cast<double>(usb_clock_mhz) * static_cast<double>(deviation_x1000) / 1000.0;
-  return static_cast<std::uint32_t>(std::llround(static_cast<double>(slices) * 125.0 * usb_actual));
-}
-
-std::vector<ParamWrite> default_bias_writes() {
-  struct B {
-    int coarse, fine;
-    bool n, normal;
-  };
-  // formats.md §2.10, params 0..19 (N = N-type normal, N-cas = N-type cascode, P = P-type normal).
-  const B b[20] = {{4, 39, true, true},   {5, 255, true, true}, {4, 0, true, true},    {5, 185, true, false},
-                   {5, 115, true, false}, {6, 219, true, true}, {5, 164, true, true},  {6, 144, true, true},
-                   {2, 58, false, true},  {1, 16, false, true}, {4, 25, false, true},  {6, 91, true, true},
-                   {5, 49, true, true},   {4, 80, false, true}, {7, 152, false, true}, {5, 255, true, true},
-                   {5, 255, true, true},  {7, 215, true, true}, {6, 253, true, true},  {5, 254, true, true}};
-  std::vector<ParamWrite> w;
-  for (std::uint8_t i = 0; i < 20; ++i)
-    w.push_back({kModBias, i, coarse_fine_bias(b[i].coarse, b[i].fine, b[i].n, b[i].normal)});
-  w.push_back({kModBias, 20, shifted_source_bias(1, 33)});  // SSP
-  w.push_back({kModBias, 21, shifted_source_bias(1, 33)});  // SSN
-  // Chip config (DAVIS240 numbering): muxes 0, ResetCalibNeuron 1, TypeNCalibNeuron 0, ResetTestPixel 1, AERnArow 0,
-  // UseAOut 0.
-  for (std::uint8_t p = 128; p <= 135; ++p) w.push_back({kModBias, p, 0});
-  w.push_back({kModBias, 136, 1});
-  w.push_back({kModBias, 137, 0});
-  w.push_back({kModBias, 138, 1});
-  w.push_back({kModBias, 140, 0});
-  w.push_back({kModBias, 141, 0});
-  return w;
-}
-
-std::vector<ParamWrite> all_off_writes() {
-  return {{kModDvs, 3, 0},      {kModAps, 4, 0}, {kModImu, 2, 0}, {kModImu, 3, 0}, {kModImu, 4, 0},
-          {kModExtInput, 0, 0}, {kModMux, 0, 0}, {kModMux, 1, 0}, {kModUsb, 0, 0}, {kModMux, 3, 0}};
-}
-
-std::vector<ParamWrite> run_writes(bool aps, bool imu) {
-  std::vector<ParamWrite> w{{kModUsb, 0, 1}, {kModMux, 1, 1}, {kModMux, 0, 1}, {kModDvs, 3, 1}};
-  if (aps) w.push_back({kModAps, 4, 1});
-  if (imu) {
-    w.push_back({kModImu, 2, 1});
-    w.push_back({kModImu, 3, 1});
-    w.push_back({kModImu, 4, 1});
-  }
-  return w;
 }
 
 std::string check_versions(std::uint16_t pid, std::uint32_t logic_version, std::uint32_t logic_patch,
                            std::uint32_t firmware_version, std::uint32_t chip_id) {
-  const bool fx3 = pid == kDavisPidFx3;
-  if (pid != kDavisPidFx2 && pid != kDavisPidFx3)
-    return fmt::format("PID 0x{:04X} is not a DAVIS (0x841B / 0x841A)", pid);
-  const std::uint32_t min_fw = fx3 ? 6 : 4;
-  if (logic_version != 18) return fmt::format("FPGA logic version {} (this driver supports logic 18)", logic_version);
-  if (logic_patch < 1) return fmt::format("FPGA logic patch {} (needs ≥ 1)", logic_patch);
+  const bool fx3 = pid == pd::kPidFx3;
+  if (pid != pd::kPidFx2 && pid != pd::kPidFx3)
+    return fmt::format("PID 0x{:04X} is not a DAVIS (0x{:04X} / 0x{:04X})", pid, pd::kPidFx2, pd::kPidFx3);
+  const std::uint32_t min_fw = fx3 ? pd::kMinFirmwareFx3 : pd::kMinFirmwareFx2;
+  if (logic_version != pd::kLogicVersion)
+    return fmt::format("FPGA logic version {} (this driver supports logic {})", logic_version, pd::kLogicVersion);
+  if (logic_patch < pd::kMinLogicPatch)
+    return fmt::format("FPGA logic patch {} (needs ≥ {})", logic_patch, pd::kMinLogicPatch);
   if (firmware_version < min_fw)
     return fmt::format("{} firmware version {} (needs ≥ {}; update with iniVation's flashy)", fx3 ? "FX3" : "FX2",
                        firmware_version, min_fw);
-  if (chip_id != 2) return fmt::format("chip id {} is not a DAVIS240C (2)", chip_id);
+  if (chip_id != pd::kDavis240c.chip_id)
+    return fmt::format("chip id {} is not a {} ({})", chip_id, pd::kDavis240c.name, pd::kDavis240c.chip_id);
   return {};
 }
 
-}  // namespace horizon::runtime::davis
+}  // namespace davis
+
+namespace {
+using davis::ParamWrite;
+
+// Splits into 0xC2 requests of at most 85 records (one 512-byte control transfer each).
+void add_multiple(std::vector<DavisStep>& steps, std::span<const ParamWrite> writes, const std::string& what) {
+  for (std::size_t i = 0; i < writes.size(); i += pd::kMaxRecords) {
+    const std::size_t n = std::min(writes.size() - i, pd::kMaxRecords);
+    steps.push_back({DavisStep::Kind::kControl, davis::config_write_multiple(writes.subspan(i, n)), 0, what});
+  }
+}
+
+void append(std::vector<ParamWrite>& w, std::span<const ParamWrite> more) {
+  for (const ParamWrite& x : more) w.push_back(x);
+}
+
+// The model's biases, then its chip configuration (module 5), in table order.
+std::vector<ParamWrite> model_writes(const pd::DavisModel& m) {
+  std::vector<ParamWrite> w;
+  for (const pd::NamedRegister& r : m.biases) w.push_back({pd::kModBias, r.param, r.value});
+  for (const pd::NamedRegister& r : m.chip_config) w.push_back({pd::kModBias, r.param, r.value});
+  return w;
+}
+
+// The FPGA defaults that matter for a DVS stream (+ BA filter when present, IMU ranges when asked).
+std::vector<ParamWrite> fpga_writes(const DavisSection& s, const DavisDeviceInfo& info) {
+  std::vector<ParamWrite> w;
+  append(w, pd::kFpgaDefaults);
+  if (info.dvs_has_ba_filter) append(w, pd::kBackgroundActivityFilterOn);
+  if (s.imu) append(w, pd::kImuDefaults);
+  return w;
+}
+
+std::vector<ParamWrite> sensor_run_writes(const DavisSection& s) {
+  std::vector<ParamWrite> w{pd::kRunDvs};
+  if (s.aps) w.push_back(pd::kRunAps);
+  if (s.imu) append(w, pd::kRunImu);
+  return w;
+}
+
+std::uint32_t early_cycles(const DavisSection& s, const DavisDeviceInfo& info) {
+  return pd::early_packet_cycles(s.early_packet_slices, info.usb_clock_mhz, info.clock_deviation_x1000);
+}
+
+const char* pid_name(std::uint16_t pid) { return pid == pd::kPidFx3 ? "FX3" : "FX2"; }
+}  // namespace
+
+std::span<const davis::ParamAddress> davis_probe_params() noexcept { return pd::kProbeParams; }
+
+void davis_apply_probe(DavisDeviceInfo& d, std::span<const std::uint32_t> v) noexcept {
+  namespace i = pd::probe_index;
+  if (v.size() != pd::kProbeParams.size()) return;
+  d.logic_version = v[i::kLogicVersion];
+  d.logic_patch = v[i::kLogicPatch];
+  d.chip_id = v[i::kChipId];
+  d.device_is_master = v[i::kDeviceIsMaster];
+  d.logic_clock_mhz = v[i::kLogicClock];
+  d.adc_clock_mhz = v[i::kAdcClock];
+  d.usb_clock_mhz = v[i::kUsbClock];
+  d.clock_deviation_x1000 = v[i::kClockDeviation];
+  d.invert_xy = (v[i::kOrientation] & pd::dvs::kOrientationInvertXY) != 0;
+  const auto cols = static_cast<std::uint16_t>(std::min<std::uint32_t>(v[i::kColumns], 0xFFFF));
+  const auto rows = static_cast<std::uint16_t>(std::min<std::uint32_t>(v[i::kRows], 0xFFFF));
+  d.width = d.invert_xy ? rows : cols;
+  d.height = d.invert_xy ? cols : rows;
+  d.mux_has_statistics = v[i::kMuxHasStatistics] != 0;
+  d.dvs_has_statistics = v[i::kDvsHasStatistics] != 0;
+  d.dvs_has_ba_filter = v[i::kDvsHasBackgroundActivityFilter] != 0;
+}
+
+std::string davis_check_device(const DavisDeviceInfo& d) {
+  std::string why = davis::check_versions(d.pid, d.logic_version, d.logic_patch, d.firmware_version, d.chip_id);
+  if (!why.empty()) return why;
+  if (d.width == 0 || d.height == 0 || d.width > 4096 || d.height > 4096)
+    return fmt::format("DVS size {}x{} reported by the device is not usable", d.width, d.height);
+  if (d.usb_clock_mhz == 0 || d.clock_deviation_x1000 == 0)
+    return fmt::format("SYSINFO USB clock {} MHz / deviation {} (cannot compute the early-packet delay)",
+                       d.usb_clock_mhz, d.clock_deviation_x1000);
+  return {};
+}
+
+std::vector<DavisStep> davis_start_steps(const DavisSection& s, const DavisDeviceInfo& info) {
+  using K = DavisStep::Kind;
+  std::vector<DavisStep> steps;
+  add_multiple(steps, model_writes(pd::kDavis240c), "biases and chip configuration");
+  add_multiple(steps, fpga_writes(s, info), "FPGA configuration");
+  steps.push_back({K::kControl, davis::config_write(pd::kModUsb, pd::usb::kEarlyPacketDelay, early_cycles(s, info)), 0,
+                   fmt::format("early-packet delay {} × 125 µs", s.early_packet_slices)});
+  add_multiple(steps, pd::kAllOff, "all off");
+  steps.push_back({K::kDelay, {}, 10, "FPGA buffers drain"});
+  steps.push_back(
+      {K::kStartTransfers, {}, 0, fmt::format("{} bulk transfers of {} bytes on 0x82", s.transfers, s.transfer_bytes)});
+  steps.push_back({K::kControl, davis::config_write(pd::kRunChip.module, pd::kRunChip.param, pd::kRunChip.value), 0,
+                   "chip power (RUN_CHIP)"});
+  steps.push_back({K::kDelay, {}, 200, "biases settle"});
+  add_multiple(steps, pd::kRunUsbTimestampMux, "USB, timestamp and multiplexer run");
+  steps.push_back({K::kDelay, {}, 50, "multiplexer start"});
+  add_multiple(steps, sensor_run_writes(s), s.aps || s.imu ? "DVS (+APS/IMU) run" : "DVS run");
+  return steps;
+}
+
+davis::ControlRequest davis_stop_request() { return davis::config_write_multiple(pd::kAllOff); }
+
+std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisSection& s, const DavisDeviceInfo& d) {
+  std::vector<std::pair<std::string, std::string>> c;
+  c.emplace_back("usb.pid", fmt::format("0x{:04X} ({})", d.pid, pid_name(d.pid)));
+  c.emplace_back("usb.bus_address", fmt::format("{}:{}", d.bus, d.address));
+  c.emplace_back("firmware_version", std::to_string(d.firmware_version));
+  c.emplace_back("logic_version", fmt::format("{}.{}", d.logic_version, d.logic_patch));
+  c.emplace_back("chip_id", std::to_string(d.chip_id));
+  c.emplace_back("clock.logic_mhz", std::to_string(d.logic_clock_mhz));
+  c.emplace_back("clock.usb_mhz", std::to_string(d.usb_clock_mhz));
+  c.emplace_back("clock.deviation_x1000", std::to_string(d.clock_deviation_x1000));
+  for (const pd::NamedRegister& r : pd::kDavis240c.biases)
+    c.emplace_back(fmt::format("bias.{}", r.name), fmt::format("0x{:04X}", r.value));
+  for (const pd::NamedRegister& r : pd::kDavis240c.chip_config)
+    c.emplace_back(fmt::format("chip.{}", r.name), fmt::format("0x{:04X}", r.value));
+  c.emplace_back("early_packet_slices", std::to_string(s.early_packet_slices));
+  c.emplace_back("early_packet_cycles", std::to_string(early_cycles(s, d)));
+  c.emplace_back("transfers", std::to_string(s.transfers));
+  c.emplace_back("transfer_bytes", std::to_string(s.transfer_bytes));
+  c.emplace_back("dvs", "on");
+  c.emplace_back("aps", s.aps ? "on" : "off");
+  c.emplace_back("imu", s.imu ? "on" : "off");
+  c.emplace_back("background_activity_filter", d.dvs_has_ba_filter ? "on, 2 ms" : "not present");
+  return c;
+}
+
+std::string davis_missing_message(const std::string& serial, bool hotplug, double reconnect_period_s) {
+  return fmt::format(
+      "no DAVIS camera found (USB VID 0x{:04X}, PID 0x{:04X} FX2 / 0x{:04X} FX3 — lsusb {:04x}:{:04x} / "
+      "{:04x}:{:04x}{}); {}",
+      pd::kVid, pd::kPidFx2, pd::kPidFx3, pd::kVid, pd::kPidFx2, pd::kVid, pd::kPidFx3,
+      serial.empty() ? std::string() : fmt::format(", serial \"{}\"", serial),
+      hotplug ? std::string("waiting for it to be plugged in (hotplug)")
+              : fmt::format("rescanning every {:g} s", reconnect_period_s));
+}
+
+std::string_view to_string(DavisTransferStatus s) noexcept {
+  switch (s) {
+    case DavisTransferStatus::kCompleted: return "completed";
+    case DavisTransferStatus::kTimedOut: return "timed out";
+    case DavisTransferStatus::kCancelled: return "cancelled";
+    case DavisTransferStatus::kStall: return "endpoint stalled";
+    case DavisTransferStatus::kNoDevice: return "device gone (unplugged?)";
+    case DavisTransferStatus::kOverflow: return "overflow";
+    case DavisTransferStatus::kError: return "transfer error";
+  }
+  return "?";
+}
+
+std::string_view to_string(DavisState s) noexcept {
+  switch (s) {
+    case DavisState::kStopped: return "stopped";
+    case DavisState::kMissing: return "missing";
+    case DavisState::kOpening: return "opening";
+    case DavisState::kStreaming: return "streaming";
+    case DavisState::kLost: return "lost";
+    case DavisState::kWaiting: return "waiting";
+  }
+  return "?";
+}
+
+DavisState davis_next_state(DavisState s, DavisEvent e) noexcept {
+  using S = DavisState;
+  using E = DavisEvent;
+  if (e == E::kStop) return S::kStopped;
+  switch (s) {
+    case S::kStopped: return e == E::kStart ? S::kMissing : s;
+    case S::kMissing:
+    case S::kWaiting: return e == E::kFound ? S::kOpening : s;
+    case S::kOpening:
+      if (e == E::kConfigured) return S::kStreaming;
+      return e == E::kFailure ? S::kLost : s;
+    case S::kStreaming: return e == E::kFailure ? S::kLost : s;
+    case S::kLost: return e == E::kDrained ? S::kWaiting : s;
+  }
+  return s;
+}
+
+}  // namespace horizon::runtime

@@ -22,7 +22,7 @@
 #include "horizon/io/event_reader.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "horizon/runtime/clock.hpp"
-#include "horizon/runtime/davis_camera.hpp"
+#include "horizon/runtime/davis_stream.hpp"
 
 namespace horizon::runtime {
 namespace {

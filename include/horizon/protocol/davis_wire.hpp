@@ -2,8 +2,8 @@
 //
 // Decodes the 16-bit little-endian word stream of endpoint 0x82 into polarity
 // events (top-left origin, 64-bit µs time) and IMU samples, and encodes events
-// back into a byte-exact stream, so recordings round-trip exactly. Reference:
-// docs formats.md §2.7–2.9 (libcaer src/davis.c, src/timestamps.h).
+// back into a byte-exact stream, so recordings round-trip exactly. The format:
+// docs/davis-protocol.md, "The event stream on 0x82".
 // Freestanding: std only, no heap, no exceptions; output goes into caller
 // buffers. State persists across transfers (row address, time base, odd byte,
 // partial IMU sample). One decoder per stream; not thread-safe.

@@ -1,25 +1,33 @@
-// horizon/runtime/davis_protocol.hpp — DAVIS240C configuration as pure byte sequences.
+// horizon/runtime/davis_protocol.hpp — the DAVIS driver's pure half: requests, probe, start sequence, states.
 //
-// The hardware-free half of the DAVIS driver: vendor control requests 0xBF
-// (one parameter, big-endian u32) and 0xC2 (N packed 6-byte records), bias
-// encodings (coarse-fine, shifted-source), the early-packet delay in USB-clock
-// cycles, the libcaer-style start/stop sequences (DVS on, APS/IMU off unless
-// asked) and the version check. Reference: formats.md §2.3–2.6, §2.10. Pure.
+// Everything of the DAVIS240C driver that needs no device, no clock and no reactor, built on
+// the protocol layer's register tables (protocol/davis_registers.hpp, protocol/davis240c.hpp):
+// the vendor control requests as USB set-up packets (0xBF one register, 0xC2 several), the
+// device information read at open and the checks it must pass, the configuration and start
+// sequence as a list of steps, the capture-header pairs, the completion status of a transfer,
+// and the driver's state table. The facts: docs/davis-protocol.md; the driver that runs them:
+// docs/davis-driver.md. Pure; allocates (strings, vectors), so start-up only, except the
+// state table and to_string().
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
-namespace horizon::runtime::davis {
+#include "horizon/protocol/davis240c.hpp"
+#include "horizon/protocol/davis_registers.hpp"
+#include "horizon/runtime/config.hpp"
 
-struct ParamWrite {
-  std::uint8_t module = 0;
-  std::uint8_t param = 0;
-  std::uint32_t value = 0;
-  friend bool operator==(const ParamWrite&, const ParamWrite&) = default;
-};
+namespace horizon::runtime {
+namespace davis {
 
+using protocol::davis::ParamAddress;
+using protocol::davis::ParamWrite;
+
+/// One control transfer on endpoint 0: the set-up packet and the data stage.
 struct ControlRequest {
   std::uint8_t request_type = 0;   ///< bmRequestType
   std::uint8_t request = 0;        ///< bRequest
@@ -28,37 +36,101 @@ struct ControlRequest {
   std::vector<std::uint8_t> data;  ///< OUT payload, or zeros of the IN length
 };
 
-inline constexpr std::uint8_t kRequestConfig = 0xBF;
-inline constexpr std::uint8_t kRequestConfigMultiple = 0xC2;
-inline constexpr std::uint8_t kModMux = 0, kModDvs = 1, kModAps = 2, kModImu = 3, kModExtInput = 4, kModBias = 5,
-                              kModSysInfo = 6, kModUsb = 9;
-
 /// 0x40/0xBF, wValue = module, wIndex = param, 4 bytes big-endian.
 ControlRequest config_write(std::uint8_t module, std::uint8_t param, std::uint32_t value);
-/// 0xC0/0xBF, 4 bytes to read (decode with be32()).
+/// 0xC0/0xBF, 4 bytes to read (decode with protocol::davis::be32()).
 ControlRequest config_read(std::uint8_t module, std::uint8_t param);
-/// 0x40/0xC2, wValue = N, N × {module, param, value BE}. Throws std::invalid_argument when N = 0 or N > 85 (512 bytes).
-ControlRequest config_write_multiple(const std::vector<ParamWrite>& writes);
-std::uint32_t be32(const std::uint8_t* p) noexcept;
+/// 0x40/0xC2, wValue = N, N × {module, param, value BE}. Throws std::invalid_argument when N = 0
+/// or N > 85 (one 512-byte request).
+ControlRequest config_write_multiple(std::span<const ParamWrite> writes);
 
-/// Coarse-fine bias word (formats.md §2.10).
-std::uint16_t coarse_fine_bias(int coarse, int fine, bool n_type, bool normal_type = true, bool enabled = true,
-                               bool normal_current = true) noexcept;
-/// Shifted-source bias word: ref 0..63, reg 0..63, SHIFTED_SOURCE + SPLIT_GATE.
-std::uint16_t shifted_source_bias(int ref, int reg) noexcept;
-/// Early-packet register value for logic v18: round(slices × 125 × usb_mhz × deviation/1000).
-std::uint32_t early_packet_cycles(int slices_125us, std::uint32_t usb_clock_mhz,
-                                  std::uint32_t clock_deviation_x1000) noexcept;
-
-/// libcaer's DAVIS240 bias defaults (module 5, params 0..21) and chip config (128..141).
-std::vector<ParamWrite> default_bias_writes();
-/// "All off" writes (start step 1 and stop), in libcaer's order.
-std::vector<ParamWrite> all_off_writes();
-/// Run writes after the bias settle: USB RUN, TIMESTAMP_RUN, MUX RUN (then 50 ms), then DVS RUN (+APS/IMU if asked).
-std::vector<ParamWrite> run_writes(bool aps, bool imu);
-
-/// Empty when the device is usable; else why not (libcaer's minimum versions).
+/// Empty when the device is usable; else why not (logic 18, patch ≥ 1, firmware ≥ 4 on an FX2 /
+/// ≥ 6 on an FX3, chip id of the DAVIS240C).
 std::string check_versions(std::uint16_t pid, std::uint32_t logic_version, std::uint32_t logic_patch,
                            std::uint32_t firmware_version, std::uint32_t chip_id);
 
-}  // namespace horizon::runtime::davis
+}  // namespace davis
+
+/// What the camera told us at open (USB descriptors + SYSINFO/DVS reads).
+struct DavisDeviceInfo {
+  std::uint16_t pid = 0;
+  std::string serial;
+  std::uint32_t firmware_version = 0;  ///< low byte of bcdDevice
+  std::uint8_t bus = 0;
+  std::uint8_t address = 0;
+  std::uint32_t logic_version = 0;
+  std::uint32_t logic_patch = 0;
+  std::uint32_t chip_id = 0;
+  std::uint32_t device_is_master = 0;
+  std::uint32_t logic_clock_mhz = 0;
+  std::uint32_t adc_clock_mhz = 0;
+  std::uint32_t usb_clock_mhz = 0;
+  std::uint32_t clock_deviation_x1000 = 1000;
+  std::uint16_t width = 240;   ///< DVS columns (after the invertXY swap)
+  std::uint16_t height = 180;  ///< DVS rows
+  bool invert_xy = false;
+  bool mux_has_statistics = false;
+  bool dvs_has_statistics = false;
+  bool dvs_has_ba_filter = false;
+};
+
+/// The registers read at open, in order (protocol::davis::kProbeParams); davis_apply_probe() takes their values.
+[[nodiscard]] std::span<const davis::ParamAddress> davis_probe_params() noexcept;
+/// Fills the SYSINFO/DVS fields of `info` from the probe values (same order as davis_probe_params()).
+/// Does nothing unless values.size() == davis_probe_params().size().
+void davis_apply_probe(DavisDeviceInfo& info, std::span<const std::uint32_t> values) noexcept;
+/// Empty when the device is a usable DAVIS240C; else why not (versions, chip, size, clock).
+std::string davis_check_device(const DavisDeviceInfo& info);
+
+/// One step of the start-up sequence.
+struct DavisStep {
+  enum class Kind : std::uint8_t { kControl, kDelay, kStartTransfers };
+  Kind kind = Kind::kControl;
+  davis::ControlRequest request;  ///< kControl: OUT request to send
+  int delay_ms = 0;               ///< kDelay
+  std::string what;               ///< for logs and errors
+};
+
+/// The configuration + start sequence for `section` on `info` (docs/davis-protocol.md,
+/// "Configuration and start sequence"): biases and chip config, FPGA defaults, early-packet
+/// delay, all off, 10 ms, clear halt + submit transfers, RUN_CHIP, 200 ms, USB/TIMESTAMP/MUX
+/// RUN, 50 ms, DVS RUN (+ APS / IMU when asked). Pure.
+std::vector<DavisStep> davis_start_steps(const DavisSection& section, const DavisDeviceInfo& info);
+/// The "all off" request sent before the transfers are cancelled at stop.
+davis::ControlRequest davis_stop_request();
+/// Device configuration as capture-header pairs (bias.DiffBn = 0x..., early-packet, versions...).
+std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisSection& section,
+                                                                    const DavisDeviceInfo& info);
+/// The missing-camera message: VID/PID in 0x and lsusb form, the serial when configured, how we wait.
+std::string davis_missing_message(const std::string& serial, bool hotplug, double reconnect_period_s);
+
+/// Completion status of one transfer, control or bulk (the port maps its USB stack's codes to it).
+enum class DavisTransferStatus : std::uint8_t {
+  kCompleted,
+  kTimedOut,
+  kCancelled,
+  kStall,
+  kNoDevice,  ///< the device is gone (unplugged), or nothing is open
+  kOverflow,
+  kError
+};
+std::string_view to_string(DavisTransferStatus s) noexcept;
+
+/// Driver states. missing: never seen since start; opening: probing + configuring;
+/// streaming: configured, transfers cycling; lost: failed, waiting for in-flight
+/// transfers to come back; waiting: released, waiting for hotplug / rescan.
+enum class DavisState : std::uint8_t { kStopped, kMissing, kOpening, kStreaming, kLost, kWaiting };
+enum class DavisEvent : std::uint8_t {
+  kStart,       ///< start()
+  kNotFound,    ///< a scan found no (openable) camera
+  kFound,       ///< a camera was opened and claimed
+  kConfigured,  ///< the start sequence completed
+  kFailure,     ///< a transfer / control request failed, or the device was rejected
+  kDrained,     ///< no transfer is in flight any more (after kFailure)
+  kStop,        ///< stop()
+};
+std::string_view to_string(DavisState s) noexcept;
+/// The transition table (pure). Events that do not apply in a state leave it unchanged.
+DavisState davis_next_state(DavisState s, DavisEvent e) noexcept;
+
+}  // namespace horizon::runtime

@@ -20,12 +20,14 @@
 #include <memory>
 #include <string>
 
+#include "horizon/protocol/davis_registers.hpp"
+
 namespace horizon::runtime {
 
-/// DAVIS USB identification (formats.md §2.1).
-inline constexpr std::uint16_t kDavisVid = 0x152A;
-inline constexpr std::uint16_t kDavisPidFx2 = 0x841B;
-inline constexpr std::uint16_t kDavisPidFx3 = 0x841A;
+/// DAVIS USB identification (protocol/davis_registers.hpp, docs/davis-protocol.md).
+inline constexpr std::uint16_t kDavisVid = protocol::davis::kVid;
+inline constexpr std::uint16_t kDavisPidFx2 = protocol::davis::kPidFx2;
+inline constexpr std::uint16_t kDavisPidFx3 = protocol::davis::kPidFx3;
 
 /// The message the daemon prints while no camera is attached.
 std::string missing_camera_message(bool hotplug);
