@@ -78,11 +78,13 @@ DelayFit fit_delay_from_rmse(std::span<const SpeedRmsePoint> points, const Delay
     }
   }
   fit.n_used = x.size();
+  fit.status = DelayFitStatus::kTooFewPoints;
   if (x.size() < 2) return fit;
   LineFit line;
   try {
     line = fit_line(x, y);
   } catch (const std::invalid_argument&) {
+    fit.status = DelayFitStatus::kNoSpread;
     return fit;  // all speeds equal: no slope
   }
   double delay = 0, se = 0, intercept = 0;
@@ -101,12 +103,29 @@ DelayFit fit_delay_from_rmse(std::span<const SpeedRmsePoint> points, const Delay
     delay /= k;
     se /= k;
   }
-  fit.ok = true;
   fit.delay_s = delay;
   fit.delay_stderr_s = se;
   fit.intercept = intercept;
   fit.r2 = line.r2;
+  if (x.size() < std::max<std::size_t>(2, options.min_points)) {
+    fit.status = DelayFitStatus::kTooFewPoints;
+  } else if (options.require_rising && options.model == DelayModel::kLinear && !(line.b > 0.0)) {
+    fit.status = DelayFitStatus::kFallsWithSpeed;
+  } else {
+    fit.status = DelayFitStatus::kOk;
+    fit.ok = true;
+  }
   return fit;
+}
+
+const char* to_string(DelayFitStatus status) {
+  switch (status) {
+    case DelayFitStatus::kOk: return "ok";
+    case DelayFitStatus::kTooFewPoints: return "too few points";
+    case DelayFitStatus::kNoSpread: return "no spread in speed";
+    case DelayFitStatus::kFallsWithSpeed: return "RMSE falls with speed";
+  }
+  return "?";
 }
 
 }  // namespace horizon::analysis

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <stdexcept>
 
 namespace horizon::analysis {
@@ -82,6 +83,42 @@ StepMetrics step_metrics(std::span<const double> t, std::span<const double> y, c
     m.steady_fluct_pp = hi - lo;
   }
   return m;
+}
+
+LagEstimate cross_correlation_lag(std::span<const double> x, std::span<const double> y, double dt_s, double max_lag_s) {
+  if (x.size() != y.size()) throw std::invalid_argument("cross_correlation_lag: x and y differ in length");
+  if (!(dt_s > 0.0) || !(max_lag_s >= 0.0))
+    throw std::invalid_argument("cross_correlation_lag: need dt_s > 0 and max_lag_s >= 0");
+  const auto n = static_cast<std::ptrdiff_t>(x.size());
+  const auto max_lag = std::min<std::ptrdiff_t>(static_cast<std::ptrdiff_t>(std::floor(max_lag_s / dt_s)), n - 2);
+  LagEstimate best;
+  double best_r = -2.0;
+  for (std::ptrdiff_t lag = -max_lag; lag <= max_lag; ++lag) {
+    // Overlap: x[i] with y[i + lag] for 0 ≤ i, i + lag < n.
+    const std::ptrdiff_t i0 = std::max<std::ptrdiff_t>(0, -lag), i1 = std::min(n, n - lag);
+    const auto m = static_cast<double>(i1 - i0);
+    if (i1 - i0 < 2) continue;
+    double sx = 0, sy = 0;
+    for (std::ptrdiff_t i = i0; i < i1; ++i) {
+      sx += x[static_cast<std::size_t>(i)];
+      sy += y[static_cast<std::size_t>(i + lag)];
+    }
+    const double mx = sx / m, my = sy / m;
+    double sxx = 0, syy = 0, sxy = 0;
+    for (std::ptrdiff_t i = i0; i < i1; ++i) {
+      const double dx = x[static_cast<std::size_t>(i)] - mx, dy = y[static_cast<std::size_t>(i + lag)] - my;
+      sxx += dx * dx;
+      syy += dy * dy;
+      sxy += dx * dy;
+    }
+    if (!(sxx > 0.0) || !(syy > 0.0)) continue;
+    const double r = sxy / std::sqrt(sxx * syy);
+    if (r > best_r) {
+      best_r = r;
+      best = {true, static_cast<double>(lag) * dt_s, r};
+    }
+  }
+  return best;
 }
 
 }  // namespace horizon::analysis

@@ -86,8 +86,8 @@ Plan make_plan(const SimOptions& sim, bool quick) {
 
 std::string pct(double got, double want) { return fmt(100.0 * (got - want) / want, 2) + " %"; }
 
-std::string delay_pm(const analysis::DelayFit& f, const std::string& otherwise) {
-  return f.ok ? fmt(f.delay_s * 1e3, 2) + " ± " + fmt(f.delay_stderr_s * 1e3, 2) : otherwise;
+std::string delay_pm(const analysis::DelayFit& f) {
+  return f.ok ? fmt(f.delay_s * 1e3, 2) + " ± " + fmt(f.delay_stderr_s * 1e3, 2) : "not reported: " + fit_verdict(f);
 }
 
 std::string bias_pm(const RmseSpeedResult& r) {
@@ -142,11 +142,16 @@ nlohmann::json report_json(const Plan& plan, const Report& r) {
 }
 
 /// Draws into `dir`; a figure that cannot be drawn is named in the report and on stderr.
-DrawFigure figure_drawer(const std::filesystem::path& dir) {
-  return [dir](const Figure& f) {
+/// A figure that fails its layout check is drawn, named in the report and counted in `layout_failures`.
+DrawFigure figure_drawer(const std::filesystem::path& dir, std::vector<std::string>& layout_failures) {
+  return [dir, &layout_failures](const Figure& f) {
     try {
       make_plot(f.script, dir, f.stem, f.data);
       return "![" + f.stem + "](" + f.stem + ".png)\n\n";
+    } catch (const LayoutFailure& e) {
+      std::fprintf(stderr, "horizon experiment all: plot %s: %s\n", f.stem.c_str(), e.what());
+      layout_failures.push_back(f.stem);
+      return "![" + f.stem + "](" + f.stem + ".png)\n\n(plot " + f.stem + " FAILED its layout check)\n\n";
     } catch (const Error& e) {
       std::fprintf(stderr, "horizon experiment all: plot %s skipped: %s\n", f.stem.c_str(), e.what());
       return "(plot " + f.stem + " skipped: " + e.what() + ")\n\n";
@@ -181,7 +186,8 @@ void setup_all(CLI::App* parent, int& exit_code) {
     fs::create_directories(dir);
     const all::Plan plan = all::make_plan(o->sim, o->quick);
     const all::Report report = all::run_report(plan);
-    std::string md = all::report_markdown(plan, report, all::figure_drawer(dir));
+    std::vector<std::string> layout_failures;
+    std::string md = all::report_markdown(plan, report, all::figure_drawer(dir, layout_failures));
     nlohmann::json res = all::report_json(plan, report);
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     res["wall_s"] = wall;
@@ -192,6 +198,11 @@ void setup_all(CLI::App* parent, int& exit_code) {
       std::cout << res.dump(2) << "\n";
     } else {
       std::printf("wrote %s (%.1f s)\n", (dir / "report.md").string().c_str(), wall);
+    }
+    if (!layout_failures.empty()) {
+      std::string names;
+      for (const auto& n : layout_failures) names += (names.empty() ? "" : ", ") + n;
+      throw RuntimeFailure("figures failed their layout check (docs/figures.md): " + names);
     }
     return 0;
   });

@@ -119,6 +119,8 @@ std::vector<Figure> rmse_figures(const RmseSection& s);  ///< rmse_speed, then o
 struct StepRow {
   std::string driver;  ///< "low-latency" | "paper-era"
   StepRun run;         ///< run.label names the feedback
+  /// Cross-correlation lag of the response behind the encoder run's (not set for that run).
+  std::optional<analysis::LagEstimate> lag;
 };
 struct StepSection {
   double step_deg = 90.0;
@@ -243,8 +245,8 @@ void paper_json(const PaperSection& s, nlohmann::json& results);
 // --- shared formatting ---------------------------------------------------------------
 /// Relative error of `got` against `want`: "−1.23 %".
 std::string pct(double got, double want);
-/// "d ± se" of a delay fit in ms, else `otherwise`.
-std::string delay_pm(const analysis::DelayFit& f, const std::string& otherwise = "n/a");
+/// "d ± se" of a delay fit in ms, else "not reported: <why>" (fit_verdict).
+std::string delay_pm(const analysis::DelayFit& f);
 /// "b ± se" of the mean-error (bias) fit in ms, else "n/a".
 std::string bias_pm(const RmseSpeedResult& r);
 

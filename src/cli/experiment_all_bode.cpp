@@ -299,14 +299,21 @@ void bode_json(const BodeSection& s, nlohmann::json& results) {
 }
 
 std::vector<Figure> bode_figures(const BodeSection& s) {
-  nlohmann::json all = {{"series", nlohmann::json::array()}};
+  // The paper's Fig. 8 numbers, marked on the figures of its identification loop (α̇_des = 0).
+  const nlohmann::json paper = {
+      {"wn_rad_s", Paper::wn_rad_s},
+      {"td_ms", {{"vision", Paper::bode_vision_td_ms}, {"encoder", Paper::bode_encoder_td_ms}}}};
+  nlohmann::json all = {{"series", nlohmann::json::array()},
+                        {"grid", true},
+                        {"paper", paper},
+                        {"title", "Closed-loop Bode plots of the paper's identification loop (α̇_des = 0), α_des → α"}};
   for (const auto& b : s.paper_method) {
     all["series"].push_back(labelled(b.result));
     all["series"].push_back(feedback_series_json(b.result));
   }
   // One plot per controller of the paper era, both outputs, every fit.
-  const auto both_outputs = [&s](Loop loop, const char* title) {
-    nlohmann::json j = {{"title", title}, {"series", nlohmann::json::array()}};
+  const auto both_outputs = [&s, &paper](Loop loop, const char* title) {
+    nlohmann::json j = {{"title", title}, {"series", nlohmann::json::array()}, {"paper", paper}};
     const BodeResult& b = s.at(loop).result;
     nlohmann::json bj = to_json(b);
     bj["label"] = b.label + " [output: true angle]";
@@ -319,7 +326,8 @@ std::vector<Figure> bode_figures(const BodeSection& s) {
       {"series", nlohmann::json::array()},
       {"paper_td_ms", {{"vision", Paper::bode_vision_td_ms}, {"encoder", Paper::bode_encoder_td_ms}}}};
   for (const auto& r : s.repeats) repeat["series"].push_back(to_json(r.table));
-  nlohmann::json ff = {{"series", nlohmann::json::array()}};
+  nlohmann::json ff = {{"series", nlohmann::json::array()},
+                       {"title", "Closed-loop Bode plot of horizon's loop (α̇_des fed forward), α_des → α"}};
   for (const auto& b : s.feedforward) ff["series"].push_back(labelled(b.result));
   return {{"plot_bode.py", "bode", all},
           {"plot_bode.py", "bode_paper_era_vision",

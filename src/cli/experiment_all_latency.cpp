@@ -23,12 +23,18 @@ LatencySection run_latency(const Plan& plan) {
 }
 
 namespace {
+/// A stage's time; a negative one cannot be a delay: not resolved, with its uncertainty (not drawn either).
+std::string stage_ms(const analysis::LatencyStage& s) {
+  if (s.resolved()) return fmt(s.mean_ms, 3);
+  return "not resolved (" + fmt(s.mean_ms, 3) + " ± " + fmt(s.stderr_ms, 3) + ")";
+}
+
 std::string budget_table(const LatencyResult& l) {
   std::ostringstream md;
   md << "### " << l.label << "\n\n| stage | ms | source | how |\n|---|---|---|---|\n";
   for (const auto& s : l.budget.stages) {
     if (s.path == analysis::StagePath::kEstimation)
-      md << "| " << s.name << " | " << fmt(s.mean_ms, 3) << " | " << analysis::to_string(s.source) << " | " << s.note
+      md << "| " << s.name << " | " << stage_ms(s) << " | " << analysis::to_string(s.source) << " | " << s.note
          << " |\n";
   }
   md << "| **sum (estimation path)** | **" << fmt(l.estimation_ms, 3) << "** | | |\n| measured, all on | "
@@ -51,7 +57,9 @@ std::string latency_markdown(const LatencySection& s, const DrawFigure& draw) {
         "stages on minus "
         "the delay with that stage ideal); the estimator's share is the delay with every device stage ideal minus "
         "the sensor. "
-        "The sum is checked against the delay measured with everything on (tolerance 0.5 ms).\n\n";
+        "The sum is checked against the delay measured with everything on (tolerance 0.5 ms). A stage measured "
+        "below zero cannot be a delay: it is *not resolved* from zero, given with ± its standard error (the two "
+        "mean-error fits taken as independent), kept in the sum and not drawn as a bar.\n\n";
   for (const auto& l : s.budgets) md << budget_table(l);
   md << draw(latency_figure(s));
   return md.str();

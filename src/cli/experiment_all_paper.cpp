@@ -61,8 +61,9 @@ std::string reading_a(const PaperSection& s) {
      << fmt(Paper::rmse_delay_ms, 0) << " = " << fmt(fwd_paper, 1) << " ± 1 ms | " << fmt(fwd, 2) << " ms | "
      << yes(near(fwd, fwd_paper)) << " |\n"
      << "| vision measurement delay D = Td(vision) − Tf | " << fmt(d_vis_paper, 2) << " ms | paced loop: model-free D "
-     << dms(pv) << " ms (RMSE slope " << (rr.linear.ok ? fmt(rr.linear.delay_s * 1e3, 2) : std::string("n/a"))
-     << " ms) | " << yes(pv.has_ratio_delay && near(pv.ratio_delay.delay_s * 1e3, d_vis_paper)) << " |\n"
+     << dms(pv) << " ms (RMSE slope "
+     << (rr.linear.ok ? fmt(rr.linear.delay_s * 1e3, 2) + " ms" : "not reported: " + fit_verdict(rr.linear)) << ") | "
+     << yes(pv.has_ratio_delay && near(pv.ratio_delay.delay_s * 1e3, d_vis_paper)) << " |\n"
      << "| encoder measurement delay D = Td(encoder) − Tf | " << fmt(d_enc_paper, 2) << " ms | read every tick: D "
      << dms(pe_enc) << " ms, Td " << fmt(pe_enc.fit_feedback.model.delay_s * 1e3, 2)
      << " ms; what-if, sampled once per container: D " << dms(w1) << " ms, Td " << fmt(w1_fb, 2)

@@ -31,10 +31,11 @@ RmseSection run_rmse(const Plan& plan) {
   for (Setting setting : kSettings) {
     std::vector<TickLog> logs;
     s.runs.push_back({setting, rmse_speed_sim(plan.sim(setting), plan.sweep, &logs)});
+    const std::string at = ", constant spin at " + fmt(plan.sweep.rates_dps[shown_spin(plan.sweep)], 0) + " °/s";
     if (setting == Setting::kLowLatency)
-      s.angles.push_back({"low-latency, spin", logs[shown_spin(plan.sweep)]});
+      s.angles.push_back({"low-latency driver" + at, logs[shown_spin(plan.sweep)]});
     else if (setting == Setting::kPaperEraNewest)
-      s.angles.push_back({"paper-era (window from newest event), spin", logs[shown_spin(plan.sweep)]});
+      s.angles.push_back({"paper-era driver (window from the newest event)" + at, logs[shown_spin(plan.sweep)]});
   }
   s.injected_baseline_ms = s.at(Setting::kLowLatency).bias_fit.b * 1e3;
   for (double d : {3.0, 6.0, 12.0}) {
@@ -58,8 +59,7 @@ std::string rmse_markdown(const Plan& plan, const RmseSection& s, const DrawFigu
   for (const auto& run : s.runs) {
     const auto& r = run.result;
     md << "| " << plan.label(run.setting) << " | " << fmt(r.linear.floor / units::kRadPerDeg, 2) << " | "
-       << delay_pm(r.linear, "n/a (" + std::to_string(r.linear.n_used) + " pts above floor)") << " | " << bias_pm(r)
-       << " | " << fmt(r.valid_fraction, 3) << " |\n";
+       << delay_pm(r.linear) << " | " << bias_pm(r) << " | " << fmt(r.valid_fraction, 3) << " |\n";
   }
   md << "| paper (DAVIS240C, libcaer) | 2.0 | 12 ± 1 | — | — |\n\n";
   md << draw(figures.front());

@@ -238,6 +238,9 @@ void make_plot(const std::string& script, const fs::path& dir, const std::string
     throw RuntimeFailure("/usr/bin/python3 with matplotlib is not available (run tools/setup)");
   const fs::path png = dir / (stem + ".png");
   const int rc = spawn_python({"/usr/bin/python3", (tools / script).string(), json_path.string(), png.string()});
+  if (rc == kPlotLayoutExit)
+    throw LayoutFailure(script + ": " + png.string() +
+                        " failed its layout check (docs/figures.md; the problems are printed above)");
   if (rc != 0) throw RuntimeFailure(script + " failed (exit " + std::to_string(rc) + ")");
   if (!fs::exists(png) || fs::file_size(png) == 0) throw RuntimeFailure(script + " produced no " + png.string());
 }
@@ -247,6 +250,8 @@ bool plot_or_warn(const std::string& command, const std::string& script, const f
   try {
     make_plot(script, dir, stem, data);
     return true;
+  } catch (const LayoutFailure&) {
+    throw;
   } catch (const Error& e) {
     std::fprintf(stderr, "horizon %s: plot %s skipped: %s\n", command.c_str(), stem.c_str(), e.what());
     return false;
@@ -295,17 +300,21 @@ RmseSpeedResult rmse_speed_from_logs(const std::vector<TickLog>& logs, const Rms
   // Errors times sign(rate): a lag gives a negative mean whichever way the disk turns.
   std::vector<double> signed_err(err.size());
   for (std::size_t i = 0; i < err.size(); ++i) signed_err[i] = rate[i] < 0 ? -err[i] : err[i];
-  const auto bins = analysis::rmse_per_speed_bin(signed_err, rate, o.bin_dps * units::kRadPerDeg, o.min_samples);
+  const auto bins = analysis::rmse_per_speed_bin(signed_err, rate, o.bin_dps * units::kRadPerDeg, 1);
   for (const auto& b : bins) {
+    if (b.n < o.min_samples) {
+      res.too_few.push_back({b.speed_lo / units::kRadPerDeg, b.speed_hi / units::kRadPerDeg, b.n});
+      continue;
+    }
     res.points.push_back({b.speed_rms, b.rmse, b.n});
     res.point_n.push_back(b.n);
     res.point_bias.push_back(b.bias);
   }
-  analysis::DelayFitOptions lin;
-  lin.floor_ratio = o.floor_ratio;
-  lin.min_speed = o.min_speed_dps * units::kRadPerDeg;
+  const analysis::DelayFitOptions lin = paper_method_options(o.floor_ratio, o.min_speed_dps);
   res.linear = analysis::fit_delay_from_rmse(res.points, lin);
-  analysis::DelayFitOptions quad = lin;
+  analysis::DelayFitOptions quad;
+  quad.floor_ratio = o.floor_ratio;
+  quad.min_speed = lin.min_speed;
   quad.model = analysis::DelayModel::kQuadrature;
   res.quadrature = analysis::fit_delay_from_rmse(res.points, quad);
   fit_bias(res);
@@ -326,9 +335,33 @@ void fit_bias(RmseSpeedResult& r) {
   }
 }
 
+analysis::DelayFitOptions paper_method_options(double floor_ratio, double min_speed_dps) {
+  analysis::DelayFitOptions o;
+  o.floor_ratio = floor_ratio;
+  o.min_speed = min_speed_dps * units::kRadPerDeg;
+  o.min_points = kMinFitPoints;
+  o.require_rising = true;
+  return o;
+}
+
+std::string fit_verdict(const analysis::DelayFit& f) {
+  switch (f.status) {
+    case analysis::DelayFitStatus::kOk: return "ok";
+    case analysis::DelayFitStatus::kTooFewPoints:
+      return "too few points (" + std::to_string(f.n_used) + " above the floor, < " + std::to_string(kMinFitPoints) +
+             ")";
+    case analysis::DelayFitStatus::kNoSpread: return "no spread in speed";
+    case analysis::DelayFitStatus::kFallsWithSpeed:
+      return "RMSE falls with speed (slope " + fmt(f.delay_s * 1e3, 2) + " ms over " + std::to_string(f.n_used) +
+             " points): no delay by this method";
+  }
+  return "not fitted";
+}
+
 namespace {
 nlohmann::json fit_json(const analysis::DelayFit& f) {
   return {{"ok", f.ok},
+          {"status", fit_verdict(f)},
           {"floor_deg", f.floor / units::kRadPerDeg},
           {"intercept_deg", f.intercept / units::kRadPerDeg},
           {"delay_ms", f.delay_s * 1e3},
@@ -355,16 +388,20 @@ nlohmann::json to_json(const RmseSpeedResult& r) {
     bias["intercept_deg"] = r.bias_fit.a / units::kRadPerDeg;
     bias["r2"] = r.bias_fit.r2;
   }
-  return {{"points", pts},
-          {"bias", bias},
-          {"linear", fit_json(r.linear)},
-          {"quadrature", fit_json(r.quadrature)},
-          {"samples", r.samples},
-          {"valid_fraction", r.valid_fraction},
-          {"paper",
-           {{"floor_deg", Paper::floor_deg},
-            {"delay_ms", Paper::rmse_delay_ms},
-            {"delay_pm_ms", Paper::rmse_delay_pm_ms}}}};
+  nlohmann::json j = {{"points", pts},
+                      {"bias", bias},
+                      {"linear", fit_json(r.linear)},
+                      {"quadrature", fit_json(r.quadrature)},
+                      {"samples", r.samples},
+                      {"valid_fraction", r.valid_fraction},
+                      {"paper",
+                       {{"floor_deg", Paper::floor_deg},
+                        {"delay_ms", Paper::rmse_delay_ms},
+                        {"delay_pm_ms", Paper::rmse_delay_pm_ms}}}};
+  for (const auto& b : r.too_few)  // bins too thin to report (logs only)
+    j["too_few_bins"].push_back(
+        {{"speed_lo_dps", b.speed_lo_dps}, {"speed_hi_dps", b.speed_hi_dps}, {"samples", b.samples}});
+  return j;
 }
 
 nlohmann::json to_json(const analysis::StepMetrics& m) {

@@ -77,12 +77,24 @@ void add_output_flags(CLI::App* sub, OutputFlags& flags);
 std::filesystem::path find_tools_dir();
 /// True if /usr/bin/python3 can import matplotlib.
 bool plotting_available();
+/// A figure that failed its layout check (docs/figures.md: text clipped or
+/// overlapping, a legend over data). A defect of the figure, never skipped quietly:
+/// the PNG is written to be looked at and the problems are on stderr.
+class LayoutFailure : public RuntimeFailure {
+ public:
+  using RuntimeFailure::RuntimeFailure;
+};
+/// Exit code of a plot script whose figure failed its layout check (plot_common.LAYOUT_EXIT).
+inline constexpr int kPlotLayoutExit = 4;
+
 /// Writes `data` to <dir>/<stem>.json and runs tools/<script> on it to produce
-/// <dir>/<stem>.png. Throws RuntimeFailure saying why a plot could not be drawn.
+/// <dir>/<stem>.png. Throws LayoutFailure if the figure fails its layout check,
+/// RuntimeFailure saying why a plot could not be drawn otherwise.
 void make_plot(const std::string& script, const std::filesystem::path& dir, const std::string& stem,
                const nlohmann::json& data);
 /// make_plot(), but a plot that cannot be drawn is a warning on stderr
 /// ("horizon <command>: plot <stem> skipped: <why>"), not a failure. True if drawn.
+/// A LayoutFailure is not caught: the command fails (exit 3).
 bool plot_or_warn(const std::string& command, const std::string& script, const std::filesystem::path& dir,
                   const std::string& stem, const nlohmann::json& data);
 
@@ -90,6 +102,24 @@ void write_text(const std::filesystem::path& path, const std::string& text);
 std::string read_text(const std::filesystem::path& path);
 
 // --- analyses on logs ---------------------------------------------------------
+
+/// Honest statistics (docs/figures.md): a fit from fewer points, or a speed bin
+/// of fewer ticks, is not reported as a number; it is listed as "too few".
+inline constexpr std::size_t kMinFitPoints = 4;
+inline constexpr std::size_t kMinBinTicks = 20;
+
+/// The paper's method (a line through the points ≥ floor_ratio × floor) with the
+/// reporting rules: at least kMinFitPoints points, and RMSE rising with speed.
+analysis::DelayFitOptions paper_method_options(double floor_ratio, double min_speed_dps = 0.0);
+/// Why a fit is not reported, for tables and plots: "too few points (3 above the floor, < 4)",
+/// "RMSE falls with speed (slope −2.80 ms over 5 points)"; "ok" if it is.
+std::string fit_verdict(const analysis::DelayFit& f);
+
+/// A speed bin left out of a result for holding too few samples.
+struct TooFewBin {
+  double speed_lo_dps = 0.0, speed_hi_dps = 0.0;
+  std::size_t samples = 0;
+};
 
 struct RmseSpeedResult {
   std::vector<analysis::SpeedRmsePoint> points;  ///< [rad/s, rad]
@@ -101,6 +131,7 @@ struct RmseSpeedResult {
   bool bias_ok = false;
   double valid_fraction = 0.0;
   std::size_t samples = 0;
+  std::vector<TooFewBin> too_few;  ///< logs: bins with fewer than min_samples ticks (not in points)
 };
 
 struct RmseSpeedOptions {
@@ -145,5 +176,7 @@ void setup_all(CLI::App* parent, int& exit_code);
 
 }  // namespace horizon::cli::exp
 namespace horizon::cli::exp {
-nlohmann::json angle_plot_json(const TickLog& log, const std::string& label, double t_max_s);
-}
+/// The data of plot_angle.py; `truth_label` names where the truth comes from.
+nlohmann::json angle_plot_json(const TickLog& log, const std::string& label, double t_max_s,
+                               const std::string& truth_label = "true angle (simulator)");
+}  // namespace horizon::cli::exp

@@ -8,6 +8,7 @@
 // compared with the delay measured with everything on. Actuation path
 // (estimate → thrust) comes from the simulator's flight-controller and plant
 // config, and host compute stages from a daemon trace (--trace) if given.
+#include <cmath>
 #include <cstdio>
 #include <iostream>
 
@@ -22,8 +23,13 @@
 namespace horizon::cli::exp {
 namespace {
 
-double sweep_delay_ms(const SimOptions& sim, const RmseSweepOptions& sw, const runtime::SimLoopConfig& cfg,
-                      RmseSpeedResult* out = nullptr) {
+/// The mean-error delay of a sweep [ms] and its standard error.
+struct SweepDelay {
+  double ms = 0.0, stderr_ms = 0.0;
+};
+
+SweepDelay sweep_delay(const SimOptions& sim, const RmseSweepOptions& sw, const runtime::SimLoopConfig& cfg,
+                       RmseSpeedResult* out = nullptr) {
   // rmse_speed_sim builds its config from SimOptions; run the sweep here on an explicit config.
   RmseSpeedResult res;
   const bool wrap180 = sim.mode == "paper";
@@ -42,8 +48,12 @@ double sweep_delay_ms(const SimOptions& sim, const RmseSweepOptions& sw, const r
   }
   fit_bias(res);
   if (out) *out = res;
-  return res.bias_ok ? res.bias_fit.b * 1e3 : 0.0;
+  return res.bias_ok ? SweepDelay{res.bias_fit.b * 1e3, res.bias_fit.se_b * 1e3} : SweepDelay{};
 }
+
+/// Standard error of a difference of two fitted delays, taken as independent
+/// (the sweeps share seeds, so this is an upper bound).
+double diff_stderr(double a, double b) { return std::sqrt(a * a + b * b); }
 
 /// A device/host stage measured by ablation: the sweep with `apply` (the stage ideal) against the sweep with all on.
 struct Ablation {
@@ -126,14 +136,17 @@ void add_estimation_stages(const SimOptions& sim, const RmseSweepOptions& sw, co
     a.apply(c);
     a.apply(ideal);
     progress(sim, std::string("latency [") + r.label + "]: without " + a.name);
-    const double without = sweep_delay_ms(sim, sw, c);
+    const SweepDelay d = sweep_delay(sim, sw, c);
+    const double without = d.ms;
     r.budget.add({a.name, r.measured_ms - without, 0.0, analysis::StageSource::kSimulator,
                   analysis::StagePath::kEstimation,
-                  "ablation: " + fmt(r.measured_ms, 3) + " − " + fmt(without, 3) + " ms; " + a.note});
+                  "ablation: " + fmt(r.measured_ms, 3) + " − " + fmt(without, 3) + " ms; " + a.note,
+                  diff_stderr(r.measured_stderr_ms, d.stderr_ms)});
   }
   progress(sim, "latency [" + r.label + "]: every device stage ideal");
   RmseSpeedResult ideal_sweep;
-  const double ideal_ms = sweep_delay_ms(sim, sw, ideal, &ideal_sweep);
+  const SweepDelay ideal_d = sweep_delay(sim, sw, ideal, &ideal_sweep);
+  const double ideal_ms = ideal_d.ms;
   // The ideal transport still has a 1-slice flush and the camera's latency; the rest is the estimator.
   r.budget.add({"estimator (window age + tick wait + Kalman)", ideal_ms - sensor_ms, 0.0,
                 analysis::StageSource::kSimulator, analysis::StagePath::kEstimation,
@@ -144,7 +157,8 @@ void add_estimation_stages(const SimOptions& sim, const RmseSweepOptions& sw, co
                                                        full.estimator.r_meas, 1.0 / full.tick_hz, 10.0) *
                             1e3,
                         3) +
-                    " ms"});
+                    " ms",
+                ideal_d.stderr_ms});
 }
 
 /// Actuation path: estimate → thrust (model values of the simulator).
@@ -228,7 +242,9 @@ LatencyResult latency_sim(const SimOptions& sim, const RmseSweepOptions& sw, con
             (sim.extra_delay_ms > 0 ? " +" + fmt(sim.extra_delay_ms, 1) + " ms" : "");
   const runtime::SimLoopConfig full = base_sim_config(sim);
   progress(sim, "latency [" + r.label + "]: all stages on");
-  r.measured_ms = sweep_delay_ms(sim, sw, full, &r.sweep);
+  const SweepDelay all_on = sweep_delay(sim, sw, full, &r.sweep);
+  r.measured_ms = all_on.ms;
+  r.measured_stderr_ms = all_on.stderr_ms;
   add_estimation_stages(sim, sw, full, r);
   r.estimation_ms = r.budget.total_ms(analysis::StagePath::kEstimation);
   r.check = analysis::check_budget(r.estimation_ms, r.measured_ms, 0.5);
@@ -243,6 +259,8 @@ nlohmann::json to_json(const LatencyResult& r) {
   for (const auto& s : r.budget.stages) {
     st.push_back({{"name", s.name},
                   {"mean_ms", s.mean_ms},
+                  {"stderr_ms", s.stderr_ms},
+                  {"resolved", s.resolved()},
                   {"source", analysis::to_string(s.source)},
                   {"path", analysis::to_string(s.path)},
                   {"note", s.note}});
@@ -261,6 +279,7 @@ nlohmann::json to_json(const LatencyResult& r) {
           {"trace_end_to_end_us", r.trace_end_to_end_us},
           {"estimation_budget_ms", r.estimation_ms},
           {"measured_estimation_ms", r.measured_ms},
+          {"measured_estimation_stderr_ms", r.measured_stderr_ms},
           {"difference_ms", r.check.difference_ms},
           {"adds_up_within_0_5_ms", r.check.within},
           {"actuation_budget_ms", r.actuation_ms},
@@ -274,9 +293,12 @@ nlohmann::json latency_plot_json(const std::vector<LatencyResult>& rs) {
   for (const auto& r : rs) {
     nlohmann::json b = {{"label", r.label}, {"stages", nlohmann::json::array()}};
     for (const auto& s : r.budget.stages) {
-      if (s.path == analysis::StagePath::kEstimation) b["stages"].push_back({{"name", s.name}, {"mean_ms", s.mean_ms}});
+      if (s.path == analysis::StagePath::kEstimation)
+        b["stages"].push_back(
+            {{"name", s.name}, {"mean_ms", s.mean_ms}, {"stderr_ms", s.stderr_ms}, {"resolved", s.resolved()}});
     }
     b["measured_ms"] = {{"measured (mean-error slope)", r.measured_ms}};
+    b["measured_stderr_ms"] = {{"measured (mean-error slope)", r.measured_stderr_ms}};
     j["budgets"].push_back(b);
   }
   return j;
@@ -287,6 +309,11 @@ void print_latency(const LatencyResult& r) {
   std::printf("  %-46s %9s  %-10s %s\n", "stage", "ms", "source", "how");
   for (const auto& s : r.budget.stages) {
     if (s.path != analysis::StagePath::kEstimation) continue;
+    if (!s.resolved()) {
+      std::printf("  %-46s %9s  %-10s not resolved: %.3f ± %.3f ms; %s\n", s.name.c_str(), "—",
+                  analysis::to_string(s.source), s.mean_ms, s.stderr_ms, s.note.c_str());
+      continue;
+    }
     std::printf("  %-46s %9.3f  %-10s %s\n", s.name.c_str(), s.mean_ms, analysis::to_string(s.source), s.note.c_str());
   }
   std::printf("  %-46s %9.3f\n", "= estimation path (sum)", r.estimation_ms);

@@ -18,6 +18,7 @@ struct LatencyResult {
   std::map<std::string, double> trace_end_to_end_us;
   double estimation_ms = 0.0;  ///< sum of the estimation-path stages
   double measured_ms = 0.0;    ///< mean-error slope with every stage on
+  double measured_stderr_ms = 0.0;
   analysis::BudgetCheck check;
   double actuation_ms = 0.0;
   double motor_tau_ms = 0.0;

@@ -31,8 +31,10 @@ void print_text(const RmseSpeedResult& r, const std::string& what) {
                 r.linear.floor / units::kRadPerDeg, r.linear.delay_s * 1e3, r.linear.delay_stderr_s * 1e3, r.linear.r2,
                 r.linear.n_used);
   } else {
-    std::printf("  linear fit: not enough points above the floor (%zu)\n", r.linear.n_used);
+    std::printf("  linear fit (paper method): not reported: %s\n", fit_verdict(r.linear).c_str());
   }
+  for (const auto& b : r.too_few)
+    std::printf("  bin %.0f–%.0f °/s: too few ticks (%zu), not reported\n", b.speed_lo_dps, b.speed_hi_dps, b.samples);
   if (r.bias_ok) {
     std::printf("  mean-error fit (lag = −mean error / speed): delay %.2f ± %.2f ms\n", r.bias_fit.b * 1e3,
                 r.bias_fit.se_b * 1e3);
@@ -47,8 +49,9 @@ void print_text(const RmseSpeedResult& r, const std::string& what) {
 
 }  // namespace
 
-nlohmann::json angle_plot_json(const TickLog& log, const std::string& label, double t_max_s) {
-  nlohmann::json j = {{"label", label}};
+nlohmann::json angle_plot_json(const TickLog& log, const std::string& label, double t_max_s,
+                               const std::string& truth_label) {
+  nlohmann::json j = {{"label", label}, {"truth_label", truth_label}};
   const double t0 = log.t_s.front();
   const std::size_t stride = log.size() > 4000 ? log.size() / 4000 : 1;
   for (std::size_t i = 0; i < log.size(); i += stride) {
@@ -113,7 +116,9 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
       for (const auto& [stem, script, data] :
            {std::tuple{std::string("rmse_speed"), std::string("plot_rmse_speed.py"), pj},
             std::tuple{std::string("angle"), std::string("plot_angle.py"),
-                       angle_plot_json(logs.back(), "estimated vs true angle (" + what + ")", 2.0)}}) {
+                       angle_plot_json(
+                           logs.back(), "estimated vs true angle (" + what + ")", 2.0,
+                           o->logs.empty() ? "true angle (simulator)" : "true_angle_deg of " + logs.back().source)}}) {
         plot_or_warn("experiment rmse-speed", script, o->out.plot_dir, stem, data);
       }
     }

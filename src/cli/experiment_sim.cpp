@@ -152,9 +152,7 @@ RmseSpeedResult rmse_speed_sim(const SimOptions& sim, const RmseSweepOptions& sw
     if (logs) logs->push_back(log);
   }
   res.valid_fraction = total ? static_cast<double>(valid) / static_cast<double>(total) : 0.0;
-  analysis::DelayFitOptions lin;
-  lin.floor_ratio = sw.floor_ratio;
-  res.linear = analysis::fit_delay_from_rmse(res.points, lin);
+  res.linear = analysis::fit_delay_from_rmse(res.points, paper_method_options(sw.floor_ratio));
   analysis::DelayFitOptions quad;
   quad.model = analysis::DelayModel::kQuadrature;
   res.quadrature = analysis::fit_delay_from_rmse(res.points, quad);

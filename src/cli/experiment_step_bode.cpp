@@ -6,10 +6,12 @@
 // (paper Fig. 8: Td 13.8 ms vision, 5.9 ms encoder). `--plant model` replaces the
 // simulator by the model itself with known parameters (fit-recovery check).
 // inertia: J = kp/ωn² from a Bode fit (paper: 6.69 rad/s → 0.149 s → 0.00788 kg·m²).
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <optional>
 #include <random>
+#include <span>
 
 #include "experiment_common.hpp"
 #include "experiment_sim.hpp"
@@ -336,9 +338,25 @@ void setup_step(CLI::App* parent, int& exit_code) {
     }
     nlohmann::json j = {{"step_deg", o->step_deg}, {"driver", o->sim.driver}, {"runs", nlohmann::json::array()}};
     for (const auto& r : runs) j["runs"].push_back({{"label", r.label}, {"metrics", to_json(r.metrics)}});
-    if (!o->out.plot_dir.empty()) {
-      plot_or_warn("experiment step", "plot_step.py", o->out.plot_dir, "step", step_plot_json(runs, o->step_deg));
+    nlohmann::json pj = step_plot_json(runs, o->step_deg);
+    // With an encoder run: the lag of every other response behind it (what the eye sees between the curves).
+    for (std::size_t k = 0; k < runs.size(); ++k) {
+      if (runs[k].label != "encoder" || runs[k].log.size() < 2) continue;
+      const auto& ref = runs[k].log;
+      pj["lag_reference"] = "encoder";
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        const std::size_t n = std::min(ref.size(), runs[i].log.size());
+        if (i == k || n < 2) continue;
+        const auto lag = analysis::cross_correlation_lag(std::span(ref.true_angle_rad).first(n),
+                                                         std::span(runs[i].log.true_angle_rad).first(n),
+                                                         ref.t_s[1] - ref.t_s[0], 1.0);
+        if (!lag.ok) continue;
+        j["runs"][i]["lag_behind_encoder"] = {{"lag_ms", lag.lag_s * 1e3}, {"correlation", lag.correlation}};
+        pj["series"][i]["lag_ms"] = lag.lag_s * 1e3;
+      }
+      break;
     }
+    if (!o->out.plot_dir.empty()) plot_or_warn("experiment step", "plot_step.py", o->out.plot_dir, "step", pj);
     if (o->out.json) {
       std::cout << j.dump(2) << "\n";
     } else {
@@ -406,7 +424,13 @@ void setup_bode(CLI::App* parent, int& exit_code) {
                   {"encoder_td_ms", Paper::bode_encoder_td_ms},
                   {"wn_rad_s", Paper::wn_rad_s}};
     if (!o->out.plot_dir.empty()) {
-      plot_or_warn("experiment bode", "plot_bode.py", o->out.plot_dir, "bode", j);
+      // The paper's Fig. 8 numbers belong on the plot of its identification loop (α̇_des = 0) only.
+      nlohmann::json pj = j;
+      if (o->bode.plant == "model" || o->bode.sweep.rate_feedforward)
+        pj.erase("paper");
+      else
+        pj["paper"]["td_ms"] = {{"vision", Paper::bode_vision_td_ms}, {"encoder", Paper::bode_encoder_td_ms}};
+      plot_or_warn("experiment bode", "plot_bode.py", o->out.plot_dir, "bode", pj);
       if (j.contains("repeat")) {
         const nlohmann::json rj = {
             {"series", j["repeat"]},

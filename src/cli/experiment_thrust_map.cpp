@@ -127,7 +127,7 @@ nlohmann::json thrust_plot_json(const ThrustData& d, const std::map<int, analysi
       s["thrust_n"].push_back(p.thrust_n);
     }
     const auto& f = fits.at(rotor);
-    s["fit"] = {{"a", f.a2}, {"b", f.a1}, {"c", f.a0}};
+    s["fit"] = {{"a", f.a2}, {"b", f.a1}, {"c", f.a0}, {"rms_residual_n", f.rms_residual_n}, {"points", f.n}};
     pj["series"].push_back(s);
   }
   return pj;

@@ -15,6 +15,7 @@
 
 #include "c_file.hpp"
 #include "command.hpp"
+#include "experiment_common.hpp"
 #include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/io/capture.hpp"
@@ -115,15 +116,21 @@ void write_csv_row(std::FILE* f, const runtime::TickRecord& r) {
 }
 
 nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg) {
-  nlohmann::json bins = nlohmann::json::array();
-  for (const auto& b : s.rmse_by_speed)
-    bins.push_back({{"speed_dps", b.speed_dps}, {"rmse_deg", b.rmse_deg}, {"ticks", b.ticks}});
+  // A bin of fewer than exp::kMinBinTicks ticks is not reported; it is listed as too few.
+  nlohmann::json bins = nlohmann::json::array(), too_few = nlohmann::json::array();
+  for (const auto& b : s.rmse_by_speed) {
+    if (b.ticks < exp::kMinBinTicks)
+      too_few.push_back({{"speed_dps", b.speed_dps}, {"ticks", b.ticks}});
+    else
+      bins.push_back({{"speed_dps", b.speed_dps}, {"rmse_deg", b.rmse_deg}, {"ticks", b.ticks}});
+  }
   nlohmann::json j = {{"ticks", s.ticks},
                       {"valid_fraction", s.valid_fraction},
                       {"locked_fraction", s.locked_fraction},
                       {"rmse_deg", s.rmse_deg},
                       {"max_abs_error_deg", s.max_abs_error_deg},
                       {"rmse_by_speed", bins},
+                      {"rmse_by_speed_too_few", too_few},
                       {"events", s.events},
                       {"packets", s.packets},
                       {"wall_s", s.wall_s},
@@ -234,8 +241,16 @@ void print_summary(const runtime::SimSummary& sum, const SimSettings& st) {
   std::printf("  estimate error: RMSE %.3f deg, max |error| %.3f deg\n", sum.rmse_deg, sum.max_abs_error_deg);
   if (sum.rmse_by_speed.size() > 1) {
     std::printf("  RMSE by speed:");
-    for (const auto& b : sum.rmse_by_speed) std::printf(" %.0f:%.2f", b.speed_dps, b.rmse_deg);
+    std::string too_few;
+    for (const auto& b : sum.rmse_by_speed) {
+      if (b.ticks < exp::kMinBinTicks)
+        too_few += " " + exp::fmt(b.speed_dps, 0) + " (" + std::to_string(b.ticks) + ")";
+      else
+        std::printf(" %.0f:%.2f", b.speed_dps, b.rmse_deg);
+    }
     std::printf("  (deg/s centre: deg)\n");
+    if (!too_few.empty())
+      std::printf("  too few ticks (< %zu) to report, bin centre (ticks):%s\n", exp::kMinBinTicks, too_few.c_str());
   }
   if (!closed) return;
   std::printf("  tracking: RMS(alpha - alpha_des) %.3f deg, final error %.3f deg", sum.tracking_rmse_deg,

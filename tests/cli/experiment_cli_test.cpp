@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -287,11 +288,81 @@ TEST(ExperimentCli, all_quick_writes_every_section_plot_and_the_numbers_behind_t
   // The paced vision loop's estimate lags the truth by the paced lag plus the estimator's own lag.
   EXPECT_GT(pi["vision_model_free_d_ms"].get<double>(), 11.0);
   EXPECT_LT(pi["vision_model_free_d_ms"].get<double>(), 17.0);
+  // Honest statistics (docs/figures.md): no RMSE-slope fit from fewer than 4 points (the quick grid has at
+  // most 3 above the floor), the step table's lag behind the encoder run, no negative stage drawn.
+  for (const auto& [key, sweep] : j["rmse_speed"].items()) {
+    if (sweep["linear"]["points_used"].get<int>() < 4) {
+      EXPECT_FALSE(sweep["linear"]["ok"].get<bool>()) << key;
+      EXPECT_NE(sweep["linear"]["status"].get<std::string>().find("too few points"), std::string::npos) << key;
+    }
+  }
+  EXPECT_EQ(md.find(" ± 0.00 |"), std::string::npos) << "a fit without uncertainty is reported";
+  EXPECT_NE(md.find("not reported: too few points"), std::string::npos);
+  ASSERT_EQ(j["step"].size(), 3u);
+  EXPECT_FALSE(j["step"][0].contains("lag_behind_encoder"));
+  // The low-latency vision response rises as fast as the encoder's but about 0.25 s later.
+  EXPECT_NEAR(j["step"][1]["lag_behind_encoder"]["lag_ms"].get<double>(), 250.0, 60.0);
+  for (const auto& b : j["latency"]) {
+    for (const auto& st : b["stages"]) {
+      EXPECT_EQ(st["resolved"].get<bool>(), st["mean_ms"].get<double>() >= 0.0) << st["name"];
+      if (!st["resolved"].get<bool>()) {
+        const std::string cell = "| " + st["name"].get<std::string>() + " | not resolved (";
+        EXPECT_NE(md.find(cell), std::string::npos) << cell;
+      }
+    }
+  }
   if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
-  for (const char* png : {"rmse_speed.png", "step.png", "bode.png", "bode_ff.png", "latency.png", "angle_0.png",
-                          "bode_paper_era_vision.png", "bode_paper_era_encoder.png", "bode_repeat.png"}) {
+  // Exit code 0 above: every figure passed its layout check (a failure exits 3 and is named here).
+  EXPECT_EQ(md.find("skipped"), std::string::npos);
+  EXPECT_EQ(md.find("FAILED its layout check"), std::string::npos);
+  for (const char* png :
+       {"rmse_speed.png", "step.png", "bode.png", "bode_ff.png", "latency.png", "angle_0.png", "angle_1.png",
+        "bode_paper_era_vision.png", "bode_paper_era_encoder.png", "bode_repeat.png"}) {
     expect_png(d / png);
   }
+  // The paper's numbers are on the figures of its Figs. 6 and 8.
+  std::ifstream bj(d / "bode.json");
+  const auto bode = nlohmann::json::parse(bj);
+  EXPECT_DOUBLE_EQ(bode["paper"]["wn_rad_s"].get<double>(), 6.69);
+  EXPECT_DOUBLE_EQ(bode["paper"]["td_ms"]["vision"].get<double>(), 13.8);
+  std::ifstream rj(d / "rmse_speed.json");
+  EXPECT_DOUBLE_EQ(nlohmann::json::parse(rj)["paper"]["delay_ms"].get<double>(), 12.0);
+}
+
+TEST(ExperimentCli, a_layout_failure_of_a_figure_fails_the_command) {
+  // A plot script whose figure fails its layout check (here: a stand-in tools directory
+  // whose plot_latency.py exits with the check's code) makes the command fail with 3.
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  const fs::path d = temp_dir("layout_fail");
+  fs::create_directories(d / "tools");
+  std::ofstream(d / "tools" / "plot_common.py") << "\n";
+  std::ofstream(d / "tools" / "plot_latency.py")
+      << "import sys\nsys.stderr.write('plot_latency.py: layout check failed: legend covers plotted data\\n')\n"
+         "open(sys.argv[2], 'wb').write(b'x')\nsys.exit(4)\n";
+  ::setenv("HORIZON_TOOLS_DIR", (d / "tools").c_str(), 1);
+  const Result r =
+      run_err("experiment latency --rates-dps 300,600,900 --duration-s 0.3 --quiet --plot " + (d / "out").string());
+  ::unsetenv("HORIZON_TOOLS_DIR");
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("failed its layout check"), std::string::npos) << r.out;
+}
+
+TEST(ExperimentCli, sim_lists_a_speed_bin_of_too_few_ticks_instead_of_its_rmse) {
+  // The ramp to 800 °/s ends with one tick in the 800–900 °/s bin: not an RMSE (docs/figures.md).
+  const fs::path d = temp_dir("sim_bins");
+  const Result r =
+      run("sim --scenario ramp --max-rate-dps 800 --duration-s 2 --quiet --json " + (d / "sum.json").string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("too few ticks (< 20) to report, bin centre (ticks): 850 ("), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find(" 850:"), std::string::npos) << r.out;
+  std::ifstream js(d / "sum.json");
+  const auto j = nlohmann::json::parse(js);
+  ASSERT_FALSE(j["rmse_by_speed"].empty());
+  for (const auto& b : j["rmse_by_speed"]) EXPECT_GE(b["ticks"].get<int>(), 20) << b;
+  ASSERT_EQ(j["rmse_by_speed_too_few"].size(), 1u);
+  EXPECT_DOUBLE_EQ(j["rmse_by_speed_too_few"][0]["speed_dps"].get<double>(), 850.0);
+  EXPECT_LT(j["rmse_by_speed_too_few"][0]["ticks"].get<int>(), 20);
+  EXPECT_FALSE(j["rmse_by_speed_too_few"][0].contains("rmse_deg"));
 }
 
 TEST(ExperimentCli, inertia_from_paper_natural_frequency) {

@@ -35,6 +35,19 @@ struct DelayFitOptions {
   /// where floor = RMSE of the slowest point (or the minimum, if smaller).
   double floor_ratio = 1.5;
   double min_speed = 0.0;  ///< points below this speed are never used for the slope
+  /// Fewest points a fit may be reported from (2 fits a line through any two points,
+  /// with no uncertainty; 4 leaves two degrees of freedom for the standard error).
+  std::size_t min_points = 2;
+  /// Linear model: a slope ≤ 0 (RMSE not rising with speed) is no delay; the fit is not ok.
+  bool require_rising = false;
+};
+
+/// Why a fit is or is not reported.
+enum class DelayFitStatus {
+  kOk,
+  kTooFewPoints,    ///< fewer than min_points usable points
+  kNoSpread,        ///< all usable speeds equal
+  kFallsWithSpeed,  ///< require_rising and the slope is ≤ 0: the method does not apply
 };
 
 struct DelayFit {
@@ -46,10 +59,16 @@ struct DelayFit {
   double r2 = 0.0;              ///< coefficient of determination of the fit
   std::size_t n_used = 0;       ///< points in the regression
   std::vector<bool> used;       ///< per input point: used in the regression
+  DelayFitStatus status = DelayFitStatus::kTooFewPoints;
 };
 
-/// Fits the delay. Returns ok = false (never throws) when fewer than two points
-/// qualify; throws std::invalid_argument on negative speed or RMSE.
+/// "ok", "too few points", "no spread in speed", "RMSE falls with speed".
+[[nodiscard]] const char* to_string(DelayFitStatus status);
+
+/// Fits the delay. Returns ok = false (never throws) when fewer than
+/// options.min_points (at least two) points qualify, or, with require_rising, when
+/// the slope is not positive (status says which); the fitted numbers are filled in
+/// whenever a line could be fitted. Throws std::invalid_argument on negative speed or RMSE.
 [[nodiscard]] DelayFit fit_delay_from_rmse(std::span<const SpeedRmsePoint> points, const DelayFitOptions& options = {});
 
 /// Ordinary least squares y = a + b·x with standard errors. Exposed for tests.

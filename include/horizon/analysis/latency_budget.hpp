@@ -27,7 +27,10 @@ struct LatencyStage {
   double jitter_ms = 0.0;  ///< standard deviation, if known [ms]
   StageSource source = StageSource::kModel;
   StagePath path = StagePath::kEstimation;
-  std::string note;  ///< how the number was obtained
+  std::string note;        ///< how the number was obtained
+  double stderr_ms = 0.0;  ///< standard error of mean_ms, if measured [ms] (0: a model value)
+  /// A delay cannot be negative: a negative measured stage is not resolved from zero.
+  [[nodiscard]] bool resolved() const { return mean_ms >= 0.0; }
 };
 
 struct LatencyBudget {

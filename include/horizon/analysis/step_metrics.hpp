@@ -34,4 +34,19 @@ struct StepMetrics {
 [[nodiscard]] StepMetrics step_metrics(std::span<const double> t_s, std::span<const double> y,
                                        const StepOptions& options);
 
+/// How far one response runs behind another: the lag that maximises their correlation.
+struct LagEstimate {
+  bool ok = false;           ///< false if no lag had an overlap of ≥ 2 samples with variance
+  double lag_s = 0.0;        ///< y(t) ≈ x(t − lag): positive when y runs behind x
+  double correlation = 0.0;  ///< Pearson correlation of the overlap at that lag
+};
+
+/// The cross-correlation lag of `y` behind `x`, both sampled every `dt_s` on the
+/// same grid (same length), searched over |lag| ≤ max_lag_s at the sample
+/// resolution: the lag L maximising the Pearson correlation of x[i] and y[i + L]
+/// over their overlap. Throws std::invalid_argument on mismatched sizes,
+/// dt_s ≤ 0 or max_lag_s < 0.
+[[nodiscard]] LagEstimate cross_correlation_lag(std::span<const double> x, std::span<const double> y, double dt_s,
+                                                double max_lag_s);
+
 }  // namespace horizon::analysis
