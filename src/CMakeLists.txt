@@ -20,7 +20,7 @@ add_library(horizon::fwcore ALIAS horizon_fwcore)
 horizon_layer(sim DEPS horizon::events horizon::control horizon::protocol horizon::fwcore)
 horizon_layer(io DEPS horizon::events horizon::protocol PkgConfig::LZ4 PkgConfig::ZSTD PkgConfig::SQLITE3 BZip2::BZip2
   PkgConfig::HDF5)
-horizon_layer(analysis DEPS horizon::events horizon::estimate horizon::control)
+horizon_layer(analysis DEPS Eigen3::Eigen)
 
 set(runtime_deps horizon::events horizon::estimate horizon::control horizon::protocol
   horizon::sim horizon::io horizon::analysis Boost::headers spdlog::spdlog fmt::fmt
