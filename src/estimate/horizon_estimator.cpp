@@ -88,13 +88,18 @@ struct HorizonEstimator::Impl {
     if (kf.initialized()) kf.predict(static_cast<double>(dt_us) * 1e-6, input_accel);
   }
 
+  HoughGate last_gate;  ///< the columns find_peak() searched last (read by last_gate())
+
   /// The strongest line: global, or (refined, locked) within ±gate_deg of the prediction.
   HoughPeak find_peak(bool gated) noexcept {
     HoughAccumulator& acc = ingest.accumulator();
+    last_gate.active = gated;
     if (!gated) return acc.peak();
     // Predicted line: β = −α, normal θ = β + 90°.
     const int center = acc.column_of(-kf.angle() + 0.5 * units::kPi);
     const int half = static_cast<int>(std::ceil(config.gate_deg * kRadPerDeg / acc.theta_step_rad()));
+    last_gate.center_column = center;
+    last_gate.half_width = half;
     return acc.peak_near(center, half);
   }
 
@@ -283,5 +288,8 @@ std::uint64_t HorizonEstimator::dropped_events() const noexcept {
 std::uint64_t HorizonEstimator::dropped_out_of_sensor() const noexcept { return impl_->ingest.dropped_out_of_sensor(); }
 std::uint64_t HorizonEstimator::dropped_out_of_order() const noexcept { return impl_->ingest.dropped_out_of_order(); }
 std::uint64_t HorizonEstimator::side_flips() const noexcept { return impl_->flips; }
+
+const HoughAccumulator& HorizonEstimator::accumulator() const noexcept { return impl_->ingest.accumulator(); }
+HoughGate HorizonEstimator::last_gate() const noexcept { return impl_->last_gate; }
 
 }  // namespace horizon::estimate

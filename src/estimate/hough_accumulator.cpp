@@ -503,6 +503,31 @@ std::uint64_t HoughAccumulator::total_votes() const noexcept {
   return s;
 }
 
+void HoughAccumulator::copy_counts(std::uint16_t* out) const noexcept {
+  const std::size_t bins = n_theta_ * n_rho_;
+  if (n_dropped_ > 0) {  // some removed rows are gone: count the live rows (as count() does)
+    std::memset(out, 0, bins * sizeof(std::uint16_t));
+    for (std::size_t s = 0; s < slots_; ++s)
+      if (slot_state_[s] != kEmpty)
+        for (std::size_t k = 0; k < n_theta_; ++k) ++out[slot_flat(s, k)];
+    return;
+  }
+  if (counts_in_ == CountsIn::kArray) {
+    std::memcpy(out, counts_.data(), bins * sizeof(std::uint16_t));
+  } else if (counts_in_ == CountsIn::kZero) {
+    std::memset(out, 0, bins * sizeof(std::uint16_t));
+  } else {
+    kernels_.planes_to_counts(planes_.data(), n_theta_, n_rho_, out);
+  }
+  for (std::size_t r = 0; r < n_removed_; ++r)  // pending removals and untracked adds
+    for (std::size_t k = 0; k < n_theta_; ++k) --out[removed_flat(r, k)];
+  for (std::size_t i = 0; i < n_add_list_; ++i) {
+    const std::size_t s = add_list_[i];
+    if (slot_state_[s] == kPending)
+      for (std::size_t k = 0; k < n_theta_; ++k) ++out[slot_flat(s, k)];
+  }
+}
+
 int HoughAccumulator::count(int theta_index, int rho_index) const noexcept {
   const std::size_t k = static_cast<std::size_t>(theta_index);
   const std::size_t f = k * n_rho_ + static_cast<std::size_t>(rho_index);

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "horizon/estimate/angles.hpp"
+#include "horizon/estimate/hough_accumulator.hpp"
 #include "horizon/estimate/hough_kernels.hpp"
 #include "horizon/units.hpp"
 #include "synthetic_horizon.hpp"
@@ -302,6 +303,40 @@ TEST(HorizonEstimator, GIVEN_every_supported_isa_WHEN_estimating_THEN_the_output
               << "isa " << static_cast<int>(isa) << " N " << n << " tick " << i;
         }
       }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace horizon::estimate
+
+namespace horizon::estimate {
+namespace {
+
+TEST(HorizonEstimatorView,
+     GIVEN_a_tracked_horizon_WHEN_read_through_the_accessors_THEN_accumulator_and_gate_match_the_tick) {
+  for (const Mode mode : {Mode::kPaper, Mode::kRefined}) {
+    const auto beta = vibrating(30.0);
+    const auto evs = generate_horizon(noisy_scene(5), beta, 0, 300000);
+    HorizonEstimator est(config_for(mode));
+    const auto rec = testing::run_ticks(est, evs, beta, 0, 300000);
+    const HoughAccumulator& acc = est.accumulator();
+    EXPECT_EQ(acc.theta_columns(), 36);
+    std::vector<std::uint16_t> counts(acc.counts_buffer_size());
+    acc.copy_counts(counts.data());
+    int best = 0;
+    for (int f = 0; f < acc.theta_columns() * acc.rho_bins(); ++f) best = std::max<int>(best, counts[f]);
+    EXPECT_GT(acc.total_votes(), 0U);
+    const HoughGate g = est.last_gate();
+    EXPECT_EQ(g.active, rec.back().est.gated);
+    if (mode == Mode::kPaper) {
+      EXPECT_FALSE(g.active);
+      EXPECT_EQ(best, rec.back().est.votes);  // the last tick's peak is the global maximum
+    } else {
+      ASSERT_TRUE(g.active);  // locked: the search is gated around the prediction
+      const int predicted = acc.column_of(-rec.back().est.angle_rad + 0.5 * horizon::units::kPi);
+      EXPECT_LE(std::abs(g.center_column - predicted), 1);
+      EXPECT_GE(g.half_width, 1);
     }
   }
 }

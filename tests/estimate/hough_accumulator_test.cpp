@@ -413,6 +413,74 @@ TEST(HoughAccumulator, GIVEN_random_streams_WHEN_compared_with_the_reference_THE
   });
 }
 
+/// Every bin of copy_counts() against count(); the counts are copied into a buffer
+/// pre-filled with garbage so a bin the copy skips cannot pass by accident.
+void expect_copy_equals_count(const HoughAccumulator& acc, std::vector<std::uint16_t>& buf, const char* when) {
+  buf.assign(acc.counts_buffer_size(), 0xBEEF);
+  acc.copy_counts(buf.data());
+  const int nr = acc.rho_bins();
+  for (int k = 0; k < acc.theta_columns(); ++k)
+    for (int r = 0; r < nr; ++r)
+      ASSERT_EQ(buf[static_cast<std::size_t>(k * nr + r)], acc.count(k, r)) << when << ": bin " << k << "," << r;
+}
+
+TEST(HoughAccumulator, GIVEN_any_state_WHEN_counts_are_copied_THEN_they_equal_count_bin_by_bin_and_nothing_changes) {
+  // Window-like streams under every ISA: copies right after a peak search (array,
+  // planes, lazily zeroed) and with deferred work pending (untracked adds,
+  // removals, dropped removal rows, cancelled adds). A twin fed the same calls
+  // but never copied must find the same peaks: the copy changes no state.
+  for_each_isa([](HoughIsa isa) {
+    std::mt19937_64 rng(99);
+    std::vector<std::uint16_t> buf;
+    for (int trial = 0; trial < 6; ++trial) {
+      HoughConfig c = davis_config();
+      c.isa = isa;
+      if (trial % 4 == 3) c.rho_bin_px = 2.0;                              // > 64 ρ bins: never planes
+      const std::size_t slots = trial % 3 == 2 ? 1100 : 60 + rng() % 200;  // 1100: too many for planes
+      HoughAccumulator acc(c, slots), twin(c, slots);
+      std::size_t head = 0, size = 0;
+      std::uniform_real_distribution<float> uu(-119.5F, 119.5F), vv(-89.5F, 89.5F);
+      for (int step = 0; step < 40; ++step) {
+        const std::size_t burst = rng() % (slots / 3 + 1);
+        for (std::size_t i = 0; i < burst && size < slots; ++i) {
+          const float u = uu(rng), v = i % 2 == 0 ? 0.3F * u + 4.0F : vv(rng);  // half on one line
+          const std::size_t s = (head + size) % slots;
+          if (rng() % 4 == 0) {
+            acc.add(s, u, v);
+            twin.add(s, u, v);
+          } else {
+            acc.add_untracked(s, u, v);
+            twin.add_untracked(s, u, v);
+          }
+          ++size;
+        }
+        const std::size_t evict = size > 0 ? rng() % (size + 1) : 0;
+        for (std::size_t e = 0; e < evict; ++e) {
+          acc.remove(head);
+          twin.remove(head);
+          head = (head + 1) % slots;
+          --size;
+        }
+        if (rng() % 40 == 0) {
+          acc.clear();
+          twin.clear();
+          head = size = 0;
+        }
+        expect_copy_equals_count(acc, buf, "deferred");
+        const HoughPeak p = acc.peak();
+        const HoughPeak q = twin.peak();
+        ASSERT_EQ(p.votes, q.votes) << "trial " << trial << " step " << step;
+        ASSERT_EQ(p.theta_index, q.theta_index);
+        ASSERT_EQ(p.rho_index, q.rho_index);
+        expect_copy_equals_count(acc, buf, "after peak");
+        std::uint64_t sum = 0;
+        for (int f = 0; f < acc.theta_columns() * acc.rho_bins(); ++f) sum += buf[static_cast<std::size_t>(f)];
+        ASSERT_EQ(sum, acc.total_votes());
+      }
+    }
+  });
+}
+
 TEST(HoughAccumulator, GIVEN_rows_WHEN_counted_in_planes_THEN_the_peak_equals_a_count_array_scan) {
   if (hough_best_isa() != HoughIsa::kAvx512) GTEST_SKIP() << "planes need AVX-512";
   const HoughKernels kernels(HoughIsa::kAvx512);

@@ -38,6 +38,15 @@ struct Estimate {
   std::size_t line_memory_size = 0;  ///< events in the line memory at this tick
 };
 
+class HoughAccumulator;
+
+/// The θ columns the last peak search looked at (refined, locked: ±gate_deg around the prediction).
+struct HoughGate {
+  bool active = false;    ///< false: the whole accumulator was searched
+  int center_column = 0;  ///< θ column of the predicted line
+  int half_width = 0;     ///< columns searched on each side (wrapping modulo 180°)
+};
+
 class HorizonEstimator {
  public:
   /// Allocates all storage. Throws std::invalid_argument on a config that is out
@@ -67,6 +76,10 @@ class HorizonEstimator {
   [[nodiscard]] std::uint64_t dropped_out_of_order() const noexcept;
   /// Side flips made by the polarity disambiguation (refined mode).
   [[nodiscard]] std::uint64_t side_flips() const noexcept;
+  /// The Hough accumulator, read-only (a live view copies its counts; hough_accumulator.hpp).
+  [[nodiscard]] const HoughAccumulator& accumulator() const noexcept;
+  /// The columns the last on_tick() searched.
+  [[nodiscard]] HoughGate last_gate() const noexcept;
 
  private:
   struct Impl;

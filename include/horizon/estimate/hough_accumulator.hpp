@@ -96,6 +96,13 @@ class HoughAccumulator {
   [[nodiscard]] double rho_px(int rho_index) const noexcept { return (rho_index - rho_offset_) * config_.rho_bin_px; }
   /// θ column closest to an angle [rad] (any value; reduced modulo π).
   [[nodiscard]] int column_of(double theta_rad) const noexcept;
+  /// Entries copy_counts() needs in its output (the bins plus a kernel's slack).
+  [[nodiscard]] std::size_t counts_buffer_size() const noexcept { return n_theta_ * n_rho_ + 64; }
+  /// Copies every bin's count, deferred work included (the same values as count()), θ-major
+  /// (bin k·rho_bins() + ρ bin) into out[0 .. theta_columns() × rho_bins()); out must hold
+  /// counts_buffer_size() entries (the rest is scratch). Read-only: the state is not touched.
+  /// O(bins) after a peak search, plus O(deferred events × θ columns) before one.
+  void copy_counts(std::uint16_t* out) const noexcept;
   /// Sum of all counts (= voted events × θ columns), deferred work included; for tests.
   [[nodiscard]] std::uint64_t total_votes() const noexcept;
   [[nodiscard]] const HoughConfig& config() const noexcept { return config_; }
