@@ -3,7 +3,8 @@
 // Packets are read one at a time (memory bounded by the largest packet); EVTS
 // events are delivered in slices of batch_events. IMUS samples and TRIG
 // external-input edges are exposed; FRME and unknown streams are skipped by size. The FileDataTable is
-// parsed when present (attributes "data_table_*"), never required.
+// parsed when present (attributes "data_table_*"), never required; but when the IOHeader names one
+// (dataTablePosition ≥ 0) that is missing or cut, the file was cut short: a fault after the last packet.
 #include <algorithm>
 #include <cstring>
 
@@ -123,6 +124,9 @@ class Aedat4Reader final : public EventReader {
     const auto pos = static_cast<std::uint64_t>(data_table_);
     if (pos < packets_start_ || pos >= in_.size()) {
       info_.attributes["data_table"] = "missing (position beyond the end: truncated file)";
+      table_problem_ = "the FileDataTable at byte " + std::to_string(pos) +
+                       " that the IOHeader names (the file ends after " + std::to_string(in_.size()) +
+                       " bytes: cut short)";
       return;
     }
     std::vector<std::byte> raw(
@@ -139,6 +143,8 @@ class Aedat4Reader final : public EventReader {
       zstd_decompress(raw, tab, why);
     if (tab.size() < 12 || std::memcmp(tab.data() + 8, "FTAB", 4) != 0) {
       info_.attributes["data_table"] = "unreadable";
+      table_problem_ = "a whole FileDataTable at byte " + std::to_string(pos) +
+                       " (the file is cut short or damaged there" + (why.empty() ? std::string(")") : ": " + why + ")");
       return;
     }
     const std::span<const std::byte> b(tab.data() + 4, tab.size() - 4);
@@ -165,6 +171,11 @@ class Aedat4Reader final : public EventReader {
     const std::uint64_t at = in_.offset();
     if (in_.at_end() || (data_table_ >= 0 && at >= static_cast<std::uint64_t>(data_table_))) {
       done_ = true;
+      // Every packet before the table has been read: now a missing or cut table is reported.
+      if (!table_problem_.empty() &&
+          !fault(data_table_ >= 0 ? std::min<std::uint64_t>(static_cast<std::uint64_t>(data_table_), in_.size()) : at,
+                 table_problem_))
+        failed_ = true;
       return;
     }
     std::int32_t hdr[2] = {0, 0};
@@ -325,6 +336,7 @@ class Aedat4Reader final : public EventReader {
   BufferedInput in_;
   std::int32_t compression_ = 0;
   std::int64_t data_table_ = -1;
+  std::string table_problem_;  ///< why the FileDataTable named by the IOHeader is missing or unreadable
   std::vector<Aedat4Stream> streams_;
   std::uint64_t packets_start_ = 0;
   ByteBuffer raw_, packet_;           ///< grow-only (raw_: the packet as read, packet_: decompressed)

@@ -76,8 +76,12 @@ void ByteBuffer::grow(std::size_t n, std::size_t keep) {
   cap_ = n;
 }
 
+// The buffer is never larger than the source (at least 4 KiB): a small file does not cost a
+// zeroed 256 KiB allocation per open (it made the fuzzers of the flat formats ~100× slower).
 BufferedInput::BufferedInput(ByteSource& src, std::size_t buffer_bytes)
-    : src_(src), buf_(buffer_bytes), size_(src.size()) {}
+    : src_(src),
+      buf_(static_cast<std::size_t>(std::min<std::uint64_t>(buffer_bytes, std::max<std::uint64_t>(src.size(), 4096)))),
+      size_(src.size()) {}
 
 bool BufferedInput::fill(std::size_t want) {
   if (len_ - pos_ >= want) return true;

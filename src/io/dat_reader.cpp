@@ -100,8 +100,11 @@ class DatReader final : public EventReader {
       if (std::sscanf(line.c_str(), "%% Version %u", &v) == 1) version_ = static_cast<int>(v);
       if (std::sscanf(line.c_str(), "%% Width %u", &v) == 1) w = v;
       if (std::sscanf(line.c_str(), "%% Height %u", &v) == 1) h = v;
-      if (line.find("Data file containing") != std::string::npos)
-        info_.attributes["contents"] = line.substr(line.find("containing") + 11);
+      // "% Data file containing CD events": what follows the phrase (possibly nothing).
+      if (const auto k = line.find("Data file containing"); k != std::string::npos) {
+        const auto rest = line.find_first_not_of(' ', k + 20);
+        info_.attributes["contents"] = rest == std::string::npos ? std::string() : line.substr(rest);
+      }
     }
     if (!any) header_error(0, "a Prophesee DAT header (lines starting with \"%\")");
     const std::uint64_t at = in_.offset();

@@ -51,8 +51,11 @@ class EvtReader final : public EventReader {
   }
 
  private:
+  // A '%' line cut by the end of the file, and a file that ends after its '%' lines without a
+  // "% end" line and without a single data byte, were cut short: errors, not empty recordings.
   void parse_header() {
     std::string line;
+    bool closed = false;
     for (;;) {
       auto first = in_.peek(1);
       if (first.empty() || first[0] != std::byte{'%'}) break;
@@ -69,14 +72,26 @@ class EvtReader final : public EventReader {
         line.push_back(static_cast<char>(b[0]));
       }
       if (!nl) {
+        if (in_.at_end())
+          throw std::runtime_error(
+              ReadError{info_.file, start, "a header line ended by a line feed (the file ends inside it: cut short)"}
+                  .message());
         in_.seek(start);
         break;
       }
       if (!line.empty() && line.back() == '\r') line.pop_back();
-      if (line == "% end") break;
+      if (line == "% end") {
+        closed = true;
+        break;
+      }
       const auto sp = line.find(' ', 2);
       if (line.size() > 2 && sp != std::string::npos) info_.attributes[line.substr(2, sp - 2)] = line.substr(sp + 1);
     }
+    if (!closed && in_.offset() > 0 && in_.peek(1).empty())
+      throw std::runtime_error(ReadError{info_.file, in_.offset(),
+                                         "a \"% end\" header line or event data after the header lines (the file "
+                                         "ends inside its header: cut short)"}
+                                   .message());
     auto& a = info_.attributes;
     auto dims = [&](int w, int h) {
       if (w > 0 && h > 0 && w < 65536 && h < 65536) {

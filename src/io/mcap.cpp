@@ -96,6 +96,11 @@ McapSource::McapSource(ByteSource& src, std::string name) : src_(src), name_(std
       profile_ = r.str();
     }
   }
+  if (end_ >= 8 + 9 + 29 + 8) {
+    std::byte tail[37];
+    closed_ = src_.read_at(end_ - 37, tail) == 37 && std::memcmp(tail + 29, kMagic, 8) == 0 &&
+              std::to_integer<std::uint8_t>(tail[0]) == kFooter && load_le<std::uint64_t>(tail + 1) == 20;
+  }
   indexed_ = read_summary();
 }
 
@@ -250,10 +255,13 @@ McapSource::Step McapSource::next(McapMessage& m) {
       if (!load_chunk(c.offset, c.length - 9)) return Step::kFault;
       continue;
     }
-    // Linear scan of the data section.
+    // Linear scan of the data section. A whole MCAP file ends with Data End, the summary, a
+    // Footer and the closing magic: a file that stops before them was cut short, whatever it
+    // held up to there.
     if (pos_ >= end_) {
       done_ = true;
-      return Step::kEnd;
+      return fault(end_, "a Data End record, then a Footer and the closing magic (the file ends after " +
+                             std::to_string(end_) + " bytes: cut short)");
     }
     std::byte h[9];
     const std::uint64_t at = pos_;
@@ -271,6 +279,9 @@ McapSource::Step McapSource::next(McapMessage& m) {
     pos_ = at + 9 + n;
     if (op == kFooter || op == kDataEnd) {
       done_ = true;
+      if (!closed_)
+        return fault(end_, "a Footer record and the closing magic at the end of the file (it ends after " +
+                               std::to_string(end_) + " bytes: cut short)");
       return Step::kEnd;
     }
     if (op == kChunk) {

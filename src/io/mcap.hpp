@@ -62,6 +62,7 @@ class McapSource {
   std::map<std::uint16_t, McapChannel> channels_;
   std::map<std::uint16_t, std::pair<std::string, std::string>> schemas_;  ///< id → name, encoding
   bool indexed_ = false, done_ = false;
+  bool closed_ = false;  ///< the file ends with a Footer record and the closing magic
   std::vector<ChunkRef> chunks_;
   std::size_t next_chunk_ = 0;
   std::uint64_t pos_ = 8, end_ = 0;  ///< linear scan position / end of the data section

@@ -73,7 +73,7 @@ class Rosbag1Reader final : public EventReader {
         chunk_record(out);
         continue;
       }
-      if (in_.at_end()) return ReadStatus::kEnd;
+      if (in_.at_end()) return at_end();
       top_record(out);
     }
     return ReadStatus::kOk;
@@ -99,16 +99,35 @@ class Rosbag1Reader final : public EventReader {
   // The index section (bag header index_pos) repeats every connection record;
   // reading it first keeps messages decodable even if the chunk that first
   // declared their connection is corrupt.
+  //
+  // A bag starts with its bag header record (op 3): a file that ends before it was cut short.
+  // A bag its writer closed has index_pos > 0, the offset of that index section: if it lies at
+  // or beyond the end of the file, the file was cut short (reported when the records before the
+  // cut have been read). index_pos 0 is a bag that was never closed: it is read by a linear scan
+  // with a warning, and one that holds no record after its header is an error.
   void preload_connections() {
     const std::uint64_t start = in_.offset();
+    const auto cut = [&](const std::string& what) {
+      throw std::runtime_error(ReadError{info_.file, start, what + " (the file was cut short)"}.message());
+    };
     std::uint32_t hl = 0;
-    if (!in_.read(&hl, 4) || hl > in_.remaining() || hl > (1u << 20)) return in_.seek(start);
+    if (!in_.read(&hl, 4) || hl > in_.remaining() || hl > (1u << 20))
+      cut("the bag header record (op=3) after the magic");
     std::vector<std::byte> h(hl);
     in_.read(h.data(), hl);
     Fields f;
     if (!parse_fields(h, f) || !f.count("op") || static_cast<std::uint8_t>(f["op"][0]) != kOpBagHeader)
-      return in_.seek(start);
+      return in_.seek(start);  // not a bag header: the records are read as they come
+    std::uint32_t hdl = 0;
+    if (!in_.read(&hdl, 4) || hdl > in_.remaining()) cut("the bag header record's data (its padding)");
     const auto index_pos = field_le<std::uint64_t>(f, "index_pos", 0);
+    index_pos_ = index_pos;
+    first_record_ = start + 8 + hl + hdl;
+    info_.attributes["index_pos"] = std::to_string(index_pos);
+    if (index_pos == 0)
+      warn(
+          "the bag was not closed by its writer (index_pos 0, no index section): read by a linear scan; "
+          "a cut at a record boundary cannot be told from the end of such a bag");
     if (index_pos > start && index_pos < in_.size()) {
       in_.seek(index_pos);
       Batch unused;
@@ -130,6 +149,22 @@ class Rosbag1Reader final : public EventReader {
       }
     }
     in_.seek(start);
+  }
+
+  ReadStatus at_end() {
+    if (!end_checked_) {
+      end_checked_ = true;
+      const std::uint64_t size = in_.size();
+      bool bad = false;
+      if (index_pos_ > 0 && index_pos_ >= size)
+        bad = !fault(size, "the index section at byte " + std::to_string(index_pos_) +
+                               " that the bag header names (the file ends after " + std::to_string(size) +
+                               " bytes: cut short)");
+      else if (index_pos_ == 0 && first_record_ > 0 && first_record_ >= size)
+        bad = !fault(size, "records after the bag header (an unclosed bag that holds nothing, or one cut short)");
+      if (bad) return ReadStatus::kError;
+    }
+    return ReadStatus::kEnd;
   }
 
   void top_record(Batch& out) {
@@ -353,6 +388,8 @@ class Rosbag1Reader final : public EventReader {
   std::map<std::uint32_t, std::string> types_, topics_;
   std::map<std::uint32_t, EventPacketDecoder> decoders_;
   bool failed_ = false;
+  bool end_checked_ = false;
+  std::uint64_t index_pos_ = 0, first_record_ = 0;  ///< from the bag header record
   std::int64_t last_t_ = INT64_MIN;
 };
 

@@ -96,7 +96,29 @@ class Rosbag2Reader final : public EventReader {
     close_db();  // the destructor does not run when the constructor throws
     throw std::runtime_error(ReadError{info_.file, 0, what}.message());
   }
+  // An sqlite3 file is whole pages, as many as its header says (when that count is valid:
+  // "version-valid-for" equal to the change counter). sqlite itself reads a cut last page as
+  // zeros, so a file cut short is refused here, before it can pass for a whole bag.
+  void check_db_size() {
+    std::byte h[100];
+    const auto size = src_->size();
+    if (size < 100 || src_->read_at(0, h) != 100) return;  // sqlite reports what is wrong
+    auto be32 = [&](std::size_t at) {
+      return (std::to_integer<std::uint32_t>(h[at]) << 24) | (std::to_integer<std::uint32_t>(h[at + 1]) << 16) |
+             (std::to_integer<std::uint32_t>(h[at + 2]) << 8) | std::to_integer<std::uint32_t>(h[at + 3]);
+    };
+    std::uint32_t page = (std::to_integer<std::uint32_t>(h[16]) << 8) | std::to_integer<std::uint32_t>(h[17]);
+    if (page == 1) page = 65536;
+    if (page < 512 || (page & (page - 1)) != 0) return;
+    const std::uint64_t pages = be32(28);
+    const std::uint64_t want = pages * page;
+    if (size % page != 0 || (pages > 0 && be32(92) == be32(24) && size < want))
+      fail_open("an sqlite3 database of whole " + std::to_string(page) + "-byte pages" +
+                (pages > 0 ? " (" + std::to_string(want) + " bytes by its header)" : std::string()) + ", not " +
+                std::to_string(size) + " bytes: the file was cut short");
+  }
   void open_db() {
+    check_db_size();
     const auto path = src_->path();
     int rc = 0;
     if (!path.empty()) {

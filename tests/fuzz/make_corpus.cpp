@@ -4,6 +4,7 @@
 // prefixes (≤ 256 KiB) of the real recordings in ../shared/data (never copied
 // into the repository) plus small generated files for every format. Runs at
 // test time (ctest fixture), so nothing third-party is committed.
+#include <hdf5.h>
 #include <lz4frame.h>
 #include <sqlite3.h>
 
@@ -183,6 +184,93 @@ void ros2(const fs::path& p) {
   sqlite3_close(db);
 }
 
+// Small HDF5 files built with libhdf5 directly (contiguous datasets, newest file format, so a
+// seed is a few kB): the plain layout in /events and at the root (xs/ys/ts/ps, float seconds,
+// polarity -1/1, size attributes, t_offset), and Prophesee's /CD/events compound.
+template <class T>
+void h5_put(hid_t loc, const char* name, hid_t type, const std::vector<T>& v) {
+  const hsize_t n = v.size();
+  const hid_t sp = H5Screate_simple(1, &n, nullptr);
+  const hid_t ds = H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Dclose(ds);
+  H5Sclose(sp);
+}
+void h5_attr(hid_t loc, const char* name, std::int32_t v) {
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(loc, name, H5T_NATIVE_INT32, sp, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_INT32, &v);
+  H5Aclose(a);
+  H5Sclose(sp);
+}
+hid_t h5_create(const fs::path& p) {
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  const hid_t f = H5Fcreate(p.string().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  return f;
+}
+void hdf5_seeds(const fs::path& dir) {
+  const auto ev = events(60, 240, 180, 2000, 9);
+  std::vector<std::uint16_t> x, y;
+  std::vector<std::int64_t> t;
+  std::vector<std::uint8_t> p;
+  std::vector<double> ts;
+  std::vector<std::int8_t> ps;
+  for (const auto& e : ev) {
+    x.push_back(static_cast<std::uint16_t>(e.x));
+    y.push_back(static_cast<std::uint16_t>(e.y));
+    t.push_back(e.t_us);
+    p.push_back(e.polarity);
+    ts.push_back(static_cast<double>(e.t_us) * 1e-6);
+    ps.push_back(static_cast<std::int8_t>(e.polarity ? 1 : -1));
+  }
+  {
+    const hid_t f = h5_create(dir / "events_group");
+    const hid_t g = H5Gcreate2(f, "events", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    h5_put(g, "x", H5T_NATIVE_UINT16, x);
+    h5_put(g, "y", H5T_NATIVE_UINT16, y);
+    h5_put(g, "t", H5T_NATIVE_INT64, t);
+    h5_put(g, "p", H5T_NATIVE_UINT8, p);
+    h5_attr(g, "width", 240);
+    h5_attr(g, "height", 180);
+    h5_put(f, "t_offset", H5T_NATIVE_INT64, std::vector<std::int64_t>{1000});
+    H5Gclose(g);
+    H5Fclose(f);
+  }
+  {
+    const hid_t f = h5_create(dir / "root_xs_float_seconds");
+    h5_put(f, "xs", H5T_NATIVE_UINT16, x);
+    h5_put(f, "ys", H5T_NATIVE_UINT16, y);
+    h5_put(f, "ts", H5T_NATIVE_DOUBLE, ts);
+    h5_put(f, "ps", H5T_NATIVE_INT8, ps);
+    h5_attr(f, "sensor_width", 240);
+    h5_attr(f, "sensor_height", 180);
+    H5Fclose(f);
+  }
+  {
+    struct Cd {
+      std::uint16_t x, y;
+      std::int16_t p;
+      std::int64_t t;
+    };
+    std::vector<Cd> cd;
+    for (const auto& e : ev)
+      cd.push_back({static_cast<std::uint16_t>(e.x), static_cast<std::uint16_t>(e.y), e.polarity, e.t_us});
+    const hid_t type = H5Tcreate(H5T_COMPOUND, sizeof(Cd));
+    H5Tinsert(type, "x", HOFFSET(Cd, x), H5T_NATIVE_UINT16);
+    H5Tinsert(type, "y", HOFFSET(Cd, y), H5T_NATIVE_UINT16);
+    H5Tinsert(type, "p", HOFFSET(Cd, p), H5T_NATIVE_INT16);
+    H5Tinsert(type, "t", HOFFSET(Cd, t), H5T_NATIVE_INT64);
+    const hid_t f = h5_create(dir / "prophesee_cd");
+    const hid_t g = H5Gcreate2(f, "CD", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    h5_put(g, "events", type, cd);
+    H5Gclose(g);
+    H5Fclose(f);
+    H5Tclose(type);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -271,7 +359,7 @@ int main(int argc, char** argv) {
                       W{horizon::io::OutputFormat::kRosBag2Mcap, "mcap", "libcaer_none", "libcaer", "none"},
                       W{horizon::io::OutputFormat::kRosBag2Sqlite, "rosbag2", "libcaer", "libcaer", ""},
                       W{horizon::io::OutputFormat::kRosBag2Sqlite, "rosbag2", "evt3", "evt3", ""},
-                      W{horizon::io::OutputFormat::kHdf5, "hdf5", "plain", "", ""},
+                      W{horizon::io::OutputFormat::kHdf5, "hdf5", "writer_gzip", "", "gzip"},
                       W{horizon::io::OutputFormat::kAedat2, "aedat2", "writer_davis", "davis", ""}}) {
       horizon::io::WriterOptions o;
       o.geometry = {240, 180};
@@ -282,6 +370,7 @@ int main(int argc, char** argv) {
       wr->close();
     }
   }
+  hdf5_seeds(out / "hdf5");
   // Prophesee DAT, version 2 and 1.
   {
     B d;

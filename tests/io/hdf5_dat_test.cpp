@@ -70,6 +70,27 @@ TEST(Dat, cut_header_trigger_files_and_trailing_bytes_are_errors) {
   ASSERT_EQ(r->errors().size(), 1u);
 }
 
+// Fuzz finding (fuzz_dat): a header line ending right after "Data file containing" made the
+// reader take a substring past the line's end (std::out_of_range escaped from open_reader).
+TEST(Dat, header_line_ending_at_data_file_containing_is_read) {
+  const auto d = temp_dir();
+  for (const char* line : {"% Data file containing\n", "% x Data file containing\n", "% Data file containing   \n"}) {
+    Bytes b;
+    b.str(line).str("% Version 2\n").le<std::uint8_t>(12).le<std::uint8_t>(8);
+    b.le<std::uint32_t>(7).le<std::uint32_t>(3u | (4u << 14) | (1u << 28));
+    write_file(d / "c.dat", b.b);
+    auto r = io::open_reader(d / "c.dat");
+    EXPECT_EQ(r->info().attributes.at("contents"), "");
+    const auto a = read_all(*r);
+    ASSERT_EQ(a.events.size(), 1u);
+    EXPECT_EQ(a.events[0], (Event{7, 3, 4, 1}));
+  }
+  Bytes b;
+  b.str("% Data file containing CD events\n% Version 2\n").le<std::uint8_t>(12).le<std::uint8_t>(8);
+  write_file(d / "e.dat", b.b);
+  EXPECT_EQ(io::open_reader(d / "e.dat")->info().attributes.at("contents"), "CD events");
+}
+
 // ---- HDF5 built with libhdf5
 
 template <class T>

@@ -1,6 +1,9 @@
-// Every recording in ../shared/data must decode to exactly the counts its README lists.
+// Every recording in ../shared/data must decode to exactly the counts, time spans and address
+// ranges its README lists.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <climits>
 #include <filesystem>
 #include <string>
 
@@ -101,6 +104,101 @@ std::string name_of(const ::testing::TestParamInfo<Expected>& i) {
 }
 
 INSTANTIATE_TEST_SUITE_P(SharedData, RealData, ::testing::ValuesIn(kFiles), name_of);
+
+// From ../shared/data/README.md ("Measured details"): first and last polarity-event time [µs]
+// and the x and y ranges (ECD times rounded to the nearest µs, as the reader does).
+struct Span {
+  const char* path;
+  std::int64_t first_us, last_us;
+  int x_min, x_max, y_min, y_max;
+};
+const Span kSpans[] = {
+    {"davis240c/IMU_translBoxes.aedat", 294976755, 297049406, 0, 239, 0, 179},
+    // The README gives RotatingBar's address fields (X 70–170, Y 39–139); top-left origin: 239 − X, 179 − Y.
+    {"synthetic/RotatingBar.aedat", 100000, 90000000, 239 - 170, 239 - 70, 179 - 139, 179 - 39},
+    {"davis346-wheel/dvSave-2024_11_26_11_34_19.aedat4crop_100x100.aedat4", 1732617259261877, 1732617262707538, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_34_31.aedat4crop_100x100.aedat4", 1732617271600561, 1732617273460270, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_34_58.aedat4crop_100x100.aedat4", 1732617298091538, 1732617299920453, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_35_12.aedat4crop_100x100.aedat4", 1732617312441790, 1732617314267348, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_35_19.aedat4crop_100x100.aedat4", 1732617318910931, 1732617320630272, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_35_33.aedat4crop_100x100.aedat4", 1732617333410751, 1732617335049027, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_35_50.aedat4crop_100x100.aedat4", 1732617350010714, 1732617351758480, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_35_57.aedat4crop_100x100.aedat4", 1732617357371643, 1732617358960389, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_36_31.aedat4crop_100x100.aedat4", 1732617391580483, 1732617393216022, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_36_46.aedat4crop_100x100.aedat4", 1732617406591294, 1732617408150327, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_36_53.aedat4crop_100x100.aedat4", 1732617413181808, 1732617414640368, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_37_03.aedat4crop_100x100.aedat4", 1732617422980581, 1732617424698662, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_37_32.aedat4crop_100x100.aedat4", 1732617452657653, 1732617454420408, 123,
+     222, 80, 179},
+    {"davis346-wheel/dvSave-2024_11_26_11_37_40.aedat4crop_100x100.aedat4", 1732617459971151, 1732617461540377, 123,
+     222, 80, 179},
+    {"ecd-text/boxes_rotation/events.txt", 49006624, 49012158, 0, 239, 0, 179},
+    {"ecd-text/boxes_translation/events.txt", 18579911, 18591260, 0, 239, 0, 179},
+    {"ecd-text/dynamic_rotation/events.txt", 17276289, 17295545, 0, 239, 0, 179},
+    {"ecd-text/dynamic_translation/events.txt", 32886658, 32925996, 0, 239, 0, 179},
+    {"ecd-text/poster_rotation/events.txt", 51197687, 51203009, 0, 239, 0, 179},
+    {"ecd-text/poster_translation/events.txt", 49303025, 49313903, 4, 239, 21, 179},
+    {"ecd-text/shapes_rotation/events.txt", 43499029, 43605033, 0, 239, 0, 179},
+    {"ecd-text/shapes_translation/events.txt", 51980787, 52026841, 0, 239, 0, 179},
+    {"dvxplorer/sample.aedat4", 1605537493718345, 1605537494308262, 0, 319, 0, 239},
+    {"dvs128/DVS128-2017-03-21-short.aedat", 113476330, 119657829, 0, 127, 0, 127},
+    {"dvs128/DVS128-2017-03-21T16-00-20-0700-0.aedat", 85229871, 108732906, 0, 127, 0, 127},
+    {"prophesee/evt2_sample.raw", 1317888, 1367888, 60, 599, 18, 475},
+    {"prophesee/evt2_sample_old.raw", 913716224, 913812095, 0, 639, 0, 479},
+    {"prophesee/evt3_sample.raw", 11718656, 11727457, 0, 1279, 0, 719},
+    {"ros2-bag/libcaer_rollover_0.db3", 1702309120762236, 1702309122762222, 0, 639, 0, 479},
+};
+
+class RealDataSpan : public ::testing::TestWithParam<Span> {};
+
+TEST_P(RealDataSpan, first_last_time_and_address_ranges_match_the_readme) {
+  const auto& e = GetParam();
+  const fs::path p = fs::path(HORIZON_SHARED_DATA_DIR) / e.path;
+  if (!fs::exists(p)) GTEST_SKIP() << "absent: " << p;
+  auto r = horizon::io::open_reader(p);
+  horizon::io::Batch b;
+  std::int64_t first = 0, last = 0;
+  int x0 = INT32_MAX, x1 = INT32_MIN, y0 = INT32_MAX, y1 = INT32_MIN;
+  bool any = false;
+  horizon::io::ReadStatus st;
+  while ((st = r->next(b)) == horizon::io::ReadStatus::kOk)
+    for (const auto& ev : b.events) {
+      if (!any) first = ev.t_us;
+      any = true;
+      last = ev.t_us;
+      x0 = std::min<int>(x0, ev.x), x1 = std::max<int>(x1, ev.x);
+      y0 = std::min<int>(y0, ev.y), y1 = std::max<int>(y1, ev.y);
+    }
+  EXPECT_EQ(st, horizon::io::ReadStatus::kEnd) << p;
+  ASSERT_TRUE(any) << p;
+  EXPECT_EQ(first, e.first_us) << p;
+  EXPECT_EQ(last, e.last_us) << p;
+  EXPECT_EQ(x0, e.x_min) << p;
+  EXPECT_EQ(x1, e.x_max) << p;
+  EXPECT_EQ(y0, e.y_min) << p;
+  EXPECT_EQ(y1, e.y_max) << p;
+}
+
+std::string span_name(const ::testing::TestParamInfo<Span>& i) {
+  std::string n = i.param.path;
+  for (auto& c : n)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return n.substr(0, 60) + "_" + std::to_string(i.index);
+}
+
+INSTANTIATE_TEST_SUITE_P(SharedData, RealDataSpan, ::testing::ValuesIn(kSpans), span_name);
 
 TEST(RealData, davis240_first_last_times_and_imu_tail) {
   const fs::path p = fs::path(HORIZON_SHARED_DATA_DIR) / "davis240c/IMU_translBoxes.aedat";
