@@ -103,6 +103,7 @@ def mark_paper_wn(axes_, handles, labels):
 
 PAPER_TD = dict(PAPER, linestyle=":", linewidth=1.4)
 LOOP_LS = (0, (1, 1, 4, 1))  # the PD-loop fit
+SERIES_LW = [1.9, 1.0, 1.4, 0.7]
 
 
 def finish(ag, ap, bottom=True):
@@ -122,6 +123,8 @@ def single():
     paper_drawn = False
     for i, s in enumerate(series):
         st = style(i)
+        # The fit kind sets the dash; the series sets colour, marker and line width (greyscale keeps the width).
+        lw = SERIES_LW[i % len(SERIES_LW)]
         w = [p["omega_rad_s"] for p in s["points"]]
         points(ag, ap, s, st)
         n_kept = sum(1 for p in s["points"] if p.get("kept", True))
@@ -136,16 +139,16 @@ def single():
             if not fit:
                 continue
             curve = [model(fit["model"], x) for x in grid]
-            ag.plot(grid, [g for g, _ in curve], ls=ls, color=st["color"], lw=1.2)
-            ap.plot(grid, [p for _, p in curve], ls=ls, color=st["color"], lw=1.2)
-            handles.append(Line2D([], [], color=st["color"], ls=ls))
+            ag.plot(grid, [g for g, _ in curve], ls=ls, color=st["color"], lw=lw)
+            ap.plot(grid, [p for _, p in curve], ls=ls, color=st["color"], lw=lw)
+            handles.append(Line2D([], [], color=st["color"], ls=ls, lw=lw))
             labels.append("  " + fit_label(name, fit["model"]))
         lf = s.get("fit_loop")
         if lf:
             gains, phases = loop_curve(lf, grid)
-            ag.plot(grid, gains, ls=LOOP_LS, color=st["color"], lw=1.2)
-            ap.plot(grid, phases, ls=LOOP_LS, color=st["color"], lw=1.2)
-            handles.append(Line2D([], [], color=st["color"], ls=LOOP_LS))
+            ag.plot(grid, gains, ls=LOOP_LS, color=st["color"], lw=lw)
+            ap.plot(grid, phases, ls=LOOP_LS, color=st["color"], lw=lw)
+            handles.append(Line2D([], [], color=st["color"], ls=LOOP_LS, lw=lw))
             labels.append(f"  PD-loop fit: J {lf['J_kg_m2']:.5f} kg·m², τm {lf['tau_m_s'] * 1000:.0f} ms, "
                           f"Td {lf['Td_s'] * 1000:.2f} ms")
         td = paper_td_ms(s["label"])

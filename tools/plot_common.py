@@ -25,7 +25,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.collections import Collection  # noqa: E402
+from matplotlib.collections import Collection, PolyCollection  # noqa: E402
 from matplotlib.legend import Legend  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
@@ -145,7 +145,8 @@ def _texts(fig, renderer):
 
 
 def _data_paths(ax):
-    """Display-space paths of the plotted data of an axes: lines, markers, bars, collections."""
+    """(kind, name, shape) of the plotted data of an axes in display space: line segments ("line"),
+    marker and bar boxes ("box"), filled areas ("area")."""
     paths = []
     for ln in ax.lines:
         if not ln.get_visible():
@@ -179,10 +180,11 @@ def _data_paths(ax):
                     paths.append(("box", _name_of(c), Bbox([[x - r, y - r], [x + r, y + r]])))
             continue
         tr = c.get_transform()
+        kind = "area" if isinstance(c, PolyCollection) else "line"  # a filled band covers its inside too
         for path in c.get_paths():
             dp = tr.transform_path(path)
             if len(dp.vertices):
-                paths.append(("line", _name_of(c), dp))
+                paths.append((kind, _name_of(c), dp))
     return paths
 
 
@@ -201,7 +203,7 @@ def _overlap(a, b, tol=0.5):
 def _covers(box, kind, obj):
     if kind == "box":
         return _overlap(box, obj, tol=0.0)
-    return obj.intersects_bbox(box, filled=False)
+    return obj.intersects_bbox(box, filled=(kind == "area"))
 
 
 def layout_problems(fig):
@@ -248,6 +250,8 @@ def check(fig, what=""):
 def save(fig, out):
     """Draws, checks the layout, writes the PNG; exits with LAYOUT_EXIT if the check failed."""
     fig.set_dpi(DPI)
+    if fig.get_layout_engine() is None:  # a figure not made by figure(): lay it out before checking
+        fig.tight_layout()
     ok = check(fig, f"{sys.argv[0]} ({out})")
     fig.savefig(out, dpi=DPI)
     plt.close(fig)

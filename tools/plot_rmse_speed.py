@@ -8,6 +8,8 @@ The fit is drawn only where the CLI reported it (linear.ok: enough points, RMSE 
 speed), over the speeds of its points, with its uncertainty and number of points; otherwise
 the legend says why there is no fit. The paper's line (floor + 12 ms slope) is dashed grey.
 """
+import textwrap
+
 from matplotlib.lines import Line2D
 
 from plot_common import PAPER, figure, legend_right, load_args, save, style
@@ -39,7 +41,8 @@ for i, s in enumerate(series):
                       f"r² {fit.get('r2', 0):.3f}, n = {fit.get('points_used', len(used))}")
     else:
         handles.append(Line2D([], [], color="none"))
-        labels.append(f"  no fit: {fit.get('status', 'not fitted')}")
+        labels.append(textwrap.fill(f"no fit: {fit.get('status', 'not fitted')}", 44, initial_indent="  ",
+                                    subsequent_indent="  "))
 paper = data.get("paper")
 if paper and xs_all:
     x0, x1 = min(xs_all + [0.0]), max(xs_all)
@@ -52,6 +55,6 @@ ax.set_xlabel("angular speed [°/s]")
 ax.set_ylabel("RMSE [°]")
 ax.set_ylim(bottom=0.0)
 ax.set_xlim(left=0.0)
-ax.set_title("Estimation RMSE vs angular speed (slope = delay; hollow: below the floor rule)")
+ax.set_title("Estimation RMSE vs angular speed\n(slope = delay; hollow: below the floor rule, not fitted)")
 legend_right(ax, handles, labels)
 save(fig, out)
