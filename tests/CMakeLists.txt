@@ -56,6 +56,9 @@ foreach(layer cli integration integration_umockdev)
   endif()
 endforeach()
 
+# Every subcommand against generated bad input (tests/badinput/badinput.py).
+add_subdirectory(badinput)
+
 # STM32F405 firmware ELF for the QEMU integration tests (see firmware/).
 include(${PROJECT_SOURCE_DIR}/firmware/cmake/HorizonFirmwareExternal.cmake)
 

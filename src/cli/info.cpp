@@ -191,7 +191,13 @@ void expand(const fs::path& p, std::vector<fs::path>& out, bool top) {
       // unreadable side file: not a recording
     }
   }
-  if (top && out.empty()) throw std::runtime_error(p.string() + ": directory holds no recording horizon can read");
+  if (top && out.empty()) throw horizon::InputError(p.string() + ": directory holds no recording horizon can read");
+}
+
+/// The exit code of a failure on one path: the kind of a horizon::Error, else 1 (unclassified).
+int code_of(const std::exception& e) {
+  const auto* he = dynamic_cast<const horizon::Error*>(&e);
+  return he != nullptr ? static_cast<int>(he->kind()) : 1;
 }
 
 int run_info(const InfoOptions& o) {
@@ -204,7 +210,7 @@ int run_info(const InfoOptions& o) {
       files.insert(files.end(), found.begin(), found.end());
     } catch (const std::exception& e) {
       std::fprintf(stderr, "horizon info: error: %s\n", e.what());
-      rc = 1;
+      rc = std::max(rc, code_of(e));
     }
   }
   std::vector<Row> rows;
@@ -214,7 +220,7 @@ int run_info(const InfoOptions& o) {
       rc = std::max(rc, info_one(f, o, rows, detail));
     } catch (const std::exception& e) {
       std::fprintf(stderr, "horizon info: error: %s\n", e.what());
-      rc = std::max(rc, 1);
+      rc = std::max(rc, code_of(e));
     }
   }
   if (!o.json && !detail && !rows.empty()) print_table(rows, true);

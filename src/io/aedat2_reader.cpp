@@ -15,6 +15,8 @@
 
 #include "readers.hpp"
 
+#include "horizon/error.hpp"
+
 namespace horizon::io::detail {
 namespace {
 
@@ -88,7 +90,7 @@ class Aedat2Reader final : public EventReader {
         break;
       }
       if (!good)
-        throw std::runtime_error(ReadError{info_.file, start,
+        throw InputError(ReadError{info_.file, start,
                                            "a complete header line (the file ends inside the ASCII header: "
                                            "cut short?)"}
                                      .message());
@@ -113,7 +115,7 @@ class Aedat2Reader final : public EventReader {
     }
     data_start_ = in_.offset();
     if (in_.at_end() && !ended && version_line)
-      throw std::runtime_error(ReadError{info_.file, data_start_,
+      throw InputError(ReadError{info_.file, data_start_,
                                          "\"#End Of ASCII Header\" or data records after the header (the file "
                                          "ends inside its header: cut short?)"}
                                    .message());

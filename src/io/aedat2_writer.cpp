@@ -15,6 +15,8 @@
 #include "readers.hpp"
 #include "writers.hpp"
 
+#include "horizon/error.hpp"
+
 namespace horizon::io::detail {
 namespace {
 
@@ -42,17 +44,17 @@ class Aedat2Writer final : public RecordingWriter {
   Aedat2Writer(const std::filesystem::path& path, const WriterOptions& o) : path_(path.string()), o_(o) {
     if (o_.layout.empty()) o_.layout = (o_.geometry.width == 128 && o_.geometry.height == 128) ? "dvs128" : "davis";
     if (o_.layout != "davis" && o_.layout != "dvs128")
-      throw std::runtime_error("AEDAT 2.0 layout " + o_.layout + ": expected davis or dvs128");
+      throw UsageError("AEDAT 2.0 layout " + o_.layout + ": expected davis or dvs128");
     dvs128_ = o_.layout == "dvs128";
     if (dvs128_ && !(o_.geometry.width <= 128 && o_.geometry.height <= 128))
-      throw std::runtime_error(path_ + ": the DVS128 layout holds 128x128 pixels, not " +
+      throw UsageError(path_ + ": the DVS128 layout holds 128x128 pixels, not " +
                                std::to_string(o_.geometry.width) + "x" + std::to_string(o_.geometry.height));
     if (dvs128_) o_.geometry = events::kDvs128;
     if (!dvs128_ && (o_.geometry.width > 1024 || o_.geometry.height > 512))
-      throw std::runtime_error(path_ + ": AEDAT 2.0 DAVIS addresses hold at most 1024x512 pixels, not " +
+      throw UsageError(path_ + ": AEDAT 2.0 DAVIS addresses hold at most 1024x512 pixels, not " +
                                std::to_string(o_.geometry.width) + "x" + std::to_string(o_.geometry.height));
     f_ = std::fopen(path_.c_str(), "wb");
-    if (!f_) throw std::runtime_error(path_ + ": cannot create: " + std::strerror(errno));
+    if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
     buf_.reserve(1 << 16);
   }
   ~Aedat2Writer() override {
@@ -61,7 +63,7 @@ class Aedat2Writer final : public RecordingWriter {
 
   void write(std::span<const events::Event> ev, std::span<const ImuSample> imu, std::span<const TriggerEvent> tr,
              events::HostTimeNs) override {
-    if (!f_) throw std::runtime_error(path_ + ": write after close");
+    if (!f_) throw RuntimeFailure(path_ + ": write after close");
     if (!header_done_) {
       std::int64_t t0 = INT64_MAX;
       if (!ev.empty()) t0 = std::min(t0, ev.front().t_us);
@@ -97,7 +99,7 @@ class Aedat2Writer final : public RecordingWriter {
     const bool ok = std::fflush(f_) == 0;
     const bool closed = std::fclose(f_) == 0;
     f_ = nullptr;
-    if (!ok || !closed) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+    if (!ok || !closed) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
   }
 
  private:
@@ -169,7 +171,7 @@ class Aedat2Writer final : public RecordingWriter {
     buf_.clear();
   }
   void put(const void* p, std::size_t n) {
-    if (n && std::fwrite(p, 1, n, f_) != n) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+    if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
   }
 
   std::string path_;

@@ -10,6 +10,8 @@
 
 #include "readers.hpp"
 
+#include "horizon/error.hpp"
+
 namespace horizon::io::detail {
 namespace {
 
@@ -61,7 +63,7 @@ class Aedat31Reader final : public EventReader {
       }
     }
     if (!ended)
-      throw std::runtime_error(
+      throw InputError(
           ReadError{info_.file, in_.offset(), "the \"#!END-HEADER\" line of an AEDAT 3.1 header"}.message());
   }
 

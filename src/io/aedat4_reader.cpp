@@ -10,6 +10,7 @@
 
 #include "aedat4_format.hpp"
 #include "compression.hpp"
+#include "horizon/error.hpp"
 #include "readers.hpp"
 
 namespace horizon::io::detail {
@@ -40,7 +41,7 @@ class Aedat4Reader final : public EventReader {
 
  private:
   [[noreturn]] void header_error(std::uint64_t off, const std::string& what) {
-    throw std::runtime_error(ReadError{info_.file, off, what}.message());
+    throw InputError(ReadError{info_.file, off, what}.message());
   }
 
   void parse_header() {

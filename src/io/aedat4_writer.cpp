@@ -12,6 +12,7 @@
 
 #include "aedat4_format.hpp"
 #include "compression.hpp"
+#include "horizon/error.hpp"
 #include "readers.hpp"
 
 namespace horizon::io {
@@ -98,7 +99,7 @@ Aedat4Writer::Aedat4Writer(const std::filesystem::path& path, Aedat4WriterOption
     : path_(path.string()), options_(std::move(options)) {
   if (options_.packet_events == 0) options_.packet_events = 8192;
   f_ = std::fopen(path_.c_str(), "wb");
-  if (!f_) throw std::runtime_error(path_ + ": cannot create: " + std::strerror(errno));
+  if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
   put(detail::kAedat4Version, detail::kAedat4VersionLen);
   // IOHeader: [size][root][IOHE][vtable 10 B + pad][table: soff, compression, pad?, dataTablePosition,
   // infoNode][string]
@@ -141,12 +142,12 @@ Aedat4Writer::~Aedat4Writer() {
 }
 
 void Aedat4Writer::put(const void* p, std::size_t n) {
-  if (n && std::fwrite(p, 1, n, f_) != n) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+  if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
   offset_ += n;
 }
 
 void Aedat4Writer::write(std::span<const events::Event> evs) {
-  if (!f_) throw std::runtime_error(path_ + ": write after close");
+  if (!f_) throw RuntimeFailure(path_ + ": write after close");
   for (const auto& e : evs) {
     pending_.push_back(e);
     if (pending_.size() >= options_.packet_events) write_packet();
@@ -154,13 +155,13 @@ void Aedat4Writer::write(std::span<const events::Event> evs) {
 }
 
 void Aedat4Writer::write_imu(std::span<const ImuSample> imu) {
-  if (!f_) throw std::runtime_error(path_ + ": write after close");
+  if (!f_) throw RuntimeFailure(path_ + ": write after close");
   pending_imu_.insert(pending_imu_.end(), imu.begin(), imu.end());
   if (pending_imu_.size() >= options_.packet_events) write_side_packets();
 }
 
 void Aedat4Writer::write_triggers(std::span<const TriggerEvent> triggers) {
-  if (!f_) throw std::runtime_error(path_ + ": write after close");
+  if (!f_) throw RuntimeFailure(path_ + ": write after close");
   pending_trig_.insert(pending_trig_.end(), triggers.begin(), triggers.end());
   if (pending_trig_.size() >= options_.packet_events) write_side_packets();
 }
@@ -333,7 +334,7 @@ void Aedat4Writer::close() {
   ok = std::fflush(f_) == 0 && ok;
   std::fclose(f_);
   f_ = nullptr;
-  if (!ok) throw std::runtime_error(path_ + ": cannot finalise the AEDAT 4.0 file");
+  if (!ok) throw RuntimeFailure(path_ + ": cannot finalise the AEDAT 4.0 file");
 }
 
 }  // namespace horizon::io

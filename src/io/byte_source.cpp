@@ -10,18 +10,29 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "horizon/error.hpp"
+
 namespace horizon::io {
 namespace {
 
 class FileSource final : public ByteSource {
  public:
   explicit FileSource(const std::filesystem::path& p) : path_(p), name_(p.string()) {
-    fd_ = ::open(name_.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd_ < 0) throw std::runtime_error(name_ + ": cannot open: " + std::strerror(errno));
+    // O_NONBLOCK: opening a FIFO must not wait for a writer (it is refused just below);
+    // on a regular file the flag changes nothing.
+    fd_ = ::open(name_.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd_ < 0) throw InputError(name_ + ": cannot open: " + std::strerror(errno));
     struct stat st {};
     if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode)) {
       ::close(fd_);
-      throw std::runtime_error(name_ + ": not a regular file");
+      throw InputError(name_ + ": not a regular file (" +
+                       (S_ISDIR(st.st_mode)    ? "a directory"
+                        : S_ISFIFO(st.st_mode) ? "a FIFO"
+                        : S_ISCHR(st.st_mode)  ? "a character device"
+                        : S_ISBLK(st.st_mode)  ? "a block device"
+                        : S_ISSOCK(st.st_mode) ? "a socket"
+                                               : "not a file") +
+                       "); recordings are read from regular files");
     }
     size_ = static_cast<std::uint64_t>(st.st_size);
   }
@@ -35,7 +46,7 @@ class FileSource final : public ByteSource {
       const auto n = ::pread(fd_, out.data() + done, out.size() - done, static_cast<off_t>(offset + done));
       if (n < 0) {
         if (errno == EINTR) continue;
-        throw std::runtime_error(name_ + ": read error at byte " + std::to_string(offset + done) + ": " +
+        throw InputError(name_ + ": read error at byte " + std::to_string(offset + done) + ": " +
                                  std::strerror(errno));
       }
       if (n == 0) break;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "compression.hpp"
+#include "horizon/error.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "readers.hpp"
 
@@ -84,7 +85,7 @@ CaptureWriter::CaptureWriter(const std::filesystem::path& path, const CaptureHea
                              CaptureWriterOptions options)
     : path_(path.string()), options_(options) {
   f_ = std::fopen(path_.c_str(), "wb");
-  if (!f_) throw std::runtime_error(path_ + ": cannot create: " + std::strerror(errno));
+  if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
   const std::string text = header_text(header);
   write_raw(kMagic, 8);
   const auto n = static_cast<std::uint32_t>(text.size());
@@ -104,12 +105,12 @@ CaptureWriter::~CaptureWriter() {
 }
 
 void CaptureWriter::write_raw(const void* p, std::size_t n) {
-  if (n && std::fwrite(p, 1, n, f_) != n) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+  if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
   offset_ += n;
 }
 
 void CaptureWriter::write_transfer(events::HostTimeNs arrival_ns, std::span<const std::byte> bytes) {
-  if (!f_) throw std::runtime_error(path_ + ": write after close");
+  if (!f_) throw RuntimeFailure(path_ + ": write after close");
   if (chunk_transfers_ == 0) chunk_first_ = arrival_ns;
   chunk_last_ = arrival_ns;
   const std::size_t at = chunk_.size();
@@ -172,7 +173,7 @@ void CaptureWriter::close() {
   const bool ok = std::fflush(f_) == 0;
   std::fclose(f_);
   f_ = nullptr;
-  if (!ok) throw std::runtime_error(path_ + ": flush failed");
+  if (!ok) throw RuntimeFailure(path_ + ": flush failed");
 }
 
 // ---------------------------------------------------------------- reader
@@ -185,7 +186,7 @@ CaptureReader::CaptureReader(std::unique_ptr<ByteSource> src, bool keep_going)
     : src_(std::move(src)), keep_going_(keep_going) {
   const auto& file = src_->name();
   auto fail = [&](std::uint64_t off, const std::string& what) {
-    throw std::runtime_error(ReadError{file, off, what}.message());
+    throw InputError(ReadError{file, off, what}.message());
   };
   std::array<std::byte, 12> head{};
   if (src_->read_at(0, head) != head.size() || std::memcmp(head.data(), kMagic, 8) != 0)

@@ -11,6 +11,8 @@
 #include <new>
 #include <stdexcept>
 
+#include "horizon/error.hpp"
+
 namespace horizon::io::detail {
 
 namespace {
@@ -231,14 +233,14 @@ void lz4_frame_compress(std::span<const std::byte> in, std::vector<std::byte>& o
   prefs.frameInfo.contentSize = in.size();
   out.resize(LZ4F_compressFrameBound(in.size(), &prefs));
   const std::size_t n = LZ4F_compressFrame(out.data(), out.size(), in.data(), in.size(), &prefs);
-  if (LZ4F_isError(n)) throw std::runtime_error(std::string("LZ4 compression failed: ") + LZ4F_getErrorName(n));
+  if (LZ4F_isError(n)) throw RuntimeFailure(std::string("LZ4 compression failed: ") + LZ4F_getErrorName(n));
   out.resize(n);
 }
 
 void zstd_compress(std::span<const std::byte> in, std::vector<std::byte>& out, int level) {
   out.resize(ZSTD_compressBound(in.size()));
   const std::size_t n = ZSTD_compress(out.data(), out.size(), in.data(), in.size(), level);
-  if (ZSTD_isError(n)) throw std::runtime_error(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
+  if (ZSTD_isError(n)) throw RuntimeFailure(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
   out.resize(n);
 }
 

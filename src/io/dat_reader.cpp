@@ -12,6 +12,8 @@
 
 #include "readers.hpp"
 
+#include "horizon/error.hpp"
+
 namespace horizon::io::detail {
 namespace {
 
@@ -72,7 +74,7 @@ class DatReader final : public EventReader {
 
  private:
   [[noreturn]] void header_error(std::uint64_t off, const std::string& what) {
-    throw std::runtime_error(ReadError{info_.file, off, what}.message());
+    throw InputError(ReadError{info_.file, off, what}.message());
   }
 
   void parse_header() {

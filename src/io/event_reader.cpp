@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <array>
 #include <cctype>
+#include <cstring>
 #include <stdexcept>
 
+#include "horizon/error.hpp"
 #include "readers.hpp"
 
 namespace horizon::io {
@@ -150,10 +152,10 @@ std::filesystem::path resolve_dir(const std::filesystem::path& p) {
     if (e.path().extension() == ".db3" || e.path().extension() == ".mcap") bags.push_back(e.path());
   std::sort(bags.begin(), bags.end());
   if (bags.size() > 1)
-    throw std::runtime_error(p.string() + ": bag folder holds " + std::to_string(bags.size()) +
+    throw InputError(p.string() + ": bag folder holds " + std::to_string(bags.size()) +
                              " storage files (split bag); name one of them, e.g. " + bags.front().string());
   if (!bags.empty()) return bags.front();
-  throw std::runtime_error(p.string() + ": directory holds neither events.txt nor a *.db3 / *.mcap bag");
+  throw InputError(p.string() + ": directory holds neither events.txt nor a *.db3 / *.mcap bag");
 }
 
 }  // namespace
@@ -163,8 +165,30 @@ Format detect_format(const std::filesystem::path& path) {
   return detect_format(*src);
 }
 
+namespace {
+
+/// True when `detected` came from a signature the file itself carries (a magic number or a
+/// format line), not from a guess: ECD text (a line of numbers) and a jAER '#' header without
+/// "#!AER-DAT2.0" are guesses that --format may overrule.
+bool has_signature(ByteSource& src, Format detected) {
+  if (detected == Format::kUnknown || detected == Format::kEcdText) return false;
+  if (detected != Format::kAedat2) return true;
+  std::array<std::byte, 12> head{};
+  const std::size_t n = src.read_at(0, head);
+  return n == head.size() && std::memcmp(head.data(), "#!AER-DAT2.0", head.size()) == 0;
+}
+
+}  // namespace
+
 std::unique_ptr<EventReader> open_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& options) {
-  const Format f = options.format ? *options.format : detect_format(*src);
+  const Format detected = detect_format(*src);
+  // --format overrides detection where the content names no format; a file whose own
+  // signature says it is another format is refused, not decoded as garbage.
+  if (options.format && detected != *options.format && has_signature(*src, detected))
+    throw InputError(src->name() + ": at byte 0: the content is " + std::string(to_string(detected)) + ", not " +
+                     std::string(to_string(*options.format)) + " (--format); drop --format to read it as " +
+                     std::string(to_string(detected)));
+  const Format f = options.format ? *options.format : detected;
   switch (f) {
     case Format::kAedat2: return detail::make_aedat2_reader(std::move(src), options);
     case Format::kAedat31: return detail::make_aedat31_reader(std::move(src), options);
@@ -180,7 +204,7 @@ std::unique_ptr<EventReader> open_reader(std::unique_ptr<ByteSource> src, const 
     case Format::kHdf5: return detail::make_hdf5_reader(std::move(src), options);
     case Format::kUnknown: break;
   }
-  throw std::runtime_error(src->name() +
+  throw InputError(src->name() +
                            ": at byte 0: expected a known event-file header (AEDAT 2/3.1/4, ROS 1/2 bag, MCAP, "
                            "Prophesee RAW/DAT, HDF5, horizon capture or 't x y p' text); use --format to override");
 }

@@ -18,6 +18,8 @@
 #include "readers.hpp"
 #include "writers.hpp"
 
+#include "horizon/error.hpp"
+
 namespace horizon::io::detail {
 namespace {
 
@@ -163,7 +165,7 @@ class Hdf5Reader final : public EventReader {
 
  private:
   [[noreturn]] void header_error(const std::string& what) {
-    throw std::runtime_error(ReadError{info_.file, 0, what}.message());
+    throw InputError(ReadError{info_.file, 0, what}.message());
   }
 
   void open_file() {
@@ -439,7 +441,7 @@ class Hdf5Out final : public RecordingWriter {
   Hdf5Out(const std::filesystem::path& path, const WriterOptions& o) : path_(path.string()) {
     quiet();
     if (!o.codec.empty() && o.codec != "none" && o.codec != "gzip")
-      throw std::runtime_error("--codec " + o.codec + ": HDF5 datasets are written uncompressed (none) or with gzip");
+      throw UsageError("--codec " + o.codec + ": HDF5 datasets are written uncompressed (none) or with gzip");
     gzip_ = o.codec == "gzip";
     file_ = Id(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
     if (!file_) fail("cannot create the HDF5 file");
@@ -502,7 +504,7 @@ class Hdf5Out final : public RecordingWriter {
  private:
   static constexpr std::size_t kBlock = 1 << 16;
 
-  [[noreturn]] void fail(const std::string& what) { throw std::runtime_error(path_ + ": " + what + " (libhdf5)"); }
+  [[noreturn]] void fail(const std::string& what) { throw RuntimeFailure(path_ + ": " + what + " (libhdf5)"); }
 
   Id dataset(hid_t loc, const char* name, hid_t type, hsize_t cols) {
     const hsize_t dims[2] = {0, cols}, maxd[2] = {H5S_UNLIMITED, cols}, chunk[2] = {kBlock, cols};

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "compression.hpp"
+#include "horizon/error.hpp"
 #include "horizon/io/capture.hpp"
 #include "readers.hpp"
 
@@ -83,7 +84,7 @@ struct Wr {
 McapSource::McapSource(ByteSource& src, std::string name) : src_(src), name_(std::move(name)) {
   std::byte m[8];
   if (src_.read_at(0, m) != 8 || std::memcmp(m, kMagic, 8) != 0)
-    throw std::runtime_error(name_ + ": at byte 0: expected the MCAP magic 89 4D 43 41 50 30 0D 0A");
+    throw InputError(name_ + ": at byte 0: expected the MCAP magic 89 4D 43 41 50 30 0D 0A");
   end_ = src_.size();
   // Header record right after the magic.
   std::byte h[9];
@@ -315,9 +316,9 @@ McapWriter::McapWriter(const std::string& path, std::string profile, std::string
     : path_(path), profile_(std::move(profile)), compression_(std::move(compression)) {
   if (compression_ == "none") compression_.clear();
   if (!compression_.empty() && compression_ != "zstd" && compression_ != "lz4")
-    throw std::runtime_error("MCAP chunk compression " + compression_ + ": expected zstd, lz4 or none");
+    throw UsageError("MCAP chunk compression " + compression_ + ": expected zstd, lz4 or none");
   f_ = std::fopen(path_.c_str(), "wb");
-  if (!f_) throw std::runtime_error(path_ + ": cannot create: " + std::strerror(errno));
+  if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
   std::vector<std::byte> b;
   Wr w{b};
   w.raw(kMagic, 8);
@@ -333,7 +334,7 @@ McapWriter::~McapWriter() {
 }
 
 void McapWriter::put(const void* p, std::size_t n) {
-  if (n && std::fwrite(p, 1, n, f_) != n) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+  if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
   offset_ += n;
 }
 
@@ -536,7 +537,7 @@ void McapWriter::close() {
   const bool ok = std::fflush(f_) == 0;
   const bool closed = std::fclose(f_) == 0;
   f_ = nullptr;
-  if (!ok || !closed) throw std::runtime_error(path_ + ": write failed: " + std::strerror(errno));
+  if (!ok || !closed) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
 }
 
 }  // namespace horizon::io::detail

@@ -15,6 +15,7 @@
 
 #include "compression.hpp"
 #include "event_packet.hpp"
+#include "horizon/error.hpp"
 #include "horizon/units.hpp"
 #include "readers.hpp"
 
@@ -61,7 +62,7 @@ class Rosbag1Reader final : public EventReader {
     info_.file = src_->name();
     char magic[13];
     if (!in_.read(magic, 13) || std::memcmp(magic, "#ROSBAG V2.0\n", 13) != 0)
-      throw std::runtime_error(ReadError{info_.file, 0, "the ROS bag magic \"#ROSBAG V2.0\\n\""}.message());
+      throw InputError(ReadError{info_.file, 0, "the ROS bag magic \"#ROSBAG V2.0\\n\""}.message());
     preload_connections();
   }
 

@@ -15,6 +15,7 @@
 
 #include "event_packet.hpp"
 #include "mcap.hpp"
+#include "horizon/error.hpp"
 #include "readers.hpp"
 
 namespace horizon::io::detail {
@@ -94,7 +95,7 @@ class Rosbag2Reader final : public EventReader {
   }
   [[noreturn]] void fail_open(const std::string& what) {
     close_db();  // the destructor does not run when the constructor throws
-    throw std::runtime_error(ReadError{info_.file, 0, what}.message());
+    throw InputError(ReadError{info_.file, 0, what}.message());
   }
   // An sqlite3 file is whole pages, as many as its header says (when that count is valid:
   // "version-valid-for" equal to the change counter). sqlite itself reads a cut last page as

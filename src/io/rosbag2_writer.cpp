@@ -14,6 +14,7 @@
 
 #include "event_packet.hpp"
 #include "mcap.hpp"
+#include "horizon/error.hpp"
 #include "writers.hpp"
 
 namespace horizon::io::detail {
@@ -144,7 +145,7 @@ class SqliteStorage final : public Storage {
     }
   }
   [[noreturn]] void fail(const std::string& what) {
-    throw std::runtime_error(path_ + ": " + what + (db_ ? std::string(" (sqlite: ") + sqlite3_errmsg(db_) + ")" : ""));
+    throw RuntimeFailure(path_ + ": " + what + (db_ ? std::string(" (sqlite: ") + sqlite3_errmsg(db_) + ")" : ""));
   }
   std::string path_;
   sqlite3* db_ = nullptr;
@@ -173,14 +174,14 @@ class Rosbag2Out final : public RecordingWriter {
   Rosbag2Out(const std::filesystem::path& path, const WriterOptions& o, bool mcap)
       : o_(o), events_(o.layout.empty() ? "libcaer" : o.layout), triggers_("trigger") {
     if (events_.encoding() != "libcaer" && events_.encoding() != "evt3")
-      throw std::runtime_error("EventPacket encoding " + events_.encoding() + ": expected libcaer or evt3");
+      throw UsageError("EventPacket encoding " + events_.encoding() + ": expected libcaer or evt3");
     if (o_.topic.empty() || o_.topic.front() != '/')
-      throw std::runtime_error("--topic " + o_.topic + ": expected /name");
+      throw UsageError("--topic " + o_.topic + ": expected /name");
     if (mcap)
       storage_ = std::make_unique<McapStorage>(path.string(), o_.codec);
     else {
       if (!o_.codec.empty() && o_.codec != "none")
-        throw std::runtime_error("--codec " + o_.codec + ": sqlite3 bags are written uncompressed");
+        throw UsageError("--codec " + o_.codec + ": sqlite3 bags are written uncompressed");
       storage_ = std::make_unique<SqliteStorage>(path.string());
     }
     const auto slash = o_.topic.rfind('/');

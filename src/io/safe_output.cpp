@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "horizon/error.hpp"
+
 namespace horizon::io {
 
 namespace fs = std::filesystem;
@@ -45,7 +47,7 @@ void refuse_overwriting_inputs(const fs::path& output, std::span<const fs::path>
     for (const auto& c : candidates) {
       struct stat si {};
       if (stat_of(c, si) && si.st_dev == so.st_dev && si.st_ino == so.st_ino)
-        throw std::runtime_error(output.string() + ": is the input " + c.string() +
+        throw UsageError(output.string() + ": is the input " + c.string() +
                                  " (same file); refusing to write over an input");
     }
   }
@@ -56,19 +58,25 @@ OutputFile::OutputFile(fs::path target, std::span<const fs::path> inputs, bool f
   std::error_code ec;
   const auto st = fs::status(target_, ec);
   if (fs::exists(st)) {
-    if (fs::is_directory(st)) throw std::runtime_error(target_.string() + ": is a directory; expected a file name");
-    if (!force) throw std::runtime_error(target_.string() + ": exists; use --force to replace it");
+    if (fs::is_directory(st)) throw UsageError(target_.string() + ": is a directory; expected a file name");
+    // Renaming over a FIFO, socket or device would replace the node itself (as root, /dev/full):
+    // never, --force or not.
+    if (!fs::is_regular_file(st))
+      throw UsageError(target_.string() +
+                       ": is not a regular file (a FIFO, socket or device); outputs are written beside the target "
+                       "and renamed over it, which only a regular file allows");
+    if (!force) throw UsageError(target_.string() + ": exists; use --force to replace it");
   }
   fs::path dir = target_.parent_path();
   if (dir.empty()) dir = ".";
   if (!fs::is_directory(dir, ec))
-    throw std::runtime_error(target_.string() + ": directory " + dir.string() + " does not exist");
+    throw UsageError(target_.string() + ": directory " + dir.string() + " does not exist");
   std::string tmpl = (dir / ("." + target_.filename().string() + ".horizon-tmp-XXXXXX")).string();
   std::vector<char> buf(tmpl.begin(), tmpl.end());
   buf.push_back('\0');
   const int fd = ::mkstemp(buf.data());
   if (fd < 0)
-    throw std::runtime_error(target_.string() + ": cannot create a temporary file beside it: " + std::strerror(errno));
+    throw UsageError(target_.string() + ": cannot create a temporary file beside it: " + std::strerror(errno));
   // mkstemp creates 0600; give the output the usual mode (0666 minus umask).
   const mode_t mask = ::umask(0);
   ::umask(mask);
@@ -87,7 +95,7 @@ void OutputFile::commit() {
   if (committed_) return;
   sync_path(temp_, O_RDONLY);
   if (::rename(temp_.c_str(), target_.c_str()) != 0)
-    throw std::runtime_error(target_.string() + ": cannot rename the finished temporary " + temp_.string() +
+    throw RuntimeFailure(target_.string() + ": cannot rename the finished temporary " + temp_.string() +
                              " over it: " + std::strerror(errno));
   committed_ = true;
   fs::path dir = target_.parent_path();

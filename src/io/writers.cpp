@@ -7,6 +7,7 @@
 
 #include "horizon/io/aedat4_writer.hpp"
 #include "horizon/io/capture.hpp"
+#include "horizon/error.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "writers.hpp"
 
@@ -76,7 +77,7 @@ class Aedat4Out final : public RecordingWriter {
     else if (o.codec == "none")
       w.codec = Aedat4Codec::kNone;
     else
-      throw std::runtime_error("--codec " + o.codec + ": expected lz4, zstd or none for AEDAT 4.0");
+      throw UsageError("--codec " + o.codec + ": expected lz4, zstd or none for AEDAT 4.0");
     return w;
   }
   Aedat4Writer w_;
@@ -87,7 +88,7 @@ class TextOut final : public RecordingWriter {
  public:
   TextOut(const std::filesystem::path& path, const WriterOptions& o) : path_(path.string()) {
     f_ = std::fopen(path_.c_str(), "wb");
-    if (!f_) throw std::runtime_error(path_ + ": cannot create: " + std::strerror(errno));
+    if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
     std::fprintf(f_, "# geometry %ux%u\n", o.geometry.width, o.geometry.height);
   }
   ~TextOut() override {
@@ -108,7 +109,7 @@ class TextOut final : public RecordingWriter {
     const bool ok = std::fflush(f_) == 0 && !std::ferror(f_);
     const bool closed = std::fclose(f_) == 0;
     f_ = nullptr;
-    if (!ok || !closed) throw std::runtime_error(path_ + ": write failed");
+    if (!ok || !closed) throw RuntimeFailure(path_ + ": write failed");
   }
 
  private:
@@ -123,7 +124,7 @@ class CaptureOut final : public RecordingWriter {
   CaptureOut(const std::filesystem::path& path, const WriterOptions& o)
       : w_(path, header(o), {true, 3, std::size_t{1} << 20}) {
     if (!o.codec.empty() && o.codec != "zstd")
-      throw std::runtime_error("--codec " + o.codec + ": captures are written with zstd chunks");
+      throw UsageError("--codec " + o.codec + ": captures are written with zstd chunks");
   }
   void write(std::span<const events::Event> ev, std::span<const ImuSample> imu, std::span<const TriggerEvent> tr,
              events::HostTimeNs arrival_ns) override {
@@ -167,7 +168,7 @@ std::unique_ptr<RecordingWriter> open_writer(OutputFormat f, const std::filesyst
     case OutputFormat::kRosBag2Mcap: return detail::make_rosbag2_writer(path, o, true);
     case OutputFormat::kHdf5: return detail::make_hdf5_writer(path, o);
   }
-  throw std::runtime_error(path.string() + ": writing " + std::string(to_string(f)) + " is not supported yet");
+  throw UsageError(path.string() + ": writing " + std::string(to_string(f)) + " is not supported yet");
 }
 
 }  // namespace horizon::io

@@ -70,6 +70,7 @@ Daemon::Daemon(DaemonConfig config, Reactor& reactor)
       overload_timer_(reactor.io()),
       signals_(reactor.io()) {
   trace_.set_enabled(config_.trace.enabled);
+  if (!config_.trace.file.empty()) check_trace_output(config_.trace.file);  // before any work, not at exit
   min_cmd_interval_ns_ = static_cast<std::int64_t>(std::llround(1e9 / config_.daemon.packet_max_rate_hz));
   build_devices();
 }
@@ -160,15 +161,21 @@ void Daemon::control_and_send(std::int64_t t_us, std::int64_t now_ns) {
   std::optional<double> enc_rel;
   if (last_encoder_.valid) enc_rel = last_encoder_.body_rad - last_encoder_.disk_rad;
   last_ = pipeline_.step(t_us, newest_packet_, armed, enc_rel);
+  // The command leaves the loop: one `command` span over the hand-off to every sink (none too),
+  // ending at the instant the run's own latency is measured to, so trace and summary agree.
+  const std::int64_t handoff_ns = monotonic_ns();
   if (sim_sink_) sim_sink_->send(last_.command, newest_packet_);
   if (uart_sink_) uart_sink_->send(last_.command, newest_packet_);
+  const std::int64_t sent_ns = monotonic_ns();
+  trace_.record(Stage::kCommand, newest_packet_, handoff_ns, sent_ns,
+                (sim_sink_ ? kCommandToSim : std::int64_t{0}) | (uart_sink_ ? kCommandToUart : std::int64_t{0}));
   last_cmd_ns_ = now_ns;
   commanded_since_tick_ = true;
   ++commands_;
   if (armed) ++armed_commands_;
   if (newest_packet_ != commanded_packet_ && newest_packet_ != 0) {
     commanded_packet_ = newest_packet_;
-    const std::int64_t lat = monotonic_ns() - newest_arrival_ns_;
+    const std::int64_t lat = sent_ns - newest_arrival_ns_;
     period_latency_.add(lat);
     total_latency_.add(lat);
   }
@@ -465,6 +472,7 @@ void Daemon::fill_summary() {
   s.latency_p50_us = total_latency_.quantile_ns(0.5) / 1e3;
   s.latency_p99_us = total_latency_.quantile_ns(0.99) / 1e3;
   s.latency_max_us = static_cast<double>(total_latency_.max_ns()) / 1e3;
+  s.latency_samples = total_latency_.count();
   s.locked_fraction = ticks_ > 0 ? static_cast<double>(locked_ticks_) / static_cast<double>(ticks_) : 0.0;
   s.est_rmse_deg = est_n_ > 0 ? std::sqrt(est_sq_ / static_cast<double>(est_n_)) : -1.0;
   s.track_rmse_deg = track_n_ > 0 ? std::sqrt(track_sq_ / static_cast<double>(track_n_)) : -1.0;
@@ -479,14 +487,14 @@ std::string Daemon::summary_text() const {
       "horizon run: stopped ({}) after {:.2f} s\n"
       "  backend {}, trigger {}, camera {}, motors {}\n"
       "  ticks {} (missed {}), packets {}, events {}, commands {} ({} armed)\n"
-      "  USB arrival -> command: p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us\n"
+      "  USB arrival -> command: p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us ({} packets commanded)\n"
       "  estimator locked {:.1f}% of ticks; estimate vs encoder RMS {}\n"
       "  drops: uart {}, estimator {}, device {}, decode violations {}, encoder failures {}\n"
       "  shed (stale, not decoded{}): {} transfers, {} bytes, ~{} events\n"
       "  RSS {} kB",
       s.stop_reason, s.wall_s, Reactor::backend_name(), to_string(config_.daemon.trigger), camera_->kind(),
       to_string(config_.motors), s.ticks, s.missed_ticks, s.packets, s.events, s.commands, s.armed_commands,
-      s.latency_p50_us, s.latency_p99_us, s.latency_max_us, 100.0 * s.locked_fraction,
+      s.latency_p50_us, s.latency_p99_us, s.latency_max_us, s.latency_samples, 100.0 * s.locked_fraction,
       s.est_rmse_deg >= 0 ? fmt::format("{:.2f}°", s.est_rmse_deg) : std::string("n/a"), s.sink_drops,
       s.estimator_drops, s.device_drops, s.decode_violations, s.encoder_failures, shedding_ ? "" : "; shedding off",
       s.shed_transfers, s.shed_bytes, s.shed_events, s.rss_kb);
@@ -513,6 +521,7 @@ std::string Daemon::summary_json() const {
                    {"latency_p50_us", s.latency_p50_us},
                    {"latency_p99_us", s.latency_p99_us},
                    {"latency_max_us", s.latency_max_us},
+                   {"latency_samples", s.latency_samples},
                    {"locked_fraction", s.locked_fraction},
                    {"est_rmse_deg", s.est_rmse_deg},
                    {"track_rmse_deg", s.track_rmse_deg},

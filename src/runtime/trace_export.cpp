@@ -2,6 +2,8 @@
 #include "horizon/runtime/trace_export.hpp"
 
 #include <fmt/format.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -14,12 +16,18 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "horizon/error.hpp"
 #include "horizon/runtime/clock_mapping.hpp"
 
 namespace horizon::runtime {
 namespace {
 
 constexpr int kCounterTid = 100;
+
+std::error_code& ec_ignored() {
+  thread_local std::error_code ec;
+  return ec;
+}
 
 std::string json_escape(std::string_view s) {
   std::string out;
@@ -38,12 +46,50 @@ std::string json_escape(std::string_view s) {
 
 }  // namespace
 
+void check_trace_output(const std::filesystem::path& path) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (std::filesystem::is_directory(st))
+    throw UsageError(fmt::format("trace file '{}': is a directory, expected a file name", path.string()));
+  if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
+    throw UsageError(fmt::format("trace file '{}': is not a regular file (a FIFO, socket or device); the trace is "
+                                 "written beside it and renamed over it, which only a regular file allows",
+                                 path.string()));
+  std::filesystem::path dir = path.parent_path();
+  if (dir.empty()) dir = ".";
+  if (!std::filesystem::is_directory(dir, ec))
+    throw UsageError(fmt::format("trace file '{}': directory '{}' does not exist", path.string(), dir.string()));
+}
+
 std::error_code write_chrome_trace(const std::filesystem::path& path, const std::vector<Span>& spans,
                                    const TraceMeta& meta, std::string& error) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  // Only a regular file (or a new name) is replaced: renaming over a device or FIFO would
+  // replace the node itself.
+  {
+    std::error_code sec;
+    const auto st = std::filesystem::status(path, sec);
+    if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st)) {
+      error = fmt::format("trace file '{}' is not a regular file; not replaced", path.string());
+      return std::make_error_code(std::errc::invalid_argument);
+    }
+  }
+  std::filesystem::path dir = path.parent_path();
+  if (dir.empty()) dir = ".";
+  std::string tmpl = (dir / ("." + path.filename().string() + ".horizon-tmp-XXXXXX")).string();
+  const int fd = ::mkstemp(tmpl.data());
+  if (fd < 0) {
+    const std::error_code ec(errno, std::generic_category());
+    error = fmt::format("cannot write trace file '{}': cannot create a temporary beside it: {}", path.string(),
+                        ec.message());
+    return ec;
+  }
+  ::fchmod(fd, 0644);  // mkstemp makes 0600; umask() cannot be read without changing it (dump thread)
+  const std::filesystem::path tmp = tmpl;
+  std::FILE* f = ::fdopen(fd, "w");
   if (f == nullptr) {
     const std::error_code ec(errno, std::generic_category());
+    ::close(fd);
+    std::filesystem::remove(tmp, ec_ignored());
     error = fmt::format("cannot write trace file '{}': {}", tmp.string(), ec.message());
     return ec;
   }
@@ -80,10 +126,12 @@ std::error_code write_chrome_trace(const std::filesystem::path& path, const std:
     }
   }
   fmt::print(f, "\n]}}\n");
-  const bool ok = std::ferror(f) == 0;
+  const bool ok = std::fflush(f) == 0 && std::ferror(f) == 0;
+  const int write_errno = errno;
   if (std::fclose(f) != 0 || !ok) {
-    const std::error_code ec(EIO, std::generic_category());
-    error = fmt::format("error writing trace file '{}'", tmp.string());
+    const std::error_code ec(ok ? errno : write_errno, std::generic_category());
+    std::filesystem::remove(tmp, ec_ignored());
+    error = fmt::format("error writing trace file '{}': {}", tmp.string(), ec.message());
     return ec;
   }
   std::error_code ec;
@@ -93,10 +141,22 @@ std::error_code write_chrome_trace(const std::filesystem::path& path, const std:
 }
 
 std::vector<Span> read_chrome_trace(const std::filesystem::path& path, TraceMeta* meta) {
+  // Checked before opening: opening a FIFO blocks until a writer comes, a directory or a
+  // device (/dev/zero never ends) is no trace.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!std::filesystem::exists(st))
+    throw InputError(fmt::format("cannot open trace file '{}': {}", path.string(),
+                                 ec ? ec.message() : std::string("no such file")));
+  if (std::filesystem::is_directory(st))
+    throw InputError(fmt::format("trace file '{}' is a directory, expected a file written by horizon run --trace",
+                                 path.string()));
+  if (!std::filesystem::is_regular_file(st))
+    throw InputError(fmt::format("trace file '{}' is not a regular file (a FIFO, socket or device)", path.string()));
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(fmt::format("cannot open trace file '{}'", path.string()));
+  if (!in) throw InputError(fmt::format("cannot open trace file '{}'", path.string()));
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw std::runtime_error(fmt::format("cannot read trace file '{}'", path.string()));
+  if (in.bad()) throw InputError(fmt::format("cannot read trace file '{}'", path.string()));
   return parse_chrome_trace(text, path.string(), meta);
 }
 
@@ -106,7 +166,7 @@ std::vector<Span> parse_chrome_trace(std::string_view text, const std::string& s
   try {
     j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(fmt::format("'{}' is not valid JSON: {}", path.string(), e.what()));
+    throw InputError(fmt::format("'{}' is not valid JSON: {}", path.string(), e.what()));
   }
   const nlohmann::json* events = nullptr;
   if (j.is_object() && j.contains("traceEvents") && j["traceEvents"].is_array()) {
@@ -114,14 +174,14 @@ std::vector<Span> parse_chrome_trace(std::string_view text, const std::string& s
   } else if (j.is_array()) {
     events = &j;
   } else {
-    throw std::runtime_error(fmt::format("'{}': no traceEvents array (not a Chrome trace)", path.string()));
+    throw InputError(fmt::format("'{}': no traceEvents array (not a Chrome trace)", path.string()));
   }
   // Every field is checked before use: a wrong type, a non-finite or negative
   // duration, or a time beyond ±2^60 ns (±36 years, so that no sum or
   // difference of two times can overflow) is an error naming the event.
   constexpr double kMaxAbsNs = 1152921504606846976.0;  // 2^60
   const auto fail = [&](const std::string& where, const std::string& what) -> void {
-    throw std::runtime_error(fmt::format("'{}': {}: {}", path.string(), where, what));
+    throw InputError(fmt::format("'{}': {}: {}", path.string(), where, what));
   };
   const auto get_int = [&](const nlohmann::json& v, const std::string& where, const char* key) -> std::int64_t {
     if (!v.is_number_integer() ||
@@ -237,6 +297,7 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
     std::int64_t t_us = events::kUnknownHostTime;
     bool submitted = false;
     bool completed = false;
+    bool commanded = false;
   };
   std::unordered_map<std::uint64_t, Packet> packets;
   // A camera time beyond ±2^50 µs (35 years) cannot come from a camera: treated
@@ -275,20 +336,29 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
   b.mapping_valid = mapping.valid();
   b.drift_ppm = mapping.drift_ppm();
 
-  std::vector<double> usb_submit, usb_complete, cam_usb, cam_uart;
+  std::vector<double> usb_submit, usb_complete, cam_usb, cam_uart, usb_command, cam_command;
   for (const auto& [id, p] : packets)
     if (b.mapping_valid && p.t_us != events::kUnknownHostTime)
       cam_usb.push_back(static_cast<double>(p.arrival_ns) - static_cast<double>(mapping.to_host_ns(p.t_us)));
   for (const Span& s : spans) {
-    if (s.kind != 0 || s.packet_id == 0) continue;
+    if (s.kind != 0) continue;
     const auto st = static_cast<Stage>(s.id);
-    if (st != Stage::kUartSubmit && st != Stage::kUartComplete) continue;
-    if (st == Stage::kUartSubmit) ++b.commands;
+    if (st != Stage::kUartSubmit && st != Stage::kUartComplete && st != Stage::kCommand) continue;
+    if (st == Stage::kUartSubmit) ++b.uart_submits;
+    if (st == Stage::kCommand) ++b.command_spans;
+    if (s.packet_id == 0) continue;
     auto it = packets.find(s.packet_id);
     if (it == packets.end()) continue;
     Packet& p = it->second;
     const std::int64_t end = s.begin_ns + static_cast<std::int64_t>(s.duration_ns);
-    if (st == Stage::kUartSubmit && !p.submitted) {
+    if (st == Stage::kCommand) {
+      if (!p.commanded) {  // the first command that depends on the packet, as the run's summary counts it
+        p.commanded = true;
+        usb_command.push_back(static_cast<double>(end - p.arrival_ns));
+        if (b.mapping_valid && p.t_us != events::kUnknownHostTime)
+          cam_command.push_back(static_cast<double>(end) - static_cast<double>(mapping.to_host_ns(p.t_us)));
+      }
+    } else if (st == Stage::kUartSubmit && !p.submitted) {
       p.submitted = true;
       usb_submit.push_back(static_cast<double>(end - p.arrival_ns));
       if (b.mapping_valid && p.t_us != events::kUnknownHostTime)
@@ -302,6 +372,10 @@ LatencyBudget compute_budget(const std::vector<Span>& spans) {
   b.end_to_end.push_back(make_stats("usb_arrival->uart_complete", usb_complete));
   b.end_to_end.push_back(make_stats("camera->usb_arrival (excess over min)", cam_usb));
   b.end_to_end.push_back(make_stats("camera->uart_submit (excess over min)", cam_uart));
+  b.end_to_end.push_back(make_stats("usb_arrival->command", usb_command));
+  b.end_to_end.push_back(make_stats("camera->command (excess over min)", cam_command));
+  // Traces written before the command stage existed: their UART frames are the commands.
+  b.commands = b.command_spans > 0 ? b.command_spans : b.uart_submits;
   return b;
 }
 
@@ -321,7 +395,8 @@ std::string format_budget(const LatencyBudget& b) {
   out += fmt::format("\n  {:<40} {:>9} {:>10} {:>10} {:>10} {:>10} {:>10}\n", "end to end (us)", "count", "p50", "p90",
                      "p99", "p99.9", "max");
   for (const auto& s : b.end_to_end) row(s);
-  out += fmt::format("\n  packets {}, motor commands {}, camera->host mapping {}", b.packets, b.commands,
+  out += fmt::format("\n  packets {}, motor commands {}{}, UART frames {}, camera->host mapping {}", b.packets,
+                     b.commands, b.command_spans > 0 ? "" : " (no command stage: UART frames counted)", b.uart_submits,
                      b.mapping_valid ? fmt::format("valid, drift {:+.1f} ppm", b.drift_ppm) : std::string("n/a"));
   out += "\n  (camera->* latencies are relative to the minimum observed transport delay: the floor is unobservable)\n";
   return out;
@@ -340,6 +415,8 @@ std::string budget_json(const LatencyBudget& b) {
   for (const auto& s : b.end_to_end) j["end_to_end"].push_back(put(s));
   j["packets"] = b.packets;
   j["commands"] = b.commands;
+  j["command_spans"] = b.command_spans;
+  j["uart_submits"] = b.uart_submits;
   j["mapping_valid"] = b.mapping_valid;
   j["drift_ppm"] = b.drift_ppm;
   return j.dump(2);

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "horizon/error.hpp"
 #include "horizon/runtime/trace.hpp"
 #include "horizon/runtime/trace_export.hpp"
 
@@ -126,7 +127,7 @@ TEST(Budget, follows_packet_ids_end_to_end) {
   const auto b = compute_budget(synthetic_spans(300));
   EXPECT_EQ(b.packets, 300U);
   EXPECT_EQ(b.commands, 300U);
-  ASSERT_EQ(b.end_to_end.size(), 4U);
+  ASSERT_EQ(b.end_to_end.size(), 6U);
   EXPECT_EQ(b.end_to_end[0].count, 300U);
   EXPECT_DOUBLE_EQ(b.end_to_end[0].p50_ns, 20'000.0);   // arrival → submit end
   EXPECT_DOUBLE_EQ(b.end_to_end[1].max_ns, 120'000.0);  // arrival → complete end
@@ -139,6 +140,72 @@ TEST(Budget, follows_packet_ids_end_to_end) {
   EXPECT_DOUBLE_EQ(b.stages[static_cast<std::size_t>(Stage::kDecode)].p99_ns, 1000.0);
   EXPECT_NE(format_budget(b).find("usb_arrival->uart_submit"), std::string::npos);
   EXPECT_TRUE(nlohmann::json::accept(budget_json(b)));
+}
+
+TEST(Budget, old_traces_without_a_command_stage_count_uart_frames) {
+  const auto b = compute_budget(synthetic_spans(300));
+  EXPECT_EQ(b.command_spans, 0U);
+  EXPECT_EQ(b.uart_submits, 300U);
+  ASSERT_EQ(b.end_to_end.size(), 6U);
+  EXPECT_EQ(b.end_to_end[4].name, "usb_arrival->command");
+  EXPECT_EQ(b.end_to_end[4].count, 0U);
+  EXPECT_NE(format_budget(b).find("no command stage"), std::string::npos);
+}
+
+// Whatever the motor sink: a command stage per control command, several commands per packet
+// (tick trigger, 1 kHz) and commands before the first packet (packet id 0). usb→command takes
+// the first command that carries each packet; every command span is counted.
+TEST(Budget, command_stage_gives_usb_arrival_to_command_for_every_sink) {
+  TraceRing ring(4096);
+  const std::int64_t base = 7'000'000'000;
+  ring.record(Stage::kCommand, 0, base - 500'000, base - 499'000, 0);  // before any packet: counted, no latency
+  for (int p = 1; p <= 100; ++p) {
+    const std::int64_t arrival = base + p * 2'000'000LL;  // a packet every 2 ms, a command every 1 ms
+    ring.record(Stage::kUsbComplete, static_cast<std::uint64_t>(p), arrival, arrival + 5000, p * 2000LL);
+    const std::int64_t lat = 40'000 + (p % 5) * 10'000;  // 40..80 µs: p50 60 µs
+    ring.record(Stage::kCommand, static_cast<std::uint64_t>(p), arrival + lat - 2000, arrival + lat, kCommandToSim);
+    ring.record(Stage::kCommand, static_cast<std::uint64_t>(p), arrival + 1'000'000, arrival + 1'001'000,
+                kCommandToSim);  // the next tick's command repeats packet p: not a second latency
+  }
+  std::vector<Span> spans;
+  ring.snapshot(spans);
+  const auto b = compute_budget(spans);
+  EXPECT_EQ(b.command_spans, 201U);
+  EXPECT_EQ(b.commands, 201U);
+  EXPECT_EQ(b.uart_submits, 0U);
+  ASSERT_EQ(b.end_to_end.size(), 6U);
+  const LatencyStats& row = b.end_to_end[4];
+  EXPECT_EQ(row.name, "usb_arrival->command");
+  EXPECT_EQ(row.count, 100U);
+  EXPECT_DOUBLE_EQ(row.p50_ns, 60'000.0);
+  EXPECT_DOUBLE_EQ(row.max_ns, 80'000.0);
+  EXPECT_EQ(b.end_to_end[5].name, "camera->command (excess over min)");
+  EXPECT_EQ(b.end_to_end[5].count, 100U);
+  EXPECT_EQ(b.end_to_end[0].count, 0U);  // no UART: the uart rows stay empty
+  const std::string text = format_budget(b);
+  EXPECT_NE(text.find("motor commands 201,"), std::string::npos) << text;
+  EXPECT_NE(text.find("usb_arrival->command"), std::string::npos);
+  const auto j = nlohmann::json::parse(budget_json(b));
+  EXPECT_EQ(j["commands"], 201);
+  EXPECT_EQ(j["command_spans"], 201);
+
+  // The stage survives the Chrome JSON round trip by name.
+  const auto path = temp_path("command.json");
+  std::string err;
+  ASSERT_FALSE(write_chrome_trace(path, spans, TraceMeta{"epoll", "tick", "sim", 0}, err)) << err;
+  const auto back = compute_budget(read_chrome_trace(path));
+  EXPECT_EQ(back.command_spans, 201U);
+  EXPECT_EQ(back.end_to_end[4].count, 100U);
+  EXPECT_DOUBLE_EQ(back.end_to_end[4].p50_ns, 60'000.0);
+  std::filesystem::remove(path);
+}
+
+TEST(ChromeTrace, reader_failures_are_input_errors) {
+  const auto path = temp_path("not_json.json");
+  { std::ofstream(path) << "nope"; }
+  EXPECT_THROW((void)read_chrome_trace(path), horizon::InputError);
+  std::filesystem::remove(path);
+  EXPECT_THROW((void)read_chrome_trace(path), horizon::InputError);  // missing
 }
 
 TEST(Stats, percentiles_of_known_series) {

@@ -17,7 +17,7 @@
 
 namespace horizon::io {
 
-/// Throws std::runtime_error if `output` exists and is the same file (device and
+/// Throws UsageError if `output` exists and is the same file (device and
 /// inode) as any of `inputs`, or as a file directly inside an input directory.
 void refuse_overwriting_inputs(const std::filesystem::path& output, std::span<const std::filesystem::path> inputs);
 
@@ -26,8 +26,9 @@ void refuse_overwriting_inputs(const std::filesystem::path& output, std::span<co
 
 class OutputFile {
  public:
-  /// Checks the target (see above; throws std::runtime_error naming it) and creates
-  /// an empty temporary beside it.
+  /// Checks the target (see above; throws UsageError naming it: an input, a directory, an
+  /// existing file without `force`, anything that is not a regular file even with `force`, a
+  /// missing folder) and creates an empty temporary beside it.
   OutputFile(std::filesystem::path target, std::span<const std::filesystem::path> inputs, bool force);
   ~OutputFile();  ///< removes the temporary unless committed; never throws
   OutputFile(const OutputFile&) = delete;

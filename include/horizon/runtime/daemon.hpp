@@ -76,9 +76,10 @@ struct DaemonSummary {
   std::uint64_t shed_transfers = 0;    ///< camera transfers shed unread (stale: host overloaded)
   std::uint64_t shed_bytes = 0;
   std::uint64_t shed_events = 0;  ///< estimated events in them
-  double latency_p50_us = 0.0;    ///< USB arrival → motor command submitted
+  double latency_p50_us = 0.0;    ///< USB arrival → command handed to every motor sink
   double latency_p99_us = 0.0;
   double latency_max_us = 0.0;
+  std::uint64_t latency_samples = 0;  ///< packets whose first command was measured (one latency each)
   double locked_fraction = 0.0;
   double est_rmse_deg = 0.0;    ///< estimate vs encoder relative roll (wrapped), after 1 s
   double track_rmse_deg = 0.0;  ///< simulated truth: |α − α_des| RMS after 1 s (sim only, else -1)

@@ -20,7 +20,8 @@
 
 namespace horizon::runtime {
 
-/// Pipeline stages, in data-flow order (one Perfetto track each).
+/// Pipeline stages, in data-flow order (one Perfetto track each; kShed and kCommand came later and
+/// stay last so that the numbering of older traces holds).
 enum class Stage : std::uint8_t {
   kUsbComplete = 0,  ///< USB transfer completion callback (payload: bytes)
   kDecode,           ///< wire decode of one transfer (payload: events)
@@ -34,8 +35,14 @@ enum class Stage : std::uint8_t {
   kTelemetryRx,      ///< telemetry frame received from the FC
   kEncoderRead,      ///< encoder (SPI / sim) read (payload: body − disk read [nrad]; INT64_MIN when invalid)
   kShed,             ///< a stale transfer not decoded (host overloaded; payload: bytes)
+  kCommand,          ///< one control command handed to every motor sink, whatever they are (payload: kCommandTo* bits)
   kCount
 };
+
+/// Payload bits of a kCommand span: which sinks the command was handed to (0: motors none,
+/// the command is computed and dropped; its span still marks the moment it left the loop).
+inline constexpr std::int64_t kCommandToSim = 1;
+inline constexpr std::int64_t kCommandToUart = 2;
 
 /// Counters sampled into the trace (Perfetto counter tracks).
 enum class Counter : std::uint8_t {

@@ -26,14 +26,19 @@ struct TraceMeta {
   std::uint64_t overwritten = 0;
 };
 
-/// Writes spans as Chrome Trace JSON to `path` (atomically: temp file + rename).
+/// Throws UsageError when `path` cannot take a trace: a directory, an existing file that is
+/// not a regular file (FIFO, device), or a name in a folder that does not exist. Start-up.
+void check_trace_output(const std::filesystem::path& path);
+
+/// Writes spans as Chrome Trace JSON to `path` (atomically: a temporary beside it, renamed
+/// over it; an existing path that is not a regular file is refused, never replaced).
 /// Returns an error naming the path on failure.
 [[nodiscard]] std::error_code write_chrome_trace(const std::filesystem::path& path, const std::vector<Span>& spans,
                                                  const TraceMeta& meta, std::string& error);
 
 /// Reads a file written by write_chrome_trace (other Chrome traces: only events
-/// whose names are horizon stages/counters are kept). Throws std::runtime_error
-/// naming the file on unreadable or malformed input.
+/// whose names are horizon stages/counters are kept). Throws InputError (a
+/// std::runtime_error) naming the file on unreadable or malformed input.
 std::vector<Span> read_chrome_trace(const std::filesystem::path& path, TraceMeta* meta = nullptr);
 /// The same on JSON text already in memory; `source` names it in messages.
 std::vector<Span> parse_chrome_trace(std::string_view json, const std::string& source, TraceMeta* meta = nullptr);
@@ -50,16 +55,19 @@ LatencyStats make_stats(std::string name, std::vector<double>& values);
 
 struct LatencyBudget {
   std::vector<LatencyStats> stages;      ///< span durations per stage, in Stage order (count 0 if absent)
-  std::vector<LatencyStats> end_to_end;  ///< usb→uart submit, usb→uart complete, camera→usb, camera→uart
+  std::vector<LatencyStats> end_to_end;  ///< usb→uart submit, usb→uart complete, camera→usb, camera→uart, usb→command, camera→command
   double drift_ppm = 0.0;                ///< camera clock drift from the camera→host mapping
   bool mapping_valid = false;
   std::size_t packets = 0;   ///< distinct packets with a usb_complete span
-  std::size_t commands = 0;  ///< uart_submit spans
+  std::size_t commands = 0;       ///< command spans (traces without that stage: uart_submit spans)
+  std::size_t command_spans = 0;  ///< command spans: one per control command, whatever the motor sink
+  std::size_t uart_submits = 0;   ///< uart_submit spans (frames handed to the UART, the safe zero frames too)
 };
 
 /// Per-stage durations and end-to-end latencies. End to end follows packet ids:
-/// usb_complete(begin) of packet P → uart_submit(end) / uart_complete(end) of
-/// the first command carrying P. camera→* uses the min-envelope ClockMapping of
+/// usb_complete(begin) of packet P → command(end) / uart_submit(end) /
+/// uart_complete(end) of the first command carrying P (usb→command is what the
+/// run's summary reports as "USB arrival -> command", for every motor sink). camera→* uses the min-envelope ClockMapping of
 /// (usb_complete payload = newest event t_us, usb_complete begin).
 LatencyBudget compute_budget(const std::vector<Span>& spans);
 
