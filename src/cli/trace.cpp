@@ -25,8 +25,9 @@ void setup_trace(CLI::App& app, int& exit_code) {
     const auto spans = read_chrome_trace(o->file, &meta);
     // A trace without one horizon span holds nothing to report: not a success with empty rows.
     if (spans.empty())
-      throw InputError(o->file + ": no horizon stage spans or counters in the trace (expected a file written by "
-                                 "`horizon run --trace`)");
+      throw InputError(o->file +
+                       ": no horizon stage spans or counters in the trace (expected a file written by "
+                       "`horizon run --trace`)");
     const LatencyBudget b = compute_budget(spans);
     if (o->json) {
       std::printf("%s\n", budget_json(b).c_str());

@@ -91,9 +91,9 @@ class Aedat2Reader final : public EventReader {
       }
       if (!good)
         throw InputError(ReadError{info_.file, start,
-                                           "a complete header line (the file ends inside the ASCII header: "
-                                           "cut short?)"}
-                                     .message());
+                                   "a complete header line (the file ends inside the ASCII header: "
+                                   "cut short?)"}
+                             .message());
       if (!line.empty() && line.back() == '\r') line.pop_back();
       if (header_lines_ == 0 && line.rfind("#!AER-DAT", 0) == 0) version_line = true;
       ++header_lines_;
@@ -116,9 +116,9 @@ class Aedat2Reader final : public EventReader {
     data_start_ = in_.offset();
     if (in_.at_end() && !ended && version_line)
       throw InputError(ReadError{info_.file, data_start_,
-                                         "\"#End Of ASCII Header\" or data records after the header (the file "
-                                         "ends inside its header: cut short?)"}
-                                   .message());
+                                 "\"#End Of ASCII Header\" or data records after the header (the file "
+                                 "ends inside its header: cut short?)"}
+                           .message());
     info_.attributes["header_lines"] = std::to_string(header_lines_);
     info_.attributes["header_bytes"] = std::to_string(data_start_);
     if (!chip_.empty()) info_.attributes["chip"] = chip_;

@@ -47,12 +47,12 @@ class Aedat2Writer final : public RecordingWriter {
       throw UsageError("AEDAT 2.0 layout " + o_.layout + ": expected davis or dvs128");
     dvs128_ = o_.layout == "dvs128";
     if (dvs128_ && !(o_.geometry.width <= 128 && o_.geometry.height <= 128))
-      throw UsageError(path_ + ": the DVS128 layout holds 128x128 pixels, not " +
-                               std::to_string(o_.geometry.width) + "x" + std::to_string(o_.geometry.height));
+      throw UsageError(path_ + ": the DVS128 layout holds 128x128 pixels, not " + std::to_string(o_.geometry.width) +
+                       "x" + std::to_string(o_.geometry.height));
     if (dvs128_) o_.geometry = events::kDvs128;
     if (!dvs128_ && (o_.geometry.width > 1024 || o_.geometry.height > 512))
       throw UsageError(path_ + ": AEDAT 2.0 DAVIS addresses hold at most 1024x512 pixels, not " +
-                               std::to_string(o_.geometry.width) + "x" + std::to_string(o_.geometry.height));
+                       std::to_string(o_.geometry.width) + "x" + std::to_string(o_.geometry.height));
     f_ = std::fopen(path_.c_str(), "wb");
     if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
     buf_.reserve(1 << 16);

@@ -46,8 +46,7 @@ class FileSource final : public ByteSource {
       const auto n = ::pread(fd_, out.data() + done, out.size() - done, static_cast<off_t>(offset + done));
       if (n < 0) {
         if (errno == EINTR) continue;
-        throw InputError(name_ + ": read error at byte " + std::to_string(offset + done) + ": " +
-                                 std::strerror(errno));
+        throw InputError(name_ + ": read error at byte " + std::to_string(offset + done) + ": " + std::strerror(errno));
       }
       if (n == 0) break;
       done += static_cast<std::size_t>(n);

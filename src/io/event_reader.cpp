@@ -153,7 +153,7 @@ std::filesystem::path resolve_dir(const std::filesystem::path& p) {
   std::sort(bags.begin(), bags.end());
   if (bags.size() > 1)
     throw InputError(p.string() + ": bag folder holds " + std::to_string(bags.size()) +
-                             " storage files (split bag); name one of them, e.g. " + bags.front().string());
+                     " storage files (split bag); name one of them, e.g. " + bags.front().string());
   if (!bags.empty()) return bags.front();
   throw InputError(p.string() + ": directory holds neither events.txt nor a *.db3 / *.mcap bag");
 }
@@ -205,8 +205,8 @@ std::unique_ptr<EventReader> open_reader(std::unique_ptr<ByteSource> src, const 
     case Format::kUnknown: break;
   }
   throw InputError(src->name() +
-                           ": at byte 0: expected a known event-file header (AEDAT 2/3.1/4, ROS 1/2 bag, MCAP, "
-                           "Prophesee RAW/DAT, HDF5, horizon capture or 't x y p' text); use --format to override");
+                   ": at byte 0: expected a known event-file header (AEDAT 2/3.1/4, ROS 1/2 bag, MCAP, "
+                   "Prophesee RAW/DAT, HDF5, horizon capture or 't x y p' text); use --format to override");
 }
 
 std::unique_ptr<EventReader> open_reader(const std::filesystem::path& path, const ReaderOptions& options) {

@@ -14,8 +14,8 @@
 #include <stdexcept>
 
 #include "event_packet.hpp"
-#include "mcap.hpp"
 #include "horizon/error.hpp"
+#include "mcap.hpp"
 #include "readers.hpp"
 
 namespace horizon::io::detail {

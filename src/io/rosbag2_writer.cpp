@@ -13,8 +13,8 @@
 #include <stdexcept>
 
 #include "event_packet.hpp"
-#include "mcap.hpp"
 #include "horizon/error.hpp"
+#include "mcap.hpp"
 #include "writers.hpp"
 
 namespace horizon::io::detail {
@@ -175,8 +175,7 @@ class Rosbag2Out final : public RecordingWriter {
       : o_(o), events_(o.layout.empty() ? "libcaer" : o.layout), triggers_("trigger") {
     if (events_.encoding() != "libcaer" && events_.encoding() != "evt3")
       throw UsageError("EventPacket encoding " + events_.encoding() + ": expected libcaer or evt3");
-    if (o_.topic.empty() || o_.topic.front() != '/')
-      throw UsageError("--topic " + o_.topic + ": expected /name");
+    if (o_.topic.empty() || o_.topic.front() != '/') throw UsageError("--topic " + o_.topic + ": expected /name");
     if (mcap)
       storage_ = std::make_unique<McapStorage>(path.string(), o_.codec);
     else {

@@ -48,7 +48,7 @@ void refuse_overwriting_inputs(const fs::path& output, std::span<const fs::path>
       struct stat si {};
       if (stat_of(c, si) && si.st_dev == so.st_dev && si.st_ino == so.st_ino)
         throw UsageError(output.string() + ": is the input " + c.string() +
-                                 " (same file); refusing to write over an input");
+                         " (same file); refusing to write over an input");
     }
   }
 }
@@ -96,7 +96,7 @@ void OutputFile::commit() {
   sync_path(temp_, O_RDONLY);
   if (::rename(temp_.c_str(), target_.c_str()) != 0)
     throw RuntimeFailure(target_.string() + ": cannot rename the finished temporary " + temp_.string() +
-                             " over it: " + std::strerror(errno));
+                         " over it: " + std::strerror(errno));
   committed_ = true;
   fs::path dir = target_.parent_path();
   sync_path(dir.empty() ? fs::path(".") : dir, O_RDONLY | O_DIRECTORY);

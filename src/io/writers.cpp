@@ -5,9 +5,9 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "horizon/error.hpp"
 #include "horizon/io/aedat4_writer.hpp"
 #include "horizon/io/capture.hpp"
-#include "horizon/error.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "writers.hpp"
 

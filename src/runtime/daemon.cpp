@@ -8,9 +8,11 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <vector>
 
 #include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/daemon_devices.hpp"
@@ -70,7 +72,11 @@ Daemon::Daemon(DaemonConfig config, Reactor& reactor)
       overload_timer_(reactor.io()),
       signals_(reactor.io()) {
   trace_.set_enabled(config_.trace.enabled);
-  if (!config_.trace.file.empty()) check_trace_output(config_.trace.file);  // before any work, not at exit
+  if (!config_.trace.file.empty()) {  // before any work, not at exit
+    std::vector<std::filesystem::path> inputs;
+    if (config_.camera == CameraKind::kReplay) inputs.emplace_back(config_.replay.file);
+    check_trace_output(config_.trace.file, inputs);
+  }
   min_cmd_interval_ns_ = static_cast<std::int64_t>(std::llround(1e9 / config_.daemon.packet_max_rate_hz));
   build_devices();
 }

@@ -6,8 +6,8 @@
 namespace horizon::runtime {
 namespace {
 constexpr std::array<std::string_view, kStageCount> kStageNames = {
-    "usb_complete", "decode",      "window_hough",  "tick_wake",    "peak_kalman",  "pd_alloc",
-    "frame_encode", "uart_submit", "uart_complete", "telemetry_rx", "encoder_read", "shed", "command"};
+    "usb_complete", "decode",        "window_hough", "tick_wake",    "peak_kalman", "pd_alloc", "frame_encode",
+    "uart_submit",  "uart_complete", "telemetry_rx", "encoder_read", "shed",        "command"};
 constexpr std::array<std::string_view, kCounterCount> kCounterNames = {"event_rate", "queue_depth", "drops",
                                                                        "missed_ticks", "shed_events"};
 }  // namespace

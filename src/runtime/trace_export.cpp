@@ -17,6 +17,7 @@
 #include <unordered_map>
 
 #include "horizon/error.hpp"
+#include "horizon/io/safe_output.hpp"
 #include "horizon/runtime/clock_mapping.hpp"
 
 namespace horizon::runtime {
@@ -46,15 +47,20 @@ std::string json_escape(std::string_view s) {
 
 }  // namespace
 
-void check_trace_output(const std::filesystem::path& path) {
+void check_trace_output(const std::filesystem::path& path, std::span<const std::filesystem::path> inputs) {
+  for (const auto& in : inputs)
+    if (io::same_file(path, in))
+      throw UsageError(fmt::format("trace file '{}': is the input '{}' (same file); refusing to write over an input",
+                                   path.string(), in.string()));
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
   if (std::filesystem::is_directory(st))
     throw UsageError(fmt::format("trace file '{}': is a directory, expected a file name", path.string()));
   if (std::filesystem::exists(st) && !std::filesystem::is_regular_file(st))
-    throw UsageError(fmt::format("trace file '{}': is not a regular file (a FIFO, socket or device); the trace is "
-                                 "written beside it and renamed over it, which only a regular file allows",
-                                 path.string()));
+    throw UsageError(
+        fmt::format("trace file '{}': is not a regular file (a FIFO, socket or device); the trace is "
+                    "written beside it and renamed over it, which only a regular file allows",
+                    path.string()));
   std::filesystem::path dir = path.parent_path();
   if (dir.empty()) dir = ".";
   if (!std::filesystem::is_directory(dir, ec))
@@ -146,11 +152,11 @@ std::vector<Span> read_chrome_trace(const std::filesystem::path& path, TraceMeta
   std::error_code ec;
   const auto st = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(st))
-    throw InputError(fmt::format("cannot open trace file '{}': {}", path.string(),
-                                 ec ? ec.message() : std::string("no such file")));
+    throw InputError(
+        fmt::format("cannot open trace file '{}': {}", path.string(), ec ? ec.message() : std::string("no such file")));
   if (std::filesystem::is_directory(st))
-    throw InputError(fmt::format("trace file '{}' is a directory, expected a file written by horizon run --trace",
-                                 path.string()));
+    throw InputError(
+        fmt::format("trace file '{}' is a directory, expected a file written by horizon run --trace", path.string()));
   if (!std::filesystem::is_regular_file(st))
     throw InputError(fmt::format("trace file '{}' is not a regular file (a FIFO, socket or device)", path.string()));
   std::ifstream in(path, std::ios::binary);

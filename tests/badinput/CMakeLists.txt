@@ -14,7 +14,7 @@ endif()
 add_executable(badinput_make_inputs ${PROJECT_SOURCE_DIR}/tests/fuzz/make_corpus.cpp)
 target_link_libraries(badinput_make_inputs PRIVATE horizon::io horizon_warnings)
 
-foreach(group files formats)
+foreach(group files formats paths options coverage)
   add_test(NAME badinput.${group}
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/badinput.py --horizon $<TARGET_FILE:horizon>
                    --make-inputs $<TARGET_FILE:badinput_make_inputs> --work ${CMAKE_CURRENT_BINARY_DIR}/${group}

@@ -54,7 +54,33 @@ _CUT_SHORT = ("readers that take a file cut short for a whole one (evt3 header l
               "cut-short checks of the io readers (issue 14 item 3) are on their way")
 _CONFIG = ("issue 14 item 4 (config): `-c` naming a directory, a FIFO or a device is not yet refused "
            "(a directory runs the defaults; a FIFO or /dev/full blocks the config loader)")
+_CLI_OUT = ("issue 14 item 1 in the commands' own outputs (src/cli): replay --log/--json, run --json, sim "
+            "--log/--json/--events-out, record -o and experiment all --out open their file in place, not through "
+            "io::OutputFile with the command's inputs: an input under any spelling is overwritten, a FIFO blocks "
+            "the open, a /dev/full write error passes unnoticed, a directory or missing folder is a late exit 3")
+_NUMBERS = ("issue 14 item 2 (numbers): numeric options are not yet checked for finiteness and range "
+            "(the option checks of the command line)")
+_EXP_IN = ("experiment inputs (src/cli): rmse-speed --log-in naming a directory or a missing file exits 1, not 2; "
+           "a FIFO given to --log-in or thrust-map --data blocks the open")
+_RUN_REPLAY = ("run --replay: a recording with faults (cut mid-record) plays what it decoded and exits 0; the "
+               "replay camera's read faults do not reach the exit code (2)")
 KNOWN_FAILURES: dict[str, str] = {
+    "experiment_rmse_log/dir": _EXP_IN,
+    "experiment_rmse_log/missing": _EXP_IN,
+    "experiment_rmse_log/fifo": _EXP_IN,
+    "experiment_thrust_map/fifo": _EXP_IN,
+    "run_replay/cut_*": _RUN_REPLAY,
+    "options/*": _NUMBERS,
+    "replay_log/*": _CLI_OUT,
+    "replay_json/*": _CLI_OUT,
+    "run_json/*": _CLI_OUT,
+    "sim_log/dev_full": _CLI_OUT,
+    "sim_log/fifo": _CLI_OUT,
+    "sim_json/dev_full": _CLI_OUT,
+    "sim_json/fifo": _CLI_OUT,
+    "sim_events_out/*": _CLI_OUT,
+    "record_out/fifo": _CLI_OUT,
+    "experiment_all_out/regular_file": _CLI_OUT,
     "*/cut_aedat4_gen0_10789": _CUT_SHORT,
     "*/cut_evt3_gen_20": _CUT_SHORT,
     "*/cut_evt3_gen_40": _CUT_SHORT,
@@ -311,6 +337,26 @@ def files_cases(inp: Inputs) -> list[Case]:
         cases.append(Case(f"trace/{label}", ["trace", str(p)], codes, [], keep_kind=keep))
         cases.append(Case(f"run/config_{label}", ["run", "--duration-s", "0.2", "-c", str(p)], codes, [],
                           timeout=8, keep_kind=keep))
+    # Experiments that read a file: the load-cell CSV and tick logs.
+    csv_bad = {"empty": inp.empty, "random": inp.random, "garbage": inp.text_garbage,
+               "no_numbers": inp.put("csv/no_numbers.csv", b"duty,thrust_n\nx,y\n"),
+               "nan": inp.put("csv/nan.csv", b"duty,thrust_n\nnan,1\n0.5,inf\n"),
+               "header_only": inp.put("csv/header.csv", b"duty,thrust_n\n")}
+    for label, p in csv_bad.items():
+        cases.append(Case(f"experiment_thrust_map/{label}", ["experiment", "thrust-map", "--data", str(p)], (INPUT,),
+                          [p]))
+        cases.append(Case(f"experiment_rmse_log/{label}", ["experiment", "rmse-speed", "--log-in", str(p)], (INPUT,),
+                          [p]))
+    for label, p in [("dir", inp.a_dir), ("missing", inp.missing), ("fifo", inp.fifo)]:
+        keep = [p] if p.exists() else []
+        cases.append(Case(f"experiment_thrust_map/{label}", ["experiment", "thrust-map", "--data", str(p)], (INPUT,),
+                          [], timeout=8, keep_kind=keep))
+        cases.append(Case(f"experiment_rmse_log/{label}", ["experiment", "rmse-speed", "--log-in", str(p)], (INPUT,),
+                          [], timeout=8, keep_kind=keep))
+    # run with the replay camera reads recordings too.
+    for label, p, codes in bad[:5] + [(f"cut_{c.name}", c, k) for _, c, k in inp.cuts if c in inp.cuts_for_all][:6]:
+        cases.append(Case(f"run_replay/{label}", ["run", "--no-rt", "-q", "--duration-s", "1", "--replay", str(p)],
+                          codes, [p], timeout=10))
     # Traces.
     traces = {
         "empty": b"",
@@ -344,6 +390,150 @@ def files_cases(inp: Inputs) -> list[Case]:
     return cases
 
 
+def paths_cases(inp: Inputs) -> list[Case]:
+    """Output paths that must be refused (or fail cleanly) and never replace what they name."""
+    cases: list[Case] = []
+    good = inp.good
+    out = inp.work / "out"
+    out.mkdir(exist_ok=True)
+    # (label, path, expected codes, paths whose kind must survive)
+    targets = [
+        ("dir", inp.a_dir, (USAGE,), [inp.a_dir]),
+        ("missing_folder", inp.missing, (USAGE,), []),
+        ("dev_full", inp.full, (USAGE, RUNTIME), [inp.full]),
+        ("fifo", inp.fifo, (USAGE, RUNTIME), [inp.fifo]),
+    ]
+    # Commands with an output path, with the input they read (if any) first.
+    writers = [
+        ("convert", lambda o: ["convert", str(good), str(o), "--force"]),
+        ("convert_noforce", lambda o: ["convert", str(good), str(o)]),
+        ("replay_log", lambda o: ["replay", str(good), "--log", str(o)]),
+        ("replay_json", lambda o: ["replay", str(good), "--json", str(o)]),
+        ("run_trace", lambda o: ["run", "--duration-s", "0.3", "--no-rt", "-q", "--replay", str(good), "--trace",
+                                 str(o)]),
+        ("run_json", lambda o: ["run", "--duration-s", "0.3", "--no-rt", "-q", "--replay", str(good), "--json",
+                                str(o)]),
+    ]
+    no_input_writers = [
+        ("sim_log", lambda o: ["sim", "--duration-s", "0.3", "--quiet", "--log", str(o)]),
+        ("sim_json", lambda o: ["sim", "--duration-s", "0.3", "--quiet", "--json", str(o)]),
+        ("sim_events_out", lambda o: ["sim", "--scenario", "spin", "--duration-s", "0.3", "--quiet", "--events-out",
+                                      str(o)]),
+        ("record_out", lambda o: ["record", "--duration-s", "0.3", "--no-rt", "-q", "-o", str(o)]),
+        ("experiment_all_out", lambda o: ["experiment", "all", "--quick", "--quiet", "--out", str(o)]),
+    ]
+    for name, argv in writers + no_input_writers:
+        for label, target, codes, keep in targets:
+            if name == "experiment_all_out" and label in ("dir", "missing_folder"):
+                continue  # a folder (new or not) is what --out takes
+            cases.append(Case(f"{name}/{label}", argv(target), codes, [good], keep_kind=keep, timeout=15))
+    regular = inp.put("a_regular_file", b"not a folder\n")
+    cases.append(Case("experiment_all_out/regular_file", no_input_writers[-1][1](regular), (USAGE,), [regular],
+                      timeout=15))
+    # The input itself as the output, under every spelling: each case on its own copy (a
+    # failing case destroys its input), run from that copy's folder for ./x.
+    for name, argv in writers:
+        for label in ("same", "dot", "symlink", "hardlink"):
+            d = inp.dir / "spell" / f"{name}_{label}"
+            d.mkdir(parents=True)
+            src = d / "in.aedat4"
+            shutil.copyfile(good, src)
+            spelled = {"same": src, "dot": Path("./in.aedat4"), "symlink": d / "link.aedat4",
+                       "hardlink": d / "hard.aedat4"}[label]
+            if label == "symlink":
+                os.symlink("in.aedat4", spelled)
+            if label == "hardlink":
+                os.link(src, spelled)
+            argv_ = [str(src) if a == str(good) else a for a in argv(spelled)]
+            cases.append(Case(f"{name}/input_{label}", argv_, (USAGE,), [src], cwd=d))
+    # An existing regular file: convert needs --force; the others replace it (their own earlier output).
+    existing = inp.put("existing.aedat4", inp.good.read_bytes())
+    cases.append(Case("convert_noforce/existing", ["convert", str(good), str(existing)], (USAGE,), [good, existing]))
+    return cases
+
+
+NUMERIC_OPTION = re.compile(r"^\s+(?:-\w,)?(--[a-z0-9-]+)\s+(FLOAT|INT|UINT|NUMBER)\b(\S*)")
+# Units whose values cannot be negative (and a count, INT/UINT, cannot be either).
+NON_NEGATIVE_UNITS = ("seconds", "Hz", "rad/s", "deg/s", "kg", "microseconds", "NONNEGATIVE")
+
+
+def help_subcommands(horizon: str, path: list[str]) -> list[str]:
+    """Subcommand names listed by `horizon PATH --help`."""
+    out = subprocess.run([horizon, *path, "--help"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         timeout=30).stdout.decode()
+    names, on = [], False
+    for ln in out.splitlines():
+        if re.match(r"^(Subcommands|SUBCOMMANDS):", ln):
+            on = True
+        elif on and re.match(r"^  ([a-z][a-z0-9-]*)\b", ln):
+            names.append(ln.split()[0])
+        elif on and ln.strip() and not ln.startswith(" "):
+            on = False
+    return names
+
+
+def numeric_options(horizon: str, path: list[str]) -> list[tuple[str, str, str]]:
+    """(option, type, unit text) of every numeric option in `horizon PATH --help`."""
+    out = subprocess.run([horizon, *path, "--help"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         timeout=30).stdout.decode()
+    found = []
+    for ln in out.splitlines():
+        m = NUMERIC_OPTION.match(ln)
+        if m and m.group(1) != "--help":
+            found.append((m.group(1), m.group(2), m.group(3)))
+    return found
+
+
+def options_cases(inp: Inputs, horizon: str) -> list[Case]:
+    """Every numeric option of every subcommand set to nan, inf, 1e300, -1 and 0.
+
+    nan, inf and 1e300 are refused (exit 1) by every option; -1 by every count and every
+    option in a unit that cannot be negative; 0 must end cleanly, accepted or refused, where the
+    command is short (experiments would run a whole simulation on an accepted 0: not run).
+    The options are read from each command's --help, so a new one is covered the day it lands."""
+    cases: list[Case] = []
+    out = inp.work / "out"
+    out.mkdir(exist_ok=True)
+    csv = inp.put("thrust.csv", b"duty,thrust_n\n0.1,0.05\n0.5,1.2\n0.9,3.4\n")
+    bases: dict[tuple[str, ...], list[str]] = {
+        ("run",): ["run", "--no-rt", "-q", "--duration-s", "0.2"],
+        ("record",): ["record", "-o", "{out}", "--no-rt", "-q", "--duration-s", "0.2"],
+        ("replay",): ["replay", str(inp.good)],
+        ("sim",): ["sim", "--quiet", "--duration-s", "0.3"],
+        ("convert",): ["convert", str(inp.good), "{out}", "--force"],
+    }
+    short = set(bases)
+    for name in help_subcommands(horizon, ["experiment"]):
+        bases[("experiment", name)] = ["experiment", name] + (["--data", str(csv)] if name == "thrust-map" else [])
+    n = 0
+    for path, base in bases.items():
+        for opt, typ, unit in numeric_options(horizon, list(path)):
+            for value in ("nan", "inf", "1e300", "-1", "0"):
+                if value == "-1" and not (typ in ("INT", "UINT") or any(u in unit for u in NON_NEGATIVE_UNITS)):
+                    continue
+                if value == "0" and path not in short:
+                    continue
+                if value == "0" and opt == "--duration-s" and path in (("run",), ("record",)):
+                    continue  # 0 = until SIGINT: valid, and endless by design
+                argv, skip = [], False
+                for i, a in enumerate(base):  # drop the base's own value of this option
+                    if skip:
+                        skip = False
+                        continue
+                    if a == opt:
+                        skip = True
+                        continue
+                    argv.append(a)
+                n += 1
+                target = str(out / f"opt{n}.{'hcap' if path == ('record',) else 'aedat4'}")
+                argv = [target if a == "{out}" else a for a in argv] + [opt, value]
+                codes = (OK, USAGE) if value == "0" else (USAGE,)
+                # A refused value exits at once; an accepted one starts the work (killed after 5 s).
+                cases.append(Case(f"options/{' '.join(path)}/{opt}={value}", argv, codes, [inp.good, csv],
+                                  timeout=15 if value == "0" else 5))
+    return cases
+
+
 def formats_cases(inp: Inputs) -> list[Case]:
     """Every --format forced onto each real recording (skipped without the shared data)."""
     cases: list[Case] = []
@@ -355,13 +545,26 @@ def formats_cases(inp: Inputs) -> list[Case]:
     return cases
 
 
-def coverage_cases(cases: list[Case]) -> list[str]:
-    """Subcommands without a case (the coverage check)."""
-    seen = {c.argv[0] for c in cases}
-    return [s for s in SUBCOMMANDS if s not in seen]
+def coverage(horizon: str, inp: Inputs) -> int:
+    """Every subcommand and experiment horizon lists has cases in the other groups."""
+    cases = files_cases(inp) + paths_cases(inp) + options_cases(inp, horizon)
+    seen = {tuple(c.argv[:2]) if c.argv[0] == "experiment" else (c.argv[0],) for c in cases}
+    missing = [(s,) for s in help_subcommands(horizon, []) if s != "experiment" and (s,) not in seen]
+    missing += [("experiment", e) for e in help_subcommands(horizon, ["experiment"]) if ("experiment", e) not in seen]
+    listed = set(SUBCOMMANDS)
+    unlisted = [s for s in help_subcommands(horizon, []) if s not in listed]
+    for m in missing:
+        print(f"FAIL coverage: `horizon {' '.join(m)}` has no bad-input case")
+    for u in unlisted:
+        print(f"FAIL coverage: `horizon {u}` is not in SUBCOMMANDS (add it and its cases)")
+    print(f"coverage: {len(help_subcommands(horizon, []))} subcommands, "
+          f"{len(help_subcommands(horizon, ['experiment']))} experiments, {len(cases)} cases, "
+          f"{len(missing) + len(unlisted)} gaps")
+    return 1 if missing or unlisted else 0
 
 
-GROUPS = {"files": files_cases, "formats": formats_cases}
+GROUPS = {"files": files_cases, "formats": formats_cases, "paths": paths_cases, "options": options_cases,
+          "coverage": None}
 
 
 def known_failure(name: str) -> str | None:
@@ -388,9 +591,11 @@ def main() -> int:
     work.mkdir(parents=True, exist_ok=True)
     inp = Inputs(work, a.make_inputs, a.data)
     groups = a.group or sorted(GROUPS)
+    if "coverage" in groups:
+        return coverage(a.horizon, inp)
     cases: list[Case] = []
     for g in groups:
-        for c in GROUPS[g](inp):
+        for c in (GROUPS[g](inp, a.horizon) if g == "options" else GROUPS[g](inp)):
             c.group = g
             c.cwd = c.cwd or work
             cases.append(c)

@@ -68,7 +68,8 @@ TEST(IoCli, info_fault_exit_code_and_format_override) {
   if (!fs::exists(p)) GTEST_SKIP();
   EXPECT_EQ(run("info '" + p.string() + "'", tmp("o.txt")), 2);  // trailing partial record
   EXPECT_EQ(run("info --format nonsense '" + p.string() + "'", tmp("o.txt")), 1);
-  EXPECT_EQ(run("info --format aedat4 '" + p.string() + "'", tmp("o.txt")), 1);
+  // An AEDAT 2.0 file forced as AEDAT 4.0: its own header says otherwise, an input error.
+  EXPECT_EQ(run("info --format aedat4 '" + p.string() + "'", tmp("o.txt")), 2);
 }
 
 TEST(IoCli, convert_to_aedat4_capture_and_text_preserve_counts) {

@@ -115,7 +115,7 @@ INSTANTIATE_TEST_SUITE_P(Sinks, TraceEverySink,
                                            SinkCase{"none", SinkKind::kNone, false},
                                            SinkCase{"uart", SinkKind::kUart, true},
                                            SinkCase{"both", SinkKind::kBoth, true}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         [](const auto& tp) { return std::string(tp.param.name); });
 
 }  // namespace
 }  // namespace horizon::runtime

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
 #include <system_error>
@@ -27,8 +28,9 @@ struct TraceMeta {
 };
 
 /// Throws UsageError when `path` cannot take a trace: a directory, an existing file that is
-/// not a regular file (FIFO, device), or a name in a folder that does not exist. Start-up.
-void check_trace_output(const std::filesystem::path& path);
+/// not a regular file (FIFO, device), a name in a folder that does not exist, or one of
+/// `inputs` under any spelling (same device and inode: ./x, a symlink, a hard link). Start-up.
+void check_trace_output(const std::filesystem::path& path, std::span<const std::filesystem::path> inputs = {});
 
 /// Writes spans as Chrome Trace JSON to `path` (atomically: a temporary beside it, renamed
 /// over it; an existing path that is not a regular file is refused, never replaced).
@@ -54,11 +56,12 @@ struct LatencyStats {
 LatencyStats make_stats(std::string name, std::vector<double>& values);
 
 struct LatencyBudget {
-  std::vector<LatencyStats> stages;      ///< span durations per stage, in Stage order (count 0 if absent)
-  std::vector<LatencyStats> end_to_end;  ///< usb→uart submit, usb→uart complete, camera→usb, camera→uart, usb→command, camera→command
-  double drift_ppm = 0.0;                ///< camera clock drift from the camera→host mapping
+  std::vector<LatencyStats> stages;  ///< span durations per stage, in Stage order (count 0 if absent)
+  std::vector<LatencyStats>
+      end_to_end;  ///< usb→uart submit, usb→uart complete, camera→usb, camera→uart, usb→command, camera→command
+  double drift_ppm = 0.0;  ///< camera clock drift from the camera→host mapping
   bool mapping_valid = false;
-  std::size_t packets = 0;   ///< distinct packets with a usb_complete span
+  std::size_t packets = 0;        ///< distinct packets with a usb_complete span
   std::size_t commands = 0;       ///< command spans (traces without that stage: uart_submit spans)
   std::size_t command_spans = 0;  ///< command spans: one per control command, whatever the motor sink
   std::size_t uart_submits = 0;   ///< uart_submit spans (frames handed to the UART, the safe zero frames too)
@@ -67,8 +70,8 @@ struct LatencyBudget {
 /// Per-stage durations and end-to-end latencies. End to end follows packet ids:
 /// usb_complete(begin) of packet P → command(end) / uart_submit(end) /
 /// uart_complete(end) of the first command carrying P (usb→command is what the
-/// run's summary reports as "USB arrival -> command", for every motor sink). camera→* uses the min-envelope ClockMapping of
-/// (usb_complete payload = newest event t_us, usb_complete begin).
+/// run's summary reports as "USB arrival -> command", for every motor sink). camera→* uses the min-envelope
+/// ClockMapping of (usb_complete payload = newest event t_us, usb_complete begin).
 LatencyBudget compute_budget(const std::vector<Span>& spans);
 
 /// Human-readable table.
