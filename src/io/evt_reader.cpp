@@ -10,6 +10,7 @@
 #include <cstring>
 #include <string>
 
+#include "horizon/error.hpp"
 #include "readers.hpp"
 
 namespace horizon::io::detail {
@@ -73,7 +74,7 @@ class EvtReader final : public EventReader {
       }
       if (!nl) {
         if (in_.at_end())
-          throw std::runtime_error(
+          throw InputError(
               ReadError{info_.file, start, "a header line ended by a line feed (the file ends inside it: cut short)"}
                   .message());
         in_.seek(start);
@@ -88,7 +89,7 @@ class EvtReader final : public EventReader {
       if (line.size() > 2 && sp != std::string::npos) info_.attributes[line.substr(2, sp - 2)] = line.substr(sp + 1);
     }
     if (!closed && in_.offset() > 0 && in_.peek(1).empty())
-      throw std::runtime_error(ReadError{info_.file, in_.offset(),
+      throw InputError(ReadError{info_.file, in_.offset(),
                                          "a \"% end\" header line or event data after the header lines (the file "
                                          "ends inside its header: cut short)"}
                                    .message());

@@ -109,7 +109,7 @@ class Rosbag1Reader final : public EventReader {
   void preload_connections() {
     const std::uint64_t start = in_.offset();
     const auto cut = [&](const std::string& what) {
-      throw std::runtime_error(ReadError{info_.file, start, what + " (the file was cut short)"}.message());
+      throw InputError(ReadError{info_.file, start, what + " (the file was cut short)"}.message());
     };
     std::uint32_t hl = 0;
     if (!in_.read(&hl, 4) || hl > in_.remaining() || hl > (1u << 20))
