@@ -90,9 +90,9 @@ class EvtReader final : public EventReader {
     }
     if (!closed && in_.offset() > 0 && in_.peek(1).empty())
       throw InputError(ReadError{info_.file, in_.offset(),
-                                         "a \"% end\" header line or event data after the header lines (the file "
-                                         "ends inside its header: cut short)"}
-                                   .message());
+                                 "a \"% end\" header line or event data after the header lines (the file "
+                                 "ends inside its header: cut short)"}
+                           .message());
     auto& a = info_.attributes;
     auto dims = [&](int w, int h) {
       if (w > 0 && h > 0 && w < 65536 && h < 65536) {
