@@ -67,8 +67,7 @@ TEST(Amt22NoAllocation, reads_faults_logs_and_reopening_allocate_nothing) {
   std::atomic<double> body{0.1}, disk{0.2};
   Amt22Emulation e;
   e.power_on_ns = runtime::monotonic_ns() - 1'000'000'000;
-  Amt22SpidevPair pair(tb, {[&](std::int64_t) { return body.load(); }, [&](std::int64_t) { return disk.load(); }},
-                       e);
+  Amt22SpidevPair pair(tb, {[&](std::int64_t) { return body.load(); }, [&](std::int64_t) { return disk.load(); }}, e);
   runtime::EncoderSection s;
   s.kind = runtime::EncoderKind::kAmt22;
   s.body_device = Amt22SpidevPair::devnode(0);
