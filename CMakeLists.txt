@@ -19,6 +19,7 @@ list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/cmake)
 include(GNUInstallDirs)
 include(HorizonDeps)
 include(HorizonLayers)
+include(HorizonPython)
 
 add_subdirectory(src)
 if(HORIZON_BUILD_TESTS OR HORIZON_BUILD_BENCH OR HORIZON_FUZZ)
@@ -30,6 +31,9 @@ if(HORIZON_BUILD_TESTS)
 endif()
 if(HORIZON_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(HORIZON_PYTHON)
+  add_subdirectory(python)   # the Python module (and, with the tests, tests/python)
 endif()
 # libFuzzer targets (HORIZON_FUZZ, clang), or in a normal test build the replay
 # of their committed corpora through the same entry points (tests/fuzz).

@@ -4,7 +4,8 @@
 #
 # gives horizon_<version>_<arch>.deb with everything `cmake --install` puts
 # under /usr. Depends is computed by dpkg-shlibdeps from the executable's
-# shared libraries; python3-matplotlib (plots) is only recommended.
+# shared libraries; python3-matplotlib (plots) and python3-numpy (the Python
+# module, docs/python.md) are only recommended.
 set(CPACK_PACKAGE_NAME "horizon")
 set(CPACK_PACKAGE_VENDOR "horizon")
 set(CPACK_PACKAGE_VERSION "${PROJECT_VERSION}")
@@ -22,6 +23,6 @@ set(CPACK_STRIP_FILES ON)
 set(CPACK_DEBIAN_FILE_NAME "DEB-DEFAULT")
 set(CPACK_DEBIAN_PACKAGE_SECTION "science")
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3, python3-matplotlib")
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3, python3-matplotlib, python3-numpy")
 set(CPACK_DEBIAN_COMPRESSION_TYPE "gzip")
 include(CPack)

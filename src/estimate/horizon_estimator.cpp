@@ -291,5 +291,10 @@ std::uint64_t HorizonEstimator::side_flips() const noexcept { return impl_->flip
 
 const HoughAccumulator& HorizonEstimator::accumulator() const noexcept { return impl_->ingest.accumulator(); }
 HoughGate HorizonEstimator::last_gate() const noexcept { return impl_->last_gate; }
+std::array<double, 4> HorizonEstimator::covariance() const noexcept {
+  if (!impl_->kf.initialized()) return {};
+  const KalmanFilter::Matrix& p = impl_->kf.covariance();
+  return {p(0, 0), p(0, 1), p(1, 0), p(1, 1)};
+}
 
 }  // namespace horizon::estimate

@@ -43,4 +43,5 @@ root=$scratch/root
 dpkg -x "$deb" "$root"
 check_tree "$root/usr" "$src" /usr
 run_installed "$root/usr/bin/horizon" "$version"
+check_python "$root/usr"
 echo "deb OK: $(basename "$deb"), $(stat -c %s "$deb") bytes, $(grep -vc '/$' "$scratch/contents.txt") files, Depends: $(field Depends)"

@@ -5,7 +5,7 @@
 # checks the layout (docs/building.md), then moves the whole tree elsewhere and
 # runs the moved `horizon --version` and `experiment thrust-map --plot` from
 # /tmp: the executable must find its plot scripts relative to itself, never
-# through the build or source tree.
+# through the build or source tree; the moved Python module imports and runs.
 source "$(dirname "$0")/common.sh"
 cmake=$1 build=$2 src=$3 version=$4
 
@@ -17,4 +17,5 @@ prefix=$scratch/prefix
 check_tree "$prefix" "$src" "$prefix"
 mv "$prefix" "$scratch/moved"
 run_installed "$scratch/moved/bin/horizon" "$version"
+check_python "$scratch/moved"
 echo "install tree OK: $(cd "$scratch/moved" && find . -type f | wc -l) files, moved tree runs and plots from /tmp"

@@ -58,3 +58,26 @@ run_installed() {
     echo "note: /usr/bin/python3 has no matplotlib; the PNG was not drawn (the scripts were found)"
   fi
 }
+
+# check_python PREFIX [REAL_PREFIX]: the Python module (docs/python.md), when the build made it, lies in a
+# dist-packages directory that /usr/bin/python3 searches under REAL_PREFIX (/usr and /usr/local), and
+# imports and runs from PREFIX with nothing of the build tree.
+check_python() {
+  local prefix=$1 pkg rel
+  pkg=$(ls -d "$prefix"/lib/python3*/dist-packages/horizon 2> /dev/null | head -n 1 || true)
+  if [[ -z $pkg ]]; then
+    echo "note: no Python module installed (HORIZON_PYTHON off)"
+    return 0
+  fi
+  rel=${pkg#"$prefix"/}
+  rel=${rel%/horizon}
+  /usr/bin/python3 -c "import sys; sys.exit(0 if {'/usr/$rel', '/usr/local/$rel'} <= set(sys.path) else 1)" ||
+    fail "/usr/$rel and /usr/local/$rel are not both on /usr/bin/python3's sys.path"
+  for f in __init__.py __init__.pyi py.typed; do [[ -f $pkg/$f ]] || fail "$pkg/$f missing"; done
+  (cd /tmp && PYTHONPATH="$prefix/$rel" /usr/bin/python3 -c "
+import horizon
+assert horizon.__file__.startswith('$pkg'), horizon.__file__
+r = horizon.simulate('spin', duration_s=0.05)
+assert len(r['events']) > 0 and len(r['log']) == 50
+print(len(r['events']))") > "$scratch/python.out" 2>&1 || { cat "$scratch/python.out" >&2; fail "import horizon from $prefix failed"; }
+}

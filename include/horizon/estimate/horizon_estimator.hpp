@@ -8,6 +8,7 @@
 // path. Sign convention (docs/conventions.md): roll = -(image line angle).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -80,6 +81,9 @@ class HorizonEstimator {
   [[nodiscard]] const HoughAccumulator& accumulator() const noexcept;
   /// The columns the last on_tick() searched.
   [[nodiscard]] HoughGate last_gate() const noexcept;
+  /// The Kalman covariance of (angle [rad], rate [rad/s]) after the last tick, row-major
+  /// (P00 [rad²], P01, P10 [rad²/s], P11 [rad²/s²]); zero before the filter is locked.
+  [[nodiscard]] std::array<double, 4> covariance() const noexcept;
 
  private:
   struct Impl;
