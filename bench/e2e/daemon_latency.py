@@ -194,7 +194,7 @@ def run_mode(exe, recording, work, mode, duration_s, batch_us, trace_capacity, r
         return base
     with open(summary_path) as f:
         summary = json.load(f)
-    budget = json.loads(subprocess.run([exe, "trace", trace, "--json"], check=True, capture_output=True,
+    budget = json.loads(subprocess.run([exe, "trace", trace, "--json", "-"], check=True, capture_output=True,
                                        text=True).stdout)
     tick = pick(budget["stages"], "tick_wake")
     result = dict(base)

@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "command.hpp"
+#include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/io/safe_output.hpp"
@@ -161,8 +162,11 @@ void setup_convert(CLI::App& app, int& exit_code) {
                 "AEDAT 2.0 address layout davis|dvs128 (default: dvs128 for 128x128); ROS 2 EventPacket encoding "
                 "libcaer (default)|evt3");
   c->add_option("--topic", o->topic, "ROS 2 event topic (default /event_camera/events)");
-  c->add_option("--start", o->start_s, "skip the first SECONDS after the first timestamp (default 0)");
-  c->add_option("--duration", o->duration_s, "keep SECONDS from the start (default: to the end)");
+  // 1e9 s (32 years) bounds the µs arithmetic of the cut far below overflow.
+  c->add_option("--start", o->start_s, "skip the first SECONDS after the first timestamp (default 0)")
+      ->check(horizon::cli::number({"seconds", 0.0, 1e9, false, "32 years of recording"}));
+  c->add_option("--duration", o->duration_s, "keep SECONDS from the start (default: to the end)")
+      ->check(horizon::cli::number({"seconds", 0.0, 1e9, false, "32 years of recording"}));
   c->add_option("--crop", o->crop, "keep events with X <= x < X+W, Y <= y < Y+H (coordinates unchanged): X,Y,W,H");
   c->add_option("--polarity", o->polarity, "keep only ON or OFF events: on|off");
   c->add_option("--format", o->format, "override input format detection");

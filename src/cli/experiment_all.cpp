@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "guarded.hpp"
+#include "json_out.hpp"
 
 namespace horizon::cli::exp {
 namespace all {
@@ -167,7 +168,7 @@ void setup_all(CLI::App* parent, int& exit_code) {
     SimOptions sim;
     std::string out = "experiment-report";
     bool quick = false;
-    bool json = false;
+    std::string json;  ///< --json FILE|- (json_out.hpp)
   };
   auto o = std::make_shared<Opts>();
   CLI::App* c = parent->add_subcommand(
@@ -178,7 +179,7 @@ void setup_all(CLI::App* parent, int& exit_code) {
   c->add_option("--config", o->sim.config, "`horizon sim` TOML config applied first");
   c->add_flag("--quick", o->quick, "fewer rates and frequencies (smoke test, ~1 min)");
   c->add_flag("--quiet", o->sim.quiet, "no progress lines on stderr");
-  c->add_flag("--json", o->json, "print results.json on stdout at the end");
+  add_json_option(c, o->json, "results.json (also written to DIR)");
   on_run(c, exit_code, [o] {
     const auto wall0 = std::chrono::steady_clock::now();
     namespace fs = std::filesystem;
@@ -194,11 +195,8 @@ void setup_all(CLI::App* parent, int& exit_code) {
     md += "---\nWall time of this run: " + fmt(wall, 1) + " s.\n";
     write_text(dir / "report.md", md);
     write_text(dir / "results.json", res.dump(1) + "\n");
-    if (o->json) {
-      std::cout << res.dump(2) << "\n";
-    } else {
-      std::printf("wrote %s (%.1f s)\n", (dir / "report.md").string().c_str(), wall);
-    }
+    write_json(o->json, res.dump(2));
+    if (!json_to_stdout(o->json)) std::printf("wrote %s (%.1f s)\n", (dir / "report.md").string().c_str(), wall);
     if (!layout_failures.empty()) {
       std::string names;
       for (const auto& n : layout_failures) names += (names.empty() ? "" : ", ") + n;

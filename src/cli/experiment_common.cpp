@@ -16,6 +16,7 @@
 
 #include "horizon/error.hpp"
 #include "horizon/units.hpp"
+#include "json_out.hpp"
 
 extern char** environ;
 
@@ -164,8 +165,13 @@ TickLog read_tick_log(const fs::path& path) {
   return log;
 }
 
+bool emit_json(const OutputFlags& f, const nlohmann::json& j) {
+  write_json(f.json, j.dump(2));
+  return json_to_stdout(f.json);
+}
+
 void add_output_flags(CLI::App* sub, OutputFlags& f) {
-  sub->add_flag("--json", f.json, "print the result as JSON on stdout instead of text");
+  add_json_option(sub, f.json, "the result");
   sub->add_option("--plot", f.plot_dir, "write PNG plots and the JSON data behind them into DIR");
 }
 

@@ -66,10 +66,12 @@ std::vector<std::string> split_csv_row(const std::string& line);
 
 /// Output options every subcommand has.
 struct OutputFlags {
-  bool json = false;     ///< print the result as JSON on stdout
+  std::string json;      ///< --json FILE: the result as JSON ("-" = on stdout instead of the text)
   std::string plot_dir;  ///< write PNG plots (and the JSON behind them) here
 };
 void add_output_flags(CLI::App* sub, OutputFlags& flags);
+/// Writes `j` where --json says; true when it went to stdout (the caller prints no text).
+bool emit_json(const OutputFlags& flags, const nlohmann::json& j);
 
 /// Directory holding the plot_*.py scripts: $HORIZON_TOOLS_DIR, else
 /// <exe dir>/../share/horizon/plot (installed), else <exe dir>/share/horizon/plot

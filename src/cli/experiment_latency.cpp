@@ -15,6 +15,7 @@
 #include "experiment_common.hpp"
 #include "experiment_latency.hpp"
 #include "experiment_sim.hpp"
+#include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/analysis/latency_budget.hpp"
 #include "horizon/runtime/trace_export.hpp"
@@ -347,8 +348,11 @@ void setup_latency(CLI::App* parent, int& exit_code) {
   add_sim_flags(c, o->sim);
   c->add_option("--rates-dps", o->sweep.rates_dps, "constant rates of each ablation sweep [°/s]")
       ->delimiter(',')
-      ->capture_default_str();
-  c->add_option("--duration-s", o->sweep.duration_s, "seconds per rate")->capture_default_str();
+      ->capture_default_str()
+      ->check(number(kSimRate));
+  c->add_option("--duration-s", o->sweep.duration_s, "seconds per rate")
+      ->capture_default_str()
+      ->check(number(kSimSeconds));
   c->add_option("--trace", o->trace, "daemon trace: `horizon run --trace` Chrome JSON or `horizon trace --json` output")
       ->check(CLI::ExistingFile);
   c->add_flag("--both", o->both, "budget both driver presets (paper-era and low-latency)");
@@ -367,9 +371,7 @@ void setup_latency(CLI::App* parent, int& exit_code) {
     if (!o->out.plot_dir.empty()) {
       plot_or_warn("experiment latency", "plot_latency.py", o->out.plot_dir, "latency", latency_plot_json(rs));
     }
-    if (o->out.json) {
-      std::cout << j.dump(2) << "\n";
-    } else {
+    if (!emit_json(o->out, j)) {
       for (const auto& r : rs) print_latency(r);
     }
     return 0;

@@ -11,6 +11,7 @@
 
 #include "experiment_common.hpp"
 #include "experiment_sim.hpp"
+#include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/units.hpp"
 
@@ -81,8 +82,11 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
   add_sim_flags(c, o->sim);
   c->add_option("--rates-dps", o->sweep.rates_dps, "simulation: constant roll rates [°/s]")
       ->delimiter(',')
-      ->capture_default_str();
-  c->add_option("--duration-s", o->sweep.duration_s, "simulation: seconds per rate")->capture_default_str();
+      ->capture_default_str()
+      ->check(number(kSimRate));
+  c->add_option("--duration-s", o->sweep.duration_s, "simulation: seconds per rate")
+      ->capture_default_str()
+      ->check(number(kSimSeconds));
   c->add_option("--skip-s", o->sweep.skip_s, "seconds at the start of each run/log not scored")->capture_default_str();
   c->add_option("--floor-ratio", o->sweep.floor_ratio, "a point enters the linear fit if RMSE ≥ ratio × floor")
       ->capture_default_str();
@@ -122,11 +126,7 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
         plot_or_warn("experiment rmse-speed", script, o->out.plot_dir, stem, data);
       }
     }
-    if (o->out.json) {
-      std::cout << j.dump(2) << "\n";
-    } else {
-      print_text(r, what);
-    }
+    if (!emit_json(o->out, j)) print_text(r, what);
     return r.linear.ok || r.quadrature.ok ? 0 : 3;
   });
 }

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <tuple>
 
+#include "flag_values.hpp"
 #include "horizon/analysis/metrics.hpp"
 #include "horizon/units.hpp"
 #include "sim_config.hpp"
@@ -17,8 +18,11 @@ namespace horizon::cli::exp {
 void add_sim_flags(CLI::App* sub, SimOptions& o) {
   sub->add_option("--driver", o.driver, "camera driver settings: paper-era (libcaer defaults) | low-latency (horizon)")
       ->capture_default_str();
-  sub->add_option("--extra-delay-ms", o.extra_delay_ms, "inject this extra camera→host delay [ms]")
-      ->capture_default_str();
+  // µs, as `horizon sim --extra-delay-us` and the key sim.extra_delay_us (one spelling per setting).
+  sub->add_option_function<double>(
+         "--extra-delay-us", [&o](const double& us) { o.extra_delay_ms = us / 1000.0; },
+         "inject this extra camera→host delay [µs] (default 0)")
+      ->check(number({"microseconds", 0.0, 1e6, false, "a second of delay; the estimator's window is 3 ms"}));
   sub->add_option("--mode", o.mode, "estimator mode: paper | refined")->capture_default_str();
   sub->add_option("--seed", o.seed, "simulation seed")->capture_default_str();
   sub->add_option("--config", o.config, "`horizon sim` TOML config applied before the flags");
@@ -58,7 +62,7 @@ runtime::SimLoopConfig base_sim_config(const SimOptions& o) {
   } else {
     throw UsageError("--actuator: unknown value '" + o.actuator + "' (expected auto, paper-era or horizon)");
   }
-  if (!(o.extra_delay_ms >= 0.0)) throw UsageError("--extra-delay-ms must be ≥ 0");
+  if (!(o.extra_delay_ms >= 0.0)) throw UsageError("--extra-delay-us must be ≥ 0");
   c.extra_delay_us = o.extra_delay_ms * 1000.0;
   // The estimator caps its window at window_us before the tick. An injected
   // transport delay d would push every event past that cap, so the cap moves by

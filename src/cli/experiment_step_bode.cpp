@@ -9,12 +9,14 @@
 #include <algorithm>
 #include <cstdio>
 #include <iostream>
+#include <numbers>
 #include <optional>
 #include <random>
 #include <span>
 
 #include "experiment_common.hpp"
 #include "experiment_sim.hpp"
+#include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/analysis/inertia.hpp"
 #include "horizon/analysis/metrics.hpp"
@@ -23,6 +25,10 @@
 #include "horizon/units.hpp"
 
 namespace horizon::cli::exp {
+
+// The highest Bode frequency: a reference period must span at least 10 ticks of the 1 kHz loop.
+constexpr double kMaxBodeW = 2.0 * std::numbers::pi * 100.0;
+constexpr const char* kMaxBodeWhy = "2π·100 Hz: a reference period must span at least 10 ticks of the 1 kHz loop";
 
 std::vector<runtime::SimFeedback> parse_feedback(const std::string& f) {
   if (f == "vision") return {runtime::SimFeedback::kVision};
@@ -212,16 +218,26 @@ void add_bode_flags(CLI::App* c, BodeFlags& b) {
   c->add_option("--feedback", b.feedback, "vision | encoder | both")->capture_default_str();
   c->add_option("--plant", b.plant, "sim (closed-loop simulator) | model (the fitted model itself, known parameters)")
       ->capture_default_str();
-  c->add_option("--w-min", b.sweep.w_min, "lowest frequency [rad/s]")->capture_default_str();
-  c->add_option("--w-max", b.sweep.w_max, "highest frequency [rad/s]")->capture_default_str();
-  c->add_option("--points", b.sweep.points, "log-spaced frequencies")->capture_default_str();
-  c->add_option("--amplitude-deg", b.sweep.amplitude_deg, "reference amplitude [°]")->capture_default_str();
-  c->add_option("--restarts", b.sweep.starts, "Nelder–Mead random restarts")->capture_default_str();
+  const NumberRule w{"rad/s", 0.1, kMaxBodeW, false, kMaxBodeWhy};
+  c->add_option("--w-min", b.sweep.w_min, "lowest frequency [rad/s]")->capture_default_str()->check(number(w));
+  c->add_option("--w-max", b.sweep.w_max, "highest frequency [rad/s]")->capture_default_str()->check(number(w));
+  c->add_option("--points", b.sweep.points, "log-spaced frequencies")
+      ->capture_default_str()
+      ->check(integer("frequencies", 2, 200));
+  c->add_option("--amplitude-deg", b.sweep.amplitude_deg, "reference amplitude [°]")
+      ->capture_default_str()
+      ->check(number({"degrees", 0.0, 180.0, true}));
+  c->add_option("--restarts", b.sweep.starts, "Nelder–Mead random restarts")
+      ->capture_default_str()
+      ->check(integer("restarts", 1, 10000));
   c->add_option("--min-periods", b.sweep.min_periods, "whole periods analysed per frequency, at least")
       ->capture_default_str();
   c->add_option("--min-analysis-s", b.sweep.min_analysis_s, "analysed time per frequency, at least [s] (whole periods)")
-      ->capture_default_str();
-  c->add_option("--settle-s", b.sweep.settle_s, "discarded start of each run [s]")->capture_default_str();
+      ->capture_default_str()
+      ->check(number({"seconds", 0.0, 3600.0, true, "an hour of simulated time per frequency"}));
+  c->add_option("--settle-s", b.sweep.settle_s, "discarded start of each run [s]")
+      ->capture_default_str()
+      ->check(number({"seconds", 0.0, 3600.0}));
   c->add_option("--segments", b.sweep.segments, "batch-means parts for the per-point uncertainty")
       ->capture_default_str();
   c->add_option("--min-snr", b.sweep.snr_rule.min_snr, "weighted/joint fits drop points with |H|/σ below this")
@@ -239,7 +255,9 @@ void add_bode_flags(CLI::App* c, BodeFlags& b) {
   c->add_option("--model-t-s", b.model.t_pole_s, "--plant model: T [s]")->capture_default_str();
   c->add_option("--model-td-s", b.model.delay_s, "--plant model: Td [s]")->capture_default_str();
   c->add_option("--model-noise-deg", b.noise_deg, "--plant model: output noise σ [°]")->capture_default_str();
-  c->add_option("--plant-inertia", b.plant_inertia, "sim: plant inertia [kg·m²] (gains stay at kp, kd)");
+  c->add_option("--plant-inertia", b.plant_inertia,
+                "sim: plant inertia [kg·m²] (gains stay at kp, kd; default: the plant's)")
+      ->check(number({"kg·m²", 0.0, 10.0}));
 }
 
 void add_seeds_flag(CLI::App* c, BodeFlags& b) {
@@ -252,6 +270,8 @@ void add_seeds_flag(CLI::App* c, BodeFlags& b) {
 
 std::vector<BodeResult> run_bode(const SimOptions& sim, const BodeFlags& b) {
   std::vector<BodeResult> out;
+  if (!(b.sweep.w_min < b.sweep.w_max))
+    throw UsageError(fmt::format("--w-min {:g} must be below --w-max {:g} (rad/s)", b.sweep.w_min, b.sweep.w_max));
   if (b.sweep.segments < 2) throw UsageError("--segments must be ≥ 2");
   if (b.sweep.min_periods < 1) throw UsageError("--min-periods must be ≥ 1");
   if (!(b.sweep.snr_rule.min_snr > 0)) throw UsageError("--min-snr must be > 0");
@@ -322,8 +342,12 @@ void setup_step(CLI::App* parent, int& exit_code) {
       "step", "closed-loop 90° step, vision vs encoder feedback: rise, overshoot, settling, fluctuation");
   add_sim_flags(c, o->sim);
   c->add_option("--feedback", o->feedback, "vision | encoder | both")->capture_default_str();
-  c->add_option("--step-deg", o->step_deg, "step height [°]")->capture_default_str();
-  c->add_option("--duration-s", o->duration_s, "run length [s] (step at 0.5 s)")->capture_default_str();
+  c->add_option("--step-deg", o->step_deg, "step height [°]")
+      ->capture_default_str()
+      ->check(number({"degrees", -360.0, 360.0, false, "a step of at most one turn"}));
+  c->add_option("--duration-s", o->duration_s, "run length [s] (step at 0.5 s)")
+      ->capture_default_str()
+      ->check(number({"seconds", 1.5, 3600.0, true, "an hour of simulated time"}));
   c->add_option("--log-in", o->logs, "analyse closed-loop logs with ref_angle_deg / angle_des_deg and true_angle_deg")
       ->check(CLI::ExistingFile);
   add_output_flags(c, o->out);
@@ -357,11 +381,7 @@ void setup_step(CLI::App* parent, int& exit_code) {
       break;
     }
     if (!o->out.plot_dir.empty()) plot_or_warn("experiment step", "plot_step.py", o->out.plot_dir, "step", pj);
-    if (o->out.json) {
-      std::cout << j.dump(2) << "\n";
-    } else {
-      print_steps(runs, o->step_deg, o->sim.driver);
-    }
+    if (!emit_json(o->out, j)) print_steps(runs, o->step_deg, o->sim.driver);
     return 0;
   });
 }
@@ -438,9 +458,7 @@ void setup_bode(CLI::App* parent, int& exit_code) {
         plot_or_warn("experiment bode", "plot_repeat.py", o->out.plot_dir, "bode_repeat", rj);
       }
     }
-    if (o->out.json) {
-      std::cout << j.dump(2) << "\n";
-    } else {
+    if (!emit_json(o->out, j)) {
       for (const auto& r : results) print_bode(r);
       for (const auto& rep : repeats) print_repeat(rep);
       if (o->bode.plant == "model") {
@@ -567,10 +585,7 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
       const nlohmann::json pj = {{"series", nlohmann::json::array({*e.bode})}};
       plot_or_warn("experiment inertia", "plot_bode.py", o->out.plot_dir, "inertia_bode", pj);
     }
-    if (o->out.json)
-      std::cout << j.dump(2) << "\n";
-    else
-      print_inertia(e, *o);
+    if (!emit_json(o->out, j)) print_inertia(e, *o);
     return 0;
   });
 }

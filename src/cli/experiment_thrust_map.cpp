@@ -174,10 +174,7 @@ void setup_thrust_map(CLI::App* parent, int& exit_code) {
     if (!o->output.plot_dir.empty())
       plot_or_warn("experiment thrust-map", "plot_thrust_map.py", o->output.plot_dir, "thrust_map",
                    thrust_plot_json(d, fits));
-    if (o->output.json)
-      std::cout << j.dump(2) << "\n";
-    else
-      std::cout << toml;
+    if (!emit_json(o->output, j)) std::cout << toml;
     return 0;
   });
 }

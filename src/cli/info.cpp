@@ -18,6 +18,7 @@
 #include "horizon/io/event_reader.hpp"
 #include "horizon/io/summary.hpp"
 #include "io_common.hpp"
+#include "json_out.hpp"
 
 namespace {
 
@@ -26,7 +27,7 @@ namespace fs = std::filesystem;
 struct InfoOptions {
   std::vector<std::string> paths;
   std::string format;
-  bool json = false;
+  std::string json;  ///< --json FILE|- (json_out.hpp): one JSON object per recording per line
   bool keep_going = false;
 };
 
@@ -77,7 +78,7 @@ void print_table(const std::vector<Row>& rows, bool with_file) {
 }
 
 // Returns 0 complete, 2 incomplete; throws when the file cannot be opened.
-int info_one(const fs::path& path, const InfoOptions& o, std::vector<Row>& rows, bool detail) {
+int info_one(const fs::path& path, const InfoOptions& o, std::vector<Row>& rows, bool detail, std::string& json_lines) {
   using namespace horizon;
   auto reader = io::open_reader(path, cli::reader_options(o.format, o.keep_going));
   const auto s = io::summarize(*reader);
@@ -85,7 +86,7 @@ int info_one(const fs::path& path, const InfoOptions& o, std::vector<Row>& rows,
   const std::string fmt(io::to_string(info.format));
   const auto layout = info.attributes.find("layout");
   const bool inferred = info.attributes.count("layout_inferred") != 0;
-  if (o.json) {
+  if (!o.json.empty()) {
     nlohmann::json j;
     j["file"] = info.file;
     j["format"] = fmt;
@@ -121,7 +122,10 @@ int info_one(const fs::path& path, const InfoOptions& o, std::vector<Row>& rows,
     auto& errs = j["errors"] = nlohmann::json::array();
     for (const auto& e : reader->errors())
       errs.push_back({{"offset", e.offset}, {"expected", e.expected}, {"message", e.message()}});
-    std::printf("%s\n", j.dump().c_str());
+    json_lines += j.dump() + "\n";
+  }
+  if (horizon::cli::json_to_stdout(o.json)) {
+    // the JSON replaces the text
   } else if (detail) {
     std::printf("file:        %s\n", info.file.c_str());
     std::printf("format:      %s\n", fmt.c_str());
@@ -214,16 +218,18 @@ int run_info(const InfoOptions& o) {
     }
   }
   std::vector<Row> rows;
+  std::string json_lines;
   const bool detail = files.size() == 1;
   for (const auto& f : files) {
     try {
-      rc = std::max(rc, info_one(f, o, rows, detail));
+      rc = std::max(rc, info_one(f, o, rows, detail, json_lines));
     } catch (const std::exception& e) {
       std::fprintf(stderr, "horizon info: error: %s\n", e.what());
       rc = std::max(rc, code_of(e));
     }
   }
-  if (!o.json && !detail && !rows.empty()) print_table(rows, true);
+  if (!horizon::cli::json_to_stdout(o.json) && !detail && !rows.empty()) print_table(rows, true);
+  if (!o.json.empty()) horizon::cli::write_json(o.json, json_lines);
   return rc;
 }
 
@@ -234,7 +240,7 @@ void setup_info(CLI::App& app, int& exit_code) {
                 "recordings or folders (AEDAT 2/3.1/4, ECD text, ROS 1/2 bags incl. MCAP, Prophesee RAW/DAT, HDF5, "
                 "horizon capture)")
       ->required();
-  c->add_flag("--json", o->json, "print one JSON object per recording per line instead of text");
+  horizon::cli::add_json_option(c, o->json, "one object per recording per line");
   c->add_option(
       "--format", o->format,
       "override content detection: aedat2|aedat3|aedat4|text|rosbag1|rosbag2|mcap|evt2|evt3|dat|hdf5|capture");

@@ -29,12 +29,23 @@ struct ReplayStats {
   std::uint64_t imu_samples = 0;
   double wall_s = 0.0;
   bool complete = true;
+  std::uint64_t gaps = 0;            ///< forward timestamp jumps longer than max_gap_us, skipped without ticks
+  std::int64_t gap_skipped_us = 0;   ///< recording time skipped in them
+  std::int64_t first_gap_at_us = 0;  ///< time of the last event before the first gap
+  std::int64_t first_gap_us = 0;     ///< length of the first gap
 };
 
+/// Default bound on the recording time ticked through without an event (`horizon replay --max-gap-s`).
+inline constexpr std::int64_t kDefaultMaxGapUs = 1'000'000;
+
 /// Runs the estimator over `reader`. tick_us: tick period in camera time;
-/// realtime: sleep so ticks follow the recording's timing.
+/// realtime: sleep so ticks follow the recording's timing. A forward jump of the
+/// timestamps by more than max_gap_us is not ticked through: one tick closes the
+/// period before it, the next tick is the first one at or after the event
+/// (counted in ReplayStats::gaps), so the work stays bounded by the data.
 inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimator& est, std::int64_t tick_us,
-                              bool realtime, const std::function<void(const ReplayTick&)>& on_tick = {}) {
+                              bool realtime, const std::function<void(const ReplayTick&)>& on_tick = {},
+                              std::int64_t max_gap_us = kDefaultMaxGapUs) {
   using Clock = std::chrono::steady_clock;
   ReplayStats s;
   io::BatchView b;
@@ -45,7 +56,7 @@ inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimato
   std::uint64_t packet_id = 0;
   const auto wall0 = Clock::now();
   auto tick = [&](std::int64_t t) {
-    if (realtime) std::this_thread::sleep_until(wall0 + std::chrono::microseconds(t - first_tick));
+    if (realtime) std::this_thread::sleep_until(wall0 + std::chrono::microseconds(t - first_tick - s.gap_skipped_us));
     ReplayTick rt;
     rt.est = est.on_tick(t);
     rt.imu = have_imu ? &last_imu : nullptr;
@@ -90,6 +101,16 @@ inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimato
       while (imu_i < b.imu.size() && b.imu[imu_i].t_us <= next_tick) {
         last_imu = b.imu[imu_i++];
         have_imu = true;
+      }
+      if (ev[j].t_us - next_tick > max_gap_us) {  // a jump in the timestamps: close this period, skip the rest
+        tick(next_tick);
+        const std::int64_t resume = (ev[j].t_us / tick_us) * tick_us + (ev[j].t_us % tick_us != 0 ? tick_us : 0);
+        if (s.gaps++ == 0) {
+          s.first_gap_at_us = j > 0 ? ev[j - 1].t_us : next_tick;
+          s.first_gap_us = ev[j].t_us - s.first_gap_at_us;
+        }
+        s.gap_skipped_us += resume - next_tick - tick_us;
+        next_tick = resume;
       }
       while (ev[j].t_us > next_tick) {
         tick(next_tick);

@@ -19,6 +19,7 @@
 #include <optional>
 
 #include "command.hpp"
+#include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/io/capture.hpp"
 #include "horizon/runtime/clock.hpp"
@@ -33,7 +34,7 @@ namespace {
 struct RecordOptions {
   std::string out;
   std::string config;
-  double duration_s = -1.0;
+  std::optional<double> duration_s;
   bool zstd = false;
   bool no_rt = false;
   bool quiet = false;
@@ -84,7 +85,7 @@ io::CaptureHeader make_header(const runtime::DaemonConfig& cfg, runtime::CameraS
 runtime::DaemonConfig record_config(const RecordOptions& o) {
   using namespace horizon::runtime;
   DaemonConfig cfg = o.config.empty() ? parse_config("", "") : load_config(o.config);
-  if (o.duration_s >= 0) cfg.daemon.duration_s = o.duration_s;
+  if (o.duration_s) cfg.daemon.duration_s = *o.duration_s;
   if (o.no_rt) cfg.rt.enabled = false;
   validate_config(cfg);
   return cfg;
@@ -188,9 +189,10 @@ void setup_record(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "record", "Run the daemon with its camera and write every raw USB transfer to a horizon capture (.hcap)");
   cmd->add_option("-o,--out", opts->out, "Capture file to write")->required();
-  cmd->add_option("-c,--config", opts->config, "TOML config (default: the simulated closed loop)");
-  cmd->add_option("--duration-s", opts->duration_s, "Stop after this many seconds (0 = until SIGINT/SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("-c,--config", opts->config, "TOML config (default: none, the simulated closed loop)");
+  cmd->add_option("--duration-s", opts->duration_s,
+                  "Stop after this many seconds (default: daemon.duration_s, 0 = until SIGINT/SIGTERM)")
+      ->check(number(kDaemonDuration));
   cmd->add_flag("--zstd", opts->zstd, "Compress chunks with zstd (costs CPU on the loop)");
   cmd->add_flag("--no-rt", opts->no_rt, "Skip SCHED_FIFO / affinity / mlockall");
   cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");

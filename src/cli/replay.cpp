@@ -24,12 +24,14 @@
 
 #include "c_file.hpp"
 #include "command.hpp"
+#include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/estimate/horizon_estimator.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/units.hpp"
 #include "io_common.hpp"
 #include "io_replay.hpp"
+#include "json_out.hpp"
 
 namespace {
 using horizon::RuntimeFailure;
@@ -47,10 +49,17 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 
 struct ReplayOptions {
-  std::string file, mode = "paper", pace = "max", log, json, format;
+  std::string file, preset = "best", mode, pace = "max", log, json, format;
   double rate_hz = 1000.0;
+  double max_gap_s = 1.0;
   bool keep_going = false;
+  bool print_config = false;
 };
+
+/// The estimator mode in force: --mode, else the preset's (best: refined, paper: paper).
+std::string effective_mode(const ReplayOptions& o) {
+  return o.mode.empty() ? (o.preset == "paper" ? "paper" : "refined") : o.mode;
+}
 
 // Ground-truth roll [deg] about the camera z axis at t, relative to the first pose.
 class TruthTrack {
@@ -95,14 +104,10 @@ class TruthTrack {
 horizon::estimate::EstimatorConfig estimator_config(const ReplayOptions& o) {
   using namespace horizon;
   estimate::EstimatorConfig cfg;
-  if (o.mode == "paper")
-    cfg.mode = estimate::Mode::kPaper;
-  else if (o.mode == "refined")
-    cfg.mode = estimate::Mode::kRefined;
-  else
-    throw UsageError("--mode " + o.mode + ": expected paper or refined");
-  if (o.pace != "max" && o.pace != "realtime") throw UsageError("--pace " + o.pace + ": expected max or realtime");
-  if (!(o.rate_hz > 0 && o.rate_hz <= 1e6)) throw UsageError("--rate-hz: expected 0 < rate ≤ 1e6");
+  (void)cli::choose<bool>("--preset", o.preset, {{"best", true}, {"paper", false}});
+  cfg.mode = cli::choose<estimate::Mode>("--mode", effective_mode(o),
+                                         {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}});
+  (void)cli::choose<bool>("--pace", o.pace, {{"max", false}, {"realtime", true}});
   return cfg;
 }
 
@@ -163,7 +168,10 @@ nlohmann::json summary_json(const ReplayOptions& o, const horizon::io::EventRead
   nlohmann::json j;
   j["file"] = reader.info().file;
   j["format"] = std::string(io::to_string(reader.info().format));
-  j["mode"] = o.mode;
+  j["preset"] = o.preset;
+  j["mode"] = effective_mode(o);
+  j["trigger"] = "tick";
+  j["rate_hz"] = o.rate_hz;
   j["pace"] = o.pace;
   j["events"] = s.events;
   j["ticks"] = s.ticks;
@@ -187,6 +195,8 @@ nlohmann::json summary_json(const ReplayOptions& o, const horizon::io::EventRead
   j["process_cpu_events_per_s"] = per_s(t.process_cpu_s);
   j["peak_rss_kib"] = t.peak_rss_kib;
   j["dropped_events"] = est.dropped_events();
+  j["gaps"] = s.gaps;
+  j["gap_skipped_s"] = static_cast<double>(s.gap_skipped_us) * 1e-6;
   j["complete"] = s.complete;
   return j;
 }
@@ -194,6 +204,14 @@ nlohmann::json summary_json(const ReplayOptions& o, const horizon::io::EventRead
 int run(const ReplayOptions& o) {
   using namespace horizon;
   estimate::EstimatorConfig cfg = estimator_config(o);
+  if (o.print_config) {
+    std::printf(
+        "# effective `horizon replay` settings: preset %s: %s estimator, tick trigger\npreset = \"%s\"\nmode = "
+        "\"%s\"\ntrigger = \"tick\"\nrate_hz = %g\npace = \"%s\"\nmax_gap_s = %g\nformat = \"%s\"\n",
+        o.preset.c_str(), effective_mode(o).c_str(), o.preset.c_str(), effective_mode(o).c_str(), o.rate_hz,
+        o.pace.c_str(), o.max_gap_s, o.format.empty() ? "auto" : o.format.c_str());
+    return 0;
+  }
   Throughput tp;
   const auto open_t0 = std::chrono::steady_clock::now();
   auto reader = io::open_reader(o.file, cli::reader_options(o.format, o.keep_going));
@@ -205,13 +223,16 @@ int run(const ReplayOptions& o) {
   std::uint64_t locked_ticks = 0;
   const auto tick_us = static_cast<std::int64_t>(std::llround(1e6 / o.rate_hz));
   const double cpu0 = process_cpu_s();
-  const auto s = cli::run_replay(*reader, est, tick_us, o.pace == "realtime", [&](const cli::ReplayTick& t) {
-    if (t.est.locked) {
-      rate_sum += t.est.rate_rad_s * units::kDegPerRad;
-      ++locked_ticks;
-    }
-    csv.write(t);
-  });
+  const auto s = cli::run_replay(
+      *reader, est, tick_us, o.pace == "realtime",
+      [&](const cli::ReplayTick& t) {
+        if (t.est.locked) {
+          rate_sum += t.est.rate_rad_s * units::kDegPerRad;
+          ++locked_ticks;
+        }
+        csv.write(t);
+      },
+      static_cast<std::int64_t>(std::llround(o.max_gap_s * 1e6)));
   tp.loop_cpu_s = process_cpu_s() - cpu0;
   csv.close();
   // Whole process so far (the JSON write below is not counted).
@@ -222,18 +243,20 @@ int run(const ReplayOptions& o) {
   tp.peak_rss_kib = ru.ru_maxrss;
   const nlohmann::json j =
       summary_json(o, *reader, est, s, tp, locked_ticks ? rate_sum / static_cast<double>(locked_ticks) : 0.0);
-  if (!o.json.empty()) {
-    std::ofstream f(o.json);
-    f << j.dump(2) << "\n";
-    if (!f) throw RuntimeFailure(o.json + ": write failed");
-  }
+  horizon::cli::write_json(o.json, j.dump(2));
+  if (s.gaps > 0)
+    std::fprintf(stderr,
+                 "horizon replay: warning: the timestamps jump forward %llu times by more than --max-gap-s %g "
+                 "(first: %.6f s after t = %lld us); %.3f s of recording time skipped without ticks\n",
+                 static_cast<unsigned long long>(s.gaps), o.max_gap_s, static_cast<double>(s.first_gap_us) * 1e-6,
+                 static_cast<long long>(s.first_gap_at_us), static_cast<double>(s.gap_skipped_us) * 1e-6);
   std::fprintf(stderr,
-               "horizon replay: %llu events, %llu ticks, valid %.1f %%, loop %.3f s wall, %.2f M events/s "
-               "(%.2f M per CPU s); process %.3f s, %.2f M events/s\n",
-               static_cast<unsigned long long>(s.events), static_cast<unsigned long long>(s.ticks),
-               100.0 * j["valid_fraction"].get<double>(), s.wall_s, j["loop_events_per_s"].get<double>() * 1e-6,
-               j["loop_cpu_events_per_s"].get<double>() * 1e-6, tp.process_wall_s,
-               j["process_events_per_s"].get<double>() * 1e-6);
+               "horizon replay: preset %s: %s estimator, tick trigger (%g Hz); %llu events, %llu ticks, valid %.1f "
+               "%%, loop %.3f s wall, %.2f M events/s (%.2f M per CPU s); process %.3f s, %.2f M events/s\n",
+               o.preset.c_str(), effective_mode(o).c_str(), o.rate_hz, static_cast<unsigned long long>(s.events),
+               static_cast<unsigned long long>(s.ticks), 100.0 * j["valid_fraction"].get<double>(), s.wall_s,
+               j["loop_events_per_s"].get<double>() * 1e-6, j["loop_cpu_events_per_s"].get<double>() * 1e-6,
+               tp.process_wall_s, j["process_events_per_s"].get<double>() * 1e-6);
   for (const auto& e : reader->errors()) std::fprintf(stderr, "horizon replay: error: %s\n", e.message().c_str());
   return s.complete ? 0 : static_cast<int>(ErrorKind::kInput);
 }
@@ -243,12 +266,24 @@ void setup_replay(CLI::App& app, int& exit_code) {
   CLI::App* c =
       app.add_subcommand("replay", "run the horizon estimator on a recording with 1 kHz ticks in recording time");
   c->add_option("file", o->file, "recording (any supported format)")->required();
-  c->add_option("--mode", o->mode, "estimator: paper (default) or refined");
-  c->add_option("--pace", o->pace, "max (default: as fast as possible) or realtime");
-  c->add_option("--log", o->log, "per-tick CSV (columns of `horizon sim --log`)");
-  c->add_option("--json", o->json, "summary JSON: events, ticks, valid_fraction, loop and process throughput");
-  c->add_option("--rate-hz", o->rate_hz, "tick rate in recording time (default 1000)");
-  c->add_option("--format", o->format, "override input format detection");
+  c->add_option("--preset", o->preset,
+                "best (refined estimator) | paper (the paper's estimator); the estimate is sampled on the tick in "
+                "both")
+      ->capture_default_str();
+  c->add_option("--mode", o->mode, "estimator: paper | refined (default: the preset's, refined)");
+  c->add_option("--pace", o->pace, "max (as fast as possible) | realtime")->capture_default_str();
+  c->add_option("--log", o->log, "per-tick CSV (columns of `horizon sim --log`; default: none)");
+  horizon::cli::add_json_option(c, o->json, "the summary (events, ticks, valid_fraction, loop and process throughput)");
+  c->add_option("--rate-hz", o->rate_hz, "tick rate in recording time [Hz]")
+      ->capture_default_str()
+      ->check(horizon::cli::number({"Hz", 0.0, 1e6, true, "a tick per microsecond, the timestamps' resolution"}));
+  c->add_option("--max-gap-s", o->max_gap_s,
+                "a forward jump of the timestamps longer than this is skipped with a warning instead of ticked "
+                "through [s]")
+      ->capture_default_str()
+      ->check(horizon::cli::number({"seconds", 0.0, 86400.0, true, "a day of recording time ticked through"}));
+  c->add_flag("--print-config", o->print_config, "print the effective settings (preset first) and exit");
+  c->add_option("--format", o->format, "override input format detection (default: detected)");
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
   horizon::cli::on_run(c, exit_code, [o] { return run(*o); });
 }

@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <optional>
 
 #include "command.hpp"
 #include "flag_values.hpp"
@@ -11,13 +12,18 @@
 #include "horizon/runtime/daemon.hpp"
 #include "horizon/runtime/davis_camera.hpp"
 #include "horizon/runtime/reactor.hpp"
+#include "json_out.hpp"
 
 namespace horizon::cli {
 namespace {
 
+constexpr std::initializer_list<std::pair<const char*, runtime::Preset>> kPresetNames{
+    {"best", runtime::Preset::kBest}, {"paper", runtime::Preset::kPaper}};
+
 struct RunOptions {
   std::string config;
-  double duration_s = -1.0;
+  std::string preset;
+  std::optional<double> duration_s;
   std::string trace;
   std::string trigger;
   std::string json;
@@ -26,6 +32,7 @@ struct RunOptions {
   std::string replay;
   bool replay_loop = false;
   bool print_config = false;
+  bool rt = false;
   bool no_rt = false;
   bool no_shed = false;
   bool quiet = false;
@@ -34,8 +41,10 @@ struct RunOptions {
 /// Defaults (or --config), then the flags; validated.
 runtime::DaemonConfig daemon_config(const RunOptions& o) {
   using namespace horizon::runtime;
-  DaemonConfig cfg = o.config.empty() ? parse_config("", "") : load_config(o.config);
-  if (o.duration_s >= 0) cfg.daemon.duration_s = o.duration_s;
+  std::optional<Preset> preset;
+  if (!o.preset.empty()) preset = choose<Preset>("--preset", o.preset, kPresetNames);
+  DaemonConfig cfg = o.config.empty() ? parse_config("", "", preset) : load_config(o.config, preset);
+  if (o.duration_s) cfg.daemon.duration_s = *o.duration_s;
   if (!o.trace.empty()) cfg.trace.file = o.trace;
   if (!o.trigger.empty())
     cfg.daemon.trigger =
@@ -54,6 +63,7 @@ runtime::DaemonConfig daemon_config(const RunOptions& o) {
     if (cfg.encoder.kind == EncoderKind::kSim) cfg.encoder.kind = EncoderKind::kNone;
   }
   if (o.replay_loop) cfg.replay.loop = true;
+  if (o.rt) cfg.rt.enabled = true;
   if (o.no_rt) cfg.rt.enabled = false;
   validate_config(cfg);
   return cfg;
@@ -75,12 +85,8 @@ int run_daemon(const RunOptions& o) {
     daemon.set_shedding(off);
   }
   const int rc = daemon.run();  // non-zero: the trace could not be written at exit
-  std::fputs(daemon.summary_text().c_str(), stdout);
-  if (!o.json.empty()) {
-    std::ofstream out(o.json);
-    out << daemon.summary_json() << "\n";
-    if (!out) throw RuntimeFailure("cannot write summary '" + o.json + "'");
-  }
+  if (!json_to_stdout(o.json)) std::fputs(daemon.summary_text().c_str(), stdout);
+  write_json(o.json, daemon.summary_json());
   return rc == 0 ? 0 : static_cast<int>(ErrorKind::kRuntime);
 }
 
@@ -89,21 +95,32 @@ void setup_run(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "run", "Run the daemon: camera -> estimator -> PD -> motors on one reactor (simulated devices by default)");
   cmd->add_option("-c,--config", opts->config,
-                  "TOML config (default: the simulated closed loop, tools/horizon-sim.toml)");
-  cmd->add_option("--duration-s", opts->duration_s, "Stop after this many seconds (0 = until SIGINT/SIGTERM)")
-      ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--trace", opts->trace, "Write a Chrome Trace Event JSON file (Perfetto) at exit and on SIGUSR1");
-  cmd->add_option("--trigger", opts->trigger, "Control trigger: tick (every 1 ms) or packet (per USB packet)");
-  cmd->add_option("--motors", opts->motors, "Motor sink: sim, uart, both, none (overrides motors.sink)");
-  cmd->add_option("--uart", opts->uart, "UART device (overrides uart.device)");
+                  "TOML config (default: none, the simulated closed loop of tools/horizon-sim.toml)");
+  cmd->add_option("--preset", opts->preset,
+                  "best (default: refined estimator, packet trigger, low-latency driver) | paper (the paper's "
+                  "setup: paper estimator, 1 kHz tick trigger, paper-era DAVIS driver); applied before the config "
+                  "file's keys and the flags (overrides its top-level preset key)");
+  cmd->add_option("--duration-s", opts->duration_s,
+                  "Stop after this many seconds (default: daemon.duration_s, 0 = until SIGINT/SIGTERM)")
+      ->check(number(kDaemonDuration));
+  cmd->add_option("--trace", opts->trace,
+                  "Write a Chrome Trace Event JSON file (Perfetto) at exit and on SIGUSR1 (default: none)");
+  cmd->add_option("--trigger", opts->trigger,
+                  "Control trigger: tick (every 1 ms) or packet (per USB packet) (default: the preset's, packet)");
+  cmd->add_option("--motors", opts->motors, "Motor sink: sim, uart, both, none (default: motors.sink, sim)");
+  cmd->add_option("--uart", opts->uart, "UART device (default: uart.device, /dev/ttyACM0)");
   cmd->add_option(
       "--replay", opts->replay,
       "Replay camera: play this recording (capture or any format) in real time; sim motors/encoder become none "
       "(use --motors uart for frames)");
   cmd->add_flag("--loop", opts->replay_loop, "Replay camera: loop the recording (camera.replay.loop)");
-  cmd->add_option("--json", opts->json, "Write the final summary as JSON");
-  cmd->add_flag("--print-config", opts->print_config, "Print the effective configuration as TOML and exit");
-  cmd->add_flag("--no-rt", opts->no_rt, "Skip SCHED_FIFO / affinity / mlockall");
+  add_json_option(cmd, opts->json, "the final summary");
+  cmd->add_flag("--print-config", opts->print_config,
+                "Print the effective configuration as TOML (its preset first) and exit");
+  auto* rt = cmd->add_flag("--rt", opts->rt,
+                           "Take SCHED_FIFO priority rt.priority, pin to rt.cpu and mlockall (rt.enabled; default "
+                           "off, on in tools/horizon-robot.toml)");
+  cmd->add_flag("--no-rt", opts->no_rt, "No SCHED_FIFO / affinity / mlockall, whatever the config says")->excludes(rt);
   cmd->add_flag("--no-shed", opts->no_shed,
                 "Camera: decode every transfer however late (no shedding of data older than the estimator's window)");
   cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");

@@ -6,10 +6,13 @@
 // --events-out FILE (estimation-only scenarios) instead writes the simulated
 // camera's packets, as the host would receive them, to a horizon capture (DAVIS
 // wire bytes + virtual arrival times, zstd) for `horizon replay` and the bench.
+#include <fmt/format.h>
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <optional>
 #include <string>
 
@@ -22,6 +25,7 @@
 #include "horizon/protocol/davis_wire.hpp"
 #include "horizon/runtime/sim_loop.hpp"
 #include "horizon/runtime/sim_scenario.hpp"
+#include "json_out.hpp"
 #include "sim_config.hpp"
 
 namespace horizon::cli {
@@ -29,12 +33,48 @@ namespace {
 
 struct SimFlags {
   std::string scenario = "step";
-  std::optional<std::string> mode, loop, feedback, transport, fc;
+  std::optional<std::string> preset, mode, loop, feedback, transport, fc;
   std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
   std::optional<std::uint64_t> seed;
   std::string log_path, json_path, config_path, events_out;
   bool quiet = false;
+  bool print_config = false;
 };
+
+// Upper bounds of the simulated motion, and why (docs/simulator.md, "Limits").
+constexpr double kMaxRateDps = kSimRate.hi;
+constexpr const char* kMaxRateWhy = kSimRate.why_hi;
+constexpr double kMaxFreqHz = 100.0;
+constexpr const char* kMaxFreqWhy = "a sine period must span at least 10 ticks of the 1 kHz control loop";
+constexpr double kMaxDurationS = kSimSeconds.hi;
+constexpr const char* kMaxDurationWhy = kSimSeconds.why_hi;
+
+/// The motion the settings ask for stays within what the simulator renders: the
+/// peak disk/body rate (spin, ramp, sine 2π·f·A) ≤ kMaxRateDps, sine f ≤ tick_hz / 10.
+void check_motion_bounds(const SimSettings& st) {
+  const runtime::ScenarioOptions& o = st.scenario;
+  const double tick_hz = st.loop.tick_hz;
+  if (o.scenario == runtime::Scenario::kSine) {
+    const double f = o.freq_hz, a = o.amplitude_deg < 0 ? 30.0 : o.amplitude_deg;
+    if (f > tick_hz / 10.0)
+      throw UsageError(fmt::format("--freq-hz (sim.freq_hz): expected a finite number of Hz ≤ {:g}, got {:g} ({})",
+                                   tick_hz / 10.0, f, kMaxFreqWhy));
+    const double peak = 2.0 * std::numbers::pi * f * a;
+    if (peak > kMaxRateDps)
+      throw UsageError(
+          fmt::format("--freq-hz {:g} with --amplitude-deg {:g}: the sine's peak rate 2π·f·A = {:.0f} deg/s exceeds "
+                      "{:g} deg/s ({})",
+                      f, a, peak, kMaxRateDps, kMaxRateWhy));
+  }
+  if (o.max_rate_dps > kMaxRateDps)
+    throw UsageError(
+        fmt::format("--max-rate-dps (sim.max_rate_dps): expected a finite number of deg/s ≤ {:g}, got {:g} ({})",
+                    kMaxRateDps, o.max_rate_dps, kMaxRateWhy));
+  if (st.loop.duration_s > kMaxDurationS)
+    throw UsageError(
+        fmt::format("--duration-s (sim.duration_s): expected a finite number of seconds ≤ {:g}, got {:g} ({})",
+                    kMaxDurationS, st.loop.duration_s, kMaxDurationWhy));
+}
 
 /// --events-out: the camera + transport of the estimation-only loop (same seeds
 /// as SimLoop, so the file holds the packets `horizon sim` would deliver),
@@ -136,6 +176,8 @@ nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg
                       {"wall_s", s.wall_s},
                       {"scenario", std::string(runtime::scenario_name(cfg.scenario.scenario))},
                       {"mode", cfg.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined"},
+                      {"preset", cfg.preset ? std::string(runtime::to_string(*cfg.preset)) : std::string("none")},
+                      {"trigger", "tick"},
                       {"loop", cfg.loop.loop == runtime::SimLoopKind::kClosed ? "closed" : "estimate"},
                       {"feedback", cfg.loop.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder"},
                       {"duration_s", cfg.loop.duration_s},
@@ -158,6 +200,12 @@ SimSettings sim_settings(const SimFlags& fl) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--scenario: ") + e.what());
   }
+  // The preset first (the flag's, else best; a config file's sim.preset replaces best), then the file, then flags.
+  if (fl.preset) st.preset_from_flag = true;
+  apply_sim_preset(
+      st, fl.preset ? choose<runtime::Preset>("--preset", *fl.preset,
+                                              {{"best", runtime::Preset::kBest}, {"paper", runtime::Preset::kPaper}})
+                    : runtime::Preset::kBest);
   if (!fl.config_path.empty()) load_sim_toml(fl.config_path, st);
   if (fl.mode)
     st.loop.estimator.mode = choose<estimate::Mode>(
@@ -173,7 +221,10 @@ SimSettings sim_settings(const SimFlags& fl) {
   if (fl.transport)
     st.loop.transport = choose<sim::TransportConfig>(
         "--transport", *fl.transport,
-        {{"low_latency", sim::TransportConfig::low_latency()}, {"paper_era", sim::TransportConfig::paper_era()}});
+        {{"low-latency", sim::TransportConfig::low_latency()},
+         {"paper-era", sim::TransportConfig::paper_era()},
+         {"low_latency", sim::TransportConfig::low_latency()},  // the older spelling, still read
+         {"paper_era", sim::TransportConfig::paper_era()}});
   if (fl.max_rate_dps) st.scenario.max_rate_dps = at_least("--max-rate-dps", *fl.max_rate_dps, 0.0);
   if (fl.amplitude_deg) st.scenario.amplitude_deg = at_least("--amplitude-deg", *fl.amplitude_deg, 0.0);
   if (fl.freq_hz) st.scenario.freq_hz = at_least("--freq-hz", *fl.freq_hz, 0.0);
@@ -182,6 +233,7 @@ SimSettings sim_settings(const SimFlags& fl) {
   if (fl.speed_bin_dps) st.loop.speed_bin_dps = at_least("--speed-bin-dps", *fl.speed_bin_dps, 0.0, true);
   if (fl.seed) st.loop.seed = *fl.seed;
   finalize_sim_settings(st);
+  check_motion_bounds(st);
   return st;
 }
 
@@ -228,11 +280,13 @@ runtime::SimSummary run_loop(const SimSettings& st, TickLogFile& log, bool quiet
 void print_summary(const runtime::SimSummary& sum, const SimSettings& st) {
   const bool closed = st.loop.loop == runtime::SimLoopKind::kClosed;
   std::printf(
-      "horizon sim: scenario %s, %s loop%s, %s estimator, %.2f s simulated in %.2f s wall (%.1fx real time)\n",
+      "horizon sim: scenario %s, %s loop%s, preset %s: %s estimator, tick trigger (%.0f Hz), %.2f s simulated in "
+      "%.2f s wall (%.1fx real time)\n",
       std::string(runtime::scenario_name(st.scenario.scenario)).c_str(), closed ? "closed" : "estimation-only",
       closed ? (st.loop.feedback == runtime::SimFeedback::kVision ? " (vision feedback)" : " (encoder feedback)") : "",
-      st.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined", st.loop.duration_s, sum.wall_s,
-      sum.wall_s > 0 ? st.loop.duration_s / sum.wall_s : 0.0);
+      st.preset ? std::string(runtime::to_string(*st.preset)).c_str() : "none",
+      st.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined", st.loop.tick_hz, st.loop.duration_s,
+      sum.wall_s, sum.wall_s > 0 ? st.loop.duration_s / sum.wall_s : 0.0);
   std::printf("  events %llu (%.2f Mev/s), packets %llu\n", static_cast<unsigned long long>(sum.events),
               static_cast<double>(sum.events) / st.loop.duration_s * 1e-6,
               static_cast<unsigned long long>(sum.packets));
@@ -266,21 +320,17 @@ void print_summary(const runtime::SimSummary& sum, const SimSettings& st) {
 
 int run_sim(const SimFlags& fl) {
   const SimSettings st = sim_settings(fl);
+  if (fl.print_config) {
+    std::fputs(sim_settings_toml(st).c_str(), stdout);
+    return 0;
+  }
   if (!fl.events_out.empty()) return write_events(fl, st);
   TickLogFile log(fl.log_path);
-  // Check the JSON path before a long run, not after.
-  if (!fl.json_path.empty()) {
-    std::ofstream probe(fl.json_path, std::ios::app);
-    if (!probe) throw UsageError("--json " + fl.json_path + ": cannot open for writing");
-  }
+  // The JSON target was checked when the flags were parsed (json_out.hpp), before the run.
   const runtime::SimSummary sum = run_loop(st, log, fl.quiet);
   log.close();
-  if (!fl.json_path.empty()) {
-    std::ofstream out(fl.json_path, std::ios::trunc);
-    out << summary_json(sum, st).dump(2) << "\n";
-    if (!out) throw RuntimeFailure(fl.json_path + ": write failed");
-  }
-  print_summary(sum, st);
+  write_json(fl.json_path, summary_json(sum, st).dump(2));
+  if (!json_to_stdout(fl.json_path)) print_summary(sum, st);
   return 0;
 }
 
@@ -292,25 +342,39 @@ void setup_sim(CLI::App& app, int& exit_code) {
                          "(and, closed loop, the PD controller) against it. hold/step/sine default to --loop closed, "
                          "spin/ramp to --loop estimate.");
   cmd->add_option("--scenario", flags->scenario, "hold | step | spin | ramp | sine")->capture_default_str();
-  cmd->add_option("--mode", flags->mode, "estimator: paper (default) | refined");
+  cmd->add_option("--preset", flags->preset,
+                  "best (default: refined estimator, low-latency driver, horizon's UART chain) | paper (the paper's "
+                  "estimator, paper-era driver and UART chain); applied before --config and the flags");
+  cmd->add_option("--mode", flags->mode, "estimator: paper | refined (default: the preset's, refined)");
   cmd->add_option("--loop", flags->loop, "estimate (body follows the profile) | closed (PD tracks the disk)");
   cmd->add_option("--feedback", flags->feedback, "closed loop feedback: vision (default) | encoder");
-  cmd->add_option("--max-rate-dps", flags->max_rate_dps, "spin rate / ramp final rate [deg/s] (spin 360, ramp 1600)");
-  cmd->add_option("--amplitude-deg", flags->amplitude_deg, "step height / sine amplitude [deg] (step 90, sine 30)");
-  cmd->add_option("--freq-hz", flags->freq_hz, "sine frequency [Hz] (1)");
-  cmd->add_option("--duration-s", flags->duration_s, "simulated time [s] (hold 2, step 2.5, spin 3, ramp/sine 5)");
-  cmd->add_option("--seed", flags->seed, "random seed (1)");
+  cmd->add_option("--max-rate-dps", flags->max_rate_dps,
+                  "spin rate / ramp final rate [deg/s] (default: spin 360, ramp 1600)")
+      ->check(number(kSimRate));
+  cmd->add_option("--amplitude-deg", flags->amplitude_deg,
+                  "step height / sine amplitude [deg] (default: step 90, sine 30)")
+      ->check(number({"degrees", 0.0, 3600.0, false, "ten turns"}));
+  cmd->add_option("--freq-hz", flags->freq_hz, "sine frequency [Hz] (default 1)")
+      ->check(number({"Hz", 0.0, kMaxFreqHz, false, kMaxFreqWhy}));
+  cmd->add_option("--duration-s", flags->duration_s,
+                  "simulated time [s] (default: hold 2, step 2.5, spin 3, ramp/sine 5)")
+      ->check(number(kSimSeconds));
+  cmd->add_option("--seed", flags->seed, "random seed (default 1)")->check(integer("", 0));
   cmd->add_option("--fc", flags->fc,
                   "flight-controller model: delayed (default) | firmware (firmware/core in the loop)");
-  cmd->add_option("--transport", flags->transport, "USB/driver preset: low_latency (default) | paper_era");
-  cmd->add_option("--extra-delay-us", flags->extra_delay_us, "extra injected camera->host delay [us] (0)");
-  cmd->add_option("--speed-bin-dps", flags->speed_bin_dps, "width of the RMSE-by-speed bins [deg/s] (100)");
+  cmd->add_option("--transport", flags->transport,
+                  "USB/driver: low-latency | paper-era (default: the preset's, low-latency)");
+  cmd->add_option("--extra-delay-us", flags->extra_delay_us, "extra injected camera->host delay [us] (default 0)")
+      ->check(number({"microseconds", 0.0, 1e6, false, "a second of delay; the estimator's window is 3 ms"}));
+  cmd->add_option("--speed-bin-dps", flags->speed_bin_dps, "width of the RMSE-by-speed bins [deg/s] (default 100)")
+      ->check(number({"deg/s", 0.0, kMaxRateDps, true}));
   cmd->add_option("--log", flags->log_path, "write one CSV row per tick to FILE");
-  cmd->add_option("--json", flags->json_path, "write the summary as JSON to FILE");
+  add_json_option(cmd, flags->json_path, "the summary");
   cmd->add_option("--config", flags->config_path, "TOML config (see tools/sim-default.toml); flags override it");
   cmd->add_option("--events-out", flags->events_out,
                   "write the simulated camera packets to FILE (horizon capture) instead of running the estimator; "
                   "estimation-only scenarios");
+  cmd->add_flag("--print-config", flags->print_config, "print the effective settings (preset first) as TOML and exit");
   cmd->add_flag("--quiet", flags->quiet, "no progress output on stderr");
   on_run(cmd, exit_code, [flags] { return run_sim(*flags); });
 }

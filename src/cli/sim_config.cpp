@@ -3,6 +3,7 @@
 
 #include <toml++/toml.h>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -19,6 +20,12 @@ using Setter = std::function<void(const toml::node&, const std::string& key)>;
 
 [[noreturn]] void fail(const std::string& key, const std::string& what) {
   throw std::invalid_argument(key + ": " + what);
+}
+
+/// The problem with `node` as ":LINE: key: what" (the caller puts the file name before it).
+[[noreturn]] void fail_at(const toml::node& node, const std::string& key, const std::string& what) {
+  const std::string where = std::to_string(node.source().begin.line) + ": ";
+  throw std::invalid_argument(where + (key.empty() ? what : key + ": " + what));
 }
 
 double as_number(const toml::node& n, const std::string& key) {
@@ -175,12 +182,14 @@ void add_camera_keys(Setters& m, SimSettings& s) {
 void add_transport_keys(Setters& m, SimSettings& s) {
   sim::TransportConfig& tr = s.loop.transport;
   m["transport.preset"] = text([&tr](const std::string& v, const std::string& k) {
-    if (v == "low_latency")
+    // One spelling, as --driver and --transport: low-latency | paper-era (the older
+    // low_latency / paper_era still read, so existing files keep working).
+    if (v == "low-latency" || v == "low_latency")
       tr = sim::TransportConfig::low_latency();
-    else if (v == "paper_era")
+    else if (v == "paper-era" || v == "paper_era")
       tr = sim::TransportConfig::paper_era();
     else
-      fail(k, "expected 'low_latency' or 'paper_era', got '" + v + "'");
+      fail(k, "expected 'low-latency' or 'paper-era', got '" + v + "'");
   });
   m["transport.early_packet_slices"] = integer(tr.early_packet_slices, 1, 8000);
   m["transport.transfer_bytes"] = integer(tr.transfer_bytes, 16, 1 << 20);
@@ -257,6 +266,8 @@ Setters setters(SimSettings& s) {
 }
 
 std::string read_file(const std::string& path, const char* what) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw InputError(path + ": is a directory, not a " + what);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path + ": cannot open " + what);
   std::ostringstream os;
@@ -268,7 +279,7 @@ std::string read_file(const std::string& path, const char* what) {
 }  // namespace
 
 void load_sim_toml(const std::string& path, SimSettings& settings) {
-  const std::string text = read_file(path, "config file");
+  const std::string text = runtime::read_config_text(path);
   toml::table root;
   try {
     root = toml::parse(text, path);
@@ -279,23 +290,74 @@ void load_sim_toml(const std::string& path, SimSettings& settings) {
   }
   auto m = setters(settings);
   try {
-    // The preset goes first so individual transport keys refine it.
-    if (const toml::node* p = root.at_path("transport.preset").node()) m.at("transport.preset")(*p, "transport.preset");
+    // The presets go first so individual keys refine them.
+    if (const toml::node* p = root.at_path("sim.preset").node()) {
+      if (!p->is_string()) fail_at(*p, "sim.preset", "expected a string");
+      const std::string name = *p->value<std::string>();
+      if (name != "best" && name != "paper")
+        fail_at(*p, "sim.preset", "expected 'best' or 'paper', got '" + name + "'");
+      if (!settings.preset_from_flag)
+        apply_sim_preset(settings, name == "paper" ? runtime::Preset::kPaper : runtime::Preset::kBest);
+    }
+    if (const toml::node* p = root.at_path("transport.preset").node()) {
+      try {
+        m.at("transport.preset")(*p, "transport.preset");
+      } catch (const std::invalid_argument& e) {
+        fail_at(*p, "", e.what());
+      }
+    }
     for (const auto& [section, node] : root) {
       const std::string sec(section.str());
       const toml::table* t = node.as_table();
-      if (!t) fail(sec, "expected a [section] table");
+      if (!t) fail_at(node, sec, "expected a [section] table");
       for (const auto& [key, value] : *t) {
         const std::string full = sec + "." + std::string(key.str());
-        if (full == "transport.preset") continue;
+        if (full == "transport.preset" || full == "sim.preset") continue;
         const auto it = m.find(full);
-        if (it == m.end()) fail(full, "unknown key");
-        it->second(value, full);
+        if (it == m.end()) fail_at(value, full, "unknown key");
+        try {
+          it->second(value, full);
+        } catch (const std::invalid_argument& e) {
+          fail_at(value, "", e.what());
+        }
       }
     }
   } catch (const std::invalid_argument& e) {
-    throw InputError(path + ": " + e.what());
+    throw InputError(path + ":" + e.what());
   }
+}
+
+void apply_sim_preset(SimSettings& s, runtime::Preset preset) {
+  const bool paper = preset == runtime::Preset::kPaper;
+  s.preset = preset;
+  s.loop.estimator.mode = paper ? estimate::Mode::kPaper : estimate::Mode::kRefined;
+  s.loop.transport = paper ? sim::TransportConfig::paper_era() : sim::TransportConfig::low_latency();
+  s.loop.flight_controller = paper ? sim::FlightControllerConfig::paper_era() : sim::FlightControllerConfig::horizon();
+}
+
+std::string sim_settings_toml(const SimSettings& s) {
+  const runtime::SimLoopConfig& c = s.loop;
+  const sim::TransportConfig& t = c.transport;
+  std::ostringstream o;
+  o << "# effective `horizon sim` settings (control step on the " << c.tick_hz << " Hz tick)\n";
+  o << "[sim]\n";
+  if (s.preset) o << "preset = \"" << runtime::to_string(*s.preset) << "\"\n";
+  o << "scenario = \"" << runtime::scenario_name(s.scenario.scenario) << "\"\n";
+  o << "loop = \"" << (c.loop == runtime::SimLoopKind::kClosed ? "closed" : "estimate") << "\"\n";
+  o << "feedback = \"" << (c.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder") << "\"\n";
+  o << "duration_s = " << c.duration_s << "\nseed = " << c.seed << "\ntick_hz = " << c.tick_hz
+    << "\nextra_delay_us = " << c.extra_delay_us
+    << "\ncontrol_per_packet = " << (c.control_per_packet ? "true" : "false") << "\n\n[estimator]\nmode = \""
+    << (c.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined")
+    << "\"\nwindow_events = " << c.estimator.window_events << "\nwindow_us = " << c.estimator.window_us
+    << "\nrho_bin_px = " << c.estimator.rho_bin_px << "\ntheta_bin_deg = " << c.estimator.theta_bin_deg
+    << "\nmin_votes = " << c.estimator.min_votes
+    << "\nlatency_compensation_us = " << c.estimator.latency_compensation_us
+    << "\n\n[transport]\nearly_packet_slices = " << t.early_packet_slices << "\ntransfer_bytes = " << t.transfer_bytes
+    << "\nusb_latency_us = " << t.usb_latency_us << "\ncontainer_interval_us = " << t.container_interval_us
+    << "\n\n[flight_controller]\nuart_delay_us = " << c.flight_controller.uart_delay_us
+    << "\ndshot_delay_us = " << c.flight_controller.dshot_delay_us << "\n";
+  return o.str();
 }
 
 void finalize_sim_settings(SimSettings& s) {

@@ -11,12 +11,17 @@
 #include <string>
 
 #include "horizon/error.hpp"
+#include "horizon/runtime/config.hpp"
 #include "horizon/runtime/sim_loop.hpp"
 #include "horizon/runtime/sim_scenario.hpp"
 
 namespace horizon::cli {
 
 struct SimSettings {
+  /// The preset applied last (apply_sim_preset); the struct's own defaults are the paper's
+  /// estimator with horizon's driver, which the experiments start from and set explicitly.
+  std::optional<runtime::Preset> preset;
+  bool preset_from_flag = false;  ///< --preset given: a config file's sim.preset is ignored
   runtime::SimLoopConfig loop{};
   runtime::ScenarioOptions scenario{};
   std::string profile_csv;                        ///< recorded profile file ("" = none)
@@ -25,7 +30,17 @@ struct SimSettings {
   double inertia_kg_m2 = 0.00788, tau_s = 0.149, zeta = 0.7;
 };
 
-/// Applies the TOML file at `path` on top of `settings`. Throws InputError
+/// Sets what a preset controls in the simulation: best = refined estimator,
+/// low-latency driver (transport) and horizon's UART/FC chain; paper = the
+/// paper's estimator, the paper-era driver (libcaer defaults) and UART chain.
+/// The control step runs on the 1 kHz tick in both (virtual time has no packet trigger).
+void apply_sim_preset(SimSettings& settings, runtime::Preset preset);
+
+/// The settings as TOML that load_sim_toml() reads back (`horizon sim --print-config`).
+std::string sim_settings_toml(const SimSettings& settings);
+
+/// Applies the TOML file at `path` on top of `settings` (its sim.preset first, unless
+/// settings.preset_from_flag). Throws InputError
 /// "<path>: <key>: <problem>" on any problem (unreadable, parse error with line, unknown key, type, range).
 void load_sim_toml(const std::string& path, SimSettings& settings);
 

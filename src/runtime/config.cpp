@@ -4,7 +4,9 @@
 #include <fmt/format.h>
 
 #include <toml++/toml.h>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -18,8 +20,10 @@ struct Ctx {
   std::set<std::string> tables;  // dotted tables known
 };
 
-[[noreturn]] void fail(const Ctx& c, const std::string& key, const std::string& what) {
-  throw ConfigError(key, fmt::format("config {}: key '{}': {}", c.source.empty() ? "<defaults>" : c.source, key, what));
+[[noreturn]] void fail(const Ctx& c, const std::string& key, const std::string& what, const toml::node* at = nullptr) {
+  const std::string src = c.source.empty() ? "<defaults>" : c.source;
+  const std::string where = at != nullptr ? fmt::format("{}:{}", src, at->source().begin.line) : src;
+  throw ConfigError(key, fmt::format("config {}: key '{}': {}", where, key, what));
 }
 
 std::string join(const std::string& prefix, std::string_view key) {
@@ -37,7 +41,7 @@ class Section {
     if (t_ != nullptr) {
       if (const toml::node* n = t_->get(name)) {
         child = n->as_table();
-        if (child == nullptr) fail(c_, key, "expected a table");
+        if (child == nullptr) fail(c_, key, "expected a table", n);
       }
     }
     return Section(c_, child, key);
@@ -57,9 +61,10 @@ class Section {
     } else if (auto i = n->value_exact<std::int64_t>()) {
       v = static_cast<double>(*i);
     } else {
-      fail(c_, key, "expected a number");
+      fail(c_, key, "expected a number", n);
     }
-    if (!std::isfinite(v) || v < lo || v > hi) fail(c_, key, fmt::format("value {} out of range [{}, {}]", v, lo, hi));
+    if (!std::isfinite(v) || v < lo || v > hi)
+      fail(c_, key, fmt::format("expected a finite number in [{:g}, {:g}], got {:g}", lo, hi, v), n);
     out = v;
   }
   template <class I>
@@ -68,22 +73,22 @@ class Section {
     if (n == nullptr) return;
     const std::string key = join(prefix_, name);
     auto i = n->value_exact<std::int64_t>();
-    if (!i) fail(c_, key, "expected an integer");
-    if (*i < lo || *i > hi) fail(c_, key, fmt::format("value {} out of range [{}, {}]", *i, lo, hi));
+    if (!i) fail(c_, key, "expected an integer", n);
+    if (*i < lo || *i > hi) fail(c_, key, fmt::format("expected a whole number in [{}, {}], got {}", lo, hi, *i), n);
     out = static_cast<I>(*i);
   }
   void get(std::string_view name, bool& out) {
     const toml::node* n = node(name);
     if (n == nullptr) return;
     auto b = n->value_exact<bool>();
-    if (!b) fail(c_, join(prefix_, name), "expected true or false");
+    if (!b) fail(c_, join(prefix_, name), "expected true or false", n);
     out = *b;
   }
   void get(std::string_view name, std::string& out) {
     const toml::node* n = node(name);
     if (n == nullptr) return;
     auto s = n->value_exact<std::string>();
-    if (!s) fail(c_, join(prefix_, name), "expected a string");
+    if (!s) fail(c_, join(prefix_, name), "expected a string", n);
     out = *s;
   }
   template <class E, std::size_t N>
@@ -102,14 +107,14 @@ class Section {
       names += names.empty() ? "" : ", ";
       names += k;
     }
-    fail(c_, join(prefix_, name), fmt::format("'{}' is not one of: {}", s, names));
+    fail(c_, join(prefix_, name), fmt::format("'{}' is not one of: {}", s, names), n);
   }
   void get_quadratic(std::string_view name, control::QuadraticThrust& q) {
     const toml::node* n = node(name);
     if (n == nullptr) return;
     const std::string key = join(prefix_, name);
     const toml::array* a = n->as_array();
-    if (a == nullptr || a->size() != 3) fail(c_, key, "expected [a, b, c] (thrust = a·d² + b·d + c [N])");
+    if (a == nullptr || a->size() != 3) fail(c_, key, "expected [a, b, c] (thrust = a·d² + b·d + c [N])", n);
     double v[3];
     for (std::size_t i = 0; i < 3; ++i) {
       const toml::node& e = *a->get(i);
@@ -118,8 +123,10 @@ class Section {
       else if (auto k = e.value_exact<std::int64_t>())
         v[i] = static_cast<double>(*k);
       else
-        fail(c_, key, "expected three numbers");
+        fail(c_, key, "expected three finite numbers", n);
     }
+    for (double x : v)
+      if (!std::isfinite(x)) fail(c_, key, "expected three finite numbers", n);
     q = {v[0], v[1], v[2]};
   }
 
@@ -134,12 +141,12 @@ void check_unknown(const Ctx& c, const toml::table& t, const std::string& prefix
     const std::string key = join(prefix, k.str());
     if (const toml::table* sub = v.as_table()) {
       if (c.tables.count(key) == 0) {
-        if (c.values.count(key) != 0) fail(c, key, "expected a value, not a table");
-        fail(c, key, "unknown section");
+        if (c.values.count(key) != 0) fail(c, key, "expected a value, not a table", &v);
+        fail(c, key, "unknown section", &v);
       }
       check_unknown(c, *sub, key);
     } else if (c.values.count(key) == 0) {
-      fail(c, key, c.tables.count(key) != 0 ? "expected a table" : "unknown key");
+      fail(c, key, c.tables.count(key) != 0 ? "expected a table" : "unknown key", &v);
     }
   }
 }
@@ -154,12 +161,22 @@ constexpr std::array<std::pair<std::string_view, EncoderKind>, 3> kEncoders{
     {{"sim", EncoderKind::kSim}, {"amt22", EncoderKind::kAmt22}, {"none", EncoderKind::kNone}}};
 constexpr std::array<std::pair<std::string_view, estimate::Mode>, 2> kModes{
     {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}}};
+constexpr std::array<std::pair<std::string_view, Preset>, 2> kPresets{
+    {{"best", Preset::kBest}, {"paper", Preset::kPaper}}};
 
 template <class E, std::size_t N>
 std::string_view name_of(E v, const std::array<std::pair<std::string_view, E>, N>& choices) {
   for (const auto& [k, e] : choices)
     if (e == v) return k;
   return "?";
+}
+
+/// The preset: the caller's, else the text's top-level `preset` key, else best.
+Preset read_preset(Ctx& c, const toml::table& root, std::optional<Preset> preset) {
+  Section top(c, &root, "");
+  Preset from_file = Preset::kBest;
+  top.get_enum("preset", from_file, kPresets);
+  return preset.value_or(from_file);
 }
 
 void read_all(Ctx& c, const toml::table* root, DaemonConfig& d) {
@@ -322,8 +339,25 @@ std::string_view to_string(Trigger t) noexcept { return name_of(t, kTriggers); }
 std::string_view to_string(CameraKind k) noexcept { return name_of(k, kCameras); }
 std::string_view to_string(SinkKind k) noexcept { return name_of(k, kSinks); }
 std::string_view to_string(EncoderKind k) noexcept { return name_of(k, kEncoders); }
+std::string_view to_string(Preset p) noexcept { return name_of(p, kPresets); }
 
-DaemonConfig parse_config(std::string_view text, const std::string& source) {
+void apply_preset(DaemonConfig& d, Preset p) {
+  d.preset = p;
+  const bool paper = p == Preset::kPaper;
+  d.estimator.mode = paper ? estimate::Mode::kPaper : estimate::Mode::kRefined;
+  d.daemon.trigger = paper ? Trigger::kTick : Trigger::kPacket;
+  // The DAVIS driver: libcaer's defaults of the paper's era (8 KiB transfers,
+  // 1 ms early-packet timeout) or horizon's low-latency settings (docs/davis-driver.md).
+  d.davis.transfer_bytes = paper ? 8192 : 4096;
+  d.davis.early_packet_slices = paper ? 8 : 1;
+}
+
+std::string describe_preset(const DaemonConfig& d) {
+  return fmt::format("preset {}: {} estimator, {} trigger", to_string(d.preset), name_of(d.estimator.mode, kModes),
+                     to_string(d.daemon.trigger));
+}
+
+DaemonConfig parse_config(std::string_view text, const std::string& source, std::optional<Preset> preset) {
   Ctx c;
   c.source = source;
   toml::table doc;
@@ -335,6 +369,7 @@ DaemonConfig parse_config(std::string_view text, const std::string& source) {
                                       e.description()));
   }
   DaemonConfig d;
+  apply_preset(d, read_preset(c, doc, preset));
   d.source = source;
   read_all(c, &doc, d);
   check_unknown(c, doc, "");
@@ -342,12 +377,25 @@ DaemonConfig parse_config(std::string_view text, const std::string& source) {
   return d;
 }
 
-DaemonConfig load_config(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError("", fmt::format("config {}: cannot open file", path.string()));
+std::string read_config_text(const std::filesystem::path& path) {
+  const auto fail_file = [&path](const std::string& what) {
+    throw ConfigError("", fmt::format("config {}: {}", path.string(), what));
+  };
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(st)) fail_file("no such file");
+  if (std::filesystem::is_directory(st)) fail_file("is a directory, not a config file");
+  if (!std::filesystem::is_regular_file(st)) fail_file("not a regular file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail_file(fmt::format("cannot open for reading ({})", std::strerror(errno)));
   std::stringstream ss;
   ss << in.rdbuf();
-  return parse_config(ss.str(), path.string());
+  if (in.bad()) fail_file("read error");
+  return ss.str();
+}
+
+DaemonConfig load_config(const std::filesystem::path& path, std::optional<Preset> preset) {
+  return parse_config(read_config_text(path), path.string(), preset);
 }
 
 void validate_config(const DaemonConfig& d) {
@@ -399,6 +447,8 @@ std::string to_toml(const DaemonConfig& d) {
   };
   o += fmt::format("# effective horizon daemon configuration (source: {})\n",
                    d.source.empty() ? "built-in defaults" : d.source);
+  o += fmt::format("# {}\n", describe_preset(d));
+  o += fmt::format("preset = \"{}\"\n\n", to_string(d.preset));
   o += fmt::format(
       "[daemon]\nduration_s = {}\ntrigger = \"{}\"\ntick_hz = {}\npacket_max_rate_hz = {}\nstatus_period_s = "
       "{}\narm_delay_s = {}\narm = {}\n\n",

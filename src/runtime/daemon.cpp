@@ -263,11 +263,12 @@ void Daemon::on_status() {
                    period));
     }
     fmt::print(
-        "[{:7.1f} s] angle {:+8.2f}° rate {:+8.1f}°/s err vs enc {} events {:7.1f}k/s lat p50 {:6.1f} µs p99 {:6.1f} "
-        "µs drops {} missed {}{} {}{}{}\n",
-        static_cast<double>(now - start_ns_) * 1e-9, last_.estimate.angle_rad * units::kDegPerRad,
-        last_.estimate.rate_rad_s * units::kDegPerRad, err, rate / 1e3, period_latency_.quantile_ns(0.5) / 1e3,
-        period_latency_.quantile_ns(0.99) / 1e3, drops, tick_.missed(),
+        "[{:7.1f} s] {} {}/{} angle {:+8.2f}° rate {:+8.1f}°/s err vs enc {} events {:7.1f}k/s lat p50 {:6.1f} µs p99 "
+        "{:6.1f} µs drops {} missed {}{} {}{}{}\n",
+        static_cast<double>(now - start_ns_) * 1e-9, to_string(config_.preset),
+        config_.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined", to_string(config_.daemon.trigger),
+        last_.estimate.angle_rad * units::kDegPerRad, last_.estimate.rate_rad_s * units::kDegPerRad, err, rate / 1e3,
+        period_latency_.quantile_ns(0.5) / 1e3, period_latency_.quantile_ns(0.99) / 1e3, drops, tick_.missed(),
         cc.shed_transfers > 0 ? fmt::format(" SHED {} transfers (~{} events)", cc.shed_transfers, cc.shed_events)
                               : std::string(),
         camera_connected_ ? (last_.command.armed ? "armed" : "disarmed") : "NO CAMERA",
@@ -401,8 +402,8 @@ int Daemon::run() {
   }
   notifier_.ready(fmt::format("horizon: camera {}, motors {}, trigger {}, backend {}", camera_->kind(),
                               to_string(config_.motors), to_string(config_.daemon.trigger), Reactor::backend_name()));
-  logger()->info("running: camera {}, motors {}, encoder {}, trigger {}, backend {}{}", camera_->kind(),
-                 to_string(config_.motors), encoder_ ? encoder_->kind() : "none", to_string(config_.daemon.trigger),
+  logger()->info("running: {}; camera {}, motors {}, encoder {}, backend {}{}", describe_preset(config_),
+                 camera_->kind(), to_string(config_.motors), encoder_ ? encoder_->kind() : "none",
                  Reactor::backend_name(),
                  config_.daemon.duration_s > 0 ? fmt::format(", for {} s", config_.daemon.duration_s) : std::string());
   reactor_.run();
@@ -491,6 +492,7 @@ std::string Daemon::summary_text() const {
   const DaemonSummary& s = summary_;
   std::string o = fmt::format(
       "horizon run: stopped ({}) after {:.2f} s\n"
+      "  {}\n"
       "  backend {}, trigger {}, camera {}, motors {}\n"
       "  ticks {} (missed {}), packets {}, events {}, commands {} ({} armed)\n"
       "  USB arrival -> command: p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us ({} packets commanded)\n"
@@ -498,12 +500,12 @@ std::string Daemon::summary_text() const {
       "  drops: uart {}, estimator {}, device {}, decode violations {}, encoder failures {}\n"
       "  shed (stale, not decoded{}): {} transfers, {} bytes, ~{} events\n"
       "  RSS {} kB",
-      s.stop_reason, s.wall_s, Reactor::backend_name(), to_string(config_.daemon.trigger), camera_->kind(),
-      to_string(config_.motors), s.ticks, s.missed_ticks, s.packets, s.events, s.commands, s.armed_commands,
-      s.latency_p50_us, s.latency_p99_us, s.latency_max_us, s.latency_samples, 100.0 * s.locked_fraction,
-      s.est_rmse_deg >= 0 ? fmt::format("{:.2f}°", s.est_rmse_deg) : std::string("n/a"), s.sink_drops,
-      s.estimator_drops, s.device_drops, s.decode_violations, s.encoder_failures, shedding_ ? "" : "; shedding off",
-      s.shed_transfers, s.shed_bytes, s.shed_events, s.rss_kb);
+      s.stop_reason, s.wall_s, describe_preset(config_), Reactor::backend_name(), to_string(config_.daemon.trigger),
+      camera_->kind(), to_string(config_.motors), s.ticks, s.missed_ticks, s.packets, s.events, s.commands,
+      s.armed_commands, s.latency_p50_us, s.latency_p99_us, s.latency_max_us, s.latency_samples,
+      100.0 * s.locked_fraction, s.est_rmse_deg >= 0 ? fmt::format("{:.2f}°", s.est_rmse_deg) : std::string("n/a"),
+      s.sink_drops, s.estimator_drops, s.device_drops, s.decode_violations, s.encoder_failures,
+      shedding_ ? "" : "; shedding off", s.shed_transfers, s.shed_bytes, s.shed_events, s.rss_kb);
   if (s.track_rmse_deg >= 0)
     o += fmt::format("\n  simulated tracking error (relative roll vs target) RMS {:.2f}°", s.track_rmse_deg);
   if (!s.trace_file.empty()) o += fmt::format("\n  trace: {}", s.trace_file);
@@ -516,6 +518,8 @@ std::string Daemon::summary_json() const {
                    {"stop_reason", s.stop_reason},
                    {"backend", Reactor::backend_name()},
                    {"trigger", to_string(config_.daemon.trigger)},
+                   {"preset", to_string(config_.preset)},
+                   {"estimator_mode", config_.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined"},
                    {"camera", camera_->kind()},
                    {"motors", to_string(config_.motors)},
                    {"ticks", s.ticks},

@@ -88,7 +88,7 @@ TEST(ExperimentCli, thrust_map_fits_and_writes_config_section) {
     }
   }
   const Result r =
-      run("experiment thrust-map --json --data " + (d / "lc.csv").string() + " --out " + (d / "map.toml").string());
+      run("experiment thrust-map --json - --data " + (d / "lc.csv").string() + " --out " + (d / "map.toml").string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["rotor0"]["a"].get<double>(), 2.5, 1e-6);
@@ -128,7 +128,7 @@ TEST(ExperimentCli, rmse_speed_on_a_log_recovers_the_lag_and_plots_it) {
   const fs::path d = temp_dir("rmse");
   write_lagged_log(d / "log.csv", 0.008);
   const Result r =
-      run("experiment rmse-speed --json --skip-s 0.1 --log-in " + (d / "log.csv").string() + " --plot " + d.string());
+      run("experiment rmse-speed --json - --skip-s 0.1 --log-in " + (d / "log.csv").string() + " --plot " + d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["bias"]["delay_ms"].get<double>(), 8.0, 0.3);
@@ -167,7 +167,7 @@ TEST(ExperimentCli, bode_on_a_known_model_recovers_parameters_within_5_percent) 
   const fs::path d = temp_dir("bode");
   const Result r =
       run("experiment bode --plant model --model-wn 8 --model-zeta 0.6 --model-t-s 0.02 --model-td-s 0.01 "
-          "--w-min 0.5 --w-max 60 --points 16 --json --plot " +
+          "--w-min 0.5 --w-max 60 --points 16 --json - --plot " +
           d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
@@ -186,7 +186,7 @@ TEST(ExperimentCli, bode_model_with_a_delayed_second_output_recovers_td_and_the_
   const fs::path d = temp_dir("bode_joint");
   const Result r =
       run("experiment bode --plant model --model-wn 6.69 --model-zeta 0.7 --model-t-s 0.03 --model-td-s 0.0028 "
-          "--model-feedback-delay-s 0.0111 --json --plot " +
+          "--model-feedback-delay-s 0.0111 --json - --plot " +
           d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
@@ -210,7 +210,7 @@ TEST(ExperimentCli, bode_seeds_repeats_the_sweep_and_summarises_every_delay) {
   // per-seed values really differ (the noise changes with the seed).
   const Result r =
       run("experiment bode --plant model --model-wn 6.69 --model-zeta 0.7 --model-t-s 0.03 --model-td-s 0.0028 "
-          "--model-feedback-delay-s 0.0111 --model-noise-deg 0.2 --seeds 3 --seed 7 --json");
+          "--model-feedback-delay-s 0.0111 --model-noise-deg 0.2 --seeds 3 --seed 7 --json -");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["repeat"].size(), 1u);
@@ -242,7 +242,7 @@ TEST(ExperimentCli, container_host_loop_puts_a_container_hold_on_the_encoder_loo
   // and the command held, so the true-angle output gains ≈ 5 ms of dead time
   // (half the container) and the held encoder reading lags the truth by ≈ 5 ms.
   // With a control step every tick neither happens.
-  const std::string grid = " --points 6 --w-min 1 --w-max 20 --min-analysis-s 3 --settle-s 1 --json";
+  const std::string grid = " --points 6 --w-min 1 --w-max 20 --min-analysis-s 3 --settle-s 1 --json -";
   const Result per_tick = run("experiment bode --feedback encoder --driver paper-era" + grid);
   const Result cont = run("experiment bode --feedback encoder --driver paper-era --host-loop container" + grid);
   ASSERT_EQ(per_tick.code, 0) << per_tick.out;
@@ -366,7 +366,7 @@ TEST(ExperimentCli, sim_lists_a_speed_bin_of_too_few_ticks_instead_of_its_rmse) 
 }
 
 TEST(ExperimentCli, inertia_from_paper_natural_frequency) {
-  const Result r = run("experiment inertia --wn 6.69 --json");
+  const Result r = run("experiment inertia --wn 6.69 --json -");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["inertia_kg_m2"].get<double>(), 0.00788, 0.00001);
@@ -376,7 +376,7 @@ TEST(ExperimentCli, inertia_from_paper_natural_frequency) {
 TEST(ExperimentCli, inertia_by_the_papers_method_on_the_simulated_pd_loop) {
   // α̇_des = 0 (the default for bode/inertia), encoder feedback, 6 frequencies.
   const fs::path d = temp_dir("inertia");
-  const Result r = run("experiment inertia --w-min 1 --points 6 --quiet --json --plot " + d.string());
+  const Result r = run("experiment inertia --w-min 1 --points 6 --quiet --json - --plot " + d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_FALSE(j["bode"]["rate_feedforward"].get<bool>());
@@ -401,7 +401,7 @@ TEST(ExperimentCli, paced_host_loop_lags_by_the_worst_case_delivery_delay) {
   // 1 ms early packet + 50 µs USB + 205 µs bus time of an 8 KiB transfer.
   const Result r =
       run("experiment rmse-speed --driver paper-era --host-loop paced --rates-dps 200,500,800 --duration-s 0.7 --quiet "
-          "--json");
+          "--json -");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_NEAR(j["bias"]["delay_ms"].get<double>(), 11.255, 0.5) << r.out;
@@ -409,7 +409,7 @@ TEST(ExperimentCli, paced_host_loop_lags_by_the_worst_case_delivery_delay) {
 
 TEST(ExperimentCli, step_in_simulation_reports_metrics_and_plot) {
   const fs::path d = temp_dir("step");
-  const Result r = run("experiment step --feedback encoder --duration-s 2.5 --quiet --json --plot " + d.string());
+  const Result r = run("experiment step --feedback encoder --duration-s 2.5 --quiet --json - --plot " + d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["runs"].size(), 1u);
@@ -427,7 +427,7 @@ TEST(ExperimentCli, step_in_simulation_reports_metrics_and_plot) {
 TEST(ExperimentCli, latency_budget_sums_its_stages) {
   const fs::path d = temp_dir("latency");
   const Result r =
-      run("experiment latency --rates-dps 300,600,900 --duration-s 0.6 --quiet --json --plot " + d.string());
+      run("experiment latency --rates-dps 300,600,900 --duration-s 0.6 --quiet --json - --plot " + d.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   const auto& b = j["budgets"][0];

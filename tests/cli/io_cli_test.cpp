@@ -41,7 +41,7 @@ int run(const std::string& args, const fs::path& out = {}) {
 
 nlohmann::json info_json(const fs::path& file) {
   const auto out = tmp("info.json");
-  EXPECT_EQ(run("info --json '" + file.string() + "'", out), 0);
+  EXPECT_EQ(run("info --json - '" + file.string() + "'", out), 0);
   std::ifstream f(out);
   return nlohmann::json::parse(f);
 }
@@ -251,7 +251,7 @@ TEST(IoCli, info_lists_several_files_and_folders_as_json_lines) {
   const auto dir = kData / "prophesee";
   if (!fs::exists(a) || !fs::exists(bag) || !fs::exists(dir)) GTEST_SKIP();
   const auto out = tmp("multi.jsonl");
-  EXPECT_EQ(run("info --json '" + a.string() + "' '" + bag.string() + "' '" + dir.string() + "'", out), 0);
+  EXPECT_EQ(run("info --json - '" + a.string() + "' '" + bag.string() + "' '" + dir.string() + "'", out), 0);
   std::ifstream f(out);
   std::vector<nlohmann::json> lines;
   for (std::string l; std::getline(f, l);) lines.push_back(nlohmann::json::parse(l));

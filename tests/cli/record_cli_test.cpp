@@ -48,7 +48,7 @@ std::string slurp(const fs::path& p) {
 
 nlohmann::json info_json(const fs::path& file, int expect_rc = 0) {
   const auto out = tmp("info.json");
-  EXPECT_EQ(run("info --json '" + file.string() + "'", out), expect_rc);
+  EXPECT_EQ(run("info --json - '" + file.string() + "'", out), expect_rc);
   std::ifstream f(out);
   return nlohmann::json::parse(f);
 }

@@ -110,7 +110,7 @@ TEST_F(OverloadDaemon, replay_far_past_the_host_speed_stops_at_its_duration_and_
     EXPECT_LE(warnings, 3U) << log;
     // The trace budget has the shed stage.
     const fs::path budget = dir_ / ("budget_" + trigger + ".json");
-    const pid_t tp = spawn({HORIZON_EXE, "trace", trace.string(), "--json"}, budget, dir_ / "trace.err");
+    const pid_t tp = spawn({HORIZON_EXE, "trace", trace.string(), "--json", "-"}, budget, dir_ / "trace.err");
     ASSERT_GT(tp, 0);
     const int ts = wait_capped(tp, 60.0);
     ASSERT_TRUE(WIFEXITED(ts) && WEXITSTATUS(ts) == 0) << slurp(dir_ / "trace.err");

@@ -102,7 +102,8 @@ class ReplayDaemon : public ::testing::Test {
     ASSERT_TRUE(WIFEXITED(status)) << slurp(dir_ / "err.txt");
     ASSERT_EQ(WEXITSTATUS(status), 0) << slurp(dir_ / "err.txt");
     summary = nlohmann::json::parse(slurp(dir_ / "summary.json"));
-    const pid_t tp = spawn({HORIZON_EXE, "trace", trace.string(), "--json"}, dir_ / "budget.json", dir_ / "terr.txt");
+    const pid_t tp =
+        spawn({HORIZON_EXE, "trace", trace.string(), "--json", "-"}, dir_ / "budget.json", dir_ / "terr.txt");
     ASSERT_GT(tp, 0);
     const int ts = run_to_end(tp, -1, 60.0, nullptr, nullptr);
     ASSERT_TRUE(WIFEXITED(ts) && WEXITSTATUS(ts) == 0) << slurp(dir_ / "terr.txt");

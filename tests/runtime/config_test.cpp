@@ -1,6 +1,8 @@
 // tests/runtime/config_test.cpp — TOML config: defaults, errors name the key, round trip.
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "horizon/runtime/config.hpp"
 
 namespace horizon::runtime {
@@ -80,7 +82,54 @@ TEST(Config, unknown_section_is_named) {
 TEST(Config, out_of_range_value_is_named_with_range) {
   const auto e = error_of("[camera.davis]\ntransfers = 200\n");
   EXPECT_NE(e.find("camera.davis.transfers"), std::string::npos) << e;
-  EXPECT_NE(e.find("out of range [2, 128]"), std::string::npos) << e;
+  EXPECT_NE(e.find("expected a whole number in [2, 128], got 200"), std::string::npos) << e;
+  EXPECT_NE(e.find("test.toml:2: key"), std::string::npos) << e;  // the file and the line
+  const auto n = error_of("[daemon]\n\ntick_hz = nan\n");
+  EXPECT_NE(n.find("test.toml:3: key 'daemon.tick_hz': expected a finite number in [10, 10000], got nan"),
+            std::string::npos)
+      << n;
+  EXPECT_NE(error_of("[thrust_map]\nrotor0 = [4, inf, 0]\n").find("three finite numbers"), std::string::npos);
+}
+
+TEST(Config, duplicate_key_and_directory_are_named_with_file_and_line) {
+  const auto e = error_of("[daemon]\ntick_hz = 1000\ntick_hz = 500\n");
+  EXPECT_NE(e.find("test.toml:3"), std::string::npos) << e;
+  const std::filesystem::path dir = std::filesystem::temp_directory_path();
+  try {
+    (void)load_config(dir);
+    FAIL();
+  } catch (const ConfigError& x) {
+    EXPECT_NE(std::string(x.what()).find(dir.string() + ": is a directory"), std::string::npos) << x.what();
+  }
+}
+
+// The defaults are horizon's best setup; the paper's is one preset away; a file's
+// keys refine the preset; the printed config names it and reads back as the same.
+TEST(Config, presets_set_estimator_trigger_and_driver) {
+  const auto best = parse_config("", "");
+  EXPECT_EQ(best.preset, Preset::kBest);
+  EXPECT_EQ(best.estimator.mode, estimate::Mode::kRefined);
+  EXPECT_EQ(best.daemon.trigger, Trigger::kPacket);
+  EXPECT_EQ(best.davis.early_packet_slices, 1);
+  EXPECT_FALSE(best.rt.enabled);  // a simulation takes no SCHED_FIFO, locks no memory
+  const DaemonConfig plain;       // the struct's defaults are the best preset's too
+  EXPECT_EQ(plain.estimator.mode, estimate::Mode::kRefined);
+  EXPECT_EQ(plain.daemon.trigger, Trigger::kPacket);
+  const auto paper = parse_config("", "", Preset::kPaper);
+  EXPECT_EQ(paper.estimator.mode, estimate::Mode::kPaper);
+  EXPECT_EQ(paper.daemon.trigger, Trigger::kTick);
+  EXPECT_EQ(paper.davis.early_packet_slices, 8);
+  EXPECT_EQ(paper.davis.transfer_bytes, 8192);
+  EXPECT_EQ(describe_preset(paper), "preset paper: paper estimator, tick trigger");
+  const auto file = parse_config("preset = \"paper\"\n[daemon]\ntrigger = \"packet\"\n", "p.toml");
+  EXPECT_EQ(file.preset, Preset::kPaper);
+  EXPECT_EQ(file.estimator.mode, estimate::Mode::kPaper);
+  EXPECT_EQ(file.daemon.trigger, Trigger::kPacket);  // the file's key wins over its preset
+  EXPECT_EQ(parse_config("preset = \"paper\"\n", "p.toml", Preset::kBest).preset, Preset::kBest);
+  EXPECT_NE(error_of("preset = \"fast\"\n").find("'fast' is not one of: best, paper"), std::string::npos);
+  const auto back = parse_config(to_toml(paper), "printed.toml");
+  EXPECT_EQ(back.preset, Preset::kPaper);
+  EXPECT_EQ(to_toml(back).substr(to_toml(back).find('\n')), to_toml(paper).substr(to_toml(paper).find('\n')));
 }
 
 TEST(Config, wrong_type_is_named) {

@@ -4,13 +4,16 @@
 // trace and real-time settings. load_config() reads a TOML file (toml++) and
 // fails fast with a ConfigError naming the file and the dotted key for unknown
 // keys, wrong types and out-of-range values. Defaults are the simulated closed
-// loop (tools/horizon-sim.toml). to_toml() prints the effective config
-// (`horizon run --print-config`). Start-up only: allocates, throws.
+// loop (tools/horizon-sim.toml) on the `best` preset; a preset (Preset, below)
+// sets the estimator mode, the trigger and the DAVIS driver before the file's
+// keys apply. to_toml() prints the effective config (`horizon run
+// --print-config`). Start-up only: allocates, throws.
 #pragma once
 
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -34,13 +37,21 @@ class ConfigError : public InputError {
 };
 
 enum class Trigger { kTick, kPacket };
+
+/// A named starting point for the settings that differ between horizon's best
+/// setup and the paper's (docs/cli.md, "Presets"). The preset is applied first;
+/// a config file's keys and the flags refine it.
+enum class Preset {
+  kBest,   ///< horizon's best: refined estimator, packet trigger, low-latency DAVIS driver (the default)
+  kPaper,  ///< the paper's setup: paper estimator, 1 kHz tick trigger, paper-era DAVIS driver (libcaer defaults)
+};
 enum class CameraKind { kSim, kDavis, kReplay };
 enum class SinkKind { kSim, kUart, kBoth, kNone };
 enum class EncoderKind { kSim, kAmt22, kNone };
 
 struct DaemonSection {
-  double duration_s = 0.0;  ///< 0 = until SIGINT/SIGTERM
-  Trigger trigger = Trigger::kTick;
+  double duration_s = 0.0;             ///< 0 = until SIGINT/SIGTERM
+  Trigger trigger = Trigger::kPacket;  ///< preset best: packet; paper: tick
   double tick_hz = 1000.0;             ///< control tick (tick trigger) / fallback tick (packet trigger)
   double packet_max_rate_hz = 4000.0;  ///< packet trigger: max command rate (≤ what the UART carries)
   double status_period_s = 1.0;        ///< status line period (0 = off)
@@ -49,10 +60,10 @@ struct DaemonSection {
 };
 
 struct RtSection {
-  bool enabled = true;  ///< try SCHED_FIFO / affinity / mlockall; warn when not permitted
-  int priority = 80;    ///< SCHED_FIFO priority 1..99
-  int cpu = -1;         ///< CPU to pin the reactor to (-1 = no pinning)
-  bool mlockall = true;
+  bool enabled = false;  ///< try SCHED_FIFO / affinity / mlockall; warn when not permitted (robot config, --rt)
+  int priority = 80;     ///< SCHED_FIFO priority 1..99
+  int cpu = -1;          ///< CPU to pin the reactor to (-1 = no pinning)
+  bool mlockall = true;  ///< lock memory (only when enabled)
 };
 
 struct TraceSection {
@@ -63,8 +74,8 @@ struct TraceSection {
 
 struct DavisSection {
   int transfers = 8;            ///< async bulk transfers in flight (2..128)
-  int transfer_bytes = 4096;    ///< bytes per transfer (512..32768, multiple of 512)
-  int early_packet_slices = 1;  ///< FPGA flush timeout in 125 µs slices (1..8000)
+  int transfer_bytes = 4096;    ///< bytes per transfer (512..32768, multiple of 512); preset paper: 8192
+  int early_packet_slices = 1;  ///< FPGA flush timeout in 125 µs slices (1..8000); preset paper: 8 (1 ms)
   bool aps = false;
   bool imu = false;
   std::string serial;               ///< "" = first DAVIS found
@@ -147,8 +158,16 @@ struct EncoderSection {
   double reopen_s = 0.1;       ///< a vanished node is retried this often
 };
 
+/// The estimator of the `best` preset: the refined mode, other fields at their defaults.
+inline estimate::EstimatorConfig refined_estimator() {
+  estimate::EstimatorConfig e;
+  e.mode = estimate::Mode::kRefined;
+  return e;
+}
+
 struct DaemonConfig {
   std::string source;  ///< file it was loaded from ("" = defaults)
+  Preset preset = Preset::kBest;
   DaemonSection daemon;
   RtSection rt;
   TraceSection trace;
@@ -158,7 +177,7 @@ struct DaemonConfig {
   SimCameraSection sim_camera;
   SceneSection scene;
   PlantSection plant;
-  estimate::EstimatorConfig estimator;
+  estimate::EstimatorConfig estimator = refined_estimator();  ///< preset paper: Mode::kPaper
   ControlSection control;
   control::AllocationConfig allocation;
   std::array<control::QuadraticThrust, 2> thrust_map{};
@@ -167,10 +186,25 @@ struct DaemonConfig {
   EncoderSection encoder;
 };
 
-/// Parses TOML text; `source` names it in errors. Throws ConfigError.
-DaemonConfig parse_config(std::string_view toml_text, const std::string& source);
-/// Reads and parses a file. Throws ConfigError (missing/unreadable file → key "").
-DaemonConfig load_config(const std::filesystem::path& path);
+/// Sets the fields `preset` controls (estimator.mode, daemon.trigger,
+/// camera.davis.transfer_bytes and early_packet_slices) and config.preset.
+void apply_preset(DaemonConfig& config, Preset preset);
+/// "best" / "paper" (the top-level config key `preset` and `--preset`).
+std::string_view to_string(Preset p) noexcept;
+/// One line naming the preset and what it sets: "best (refined estimator, packet trigger)".
+std::string describe_preset(const DaemonConfig& config);
+
+/// Parses TOML text; `source` names it in errors. The defaults are those of
+/// `preset` when given, else of the text's top-level `preset` key, else `best`.
+/// Throws ConfigError.
+DaemonConfig parse_config(std::string_view toml_text, const std::string& source,
+                          std::optional<Preset> preset = std::nullopt);
+/// Reads and parses a file. Throws ConfigError naming the file (missing,
+/// a directory, unreadable: key ""; syntax errors and duplicate keys with their line).
+DaemonConfig load_config(const std::filesystem::path& path, std::optional<Preset> preset = std::nullopt);
+/// The whole text of a config file (a regular file, read completely). Throws
+/// ConfigError "config PATH: ..." when it is missing, a directory or unreadable.
+std::string read_config_text(const std::filesystem::path& path);
 /// Cross-field checks (gains ≥ 0, allocation consistent, files exist for replay...).
 void validate_config(const DaemonConfig& config);
 /// The effective configuration as TOML (every key).
