@@ -154,7 +154,10 @@ void setup_convert(CLI::App& app, int& exit_code) {
   c->add_option("out", o->out,
                 "output file; its extension names the format: .aedat (AEDAT 2.0) .aedat4 .txt .hcap .db3 .mcap .h5")
       ->required();
-  c->add_option("--to", o->to, "output format when the extension names none: aedat2|aedat4|text|capture|db3|mcap|hdf5");
+  c->add_option(
+      "--to", o->to,
+      "output format when the extension names none: aedat2|aedat4|text|capture|db3|mcap|hdf5 (default: from the "
+      "extension)");
   c->add_flag("--force", o->force, "replace an existing output file (never an input)");
   c->add_option("--codec", o->codec,
                 "compression: AEDAT 4.0 lz4 (default)|zstd|none; MCAP chunks zstd (default)|lz4|none");
@@ -167,9 +170,10 @@ void setup_convert(CLI::App& app, int& exit_code) {
       ->check(horizon::cli::number({"seconds", 0.0, 1e9, false, "32 years of recording"}));
   c->add_option("--duration", o->duration_s, "keep SECONDS from the start (default: to the end)")
       ->check(horizon::cli::number({"seconds", 0.0, 1e9, false, "32 years of recording"}));
-  c->add_option("--crop", o->crop, "keep events with X <= x < X+W, Y <= y < Y+H (coordinates unchanged): X,Y,W,H");
-  c->add_option("--polarity", o->polarity, "keep only ON or OFF events: on|off");
-  c->add_option("--format", o->format, "override input format detection");
+  c->add_option("--crop", o->crop,
+                "keep events with X <= x < X+W, Y <= y < Y+H (coordinates unchanged): X,Y,W,H (default: all)");
+  c->add_option("--polarity", o->polarity, "keep only ON or OFF events: on|off (default: both)");
+  c->add_option("--format", o->format, "override input format detection (default: detected)");
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
   // Unclassified failures keep exit code 1 until the io code throws horizon::Error (guarded.hpp).
   horizon::cli::on_run(

@@ -172,7 +172,7 @@ bool emit_json(const OutputFlags& f, const nlohmann::json& j) {
 
 void add_output_flags(CLI::App* sub, OutputFlags& f) {
   add_json_option(sub, f.json, "the result");
-  sub->add_option("--plot", f.plot_dir, "write PNG plots and the JSON data behind them into DIR");
+  sub->add_option("--plot", f.plot_dir, "write PNG plots and the JSON data behind them into DIR (default: none)");
 }
 
 #ifndef HORIZON_DATA_RELDIR

@@ -145,7 +145,7 @@ void setup_thrust_map(CLI::App* parent, int& exit_code) {
       "thrust-map",
       "fit thrust = a·d² + b·d + c per rotor to load-cell data and print the [thrust_map] config section");
   c->add_option("--data", o->data, "CSV with columns duty, thrust_n (or thrust_g), optional rotor (0/1)")->required();
-  c->add_option("--out", o->out, "also write the TOML section to this file");
+  c->add_option("--out", o->out, "also write the TOML section to this file (default: none)");
   add_output_flags(c, o->output);
   on_run(c, exit_code, [o] {
     const ThrustData d = read_thrust_csv(o->data);

@@ -243,7 +243,8 @@ void setup_info(CLI::App& app, int& exit_code) {
   horizon::cli::add_json_option(c, o->json, "one object per recording per line");
   c->add_option(
       "--format", o->format,
-      "override content detection: aedat2|aedat3|aedat4|text|rosbag1|rosbag2|mcap|evt2|evt3|dat|hdf5|capture");
+      "override content detection: aedat2|aedat3|aedat4|text|rosbag1|rosbag2|mcap|evt2|evt3|dat|hdf5|capture (default: "
+      "detected)");
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
   // Unclassified failures keep exit code 1 until the io code throws horizon::Error (guarded.hpp).
   horizon::cli::on_run(

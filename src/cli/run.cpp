@@ -112,7 +112,7 @@ void setup_run(CLI::App& app, int& exit_code) {
   cmd->add_option(
       "--replay", opts->replay,
       "Replay camera: play this recording (capture or any format) in real time; sim motors/encoder become none "
-      "(use --motors uart for frames)");
+      "(use --motors uart for frames; default: none, camera.kind)");
   cmd->add_flag("--loop", opts->replay_loop, "Replay camera: loop the recording (camera.replay.loop)");
   add_json_option(cmd, opts->json, "the final summary");
   cmd->add_flag("--print-config", opts->print_config,

@@ -32,7 +32,7 @@ namespace horizon::cli {
 namespace {
 
 struct SimFlags {
-  std::string scenario = "step";
+  std::optional<std::string> scenario;  ///< default step (or the config file's sim.scenario)
   std::optional<std::string> preset, mode, loop, feedback, transport, fc;
   std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
   std::optional<std::uint64_t> seed;
@@ -195,11 +195,15 @@ nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg
 /// Defaults → --config TOML → flags, finalised; throws UsageError / InputError.
 SimSettings sim_settings(const SimFlags& fl) {
   SimSettings st;
-  try {
-    st.scenario.scenario = runtime::parse_scenario(fl.scenario);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("--scenario: ") + e.what());
-  }
+  // --scenario (default step) is checked first and applied again after the file, which may name one too.
+  const auto scenario = [&fl] {
+    try {
+      return runtime::parse_scenario(fl.scenario.value_or("step"));
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--scenario: ") + e.what());
+    }
+  }();
+  st.scenario.scenario = scenario;
   // The preset first (the flag's, else best; a config file's sim.preset replaces best), then the file, then flags.
   if (fl.preset) st.preset_from_flag = true;
   apply_sim_preset(
@@ -207,6 +211,7 @@ SimSettings sim_settings(const SimFlags& fl) {
                                               {{"best", runtime::Preset::kBest}, {"paper", runtime::Preset::kPaper}})
                     : runtime::Preset::kBest);
   if (!fl.config_path.empty()) load_sim_toml(fl.config_path, st);
+  if (fl.scenario) st.scenario.scenario = scenario;
   if (fl.mode)
     st.loop.estimator.mode = choose<estimate::Mode>(
         "--mode", *fl.mode, {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}});
@@ -341,12 +346,15 @@ void setup_sim(CLI::App& app, int& exit_code) {
                          "Simulate the disk, dualcopter, DAVIS240C and USB path in virtual time and run the estimator "
                          "(and, closed loop, the PD controller) against it. hold/step/sine default to --loop closed, "
                          "spin/ramp to --loop estimate.");
-  cmd->add_option("--scenario", flags->scenario, "hold | step | spin | ramp | sine")->capture_default_str();
+  cmd->add_option("--scenario", flags->scenario,
+                  "hold | step | spin | ramp | sine (default: the config's sim.scenario, else step)");
   cmd->add_option("--preset", flags->preset,
                   "best (default: refined estimator, low-latency driver, horizon's UART chain) | paper (the paper's "
                   "estimator, paper-era driver and UART chain); applied before --config and the flags");
   cmd->add_option("--mode", flags->mode, "estimator: paper | refined (default: the preset's, refined)");
-  cmd->add_option("--loop", flags->loop, "estimate (body follows the profile) | closed (PD tracks the disk)");
+  cmd->add_option("--loop", flags->loop,
+                  "estimate (body follows the profile) | closed (PD tracks the disk) (default: hold/step/sine closed, "
+                  "spin/ramp estimate)");
   cmd->add_option("--feedback", flags->feedback, "closed loop feedback: vision (default) | encoder");
   cmd->add_option("--max-rate-dps", flags->max_rate_dps,
                   "spin rate / ramp final rate [deg/s] (default: spin 360, ramp 1600)")
@@ -368,12 +376,13 @@ void setup_sim(CLI::App& app, int& exit_code) {
       ->check(number({"microseconds", 0.0, 1e6, false, "a second of delay; the estimator's window is 3 ms"}));
   cmd->add_option("--speed-bin-dps", flags->speed_bin_dps, "width of the RMSE-by-speed bins [deg/s] (default 100)")
       ->check(number({"deg/s", 0.0, kMaxRateDps, true}));
-  cmd->add_option("--log", flags->log_path, "write one CSV row per tick to FILE");
+  cmd->add_option("--log", flags->log_path, "write one CSV row per tick to FILE (default: none)");
   add_json_option(cmd, flags->json_path, "the summary");
-  cmd->add_option("--config", flags->config_path, "TOML config (see tools/sim-default.toml); flags override it");
+  cmd->add_option("--config", flags->config_path,
+                  "TOML config (see tools/sim-default.toml; default: none); flags override it");
   cmd->add_option("--events-out", flags->events_out,
                   "write the simulated camera packets to FILE (horizon capture) instead of running the estimator; "
-                  "estimation-only scenarios");
+                  "estimation-only scenarios (default: none)");
   cmd->add_flag("--print-config", flags->print_config, "print the effective settings (preset first) as TOML and exit");
   cmd->add_flag("--quiet", flags->quiet, "no progress output on stderr");
   on_run(cmd, exit_code, [flags] { return run_sim(*flags); });

@@ -21,7 +21,7 @@ TEST(Config, empty_text_gives_simulated_defaults) {
   const auto c = parse_config("", "empty.toml");
   EXPECT_EQ(c.camera, CameraKind::kSim);
   EXPECT_EQ(c.motors, SinkKind::kSim);
-  EXPECT_EQ(c.daemon.trigger, Trigger::kTick);
+  EXPECT_EQ(c.daemon.trigger, Trigger::kPacket);  // preset best
   EXPECT_DOUBLE_EQ(c.control.kp, 0.353);
   EXPECT_EQ(c.estimator.window_events, 80U);
   EXPECT_EQ(c.uart.baud, 921600U);
