@@ -97,6 +97,8 @@ cli::SimSettings sim_settings(const SimOptions& fl) {
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--scenario: ") + e.what());
   }
+  // As horizon sim without --preset: the best preset first (a config file's sim.preset replaces it), then the file.
+  cli::apply_sim_preset(st, runtime::Preset::kBest);
   if (fl.config) cli::load_sim_toml(*fl.config, st);
   if (fl.mode)
     st.loop.estimator.mode = choose<estimate::Mode>(
@@ -110,9 +112,11 @@ cli::SimSettings sim_settings(const SimOptions& fl) {
         {{"vision", runtime::SimFeedback::kVision}, {"encoder", runtime::SimFeedback::kEncoder}});
   if (fl.fc) st.loop.firmware_in_loop = choose<bool>("--fc", *fl.fc, {{"delayed", false}, {"firmware", true}});
   if (fl.transport)
-    st.loop.transport = choose<sim::TransportConfig>(
-        "--transport", *fl.transport,
-        {{"low_latency", sim::TransportConfig::low_latency()}, {"paper_era", sim::TransportConfig::paper_era()}});
+    st.loop.transport = choose<sim::TransportConfig>("--transport", *fl.transport,
+                                                     {{"low-latency", sim::TransportConfig::low_latency()},
+                                                      {"paper-era", sim::TransportConfig::paper_era()},
+                                                      {"low_latency", sim::TransportConfig::low_latency()},
+                                                      {"paper_era", sim::TransportConfig::paper_era()}});
   if (fl.max_rate_dps) st.scenario.max_rate_dps = at_least("--max-rate-dps", *fl.max_rate_dps, 0.0);
   if (fl.amplitude_deg) st.scenario.amplitude_deg = at_least("--amplitude-deg", *fl.amplitude_deg, 0.0);
   if (fl.freq_hz) st.scenario.freq_hz = at_least("--freq-hz", *fl.freq_hz, 0.0);
@@ -125,10 +129,17 @@ cli::SimSettings sim_settings(const SimOptions& fl) {
 }
 
 py::dict summary_dict(const runtime::SimSummary& s, const cli::SimSettings& cfg) {
-  py::list bins;
+  // As horizon sim: a bin of fewer than 20 ticks is not reported; it is listed as too few.
+  constexpr std::size_t kMinBinTicks = 20;
+  py::list bins, too_few;
   for (const auto& b : s.rmse_by_speed) {
     py::dict d;
     d["speed_dps"] = b.speed_dps;
+    if (b.ticks < kMinBinTicks) {
+      d["ticks"] = b.ticks;
+      too_few.append(d);
+      continue;
+    }
     d["rmse_deg"] = b.rmse_deg;
     d["ticks"] = b.ticks;
     bins.append(d);
@@ -140,11 +151,14 @@ py::dict summary_dict(const runtime::SimSummary& s, const cli::SimSettings& cfg)
   j["rmse_deg"] = s.rmse_deg;
   j["max_abs_error_deg"] = s.max_abs_error_deg;
   j["rmse_by_speed"] = bins;
+  j["rmse_by_speed_too_few"] = too_few;
   j["events"] = s.events;
   j["packets"] = s.packets;
   j["wall_s"] = s.wall_s;
   j["scenario"] = std::string(runtime::scenario_name(cfg.scenario.scenario));
   j["mode"] = cfg.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined";
+  j["preset"] = cfg.preset ? std::string(runtime::to_string(*cfg.preset)) : std::string("none");
+  j["trigger"] = "tick";
   j["loop"] = cfg.loop.loop == runtime::SimLoopKind::kClosed ? "closed" : "estimate";
   j["feedback"] = cfg.loop.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder";
   j["duration_s"] = cfg.loop.duration_s;

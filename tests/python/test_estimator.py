@@ -78,7 +78,7 @@ def test_config_keys_and_their_errors():
     c = est.config
     assert c["mode"] == "paper" and c["window_events"] == 120 and c["min_votes"] == 50 and c["gate_deg"] == 10.0
     assert c["polarity_disambiguation"] is False and (c["width"], c["height"]) == (240, 180)
-    with pytest.raises(ValueError, match=r"key 'estimator.window_events': value 0 out of range \[1, 100000\]"):
+    with pytest.raises(ValueError, match=r"key 'estimator.window_events': expected a whole number in \[1, 100000\], got 0"):
         horizon.Estimator(window_events=0)
     with pytest.raises(ValueError, match="key 'estimator.bogus': unknown key"):
         horizon.Estimator(bogus=1)
@@ -86,7 +86,7 @@ def test_config_keys_and_their_errors():
         horizon.Estimator(mode="fast")
     with pytest.raises(ValueError, match="key 'estimator.window_events': expected an integer"):
         horizon.Estimator(window_events=1.5)
-    with pytest.raises(ValueError, match="key 'estimator.q_angle': value nan out of range"):
+    with pytest.raises(ValueError, match=r"key 'estimator.q_angle': expected a finite number in \[0, 1e\+09\], got nan"):
         horizon.Estimator(q_angle=float("nan"))
     with pytest.raises(TypeError):
         horizon.Estimator(q_angle=[1])

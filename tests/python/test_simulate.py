@@ -52,7 +52,7 @@ def test_simulate_errors(tmp_path):
         horizon.simulate("loop-the-loop")
     with pytest.raises(ValueError, match="--mode: 'x' is not one of: paper, refined"):
         horizon.simulate(mode="x")
-    with pytest.raises(ValueError, match="--duration-s: expected a number > 0"):
+    with pytest.raises(ValueError, match="--duration-s: expected a finite number > 0"):
         horizon.simulate(duration_s=0.0)
     bad = tmp_path / "bad.toml"
     bad.write_text("[sim]\nnope = 1\n")

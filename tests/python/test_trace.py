@@ -21,7 +21,7 @@ def trace_file(tmp_path_factory):
 
 def test_load_trace_equals_the_cli(trace_file):
     t = horizon.load_trace(trace_file)
-    ref = json.loads(run_cli("trace", "--json", trace_file).stdout)
+    ref = json.loads(run_cli("trace", trace_file, "--json", "-").stdout)
     for key in ("packets", "commands", "mapping_valid"):
         assert t[key] == ref[key]
     assert t["drift_ppm"] == pytest.approx(ref["drift_ppm"], rel=1e-12, abs=1e-12)

@@ -51,7 +51,7 @@ def test_write_never_replaces_a_file_unless_asked(tmp_path):
     ev = synthetic_events(100)
     p = tmp_path / "a.aedat4"
     horizon.write(p, ev)
-    with pytest.raises(OSError, match="exists; use --force"):
+    with pytest.raises(ValueError, match="exists; use --force"):
         horizon.write(p, ev[:10])
     assert np.array_equal(horizon.read(p), ev)
     horizon.write(p, ev[:10], overwrite=True)
@@ -78,7 +78,7 @@ def test_bad_arguments(tmp_path):
         horizon.write(tmp_path / "y.aedat4", unsorted)
     with pytest.raises(ValueError, match="p must be 0 or 1"):
         horizon.as_events(dict(t=[1], x=[1], y=[1], p=[3]))
-    with pytest.raises(OSError, match="does not exist"):
+    with pytest.raises(ValueError, match="does not exist"):
         horizon.write(tmp_path / "no" / "dir" / "x.aedat4", ev)
     with pytest.raises(TypeError):
         horizon._horizon._write(str(tmp_path / "z.aedat4"), np.zeros(3, dtype=np.int64))
