@@ -83,8 +83,11 @@ struct Ros1 {
 struct CdrOut {
   std::vector<std::byte>& o;
   explicit CdrOut(std::vector<std::byte>& out) : o(out) {
-    o.clear();
-    o.insert(o.end(), {std::byte{0}, std::byte{1}, std::byte{0}, std::byte{0}});
+    // The CDR encapsulation header: little-endian plain CDR, no options.
+    // (assign, not insert of an initializer list: GCC 12 at -O3 reports a
+    // false array-bounds overflow for the latter.)
+    o.assign(4, std::byte{0});
+    o[1] = std::byte{1};
   }
   void align(std::size_t a) {
     while ((o.size() - 4) % a) o.push_back(std::byte{0});
