@@ -20,12 +20,10 @@
 namespace horizon::io::detail {
 namespace {
 
-class Aedat2Reader final : public EventReader {
+class Aedat2Reader final : public StreamReader {
  public:
-  Aedat2Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
-    options_ = o;
-    info_.format = Format::kAedat2;
-    info_.file = src_->name();
+  Aedat2Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o)
+      : StreamReader(std::move(src), o, Format::kAedat2) {
     parse_header();
   }
 
@@ -68,18 +66,7 @@ class Aedat2Reader final : public EventReader {
       auto first = in_.peek(1);
       if (first.empty() || first[0] != std::byte{'#'}) break;
       const std::uint64_t start = in_.offset();
-      line.clear();
-      bool good = false;
-      while (line.size() < (1u << 20)) {
-        auto b = in_.take(1);
-        if (b.empty()) break;
-        const char c = static_cast<char>(b[0]);
-        if (c == '\n') {
-          good = true;
-          break;
-        }
-        line.push_back(c);
-      }
+      const bool good = read_line(in_, line, 1u << 20);
       const bool printable = std::all_of(line.begin(), line.end(), [](char c) {
         const auto u = static_cast<unsigned char>(c);
         return (u >= 0x20 && u < 0x7F) || c == '\r' || c == '\t' || u >= 0x80;
@@ -89,12 +76,7 @@ class Aedat2Reader final : public EventReader {
         in_.seek(start);
         break;
       }
-      if (!good)
-        throw InputError(ReadError{info_.file, start,
-                                   "a complete header line (the file ends inside the ASCII header: "
-                                   "cut short?)"}
-                             .message());
-      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (!good) header_error(start, "a complete header line (the file ends inside the ASCII header: cut short?)");
       if (header_lines_ == 0 && line.rfind("#!AER-DAT", 0) == 0) version_line = true;
       ++header_lines_;
       if (line.rfind("#End Of ASCII Header", 0) == 0) ended = true;
@@ -115,10 +97,9 @@ class Aedat2Reader final : public EventReader {
     }
     data_start_ = in_.offset();
     if (in_.at_end() && !ended && version_line)
-      throw InputError(ReadError{info_.file, data_start_,
-                                 "\"#End Of ASCII Header\" or data records after the header (the file "
-                                 "ends inside its header: cut short?)"}
-                           .message());
+      header_error(data_start_,
+                   "\"#End Of ASCII Header\" or data records after the header (the file ends inside its header: "
+                   "cut short?)");
     info_.attributes["header_lines"] = std::to_string(header_lines_);
     info_.attributes["header_bytes"] = std::to_string(data_start_);
     if (!chip_.empty()) info_.attributes["chip"] = chip_;
@@ -183,7 +164,7 @@ class Aedat2Reader final : public EventReader {
       }
       const int x = 127 - static_cast<int>((a >> 1) & 0x7F);
       const int y = 127 - static_cast<int>((a >> 8) & 0x7F);
-      emit(t, x, y, (a & 1u) ? 0 : 1, out);
+      emit(out, t, x, y, (a & 1u) ? 0 : 1);
       return;
     }
     if ((a & 0x80000000u) == 0) {
@@ -198,7 +179,7 @@ class Aedat2Reader final : public EventReader {
         count(x < 0 ? "x_out_of_range" : "y_out_of_range");
         return;
       }
-      emit(t, x, y, static_cast<std::uint8_t>((a >> 11) & 1), out);
+      emit(out, t, x, y, static_cast<std::uint8_t>((a >> 11) & 1));
       return;
     }
     if ((a & 0x80000C00u) == 0x80000C00u) {
@@ -206,12 +187,6 @@ class Aedat2Reader final : public EventReader {
       return;
     }
     skip("aps_samples");
-  }
-
-  void emit(std::int64_t t, int x, int y, std::uint8_t p, Batch& out) {
-    if (t < last_event_t_) count("non_monotonic_time");
-    last_event_t_ = t;
-    out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), p});
   }
 
   void imu_word(int code, std::int16_t v, std::int64_t t, Batch& out) {
@@ -245,8 +220,6 @@ class Aedat2Reader final : public EventReader {
     }
   }
 
-  std::unique_ptr<ByteSource> src_;
-  BufferedInput in_;
   std::string chip_;
   std::optional<events::SensorGeometry> horizon_geometry_;
   bool dvs128_ = false;
@@ -257,7 +230,6 @@ class Aedat2Reader final : public EventReader {
   bool have_ts_ = false;
   std::uint32_t last_raw_ = 0;
   std::int64_t wrap_ = 0;
-  std::int64_t last_event_t_ = INT64_MIN;
   int imu_next_ = 0;
   std::int64_t imu_t_ = 0;
   std::array<std::int16_t, 7> imu_raw_{};

@@ -15,12 +15,10 @@
 namespace horizon::io::detail {
 namespace {
 
-class Aedat31Reader final : public EventReader {
+class Aedat31Reader final : public StreamReader {
  public:
-  Aedat31Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
-    options_ = o;
-    info_.format = Format::kAedat31;
-    info_.file = src_->name();
+  Aedat31Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o)
+      : StreamReader(std::move(src), o, Format::kAedat31) {
     parse_header();
   }
 
@@ -38,15 +36,8 @@ class Aedat31Reader final : public EventReader {
   void parse_header() {
     std::string line;
     bool ended = false;
-    while (!in_.at_end() && line.size() < (1u << 20)) {
-      line.clear();
-      while (!in_.at_end()) {
-        const char c = static_cast<char>(in_.take(1)[0]);
-        if (c == '\n') break;
-        line.push_back(c);
-        if (line.size() > (1u << 20)) break;
-      }
-      if (!line.empty() && line.back() == '\r') line.pop_back();
+    while (!in_.at_end()) {
+      if (!read_line(in_, line, 1u << 20) && line.size() >= (1u << 20)) break;  // too long for a header line
       if (line.empty() || line[0] != '#') break;
       if (line == "#!END-HEADER") {
         ended = true;
@@ -62,9 +53,7 @@ class Aedat31Reader final : public EventReader {
         }
       }
     }
-    if (!ended)
-      throw InputError(
-          ReadError{info_.file, in_.offset(), "the \"#!END-HEADER\" line of an AEDAT 3.1 header"}.message());
+    if (!ended) header_error(in_.offset(), "the \"#!END-HEADER\" line of an AEDAT 3.1 header");
   }
 
   void packet(Batch& out) {
@@ -113,14 +102,7 @@ class Aedat31Reader final : public EventReader {
       const std::int64_t t = hi | static_cast<std::uint32_t>(ts);
       if (polarity) {
         const int x = static_cast<int>((data >> 17) & 0x7FFF), y = static_cast<int>((data >> 2) & 0x7FFF);
-        if (info_.geometry_known && !info_.geometry.contains(x, y)) {
-          count("address_out_of_range");
-          continue;
-        }
-        if (t < last_t_) count("non_monotonic_time");
-        last_t_ = t;
-        out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
-                              static_cast<std::uint8_t>((data >> 1) & 1)});
+        emit_inside(out, t, x, y, static_cast<std::uint8_t>((data >> 1) & 1));
       } else {
         ImuSample s;
         s.t_us = t;
@@ -135,10 +117,7 @@ class Aedat31Reader final : public EventReader {
     in_.skip(static_cast<std::uint64_t>(capacity - number) * static_cast<std::uint64_t>(size));  // unused slots
   }
 
-  std::unique_ptr<ByteSource> src_;
-  BufferedInput in_;
   bool failed_ = false;
-  std::int64_t last_t_ = INT64_MIN;
 };
 
 }  // namespace

@@ -16,12 +16,10 @@
 namespace horizon::io::detail {
 namespace {
 
-class Aedat4Reader final : public EventReader {
+class Aedat4Reader final : public StreamReader {
  public:
-  Aedat4Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
-    options_ = o;
-    info_.format = Format::kAedat4;
-    info_.file = src_->name();
+  Aedat4Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o)
+      : StreamReader(std::move(src), o, Format::kAedat4) {
     parse_header();
   }
 
@@ -40,10 +38,6 @@ class Aedat4Reader final : public EventReader {
   }
 
  private:
-  [[noreturn]] void header_error(std::uint64_t off, const std::string& what) {
-    throw InputError(ReadError{info_.file, off, what}.message());
-  }
-
   void parse_header() {
     char ver[kAedat4VersionLen];
     if (!in_.read(ver, sizeof ver) || std::memcmp(ver, kAedat4Version, sizeof ver) != 0)
@@ -291,8 +285,7 @@ class Aedat4Reader final : public EventReader {
         count("address_out_of_range");
         continue;
       }
-      if (e.t_us < last_t_) count("non_monotonic_time");
-      last_t_ = e.t_us;
+      order(e.t_us);
       ev[w++] = e;
     }
     return w;
@@ -333,8 +326,6 @@ class Aedat4Reader final : public EventReader {
   }
 
  private:
-  std::unique_ptr<ByteSource> src_;
-  BufferedInput in_;
   std::int32_t compression_ = 0;
   std::int64_t data_table_ = -1;
   std::string table_problem_;  ///< why the FileDataTable named by the IOHeader is missing or unreadable
@@ -347,7 +338,6 @@ class Aedat4Reader final : public EventReader {
   std::unique_ptr<Lz4FrameDecoder> lz4_;
   std::unique_ptr<ZstdDecoder> zstd_;
   std::size_t slice_base_ = 0, slice_pos_ = 0, slice_count_ = 0;
-  std::int64_t last_t_ = INT64_MIN;
   bool done_ = false, failed_ = false;
 };
 

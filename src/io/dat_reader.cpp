@@ -17,12 +17,9 @@
 namespace horizon::io::detail {
 namespace {
 
-class DatReader final : public EventReader {
+class DatReader final : public StreamReader {
  public:
-  DatReader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
-    options_ = o;
-    info_.format = Format::kDat;
-    info_.file = src_->name();
+  DatReader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : StreamReader(std::move(src), o, Format::kDat) {
     parse_header();
   }
 
@@ -58,14 +55,7 @@ class DatReader final : public EventReader {
           y = static_cast<int>((d >> 9) & 0xFF);
           p = static_cast<int>((d >> 17) & 1);
         }
-        if (info_.geometry_known && !info_.geometry.contains(x, y)) {
-          count("address_out_of_range");
-          continue;
-        }
-        if (t < last_t_) count("non_monotonic_time");
-        last_t_ = t;
-        out.events.push_back(
-            {t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), static_cast<std::uint8_t>(p)});
+        emit_inside(out, t, x, y, static_cast<std::uint8_t>(p));
       }
     }
     if (out.empty()) return failed_ ? ReadStatus::kError : ReadStatus::kEnd;
@@ -73,10 +63,6 @@ class DatReader final : public EventReader {
   }
 
  private:
-  [[noreturn]] void header_error(std::uint64_t off, const std::string& what) {
-    throw InputError(ReadError{info_.file, off, what}.message());
-  }
-
   void parse_header() {
     unsigned w = 0, h = 0;
     bool any = false;
@@ -85,19 +71,9 @@ class DatReader final : public EventReader {
       if (first.empty() || first[0] != std::byte{'%'}) break;
       const std::uint64_t start = in_.offset();
       std::string line;
-      bool nl = false;
-      while (line.size() < 4096) {
-        auto b = in_.take(1);
-        if (b.empty()) break;
-        if (b[0] == std::byte{'\n'}) {
-          nl = true;
-          break;
-        }
-        line.push_back(static_cast<char>(b[0]));
-      }
-      if (!nl) header_error(start, "a complete \"%\" header line (the file ends inside the header: cut short?)");
+      if (!read_line(in_, line, 4096))
+        header_error(start, "a complete \"%\" header line (the file ends inside the header: cut short?)");
       any = true;
-      if (!line.empty() && line.back() == '\r') line.pop_back();
       unsigned v = 0;
       if (std::sscanf(line.c_str(), "%% Version %u", &v) == 1) version_ = static_cast<int>(v);
       if (std::sscanf(line.c_str(), "%% Width %u", &v) == 1) w = v;
@@ -130,12 +106,10 @@ class DatReader final : public EventReader {
     }
   }
 
-  std::unique_ptr<ByteSource> src_;
-  BufferedInput in_;
   int version_ = 2;
   bool failed_ = false, have_ts_ = false;
   std::uint32_t last_raw_ = 0;
-  std::int64_t wrap_ = 0, last_t_ = INT64_MIN;
+  std::int64_t wrap_ = 0;
 };
 
 }  // namespace

@@ -77,35 +77,17 @@ bool parse_num(std::string_view s, T& v) {
   }
 }
 
-// Reads one line (without CR LF); false at end of input.
-bool read_line(BufferedInput& in, std::string& line) {
-  line.clear();
+// Reads one line of events.txt or imu.txt (without CR LF); false at end of input.
+bool next_line(BufferedInput& in, std::string& line) {
   if (in.at_end()) return false;
-  for (;;) {
-    auto chunk = in.peek(4096);
-    if (chunk.empty()) return true;
-    const auto* p = reinterpret_cast<const char*>(chunk.data());
-    const void* nl = std::memchr(p, '\n', chunk.size());
-    if (nl) {
-      const auto n = static_cast<std::size_t>(static_cast<const char*>(nl) - p);
-      line.append(p, n);
-      in.skip(n + 1);
-      break;
-    }
-    line.append(p, chunk.size());
-    in.skip(chunk.size());
-    if (line.size() > (1u << 20)) break;
-  }
-  if (!line.empty() && line.back() == '\r') line.pop_back();
+  read_line(in, line, 1u << 20);
   return true;
 }
 
-class EcdReader final : public EventReader {
+class EcdReader final : public StreamReader {
  public:
-  EcdReader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
-    options_ = o;
-    info_.format = Format::kEcdText;
-    info_.file = src_->name();
+  EcdReader(std::unique_ptr<ByteSource> src, const ReaderOptions& o)
+      : StreamReader(std::move(src), o, Format::kEcdText) {
     info_.camera = "DAVIS240C";
     info_.geometry = events::kDavis240;
     info_.geometry_known = true;
@@ -120,7 +102,7 @@ class EcdReader final : public EventReader {
     const std::size_t want = std::max<std::size_t>(1, options_.batch_events);
     while (out.events.size() < want) {
       const std::uint64_t at = in_.offset();
-      if (!read_line(in_, line_)) break;
+      if (!next_line(in_, line_)) break;
       if (line_.empty()) continue;
       if (line_[0] == '#') {
         // "# geometry WxH" (written by `horizon convert --to text`) replaces the assumed size.
@@ -151,11 +133,7 @@ class EcdReader final : public EventReader {
         }
         count("outside_assumed_geometry");  // kept: the 240x180 size was only assumed
       }
-      const auto t = ns_to_us_round(ns);
-      if (t < last_t_) count("non_monotonic_time");
-      last_t_ = t;
-      out.events.push_back(
-          {t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), static_cast<std::uint8_t>(p == 1 ? 1 : 0)});
+      emit(out, ns_to_us_round(ns), x, y, p == 1 ? 1 : 0);
     }
     const bool end = in_.at_end();
     drain_imu(out, end ? INT64_MAX : (out.events.empty() ? INT64_MIN : out.events.back().t_us));
@@ -204,7 +182,7 @@ class EcdReader final : public EventReader {
     for (;;) {
       if (!have_imu_) {
         std::string line;
-        if (!read_line(*imu_in_, line)) return;
+        if (!next_line(*imu_in_, line)) return;
         const auto f = split_ws(line);
         std::int64_t ns = 0;
         if (f.size() < 7 || !parse_seconds_ns(f[0], ns)) {
@@ -231,10 +209,7 @@ class EcdReader final : public EventReader {
     }
   }
 
-  std::unique_ptr<ByteSource> src_;
-  BufferedInput in_;
   std::string line_;
-  std::int64_t last_t_ = INT64_MIN;
   bool failed_ = false;
   bool assumed_ = true;
   std::unique_ptr<ByteSource> imu_src_;

@@ -236,5 +236,26 @@ bool geometry_for_camera(std::string_view m, events::SensorGeometry& g) {
   return true;
 }
 
+bool read_line(BufferedInput& in, std::string& line, std::size_t max) {
+  line.clear();
+  bool feed = false;
+  while (line.size() < max) {
+    auto chunk = in.peek(std::min<std::size_t>(4096, max - line.size()));
+    if (chunk.empty()) break;
+    const auto* p = reinterpret_cast<const char*>(chunk.data());
+    if (const void* nl = std::memchr(p, '\n', chunk.size())) {
+      const auto n = static_cast<std::size_t>(static_cast<const char*>(nl) - p);
+      line.append(p, n);
+      in.skip(n + 1);
+      feed = true;
+      break;
+    }
+    line.append(p, chunk.size());
+    in.skip(chunk.size());
+  }
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  return feed;
+}
+
 }  // namespace detail
 }  // namespace horizon::io

@@ -16,13 +16,10 @@
 namespace horizon::io::detail {
 namespace {
 
-class EvtReader final : public EventReader {
+class EvtReader final : public StreamReader {
  public:
   EvtReader(std::unique_ptr<ByteSource> src, const ReaderOptions& o, int version)
-      : src_(std::move(src)), in_(*src_), version_(version) {
-    options_ = o;
-    info_.format = version == 2 ? Format::kEvt2 : Format::kEvt3;
-    info_.file = src_->name();
+      : StreamReader(std::move(src), o, version == 2 ? Format::kEvt2 : Format::kEvt3), version_(version) {
     parse_header();
   }
 
@@ -61,26 +58,12 @@ class EvtReader final : public EventReader {
       auto first = in_.peek(1);
       if (first.empty() || first[0] != std::byte{'%'}) break;
       const std::uint64_t start = in_.offset();
-      line.clear();
-      bool nl = false;
-      while (line.size() < 4096) {
-        auto b = in_.take(1);
-        if (b.empty()) break;
-        if (b[0] == std::byte{'\n'}) {
-          nl = true;
-          break;
-        }
-        line.push_back(static_cast<char>(b[0]));
-      }
-      if (!nl) {
+      if (!read_line(in_, line, 4096)) {
         if (in_.at_end())
-          throw InputError(
-              ReadError{info_.file, start, "a header line ended by a line feed (the file ends inside it: cut short)"}
-                  .message());
+          header_error(start, "a header line ended by a line feed (the file ends inside it: cut short)");
         in_.seek(start);
         break;
       }
-      if (!line.empty() && line.back() == '\r') line.pop_back();
       if (line == "% end") {
         closed = true;
         break;
@@ -89,10 +72,9 @@ class EvtReader final : public EventReader {
       if (line.size() > 2 && sp != std::string::npos) info_.attributes[line.substr(2, sp - 2)] = line.substr(sp + 1);
     }
     if (!closed && in_.offset() > 0 && in_.peek(1).empty())
-      throw InputError(ReadError{info_.file, in_.offset(),
-                                 "a \"% end\" header line or event data after the header lines (the file "
-                                 "ends inside its header: cut short)"}
-                           .message());
+      header_error(in_.offset(),
+                   "a \"% end\" header line or event data after the header lines (the file ends inside its header: "
+                   "cut short)");
     auto& a = info_.attributes;
     auto dims = [&](int w, int h) {
       if (w > 0 && h > 0 && w < 65536 && h < 65536) {
@@ -134,23 +116,13 @@ class EvtReader final : public EventReader {
     data_start_ = in_.offset();
   }
 
-  void emit(std::int64_t t, int x, int y, std::uint8_t p, Batch& out) {
-    if (info_.geometry_known && !info_.geometry.contains(x, y)) {
-      count("address_out_of_range");
-      return;
-    }
-    if (t < last_t_) count("non_monotonic_time");
-    last_t_ = t;
-    out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), p});
-  }
-
   void evt2(std::uint32_t w, Batch& out) {
     switch (w >> 28) {
       case 0x0:
       case 0x1: {
         const std::int64_t t = (time_high_ << 6) | ((w >> 22) & 0x3F);
-        emit(t, static_cast<int>((w >> 11) & 0x7FF), static_cast<int>(w & 0x7FF), static_cast<std::uint8_t>(w >> 28),
-             out);
+        emit_inside(out, t, static_cast<int>((w >> 11) & 0x7FF), static_cast<int>(w & 0x7FF),
+                    static_cast<std::uint8_t>(w >> 28));
         return;
       }
       case 0x8: time_high_ = w & 0x0FFFFFFF; return;
@@ -166,7 +138,7 @@ class EvtReader final : public EventReader {
     const std::uint16_t payload = w & 0xFFF;
     switch (w >> 12) {
       case 0x0: y_ = payload & 0x7FF; return;
-      case 0x2: emit(time(), payload & 0x7FF, y_, static_cast<std::uint8_t>((payload >> 11) & 1), out); return;
+      case 0x2: emit_inside(out, time(), payload & 0x7FF, y_, static_cast<std::uint8_t>((payload >> 11) & 1)); return;
       case 0x3:
         base_x_ = payload & 0x7FF;
         pol_ = static_cast<std::uint8_t>((payload >> 11) & 1);
@@ -175,7 +147,7 @@ class EvtReader final : public EventReader {
       case 0x5: {
         const int bits = (w >> 12) == 0x4 ? 12 : 8;
         for (int i = 0; i < bits; ++i)
-          if (payload & (1u << i)) emit(time(), base_x_ + i, y_, pol_, out);
+          if (payload & (1u << i)) emit_inside(out, time(), base_x_ + i, y_, pol_);
         base_x_ += bits;
         return;
       }
@@ -199,12 +171,9 @@ class EvtReader final : public EventReader {
     return wrap_ + ((static_cast<std::int64_t>(time_high12_) << 12) | time_low_);
   }
 
-  std::unique_ptr<ByteSource> src_;
-  BufferedInput in_;
   int version_;
   std::uint64_t data_start_ = 0;
   bool failed_ = false;
-  std::int64_t last_t_ = INT64_MIN;
   std::int64_t time_high_ = 0;  // EVT 2.0
   int y_ = 0, base_x_ = 0;      // EVT 3.0 state
   std::uint8_t pol_ = 0;

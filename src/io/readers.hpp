@@ -9,6 +9,7 @@
 #include <string>
 #include <string_view>
 
+#include "horizon/error.hpp"
 #include "horizon/io/event_reader.hpp"
 
 namespace horizon::io::detail {
@@ -24,6 +25,57 @@ std::unique_ptr<EventReader> make_dat_reader(std::unique_ptr<ByteSource> src, co
 std::unique_ptr<EventReader> make_hdf5_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 std::unique_ptr<EventReader> make_evt_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o, int version);
 std::unique_ptr<EventReader> make_capture_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
+
+/// What every reader sets up and checks alike: the options, format and file name of its
+/// RecordingInfo, header errors thrown as InputError naming the file and offset, and the
+/// per-event checks (an address outside a known geometry dropped as "address_out_of_range",
+/// a time before the previous event's counted as "non_monotonic_time").
+class ReaderBase : public EventReader {
+ protected:
+  ReaderBase(const ReaderOptions& o, Format f, std::string file) {
+    options_ = o;
+    info_.format = f;
+    info_.file = std::move(file);
+  }
+
+  [[noreturn]] void header_error(std::uint64_t off, const std::string& what) const {
+    throw InputError(ReadError{info_.file, off, what}.message());
+  }
+  /// Counts a time earlier than the last one seen (the event is kept).
+  void order(std::int64_t t) {
+    if (t < last_t_) count("non_monotonic_time");
+    last_t_ = t;
+  }
+  void emit(Batch& out, std::int64_t t, int x, int y, std::uint8_t p) {
+    order(t);
+    out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), p});
+  }
+  /// emit(), unless the geometry is known and (x, y) lies outside it. True if kept.
+  bool emit_inside(Batch& out, std::int64_t t, int x, int y, std::uint8_t p) {
+    if (info_.geometry_known && !info_.geometry.contains(x, y)) {
+      count("address_out_of_range");
+      return false;
+    }
+    emit(out, t, x, y, p);
+    return true;
+  }
+
+  std::int64_t last_t_ = INT64_MIN;
+};
+
+/// A reader of one byte stream: owns the source and a buffered view of it.
+class StreamReader : public ReaderBase {
+ protected:
+  StreamReader(std::unique_ptr<ByteSource> src, const ReaderOptions& o, Format f)
+      : ReaderBase(o, f, src->name()), src_(std::move(src)), in_(*src_) {}
+
+  std::unique_ptr<ByteSource> src_;
+  BufferedInput in_;
+};
+
+/// Reads one line of text: the bytes up to a line feed (consumed, not stored) or the end of
+/// the input, at most `max` of them, with a trailing CR removed. True if a line feed ended it.
+bool read_line(BufferedInput& in, std::string& line, std::size_t max);
 
 /// Sensor size for a camera model name ("DAVIS240C", "DAVIS346B", "DVS128", ...).
 bool geometry_for_camera(std::string_view model, events::SensorGeometry& g);

@@ -54,15 +54,13 @@ std::int64_t ros_time_us(std::uint32_t sec, std::uint32_t nsec) {
   return static_cast<std::int64_t>(sec) * 1'000'000 + (static_cast<std::int64_t>(nsec) + 500) / 1000;
 }
 
-class Rosbag1Reader final : public EventReader {
+class Rosbag1Reader final : public StreamReader {
  public:
-  Rosbag1Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)), in_(*src_) {
-    options_ = o;
-    info_.format = Format::kRosBag1;
-    info_.file = src_->name();
+  Rosbag1Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o)
+      : StreamReader(std::move(src), o, Format::kRosBag1) {
     char magic[13];
     if (!in_.read(magic, 13) || std::memcmp(magic, "#ROSBAG V2.0\n", 13) != 0)
-      throw InputError(ReadError{info_.file, 0, "the ROS bag magic \"#ROSBAG V2.0\\n\""}.message());
+      header_error(0, "the ROS bag magic \"#ROSBAG V2.0\\n\"");
     preload_connections();
   }
 
@@ -108,9 +106,7 @@ class Rosbag1Reader final : public EventReader {
   // with a warning, and one that holds no record after its header is an error.
   void preload_connections() {
     const std::uint64_t start = in_.offset();
-    const auto cut = [&](const std::string& what) {
-      throw InputError(ReadError{info_.file, start, what + " (the file was cut short)"}.message());
-    };
+    const auto cut = [&](const std::string& what) { header_error(start, what + " (the file was cut short)"); };
     std::uint32_t hl = 0;
     if (!in_.read(&hl, 4) || hl > in_.remaining() || hl > (1u << 20))
       cut("the bag header record (op=3) after the magic");
@@ -322,8 +318,7 @@ class Rosbag1Reader final : public EventReader {
     }
     for (const auto& [k, n] : dec.take_counts()) violations_[k] += n;
     for (std::size_t i = e0; i < out.events.size(); ++i) {
-      if (out.events[i].t_us < last_t_) count("non_monotonic_time");
-      last_t_ = out.events[i].t_us;
+      order(out.events[i].t_us);
       st.add(out.events[i].t_us);
     }
     for (std::size_t i = t0; i < out.triggers.size(); ++i) st.add(out.triggers[i].t_us);
@@ -352,14 +347,7 @@ class Rosbag1Reader final : public EventReader {
     for (std::uint32_t i = 0; i < n; ++i, e += 13) {
       const int x = load_le<std::uint16_t>(e), y = load_le<std::uint16_t>(e + 2);
       const auto t = ros_time_us(load_le<std::uint32_t>(e + 4), load_le<std::uint32_t>(e + 8));
-      if (info_.geometry_known && !info_.geometry.contains(x, y)) {
-        count("address_out_of_range");
-        continue;
-      }
-      if (t < last_t_) count("non_monotonic_time");
-      last_t_ = t;
-      out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y),
-                            static_cast<std::uint8_t>(e[12] != std::byte{0} ? 1 : 0)});
+      emit_inside(out, t, x, y, e[12] != std::byte{0} ? 1 : 0);
     }
   }
 
@@ -381,8 +369,6 @@ class Rosbag1Reader final : public EventReader {
     out.imu.push_back(s);
   }
 
-  std::unique_ptr<ByteSource> src_;
-  BufferedInput in_;
   std::vector<std::byte> header_, data_, raw_, chunk_;
   std::size_t chunk_pos_ = 0;
   std::uint64_t chunk_at_ = 0;
@@ -391,7 +377,6 @@ class Rosbag1Reader final : public EventReader {
   bool failed_ = false;
   bool end_checked_ = false;
   std::uint64_t index_pos_ = 0, first_record_ = 0;  ///< from the bag header record
-  std::int64_t last_t_ = INT64_MIN;
 };
 
 }  // namespace

@@ -48,12 +48,10 @@ struct Raw {
   std::span<const std::byte> data;
 };
 
-class Rosbag2Reader final : public EventReader {
+class Rosbag2Reader final : public ReaderBase {
  public:
-  Rosbag2Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o, bool mcap) : src_(std::move(src)) {
-    options_ = o;
-    info_.format = mcap ? Format::kMcap : Format::kRosBag2;
-    info_.file = src_->name();
+  Rosbag2Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o, bool mcap)
+      : ReaderBase(o, mcap ? Format::kMcap : Format::kRosBag2, src->name()), src_(std::move(src)) {
     info_.attributes["storage"] = mcap ? "mcap" : "sqlite3";
     if (mcap)
       open_mcap();
@@ -95,7 +93,7 @@ class Rosbag2Reader final : public EventReader {
   }
   [[noreturn]] void fail_open(const std::string& what) {
     close_db();  // the destructor does not run when the constructor throws
-    throw InputError(ReadError{info_.file, 0, what}.message());
+    header_error(0, what);
   }
   // An sqlite3 file is whole pages, as many as its header says (when that count is valid:
   // "version-valid-for" equal to the change counter). sqlite itself reads a cut last page as
@@ -321,11 +319,6 @@ class Rosbag2Reader final : public EventReader {
     if (!fault(at, std::move(what))) done_ = failed_ = true;
   }
 
-  void order(std::int64_t t) {
-    if (t < last_t_) count("non_monotonic_time");
-    last_t_ = t;
-  }
-
   std::unique_ptr<ByteSource> src_;
   sqlite3* db_ = nullptr;
   sqlite3_stmt* stmt_ = nullptr;
@@ -334,7 +327,6 @@ class Rosbag2Reader final : public EventReader {
   std::map<std::int64_t, int> topic_by_key_;
   std::map<std::uint16_t, int> channel_topic_;
   bool done_ = false, failed_ = false;
-  std::int64_t last_t_ = INT64_MIN;
 };
 
 }  // namespace

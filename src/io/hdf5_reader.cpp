@@ -1,4 +1,4 @@
-// src/io/hdf5_io.cpp — HDF5 recordings through libhdf5: reader and writer.
+// src/io/hdf5_reader.cpp — HDF5 recordings through libhdf5: the reader.
 //
 // Read layouts (docs/recordings.md): one group (/events, or the root) holding four 1-D
 // datasets x, y, t, p of equal length (also named xs, ys, ts, ps) — t integer [µs] or
@@ -7,47 +7,18 @@
 // ECF-compressed and the ECF filter is not available. Optional /imu {t, accel, gyro,
 // temperature} and /triggers {t, channel, edge} groups, as horizon writes them. Reading is
 // chunked (batch_events rows per dataset per call): constant memory.
-#include <hdf5.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <optional>
-#include <stdexcept>
 
+#include "hdf5_id.hpp"
 #include "readers.hpp"
-#include "writers.hpp"
-
-#include "horizon/error.hpp"
 
 namespace horizon::io::detail {
 namespace {
 
 constexpr H5Z_filter_t kEcfFilter = 36559;  // Prophesee's ECF codec
-
-struct Id {  // owns one HDF5 identifier
-  hid_t id = H5I_INVALID_HID;
-  herr_t (*close)(hid_t) = nullptr;
-  Id() = default;
-  Id(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  Id(Id&& o) noexcept : id(o.id), close(o.close) { o.id = H5I_INVALID_HID; }
-  Id& operator=(Id&& o) noexcept {
-    reset();
-    id = o.id;
-    close = o.close;
-    o.id = H5I_INVALID_HID;
-    return *this;
-  }
-  ~Id() { reset(); }
-  void reset() {
-    if (id >= 0 && close) close(id);
-    id = H5I_INVALID_HID;
-  }
-  explicit operator bool() const { return id >= 0; }
-  operator hid_t() const { return id; }  // NOLINT: an Id is used where libhdf5 takes a hid_t
-};
-
-void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
 bool has_link(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 
@@ -138,12 +109,10 @@ struct CdEvent {  // memory layout for Prophesee's compound
   std::int64_t t;
 };
 
-class Hdf5Reader final : public EventReader {
+class Hdf5Reader final : public ReaderBase {
  public:
-  Hdf5Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) : src_(std::move(src)) {
-    options_ = o;
-    info_.format = Format::kHdf5;
-    info_.file = src_->name();
+  Hdf5Reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o)
+      : ReaderBase(o, Format::kHdf5, src->name()), src_(std::move(src)) {
     quiet();
     open_file();
     find_layout();
@@ -164,9 +133,7 @@ class Hdf5Reader final : public EventReader {
   }
 
  private:
-  [[noreturn]] void header_error(const std::string& what) {
-    throw InputError(ReadError{info_.file, 0, what}.message());
-  }
+  [[noreturn]] void header_error(const std::string& what) const { ReaderBase::header_error(0, what); }
 
   void open_file() {
     const auto path = src_->path();
@@ -340,14 +307,11 @@ class Hdf5Reader final : public EventReader {
   }
 
   void push(std::int64_t t, std::int32_t x, std::int32_t y, bool on, Batch& out) {
-    if (x < 0 || y < 0 || x > 32767 || y > 32767 || (info_.geometry_known && !info_.geometry.contains(x, y))) {
+    if (x < 0 || y < 0 || x > 32767 || y > 32767) {
       count("address_out_of_range");
       return;
     }
-    if (t < last_t_) count("non_monotonic_time");
-    last_t_ = t;
-    out.events.push_back(
-        {t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), static_cast<std::uint8_t>(on)});
+    emit_inside(out, t, x, y, on ? 1 : 0);
   }
 
   void side(Side& s, std::int64_t until, Batch& out) {
@@ -423,7 +387,7 @@ class Hdf5Reader final : public EventReader {
   Id file_, x_, y_, t_, p_, cd_, cd_type_;
   Side imu_, trig_;
   bool t_seconds_ = false, failed_ = false;
-  std::int64_t t_offset_ = 0, last_t_ = INT64_MIN;
+  std::int64_t t_offset_ = 0;
   std::uint64_t total_ = 0, pos_ = 0;
   std::vector<std::int32_t> xb_, yb_, pb_;
   std::vector<std::int64_t> tb_, imu_t_, trig_t_;
@@ -434,192 +398,10 @@ class Hdf5Reader final : public EventReader {
   std::size_t imu_bp_ = 0, trig_bp_ = 0;
 };
 
-// ------------------------------------------------------------------ writer
-
-class Hdf5Out final : public RecordingWriter {
- public:
-  Hdf5Out(const std::filesystem::path& path, const WriterOptions& o) : path_(path.string()) {
-    quiet();
-    if (!o.codec.empty() && o.codec != "none" && o.codec != "gzip")
-      throw UsageError("--codec " + o.codec + ": HDF5 datasets are written uncompressed (none) or with gzip");
-    gzip_ = o.codec == "gzip";
-    file_ = Id(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
-    if (!file_) fail("cannot create the HDF5 file");
-    Id g(H5Gcreate2(file_, "events", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-    if (!g) fail("cannot create /events");
-    attr_u32(g, "width", o.geometry.width);
-    attr_u32(g, "height", o.geometry.height);
-    attr_str(file_, "creator", "horizon");
-    attr_str(file_, "layout", "events/{x,y,t,p}: x, y pixels (top-left origin), t microseconds, p 1 = ON");
-    if (!o.camera.empty()) attr_str(file_, "camera", o.camera);
-    if (!o.serial.empty()) attr_str(file_, "serial", o.serial);
-    ev_[0] = dataset(g, "x", H5T_STD_U16LE, 1);
-    ev_[1] = dataset(g, "y", H5T_STD_U16LE, 1);
-    ev_[2] = dataset(g, "t", H5T_STD_I64LE, 1);
-    ev_[3] = dataset(g, "p", H5T_STD_U8LE, 1);
-  }
-
-  void write(std::span<const events::Event> ev, std::span<const ImuSample> imu, std::span<const TriggerEvent> tr,
-             events::HostTimeNs) override {
-    for (const auto& e : ev) {
-      if (e.x < 0 || e.y < 0) {
-        drop("events_outside_sensor", 1, "negative coordinates cannot be stored as unsigned 16-bit");
-        continue;
-      }
-      x_.push_back(static_cast<std::uint16_t>(e.x));
-      y_.push_back(static_cast<std::uint16_t>(e.y));
-      t_.push_back(e.t_us);
-      p_.push_back(e.polarity ? 1 : 0);
-      if (x_.size() >= kBlock) flush_events();
-    }
-    for (const auto& s : imu) {
-      imu_t_.push_back(s.t_us);
-      imu_a_.insert(imu_a_.end(), s.accel_g.begin(), s.accel_g.end());
-      imu_g_.insert(imu_g_.end(), s.gyro_dps.begin(), s.gyro_dps.end());
-      imu_c_.push_back(s.temperature_c);
-    }
-    if (imu_t_.size() >= kBlock) flush_imu();
-    for (const auto& t : tr) {
-      trig_t_.push_back(t.t_us);
-      trig_c_.push_back(t.channel);
-      trig_e_.push_back(t.edge);
-    }
-    if (trig_t_.size() >= kBlock) flush_triggers();
-  }
-
-  void close() override {
-    if (!file_) return;
-    flush_events();
-    flush_imu();
-    flush_triggers();
-    for (auto& d : ev_) d.reset();
-    for (auto& d : imu_) d.reset();
-    for (auto& d : trig_) d.reset();
-    if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) fail("cannot flush the file");
-    const herr_t rc = H5Fclose(file_.id);
-    file_.id = H5I_INVALID_HID;
-    if (rc < 0) fail("cannot close the file");
-  }
-
- private:
-  static constexpr std::size_t kBlock = 1 << 16;
-
-  [[noreturn]] void fail(const std::string& what) { throw RuntimeFailure(path_ + ": " + what + " (libhdf5)"); }
-
-  Id dataset(hid_t loc, const char* name, hid_t type, hsize_t cols) {
-    const hsize_t dims[2] = {0, cols}, maxd[2] = {H5S_UNLIMITED, cols}, chunk[2] = {kBlock, cols};
-    const int rank = cols > 1 ? 2 : 1;
-    Id sp(H5Screate_simple(rank, dims, maxd), H5Sclose);
-    Id pl(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
-    H5Pset_chunk(pl, rank, chunk);
-    if (gzip_) H5Pset_deflate(pl, 4);
-    Id d(H5Dcreate2(loc, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT), H5Dclose);
-    if (!d) fail(std::string("cannot create dataset ") + name);
-    return d;
-  }
-
-  void append(hid_t ds, hid_t mem_type, const void* data, std::size_t n, std::uint64_t& rows_written,
-              hsize_t cols = 1) {
-    if (n == 0) return;
-    const int rank = cols > 1 ? 2 : 1;
-    const hsize_t size[2] = {rows_written + n, cols};
-    if (H5Dset_extent(ds, size) < 0) fail("cannot extend a dataset");
-    Id fs(H5Dget_space(ds), H5Sclose);
-    const hsize_t start[2] = {rows_written, 0}, count[2] = {n, cols};
-    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
-    Id ms(H5Screate_simple(rank, count, nullptr), H5Sclose);
-    if (H5Dwrite(ds, mem_type, ms, fs, H5P_DEFAULT, data) < 0) fail("cannot write a dataset");
-    (void)rows_written;
-  }
-
-  void flush_events() {
-    const auto n = x_.size();
-    std::uint64_t r = rows_;
-    append(ev_[0], H5T_NATIVE_UINT16, x_.data(), n, r);
-    append(ev_[1], H5T_NATIVE_UINT16, y_.data(), n, r);
-    append(ev_[2], H5T_NATIVE_INT64, t_.data(), n, r);
-    append(ev_[3], H5T_NATIVE_UINT8, p_.data(), n, r);
-    rows_ += n;
-    x_.clear();
-    y_.clear();
-    t_.clear();
-    p_.clear();
-  }
-
-  void flush_imu() {
-    if (imu_t_.empty()) return;
-    if (!imu_[0]) {
-      Id g(H5Gcreate2(file_, "imu", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      attr_str(g, "units", "t microseconds, accel g, gyro degrees/s, temperature degrees C (NaN: absent)");
-      imu_[0] = dataset(g, "t", H5T_STD_I64LE, 1);
-      imu_[1] = dataset(g, "accel", H5T_IEEE_F32LE, 3);
-      imu_[2] = dataset(g, "gyro", H5T_IEEE_F32LE, 3);
-      imu_[3] = dataset(g, "temperature", H5T_IEEE_F32LE, 1);
-    }
-    const auto n = imu_t_.size();
-    std::uint64_t r = imu_rows_;
-    append(imu_[0], H5T_NATIVE_INT64, imu_t_.data(), n, r);
-    append(imu_[1], H5T_NATIVE_FLOAT, imu_a_.data(), n, r, 3);
-    append(imu_[2], H5T_NATIVE_FLOAT, imu_g_.data(), n, r, 3);
-    append(imu_[3], H5T_NATIVE_FLOAT, imu_c_.data(), n, r);
-    imu_rows_ += n;
-    imu_t_.clear();
-    imu_a_.clear();
-    imu_g_.clear();
-    imu_c_.clear();
-  }
-
-  void flush_triggers() {
-    if (trig_t_.empty()) return;
-    if (!trig_[0]) {
-      Id g(H5Gcreate2(file_, "triggers", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
-      trig_[0] = dataset(g, "t", H5T_STD_I64LE, 1);
-      trig_[1] = dataset(g, "channel", H5T_STD_U8LE, 1);
-      trig_[2] = dataset(g, "edge", H5T_STD_U8LE, 1);
-    }
-    const auto n = trig_t_.size();
-    std::uint64_t r = trig_rows_;
-    append(trig_[0], H5T_NATIVE_INT64, trig_t_.data(), n, r);
-    append(trig_[1], H5T_NATIVE_UINT8, trig_c_.data(), n, r);
-    append(trig_[2], H5T_NATIVE_UINT8, trig_e_.data(), n, r);
-    trig_rows_ += n;
-    trig_t_.clear();
-    trig_c_.clear();
-    trig_e_.clear();
-  }
-
-  void attr_u32(hid_t loc, const char* name, std::uint32_t v) {
-    Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-    Id a(H5Acreate2(loc, name, H5T_STD_U32LE, sp, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-    if (!a || H5Awrite(a, H5T_NATIVE_UINT32, &v) < 0) fail(std::string("cannot write attribute ") + name);
-  }
-  void attr_str(hid_t loc, const char* name, const std::string& v) {
-    Id t(H5Tcopy(H5T_C_S1), H5Tclose);
-    H5Tset_size(t, v.size() + 1);
-    Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-    Id a(H5Acreate2(loc, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-    if (!a || H5Awrite(a, t, v.c_str()) < 0) fail(std::string("cannot write attribute ") + name);
-  }
-
-  std::string path_;
-  bool gzip_ = false;
-  Id file_;
-  Id ev_[4], imu_[4], trig_[3];
-  std::uint64_t rows_ = 0, imu_rows_ = 0, trig_rows_ = 0;
-  std::vector<std::uint16_t> x_, y_;
-  std::vector<std::int64_t> t_, imu_t_, trig_t_;
-  std::vector<std::uint8_t> p_, trig_c_, trig_e_;
-  std::vector<float> imu_a_, imu_g_, imu_c_;
-};
-
 }  // namespace
 
 std::unique_ptr<EventReader> make_hdf5_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) {
   return std::make_unique<Hdf5Reader>(std::move(src), o);
-}
-
-std::unique_ptr<RecordingWriter> make_hdf5_writer(const std::filesystem::path& path, const WriterOptions& o) {
-  return std::make_unique<Hdf5Out>(path, o);
 }
 
 }  // namespace horizon::io::detail
