@@ -1,61 +1,19 @@
 // tests/runtime/amt22_no_allocation_umockdev_test.cpp — Amt22Encoder::read() allocates nothing,
 // also while it rejects words, logs faults, loses and reopens a node (the tick path).
 //
-// Replaces the global operator new of test_runtime_umockdev with a counting one, armed per
-// thread: umockdev's worker thread (the emulated parts) allocates freely, the reading thread
-// must not.
+// test_runtime_umockdev's operator new counts (tests/support/allocation_counter.hpp), armed
+// per thread: umockdev's worker thread (the emulated parts) allocates freely, the reading
+// thread must not.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
-#include <cstdlib>
-#include <new>
 #include <thread>
 
+#include "allocation_counter.hpp"
 #include "horizon/runtime/amt22_spi.hpp"
 #include "horizon/runtime/clock.hpp"
 #include "umockdev_amt22.hpp"
-
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-
-namespace {
-thread_local bool t_armed = false;
-std::atomic<long> g_allocations{0};
-void count() {
-  if (t_armed) g_allocations.fetch_add(1, std::memory_order_relaxed);
-}
-}  // namespace
-
-void* operator new(std::size_t n) {
-  count();
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n) { return operator new(n); }
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  count();
-  return std::malloc(n == 0 ? 1 : n);
-}
-void* operator new[](std::size_t n, const std::nothrow_t& t) noexcept { return operator new(n, t); }
-void* operator new(std::size_t n, std::align_val_t a) {
-  count();
-  const auto al = static_cast<std::size_t>(a);
-  if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace horizon::test {
 namespace {
@@ -84,9 +42,9 @@ TEST(Amt22NoAllocation, reads_faults_logs_and_reopening_allocate_nothing) {
     const auto reads = [&](int n) {
       for (int i = 0; i < n; ++i) {
         body = body + 0.001;
-        t_armed = measure;  // only read() itself is counted, not the test's fault switching
+        allocations::count_this_thread(measure);  // only read() itself, not the test's fault switching
         const bool ok = enc.read().valid;
-        t_armed = false;
+        allocations::count_this_thread(false);
         if (ok) ++valid;
         std::this_thread::sleep_for(std::chrono::milliseconds(1));
       }
@@ -111,7 +69,7 @@ TEST(Amt22NoAllocation, reads_faults_logs_and_reopening_allocate_nothing) {
   const std::uint64_t before = enc.counters().reopened;
   measure = true;
   cycle();
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(allocations::counted(), 0U);
   EXPECT_GT(valid, 50U);
   EXPECT_EQ(enc.counters().reopened, before + 1);
   EXPECT_GT(enc.counters().stuck, 0U);

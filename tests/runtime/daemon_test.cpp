@@ -21,40 +21,8 @@
 #include "horizon/runtime/reactor.hpp"
 #include "horizon/runtime/trace_export.hpp"
 
-// Counting allocator: counts operator new calls while g_counting is set. noinline keeps
-// GCC from pairing the inlined malloc/free with new/delete (-Wmismatched-new-delete).
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<std::uint64_t> g_allocs{0};
-}  // namespace
-
-__attribute__((noinline)) void* operator new(std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-__attribute__((noinline)) void* operator new[](std::size_t n) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-// The nothrow forms too (std::stable_sort's temporary buffer uses them): every
-// allocation form must pair with the replaced deletes, or ASan reports a mismatch.
-__attribute__((noinline)) void* operator new(std::size_t n, const std::nothrow_t&) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-__attribute__((noinline)) void* operator new[](std::size_t n, const std::nothrow_t&) noexcept {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocs.fetch_add(1, std::memory_order_relaxed);
-  return std::malloc(n == 0 ? 1 : n);
-}
-__attribute__((noinline)) void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p, const std::nothrow_t&) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-__attribute__((noinline)) void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+// operator new counts while counting is on (tests/support/allocation_counter.hpp).
+#include "allocation_counter.hpp"
 
 namespace horizon::runtime {
 namespace {
@@ -245,10 +213,10 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
       if (ticks > 300 &&
           counted_ticks < kCounted) {  // after start-up: filter locked, queues and asio handler memory warmed
         ++counted_ticks;
-        g_counting = true;
+        horizon::test::allocations::count_every_thread(true);
       }
     } else {
-      g_counting = false;
+      horizon::test::allocations::count_every_thread(false);
       if (counted_ticks == kCounted && !stop_asked) {
         stop_asked = true;
         d.request_stop("test: enough ticks counted");
@@ -256,7 +224,7 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
     }
   });
   EXPECT_EQ(d.run(), 0);
-  g_counting = false;
+  horizon::test::allocations::count_every_thread(false);
   draining = false;
   drain.join();
   ::close(master);
@@ -264,7 +232,7 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
   EXPECT_EQ(counted_ticks, kCounted) << "the 30 s cap ended the run first";
   EXPECT_TRUE(stop_asked);
   EXPECT_GT(d.summary().armed_commands, 200U);
-  EXPECT_EQ(g_allocs.load(), 0U) << "operator new called on the tick path";
+  EXPECT_EQ(horizon::test::allocations::counted(), 0U) << "operator new called on the tick path";
 }
 
 TEST(Daemon, bad_replay_config_names_the_key) {
