@@ -14,6 +14,17 @@ namespace {
 
 constexpr double kG = 9.80665;
 
+// n bytes at pos (pos advanced past them), or an empty span and ok = false if they are not there.
+std::span<const std::byte> take(const Bytes& b, std::uint64_t& pos, bool& ok, std::uint32_t n) {
+  if (!ok || !b.has(pos, n)) {
+    ok = false;
+    return {};
+  }
+  const auto s = b.b.subspan(pos, n);
+  pos += n;
+  return s;
+}
+
 // CDR reader: little-endian, primitives aligned to their size from the byte after the
 // 4-byte encapsulation header.
 struct Cdr {
@@ -29,25 +40,11 @@ struct Cdr {
     pos += sizeof(T);
     return v;
   }
-  std::string str() {
-    const auto n = get<std::uint32_t>();
-    if (!ok || !b.has(pos, n)) {
-      ok = false;
-      return {};
-    }
-    std::string s(reinterpret_cast<const char*>(b.b.data() + pos), n);
-    pos += n;
+  std::span<const std::byte> bytes() { return take(b, pos, ok, get<std::uint32_t>()); }
+  std::string str() {  // CDR strings count their terminating NUL
+    const auto raw = bytes();
+    std::string s(reinterpret_cast<const char*>(raw.data()), raw.size());
     while (!s.empty() && s.back() == '\0') s.pop_back();
-    return s;
-  }
-  std::span<const std::byte> bytes() {
-    const auto n = get<std::uint32_t>();
-    if (!ok || !b.has(pos, n)) {
-      ok = false;
-      return {};
-    }
-    const auto s = b.b.subspan(pos, n);
-    pos += n;
     return s;
   }
 };
@@ -64,16 +61,7 @@ struct Ros1 {
     pos += sizeof(T);
     return v;
   }
-  std::span<const std::byte> bytes() {
-    const auto n = get<std::uint32_t>();
-    if (!ok || !b.has(pos, n)) {
-      ok = false;
-      return {};
-    }
-    const auto s = b.b.subspan(pos, n);
-    pos += n;
-    return s;
-  }
+  std::span<const std::byte> bytes() { return take(b, pos, ok, get<std::uint32_t>()); }
   std::string str() {
     const auto s = bytes();
     return std::string(reinterpret_cast<const char*>(s.data()), s.size());
@@ -133,6 +121,21 @@ bool imu_tail(const std::byte* d, std::size_t n, std::uint64_t p, ImuSample& s) 
   return true;
 }
 
+// event_camera_msgs/EventPacket from header.frame_id on: the same fields in CDR and ROS 1.
+template <class In>
+bool event_packet_fields(In& in, std::int64_t sec, std::uint32_t nsec, EventPacketMsg& m) {
+  m.stamp_ns = stamp_ns(sec, nsec);
+  m.frame_id = in.str();
+  m.height = in.template get<std::uint32_t>();
+  m.width = in.template get<std::uint32_t>();
+  m.seq = in.template get<std::uint64_t>();
+  m.time_base = in.template get<std::uint64_t>();
+  m.encoding = in.str();
+  m.is_bigendian = in.template get<std::uint8_t>() != 0;
+  m.events = in.bytes();
+  return in.ok;
+}
+
 }  // namespace
 
 bool parse_event_packet_cdr(std::span<const std::byte> msg, EventPacketMsg& m) {
@@ -140,16 +143,7 @@ bool parse_event_packet_cdr(std::span<const std::byte> msg, EventPacketMsg& m) {
   Cdr c{{msg}};
   const auto sec = c.get<std::int32_t>();
   const auto nsec = c.get<std::uint32_t>();
-  m.stamp_ns = stamp_ns(sec, nsec);
-  m.frame_id = c.str();
-  m.height = c.get<std::uint32_t>();
-  m.width = c.get<std::uint32_t>();
-  m.seq = c.get<std::uint64_t>();
-  m.time_base = c.get<std::uint64_t>();
-  m.encoding = c.str();
-  m.is_bigendian = c.get<std::uint8_t>() != 0;
-  m.events = c.bytes();
-  return c.ok;
+  return event_packet_fields(c, sec, nsec, m);
 }
 
 bool parse_event_packet_ros1(std::span<const std::byte> msg, EventPacketMsg& m) {
@@ -157,16 +151,7 @@ bool parse_event_packet_ros1(std::span<const std::byte> msg, EventPacketMsg& m) 
   r.get<std::uint32_t>();  // header.seq
   const auto sec = r.get<std::uint32_t>();
   const auto nsec = r.get<std::uint32_t>();
-  m.stamp_ns = stamp_ns(sec, nsec);
-  m.frame_id = r.str();
-  m.height = r.get<std::uint32_t>();
-  m.width = r.get<std::uint32_t>();
-  m.seq = r.get<std::uint64_t>();
-  m.time_base = r.get<std::uint64_t>();
-  m.encoding = r.str();
-  m.is_bigendian = r.get<std::uint8_t>() != 0;
-  m.events = r.bytes();
-  return r.ok;
+  return event_packet_fields(r, sec, nsec, m);
 }
 
 void serialize_event_packet_cdr(const EventPacketMsg& m, std::vector<std::byte>& out) {
