@@ -71,7 +71,10 @@ OutputFile::OutputFile(fs::path target, std::span<const fs::path> inputs, bool f
   if (dir.empty()) dir = ".";
   if (!fs::is_directory(dir, ec))
     throw UsageError(target_.string() + ": directory " + dir.string() + " does not exist");
-  std::string tmpl = (dir / ("." + target_.filename().string() + ".horizon-tmp-XXXXXX")).string();
+  // Appended piece by piece: GCC 12 at -O3 reports a false -Wrestrict overlap for "." + string.
+  std::string name(1, '.');
+  name.append(target_.filename().string()).append(".horizon-tmp-XXXXXX");
+  std::string tmpl = (dir / name).string();
   std::vector<char> buf(tmpl.begin(), tmpl.end());
   buf.push_back('\0');
   const int fd = ::mkstemp(buf.data());

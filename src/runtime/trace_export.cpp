@@ -81,7 +81,10 @@ std::error_code write_chrome_trace(const std::filesystem::path& path, const std:
   }
   std::filesystem::path dir = path.parent_path();
   if (dir.empty()) dir = ".";
-  std::string tmpl = (dir / ("." + path.filename().string() + ".horizon-tmp-XXXXXX")).string();
+  // Appended piece by piece: GCC 12 at -O3 reports a false -Wrestrict overlap for "." + string.
+  std::string name(1, '.');
+  name.append(path.filename().string()).append(".horizon-tmp-XXXXXX");
+  std::string tmpl = (dir / name).string();
   const int fd = ::mkstemp(tmpl.data());
   if (fd < 0) {
     const std::error_code ec(errno, std::generic_category());
