@@ -1,4 +1,4 @@
-// src/runtime/davis_camera.cpp — the DAVIS240C camera's lifecycle: open, configure, stream, lose, recover.
+// src/runtime/davis_camera.cpp — the DAVIS camera's lifecycle: open, configure, stream, lose, recover.
 //
 // Hardware calls go through DavisPort (davis_camera_usb.cpp is the libusb one), transfers
 // through DavisStream, and the requests, sequence and state table are davis_protocol's, so
@@ -47,7 +47,7 @@ CameraCounters DavisCamera::counters() const noexcept {
 
 std::optional<CameraDescription> DavisCamera::device_description() const {
   CameraDescription d;
-  d.model = pd::kDavis240c.name;
+  d.model = davis_model(info_).name;
   d.serial = info_.serial;
   d.width = info_.width;
   d.height = info_.height;
@@ -56,7 +56,7 @@ std::optional<CameraDescription> DavisCamera::device_description() const {
 }
 
 std::string DavisCamera::device_name() const {
-  return fmt::format("{}{} ({} {:04x}:{:04x} at bus {} address {})", pd::kDavis240c.name,
+  return fmt::format("{}{} ({} {:04x}:{:04x} at bus {} address {})", davis_model(info_).name,
                      info_.serial.empty() ? std::string() : fmt::format(" serial {}", info_.serial),
                      info_.pid == pd::kPidFx3 ? "FX3" : "FX2", pd::kVid, info_.pid, info_.bus, info_.address);
 }

@@ -1,9 +1,10 @@
-// src/runtime/davis_protocol.cpp — DAVIS240C requests, probe, start sequence, header pairs, states.
+// src/runtime/davis_protocol.cpp — DAVIS requests, probe, start sequence, header pairs, states.
 #include "horizon/runtime/davis_protocol.hpp"
 
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <stdexcept>
 
 namespace horizon::runtime {
@@ -45,9 +46,17 @@ std::string check_versions(std::uint16_t pid, std::uint32_t logic_version, std::
   if (firmware_version < min_fw)
     return fmt::format("{} firmware version {} (needs ≥ {}; update with iniVation's flashy)", fx3 ? "FX3" : "FX2",
                        firmware_version, min_fw);
-  if (chip_id != pd::kDavis240c.chip_id)
-    return fmt::format("chip id {} is not a {} ({})", chip_id, pd::kDavis240c.name, pd::kDavis240c.chip_id);
+  if (model_for_chip(chip_id) == nullptr)
+    return fmt::format("chip id {} is not supported (DAVIS240C 2, DAVIS346A 4, DAVIS346B 5, DAVIS346C 9)", chip_id);
   return {};
+}
+
+const pd::DavisModel* model_for_chip(std::uint32_t chip_id) noexcept {
+  static constexpr std::array<const pd::DavisModel*, 4> kModels{&pd::kDavis240c, &pd::kDavis346a, &pd::kDavis346b,
+                                                                &pd::kDavis346c};
+  for (const pd::DavisModel* m : kModels)
+    if (m->chip_id == chip_id) return m;
+  return nullptr;
 }
 
 }  // namespace davis
@@ -98,6 +107,11 @@ std::uint32_t early_cycles(const DavisSection& s, const DavisDeviceInfo& info) {
 const char* pid_name(std::uint16_t pid) { return pid == pd::kPidFx3 ? "FX3" : "FX2"; }
 }  // namespace
 
+const pd::DavisModel& davis_model(const DavisDeviceInfo& info) noexcept {
+  const pd::DavisModel* m = davis::model_for_chip(info.chip_id);
+  return m != nullptr ? *m : pd::kDavis240c;
+}
+
 std::span<const davis::ParamAddress> davis_probe_params() noexcept { return pd::kProbeParams; }
 
 void davis_apply_probe(DavisDeviceInfo& d, std::span<const std::uint32_t> v) noexcept {
@@ -135,7 +149,7 @@ std::string davis_check_device(const DavisDeviceInfo& d) {
 std::vector<DavisStep> davis_start_steps(const DavisSection& s, const DavisDeviceInfo& info) {
   using K = DavisStep::Kind;
   std::vector<DavisStep> steps;
-  add_multiple(steps, model_writes(pd::kDavis240c), "biases and chip configuration");
+  add_multiple(steps, model_writes(davis_model(info)), "biases and chip configuration");
   add_multiple(steps, fpga_writes(s, info), "FPGA configuration");
   steps.push_back({K::kControl, davis::config_write(pd::kModUsb, pd::usb::kEarlyPacketDelay, early_cycles(s, info)), 0,
                    fmt::format("early-packet delay {} × 125 µs", s.early_packet_slices)});
@@ -164,9 +178,10 @@ std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisS
   c.emplace_back("clock.logic_mhz", std::to_string(d.logic_clock_mhz));
   c.emplace_back("clock.usb_mhz", std::to_string(d.usb_clock_mhz));
   c.emplace_back("clock.deviation_x1000", std::to_string(d.clock_deviation_x1000));
-  for (const pd::NamedRegister& r : pd::kDavis240c.biases)
+  c.emplace_back("model", davis_model(d).name);
+  for (const pd::NamedRegister& r : davis_model(d).biases)
     c.emplace_back(fmt::format("bias.{}", r.name), fmt::format("0x{:04X}", r.value));
-  for (const pd::NamedRegister& r : pd::kDavis240c.chip_config)
+  for (const pd::NamedRegister& r : davis_model(d).chip_config)
     c.emplace_back(fmt::format("chip.{}", r.name), fmt::format("0x{:04X}", r.value));
   c.emplace_back("early_packet_slices", std::to_string(s.early_packet_slices));
   c.emplace_back("early_packet_cycles", std::to_string(early_cycles(s, d)));

@@ -14,7 +14,7 @@ std::string missing_camera_message(bool hotplug) {
                      hotplug ? "waiting for it to be plugged in (hotplug)" : "rescanning every second");
 }
 
-UsbContext::UsbContext(boost::asio::io_context& io) : io_(io), timer_(io) {
+UsbContext::UsbContext(boost::asio::io_context& io) : io_(io), timer_(io), period_(io) {
   if (const int e = libusb_init(&ctx_); e != 0)
     throw std::runtime_error(fmt::format("libusb_init failed: {}", libusb_error_name(e)));
   // Notifiers first, then the initial set: a descriptor added in between is not lost.
@@ -35,6 +35,7 @@ UsbContext::~UsbContext() {
   }
   watches_.clear();
   timer_.cancel();
+  period_.cancel();
   libusb_exit(ctx_);
 }
 
@@ -64,7 +65,9 @@ void UsbContext::remove(int fd) {
 
 void UsbContext::wait_read(const std::shared_ptr<Watch>& w) {
   w->sd.async_wait(boost::asio::posix::stream_descriptor::wait_read, [this, w](const boost::system::error_code& ec) {
-    if (ec || !w->active) return;
+    if (!w->active) return;
+    if (ec == boost::asio::error::operation_not_supported) return watch_unwatchable(w);
+    if (ec) return;
     handle_events();
     if (w->active) wait_read(w);
   });
@@ -72,9 +75,36 @@ void UsbContext::wait_read(const std::shared_ptr<Watch>& w) {
 
 void UsbContext::wait_write(const std::shared_ptr<Watch>& w) {
   w->sd.async_wait(boost::asio::posix::stream_descriptor::wait_write, [this, w](const boost::system::error_code& ec) {
-    if (ec || !w->active) return;
+    if (!w->active) return;
+    if (ec == boost::asio::error::operation_not_supported) return watch_unwatchable(w);
+    if (ec) return;
     handle_events();
     if (w->active && w->want_write) wait_write(w);
+  });
+}
+
+// epoll refused the descriptor (asio reports operation_not_supported): it is a regular file,
+// which poll(2) reports always ready, so libusb's events are handled on a period instead.
+void UsbContext::watch_unwatchable(const std::shared_ptr<Watch>& w) {
+  w->unwatchable = true;
+  arm_period();
+}
+
+std::size_t UsbContext::unwatchable_fds() const noexcept {
+  std::size_t n = 0;
+  for (const auto& [fd, w] : watches_) n += w->unwatchable ? 1 : 0;
+  return n;
+}
+
+void UsbContext::arm_period() {
+  if (period_armed_) return;
+  period_armed_ = true;
+  period_.expires_after(kUnwatchablePeriod);
+  period_.async_wait([this](const boost::system::error_code& ec) {
+    period_armed_ = false;
+    if (ec || unwatchable_fds() == 0) return;
+    handle_events();
+    arm_period();
   });
 }
 

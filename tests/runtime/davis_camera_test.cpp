@@ -198,9 +198,13 @@ TEST(DavisConfig, probe_values_versions_and_statistics_words) {
   d.logic_version = 17;
   EXPECT_NE(davis_check_device(d).find("logic version 17"), std::string::npos);
   d.logic_version = 18;
-  d.chip_id = 4;
-  EXPECT_NE(davis_check_device(d).find("not a DAVIS240C"), std::string::npos);
+  d.chip_id = 6;  // DAVIS640: not supported
+  EXPECT_NE(davis_check_device(d).find("chip id 6 is not supported"), std::string::npos);
+  d.chip_id = 5;  // DAVIS346B: supported, with its own tables
+  EXPECT_EQ(davis_check_device(d), "");
+  EXPECT_STREQ(davis_model(d).name, "DAVIS346B");
   d.chip_id = 2;
+  EXPECT_STREQ(davis_model(d).name, "DAVIS240C");
   d.usb_clock_mhz = 0;
   EXPECT_NE(davis_check_device(d).find("USB clock"), std::string::npos);
   EXPECT_EQ(pd::join_u64(0x1, 0x2), 0x100000002ULL);

@@ -45,7 +45,8 @@ TEST(DavisProtocol, version_check_explains_refusals) {
   EXPECT_NE(check_versions(0x841B, 18, 0, 4, 2).find("logic patch 0"), std::string::npos);
   EXPECT_NE(check_versions(0x841A, 18, 1, 5, 2).find("needs ≥ 6"), std::string::npos);
   EXPECT_NE(check_versions(0x841B, 18, 1, 3, 2).find("needs ≥ 4"), std::string::npos);
-  EXPECT_NE(check_versions(0x841B, 18, 1, 4, 5).find("not a DAVIS240C"), std::string::npos);
+  EXPECT_NE(check_versions(0x841B, 18, 1, 4, 6).find("chip id 6 is not supported"), std::string::npos);
+  for (const std::uint32_t chip : {2U, 4U, 5U, 9U}) EXPECT_EQ(check_versions(0x841A, 18, 1, 6, chip), "") << chip;
   EXPECT_NE(check_versions(0x1234, 18, 1, 4, 2).find("not a DAVIS"), std::string::npos);
 }
 

@@ -74,6 +74,14 @@ bool IoctlMemory::set_pointer(std::size_t offset, const IoctlMemory& child) cons
   return umockdev_ioctl_data_set_ptr(data_of(data_), offset, data_of(child.data_)) != FALSE;
 }
 
+HeldIoctlMemory IoctlMemory::hold() const {
+  if (data_ == nullptr) return {};
+  return HeldIoctlMemory(umockdev_ioctl_data_ref(data_of(data_)));
+}
+
+HeldIoctlMemory::HeldIoctlMemory(void* data)
+    : ref_(data, [](void* p) { umockdev_ioctl_data_unref(static_cast<UMockdevIoctlData*>(p)); }) {}
+
 // ---- IoctlCall ----
 
 IoctlCall::IoctlCall(void* client, Kind kind) : client_(client), kind_(kind) {}

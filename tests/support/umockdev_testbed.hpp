@@ -38,8 +38,11 @@ namespace horizon::test {
 /// only then are its own opens and ioctls routed into a testbed.
 [[nodiscard]] bool umockdev_preloaded();
 
+class HeldIoctlMemory;
+
 /// The program's memory behind an ioctl argument or a pointer inside it.
-/// Cheap handle (a pointer into umockdev's bookkeeping); valid during the call.
+/// Cheap handle (a pointer into umockdev's bookkeeping); valid during the call,
+/// or as long as a HeldIoctlMemory of it lives (hold()).
 class IoctlMemory {
  public:
   IoctlMemory() = default;
@@ -62,11 +65,36 @@ class IoctlMemory {
     if (offset + sizeof(T) <= b.size()) __builtin_memcpy(&v, b.data() + offset, sizeof(T));
     return v;
   }
+  /// Writes a trivially copyable field at `offset` (bounds checked; ignored when out of range).
+  template <typename T>
+  void put(std::size_t offset, const T& v) const noexcept {
+    const auto b = bytes();
+    if (offset + sizeof(T) <= b.size()) __builtin_memcpy(b.data() + offset, &v, sizeof(T));
+  }
+  /// Keeps this block (and the blocks resolved from it) alive past the call, so a later
+  /// call can hand it back with set_pointer(): a URB submitted now and reaped later.
+  [[nodiscard]] HeldIoctlMemory hold() const;
 
  private:
   friend class IoctlCall;
+  friend class HeldIoctlMemory;
   explicit IoctlMemory(void* data) : data_(data) {}
   void* data_ = nullptr;  // UMockdevIoctlData*
+};
+
+/// A counted reference to a block of the program's memory (IoctlMemory::hold()).
+/// Copies share it; the block is released with the last copy. Its bytes are written back
+/// to the program when a later call that points at it (set_pointer()) completes.
+class HeldIoctlMemory {
+ public:
+  HeldIoctlMemory() = default;
+  [[nodiscard]] IoctlMemory memory() const noexcept { return IoctlMemory(ref_.get()); }
+  [[nodiscard]] bool valid() const noexcept { return ref_ != nullptr; }
+
+ private:
+  friend class IoctlMemory;
+  explicit HeldIoctlMemory(void* data);
+  std::shared_ptr<void> ref_;  // UMockdevIoctlData*, unref'd by the deleter
 };
 
 /// One call from the program under test.

@@ -139,6 +139,13 @@ constexpr std::uint16_t shifted_source_bias(int ref, int reg) noexcept {
                                     ((static_cast<unsigned>(reg) & 0x3FU) << 10));
 }
 
+/// Voltage (VDAC) bias of the DAVIS346 family: voltage 0..63 (× VDD / 64) at bits 5..0, the
+/// driving current 0..7 at bits 8..6.
+constexpr std::uint16_t vdac_bias(int voltage, int current) noexcept {
+  return static_cast<std::uint16_t>((static_cast<unsigned>(voltage) & 0x3FU) |
+                                    ((static_cast<unsigned>(current) & 0x7U) << 6));
+}
+
 /// USB EARLY_PACKET_DELAY for logic 18: round(slices × 125 µs × USB_CLOCK [MHz] × deviation / 1000)
 /// USB-clock cycles, the product computed in double precision (the deviation factor first) and
 /// rounded to nearest, halves up.

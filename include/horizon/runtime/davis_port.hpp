@@ -16,6 +16,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "horizon/runtime/davis_protocol.hpp"
 
@@ -59,5 +60,20 @@ class DavisPort {
 
 /// The libusb port (owns a UsbContext joined to `io`). Throws std::runtime_error if libusb_init fails.
 std::unique_ptr<DavisPort> make_libusb_davis_port(boost::asio::io_context& io);
+
+/// One camera on the bus as `horizon devices` lists it.
+struct DavisListing {
+  DavisDeviceInfo info;  ///< pid, serial, firmware, bus, address; the probe values when it could be read
+  std::string model;     ///< "DAVIS240C", "DAVIS346B", ... from the chip id ("DAVIS (FX2)" before the probe)
+  bool probed = false;   ///< the SYSINFO / DVS registers were read
+  bool usable = false;   ///< horizon can open and drive it as it is
+  std::string why;       ///< why not (permissions + the udev rule, busy, versions, unsupported chip)
+};
+/// Every iniVation DAVIS on the USB buses (VID 0x152A, PID 0x841B / 0x841A): opened, claimed and
+/// probed one by one with synchronous requests, then released. Not for the reactor thread of a
+/// running daemon (it blocks for up to 1 s per request). Throws std::runtime_error if libusb_init fails.
+std::vector<DavisListing> list_davis_devices();
+/// The chip's name for a SYSINFO CHIP_IDENTIFIER ("chip N" when unknown).
+std::string davis_chip_name(std::uint32_t chip_id);
 
 }  // namespace horizon::runtime

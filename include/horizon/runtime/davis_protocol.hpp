@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "horizon/protocol/davis240c.hpp"
+#include "horizon/protocol/davis346.hpp"
 #include "horizon/protocol/davis_registers.hpp"
 #include "horizon/runtime/config.hpp"
 
@@ -44,8 +45,11 @@ ControlRequest config_read(std::uint8_t module, std::uint8_t param);
 /// or N > 85 (one 512-byte request).
 ControlRequest config_write_multiple(std::span<const ParamWrite> writes);
 
+/// The tables of a supported chip (DAVIS240C, DAVIS346A / B / C), or nullptr.
+[[nodiscard]] const protocol::davis::DavisModel* model_for_chip(std::uint32_t chip_id) noexcept;
+
 /// Empty when the device is usable; else why not (logic 18, patch ≥ 1, firmware ≥ 4 on an FX2 /
-/// ≥ 6 on an FX3, chip id of the DAVIS240C).
+/// ≥ 6 on an FX3, a supported chip id).
 std::string check_versions(std::uint16_t pid, std::uint32_t logic_version, std::uint32_t logic_patch,
                            std::uint32_t firmware_version, std::uint32_t chip_id);
 
@@ -79,7 +83,7 @@ struct DavisDeviceInfo {
 /// Fills the SYSINFO/DVS fields of `info` from the probe values (same order as davis_probe_params()).
 /// Does nothing unless values.size() == davis_probe_params().size().
 void davis_apply_probe(DavisDeviceInfo& info, std::span<const std::uint32_t> values) noexcept;
-/// Empty when the device is a usable DAVIS240C; else why not (versions, chip, size, clock).
+/// Empty when the device is usable (a supported chip); else why not (versions, chip, size, clock).
 std::string davis_check_device(const DavisDeviceInfo& info);
 
 /// One step of the start-up sequence.
@@ -91,7 +95,10 @@ struct DavisStep {
   std::string what;               ///< for logs and errors
 };
 
-/// The configuration + start sequence for `section` on `info` (docs/davis-protocol.md,
+/// The chip's tables for `info` (the DAVIS240C's when the chip is not supported).
+[[nodiscard]] const protocol::davis::DavisModel& davis_model(const DavisDeviceInfo& info) noexcept;
+/// The configuration + start sequence for `section` on `info`, with the biases and chip
+/// configuration of its chip (docs/davis-protocol.md,
 /// "Configuration and start sequence"): biases and chip config, FPGA defaults, early-packet
 /// delay, all off, 10 ms, clear halt + submit transfers, RUN_CHIP, 200 ms, USB/TIMESTAMP/MUX
 /// RUN, 50 ms, DVS RUN (+ APS / IMU when asked). Pure.

@@ -6,7 +6,10 @@
 // libusb_handle_events_timeout_completed runs with a zero timeout. Descriptors
 // libusb removes are released (never closed: libusb owns them). When libusb
 // cannot report timeouts through a descriptor, an asio timer follows
-// libusb_get_next_timeout. No libusb thread of ours, no polling sleeps.
+// libusb_get_next_timeout. No libusb thread of ours, no polling sleeps — except for a
+// descriptor epoll cannot watch (a regular file: poll(2) calls it always ready). That never
+// happens with a real usbfs node; under umockdev the emulated /dev/bus/usb node is such a
+// file, and while one is registered libusb's events are handled every kUnwatchablePeriod.
 // Reactor thread only.
 #pragma once
 
@@ -15,6 +18,7 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/posix/stream_descriptor.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -44,6 +48,10 @@ class UsbContext {
   [[nodiscard]] std::size_t watched_fds() const noexcept { return watches_.size(); }
   [[nodiscard]] std::uint64_t event_calls() const noexcept { return event_calls_; }
   [[nodiscard]] bool timeouts_via_fd() const noexcept { return timeouts_via_fd_; }
+  /// Registered descriptors epoll cannot watch (serviced by the period timer).
+  [[nodiscard]] std::size_t unwatchable_fds() const noexcept;
+  /// How often libusb's events are handled while an unwatchable descriptor is registered.
+  static constexpr std::chrono::microseconds kUnwatchablePeriod{200};
   [[nodiscard]] static bool hotplug_supported() noexcept;
   /// Handles pending libusb events now (zero timeout).
   void handle_events() noexcept;
@@ -56,6 +64,7 @@ class UsbContext {
     boost::asio::posix::stream_descriptor sd;
     bool active = true;
     bool want_write = false;
+    bool unwatchable = false;  // epoll refused it (a regular file): always ready
   };
   static void LIBUSB_CALL on_added(int fd, short events, void* self);
   static void LIBUSB_CALL on_removed(int fd, void* self);
@@ -64,11 +73,15 @@ class UsbContext {
   void wait_read(const std::shared_ptr<Watch>& w);
   void wait_write(const std::shared_ptr<Watch>& w);
   void update_timer();
+  void watch_unwatchable(const std::shared_ptr<Watch>& w);
+  void arm_period();
 
   boost::asio::io_context& io_;
   libusb_context* ctx_ = nullptr;
   std::map<int, std::shared_ptr<Watch>> watches_;
   boost::asio::steady_timer timer_;
+  boost::asio::steady_timer period_;
+  bool period_armed_ = false;
   bool timeouts_via_fd_ = false;
   std::uint64_t event_calls_ = 0;
 };

@@ -1,0 +1,325 @@
+// tests/runtime/davis_usb_umockdev_test.cpp — DavisCamera with its real libusb port against an
+// emulated DAVIS240C under umockdev (docs/davis-driver.md, "The emulated camera").
+//
+// Runs under umockdev-wrapper: libusb in this process enumerates the testbed's sysfs, opens
+// /dev/bus/usb/001/002 and sends its usbdevfs ioctls to UsbdevfsNode, which answers from
+// EmulatedDavis (register model + the recording davis240c/IMU_translBoxes.aedat on 0x82).
+// Checked: every register write of the configuration sequence arrives in order with the
+// documented values and delays, the decoded events equal the recording's exactly, the clock
+// mapping follows the camera clock, the drop statistics are read, and every fault ends in its
+// documented state (lost → waiting → streaming again; unplug → waiting for hotplug → replug).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "emulated_davis.hpp"
+#include "horizon/protocol/davis_registers.hpp"
+#include "horizon/runtime/clock.hpp"
+#include "horizon/runtime/davis_camera.hpp"
+#include "horizon/runtime/reactor.hpp"
+#include "umockdev_usb.hpp"
+
+namespace horizon::test {
+namespace {
+namespace fs = std::filesystem;
+namespace pd = protocol::davis;
+using runtime::DavisCamera;
+using runtime::DavisSection;
+using runtime::DavisState;
+using runtime::Reactor;
+using runtime::TraceRing;
+
+constexpr const char* kSerial = "EMU00240";
+
+fs::path recording_path() { return fs::path(HORIZON_SHARED_DATA_DIR) / "davis240c" / "IMU_translBoxes.aedat"; }
+fs::path recording_346_path() {
+  return fs::path(HORIZON_SHARED_DATA_DIR) / "davis346-wheel" / "dvSave-2024_11_26_11_34_19.aedat4crop_100x100.aedat4";
+}
+
+const std::vector<events::Event>& recording() {
+  static const std::vector<events::Event> r = read_recording_events(recording_path().string());
+  return r;
+}
+const std::vector<events::Event>& recording_346() {
+  static const std::vector<events::Event> r = read_recording_events(recording_346_path().string());
+  return r;
+}
+
+// The writes a list of start steps makes, as the device should see them.
+std::vector<EmulatedDavis::Write> expected_writes(const std::vector<runtime::DavisStep>& steps) {
+  std::vector<EmulatedDavis::Write> w;
+  for (const runtime::DavisStep& s : steps) {
+    if (s.kind != runtime::DavisStep::Kind::kControl) continue;
+    const auto& r = s.request;
+    if (r.request == pd::kRequestConfig) {
+      w.push_back(
+          {false, static_cast<std::uint8_t>(r.value), static_cast<std::uint8_t>(r.index), pd::be32(r.data.data()), 0});
+    } else {
+      for (std::size_t i = 0; i < r.value; ++i) {
+        const pd::ParamWrite p = pd::decode_record(r.data, i);
+        w.push_back({true, p.module, p.param, p.value, 0});
+      }
+    }
+  }
+  return w;
+}
+
+class DavisUsb : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (!umockdev_preloaded()) GTEST_SKIP() << "needs libumockdev-preload: run under umockdev-wrapper (CTest does)";
+    if (recording().empty()) GTEST_SKIP() << "recording not found: " << recording_path();
+    make(davis240c_model(), kSerial, recording());
+  }
+  void make(const EmulatedDavisModel& model, const std::string& serial, const std::vector<events::Event>& events) {
+    dev_.reset();
+    davis_.reset();
+    tb_.reset();  // one testbed at a time
+    tb_ = std::make_unique<UmockdevTestbed>();
+    davis_ = std::make_unique<EmulatedDavis>(model, serial, events);
+    dev_ = std::make_unique<UmockdevUsbDevice>(*tb_, *davis_, davis_->identity(), 1, 2);
+    dev_->plug();
+  }
+  void TearDown() override {
+    cam_.reset();
+    dev_.reset();
+    davis_.reset();
+    tb_.reset();
+  }
+  // Shedding off: every event must arrive even when this loaded machine hands a transfer over
+  // late (shedding has its own tests, davis_stream_test.cpp).
+  void start(DavisSection s = {}) {
+    cam_ = std::make_unique<DavisCamera>(r_.io(), s, trace_);
+    runtime::ShedConfig no_shed;
+    no_shed.enabled = false;
+    cam_->set_shedding(no_shed);
+    cam_->start(
+        [this](const events::EventPacket& p) {
+          got_.insert(got_.end(), p.events.begin(), p.events.end());
+          last_arrival_ns_ = p.arrival_ns;
+        },
+        [this](bool up, const std::string& m) { states_.emplace_back(up, m); });
+  }
+  // Runs the reactor until `done` or `timeout_s` passed; true when done.
+  bool run_until(const std::function<bool()>& done, double timeout_s) {
+    const std::int64_t end = runtime::monotonic_ns() + static_cast<std::int64_t>(timeout_s * 1e9);
+    while (!done()) {
+      if (runtime::monotonic_ns() > end) return false;
+      r_.run_for_ns(5'000'000);
+    }
+    return true;
+  }
+  std::size_t connects() const {
+    return static_cast<std::size_t>(
+        std::count_if(states_.begin(), states_.end(), [](const auto& s) { return s.first; }));
+  }
+
+  Reactor r_;
+  TraceRing trace_{4096};
+  std::unique_ptr<UmockdevTestbed> tb_;
+  std::unique_ptr<EmulatedDavis> davis_;
+  std::unique_ptr<UmockdevUsbDevice> dev_;
+  std::unique_ptr<DavisCamera> cam_;
+  std::vector<events::Event> got_;
+  std::int64_t last_arrival_ns_ = 0;
+  std::vector<std::pair<bool, std::string>> states_;
+};
+
+struct ModelCase {
+  const char* name;
+  EmulatedDavisModel (*model)();
+  const char* serial;
+  const std::vector<events::Event>& (*events)();
+  std::uint32_t first_bias;    // (5, first parameter) as docs/davis-protocol.md gives it
+  std::uint32_t early_cycles;  // 1 slice × 125 µs × USB clock × deviation
+  std::uint16_t width, height;
+};
+
+class DavisUsbModel : public DavisUsb, public ::testing::WithParamInterface<ModelCase> {};
+
+TEST_P(DavisUsbModel, configures_in_order_and_streams_the_recording_exactly) {
+  const ModelCase mc = GetParam();
+  const auto& rec = mc.events();
+  if (rec.empty()) GTEST_SKIP() << "recording for " << mc.name << " not found";
+  make(mc.model(), mc.serial, rec);
+  davis_->set_drop_counters(0x1'0000'0002ULL, 5);
+  start();
+  const std::size_t n = rec.size();
+  ASSERT_TRUE(run_until([&] { return got_.size() >= n && cam_->device_stats().reads >= 1; }, 15.0))
+      << "state " << to_string(cam_->state()) << ", " << got_.size() << " of " << n << " events, "
+      << cam_->last_message();
+  EXPECT_EQ(cam_->state(), DavisState::kStreaming);
+  ASSERT_EQ(connects(), 1U);
+
+  // What the driver read at open.
+  const auto& info = cam_->info();
+  EXPECT_EQ(info.serial, mc.serial);
+  EXPECT_EQ(info.chip_id, mc.model().chip_id);
+  EXPECT_EQ(info.firmware_version, mc.model().bcd_device & 0xFFU);
+  EXPECT_EQ(info.width, mc.width);
+  EXPECT_EQ(info.height, mc.height);
+  EXPECT_EQ(cam_->device_description()->model, mc.name);
+  EXPECT_EQ(info.bus, 1);
+  EXPECT_EQ(info.address, 2);
+  const auto reads = davis_->reads();
+  ASSERT_GE(reads.size(), pd::kProbeParams.size());
+  for (std::size_t i = 0; i < pd::kProbeParams.size(); ++i)
+    EXPECT_EQ(reads[i], std::make_pair(pd::kProbeParams[i].module, pd::kProbeParams[i].param)) << i;
+
+  // Every write, in order, as the driver's sequence says, and as the docs give the values.
+  const auto writes = davis_->writes();
+  const auto want = expected_writes(runtime::davis_start_steps(DavisSection{}, info));
+  ASSERT_EQ(writes.size(), want.size());
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    EXPECT_EQ(writes[i].multi, want[i].multi) << i;
+    EXPECT_EQ(writes[i].module, want[i].module) << i;
+    EXPECT_EQ(writes[i].param, want[i].param) << i;
+    EXPECT_EQ(writes[i].value, want[i].value) << i;
+  }
+  const auto find = [&](std::uint8_t m, std::uint8_t p, std::uint32_t v) {
+    const auto it = std::find_if(writes.begin(), writes.end(),
+                                 [&](const auto& w) { return w.module == m && w.param == p && w.value == v; });
+    return it == writes.end() ? -1 : static_cast<int>(it - writes.begin());
+  };
+  EXPECT_EQ(find(5, 0, mc.first_bias), 0);                         // the first bias, the first write
+  EXPECT_GE(find(5, 36 - (mc.width == 240 ? 15 : 0), 0x8410), 0);  // SSN: reference 1, regulator 33
+  EXPECT_GE(find(9, 1, mc.early_cycles), 0);                       // the early-packet delay in USB-clock cycles
+  const int chip = find(0, 3, 1), usb = find(9, 0, 1), ts = find(0, 1, 1), mux = find(0, 0, 1), dvs = find(1, 3, 1);
+  const int off = find(1, 3, 0);  // first of "all off"
+  ASSERT_TRUE(off >= 0 && chip > off && usb > chip && ts > usb && mux > ts && dvs > mux);
+  EXPECT_GE(writes[chip].t_ns - writes[off + 9].t_ns, 10'000'000);  // 10 ms after all off
+  EXPECT_GE(writes[usb].t_ns - writes[chip].t_ns, 200'000'000);     // 200 ms for the biases
+  EXPECT_GE(writes[dvs].t_ns - writes[mux].t_ns, 50'000'000);       // 50 ms before the DVS
+  EXPECT_EQ(davis_->reg(pd::kModAps, pd::aps::kRun), 0U);
+  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kRunAccelerometer), 0U);
+  EXPECT_EQ(davis_->clear_halts(), 1U);
+
+  // The events, exactly.
+  EXPECT_EQ(cam_->counters().shed_transfers, 0U);
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
+  EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
+
+  // The clock mapping follows the camera clock (the emulation paces it by the host clock).
+  ASSERT_TRUE(cam_->mapping().valid());
+  EXPECT_LT(std::abs(cam_->mapping().drift_ppm()), 5000.0);
+  const std::int64_t mapped = cam_->mapping().to_host_ns(got_.back().t_us);
+  EXPECT_LT(std::abs(mapped - last_arrival_ns_), 50'000'000) << "mapped " << mapped << " arrival " << last_arrival_ns_;
+
+  // Drop statistics: 64-bit counters, high word first.
+  EXPECT_EQ(cam_->device_stats().mux_dvs_dropped, 0x1'0000'0002ULL);
+  EXPECT_EQ(cam_->device_stats().dvs_events_dropped, 5U);
+  EXPECT_EQ(cam_->counters().device_drops, 0x1'0000'0002ULL + 5U);
+
+  cam_->stop();
+  EXPECT_EQ(cam_->state(), DavisState::kStopped);
+  EXPECT_EQ(davis_->reg(pd::kModDvs, pd::dvs::kRun), 0U);  // "all off" at stop
+  EXPECT_EQ(dev_->node().queued(), 0U);                    // every transfer came back
+  const auto c = dev_->node().counters();
+  EXPECT_EQ(c.claims, 1U);
+  EXPECT_EQ(c.releases, 1U);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Models, DavisUsbModel,
+    ::testing::Values(ModelCase{"DAVIS240C", davis240c_model, "EMU00240", recording, 0x427F, 3750, 240, 180},
+                      // VDAC ApsOverflowLevel (27, 6); 125 × 80 MHz × 1.008
+                      ModelCase{"DAVIS346B", davis346b_model, "EMU00346", recording_346, 0x019B, 10080, 346, 260}),
+    [](const auto& p) { return std::string(p.param.name); });
+
+TEST_F(DavisUsb, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_plugged_back) {
+  start();
+  ASSERT_TRUE(run_until([&] { return got_.size() > 5000; }, 10.0)) << cam_->last_message();
+  dev_->unplug();
+  ASSERT_TRUE(run_until([&] { return cam_->state() == DavisState::kWaiting; }, 5.0)) << to_string(cam_->state());
+  ASSERT_GE(states_.size(), 2U);
+  EXPECT_FALSE(states_.back().first);
+  EXPECT_NE(states_.back().second.find("device gone"), std::string::npos) << states_.back().second;
+  EXPECT_NE(states_.back().second.find(kSerial), std::string::npos) << states_.back().second;
+  EXPECT_EQ(dev_->node().queued(), 0U);
+  const std::size_t before = got_.size();
+  const std::uint64_t last_id = cam_->stream().next_packet_id();
+
+  davis_->power_cycle();
+  dev_->plug();
+  ASSERT_TRUE(run_until([&] { return connects() == 2 && got_.size() > before + 5000; }, 10.0))
+      << to_string(cam_->state()) << ": " << cam_->last_message();
+  EXPECT_TRUE(cam_->hotplug());
+  EXPECT_GT(cam_->stream().next_packet_id(), last_id);
+  // The replugged camera starts its stream again from its first event.
+  EXPECT_EQ(got_[before], davis_->as_sent(recording()[0]));
+  cam_->stop();
+}
+
+struct FaultCase {
+  DavisFault fault;
+  bool reconnects;  // the stream is lost and the camera configured again
+  const char* message;
+};
+
+class DavisUsbFault : public DavisUsb, public ::testing::WithParamInterface<FaultCase> {};
+
+TEST_P(DavisUsbFault, ends_in_its_documented_state) {
+  const FaultCase f = GetParam();
+  DavisSection s;
+  s.reconnect_period_s = 0.1;
+  start(s);
+  ASSERT_TRUE(run_until([&] { return got_.size() > 2000; }, 10.0)) << cam_->last_message();
+  const std::size_t before = got_.size();
+  davis_->inject(f.fault, f.fault == DavisFault::kShortPackets ? 50 : 1);
+  if (f.reconnects) {
+    ASSERT_TRUE(run_until([&] { return connects() >= 2 && got_.size() > before + 2000; }, 10.0))
+        << to_string(cam_->state()) << ": " << cam_->last_message();
+    const auto lost = std::find_if(states_.begin(), states_.end(), [](const auto& x) { return !x.first; });
+    ASSERT_NE(lost, states_.end());
+    EXPECT_NE(lost->second.find(f.message), std::string::npos) << lost->second;
+    EXPECT_EQ(cam_->counters().disconnects, 1U);
+  } else {
+    ASSERT_TRUE(run_until([&] { return davis_->pending(f.fault) == 0 && got_.size() > before + 5000; }, 10.0))
+        << cam_->last_message();
+    EXPECT_EQ(connects(), 1U);  // the stream never stopped
+    for (std::size_t i = 0; i < got_.size() && i < recording().size(); ++i)
+      ASSERT_EQ(got_[i], davis_->as_sent(recording()[i])) << "event " << i;  // and lost nothing
+  }
+  cam_->stop();
+  EXPECT_EQ(dev_->node().queued(), 0U);
+}
+
+INSTANTIATE_TEST_SUITE_P(Faults, DavisUsbFault,
+                         ::testing::Values(FaultCase{DavisFault::kStall, true, "endpoint stalled"},
+                                           FaultCase{DavisFault::kOverflow, true, "overflow"},
+                                           FaultCase{DavisFault::kBusError, true, "transfer error"},
+                                           FaultCase{DavisFault::kControlTimeout, true, "timed out"},
+                                           FaultCase{DavisFault::kShortPackets, false, ""},
+                                           FaultCase{DavisFault::kZeroLength, false, ""}),
+                         [](const auto& p) {
+                           switch (p.param.fault) {
+                             case DavisFault::kStall: return std::string("stall");
+                             case DavisFault::kOverflow: return std::string("babble");
+                             case DavisFault::kBusError: return std::string("bus_error");
+                             case DavisFault::kControlTimeout: return std::string("statistics_read_timeout");
+                             case DavisFault::kShortPackets: return std::string("short_packets");
+                             case DavisFault::kZeroLength: return std::string("zero_length_packets");
+                             default: return std::string("other");
+                           }
+                         });
+
+TEST_F(DavisUsb, garbage_probe_answers_are_rejected_then_the_camera_is_retried) {
+  davis_->inject(DavisFault::kGarbageProbe, 1);  // the first read (logic version) is garbage
+  DavisSection s;
+  s.reconnect_period_s = 0.1;
+  start(s);
+  ASSERT_TRUE(run_until([&] { return connects() == 1 && got_.size() > 1000; }, 10.0)) << cam_->last_message();
+  ASSERT_GE(states_.size(), 2U);
+  EXPECT_FALSE(states_.front().first);
+  EXPECT_NE(states_.front().second.find("FPGA logic version 4294967295"), std::string::npos) << states_.front().second;
+  EXPECT_EQ(got_[0], davis_->as_sent(recording()[0]));
+  cam_->stop();
+}
+
+}  // namespace
+}  // namespace horizon::test

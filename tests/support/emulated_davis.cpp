@@ -1,0 +1,330 @@
+// tests/support/emulated_davis.cpp — the emulated DAVIS: descriptors, register model, paced event stream, faults.
+#include "emulated_davis.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cstring>
+#include <exception>
+
+#include "horizon/io/event_reader.hpp"
+#include "horizon/protocol/davis_registers.hpp"
+
+namespace horizon::test {
+namespace pd = protocol::davis;
+namespace {
+
+constexpr std::uint16_t key(std::uint8_t module, std::uint8_t param) {
+  return static_cast<std::uint16_t>((module << 8) | param);
+}
+constexpr std::size_t kChunkEvents = 64;  // events encoded at a time
+constexpr std::int64_t kPassGapUs = 1000;
+
+}  // namespace
+
+EmulatedDavisModel davis240c_model() {
+  EmulatedDavisModel m;
+  m.name = "DAVIS240C";
+  m.product = "DAVIS FX2";
+  m.pid = pd::kPidFx2;
+  m.bcd_device = 0x0004;
+  m.logic_version = 18;
+  m.logic_patch = 1;
+  m.chip_id = 2;
+  m.logic_clock_mhz = 80;
+  m.adc_clock_mhz = 64;
+  m.usb_clock_mhz = 30;
+  m.clock_deviation_x1000 = 1000;
+  m.columns = 240;
+  m.rows = 180;
+  return m;
+}
+
+EmulatedDavisModel davis346b_model() {
+  EmulatedDavisModel m;
+  m.name = "DAVIS346B";
+  m.product = "DAVIS FX3";
+  m.pid = pd::kPidFx3;
+  m.bcd_device = 0x0006;
+  m.logic_version = 18;
+  m.logic_patch = 1;
+  m.chip_id = 5;
+  m.logic_clock_mhz = 104;
+  m.adc_clock_mhz = 104;
+  m.usb_clock_mhz = 80;
+  m.clock_deviation_x1000 = 1008;
+  m.columns = 346;
+  m.rows = 260;
+  return m;
+}
+
+EmulatedDavis::EmulatedDavis(EmulatedDavisModel model, std::string serial, std::vector<events::Event> recording,
+                             double speed)
+    : model_(std::move(model)), serial_(std::move(serial)), recording_(std::move(recording)), speed_(speed) {
+  if (!recording_.empty())
+    pass_us_ = static_cast<std::int64_t>(recording_.back().t_us - recording_.front().t_us) + kPassGapUs;
+  reset_registers();
+}
+
+UsbDeviceIdentity EmulatedDavis::identity() const {
+  UsbDeviceIdentity id;
+  id.vid = pd::kVid;
+  id.pid = model_.pid;
+  id.bcd_device = model_.bcd_device;
+  id.manufacturer = "iniVation";
+  id.product = model_.product;
+  id.serial = serial_;
+  id.speed_mbps = model_.pid == pd::kPidFx3 ? 5000 : 480;
+  id.descriptors = usb_device_descriptor(id.vid, id.pid, id.bcd_device);
+  std::vector<std::uint8_t> eps = usb_bulk_endpoint(pd::kDataEndpoint, model_.pid == pd::kPidFx3 ? 1024 : 512);
+  std::size_t n = 1;
+  if (model_.pid == pd::kPidFx3) {  // the FX3's debug-message endpoint
+    const auto dbg = usb_interrupt_endpoint(0x81, 64, 4);
+    eps.insert(eps.begin(), dbg.begin(), dbg.end());
+    n = 2;
+  }
+  const auto cfg = usb_config_descriptor(eps, n);
+  id.descriptors.insert(id.descriptors.end(), cfg.begin(), cfg.end());
+  return id;
+}
+
+void EmulatedDavis::reset_registers() {
+  regs_.clear();
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kLogicVersion)] = model_.logic_version;
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kLogicPatch)] = model_.logic_patch;
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kChipIdentifier)] = model_.chip_id;
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kDeviceIsMaster)] = 1;
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kLogicClock)] = model_.logic_clock_mhz;
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kAdcClock)] = model_.adc_clock_mhz;
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kUsbClock)] = model_.usb_clock_mhz;
+  regs_[key(pd::kModSysInfo, pd::sysinfo::kClockDeviation)] = model_.clock_deviation_x1000;
+  regs_[key(pd::kModDvs, pd::dvs::kSizeColumns)] = model_.columns;
+  regs_[key(pd::kModDvs, pd::dvs::kSizeRows)] = model_.rows;
+  regs_[key(pd::kModDvs, pd::dvs::kOrientationInfo)] = model_.orientation;
+  regs_[key(pd::kModMux, pd::mux::kHasStatistics)] = model_.statistics ? 1 : 0;
+  regs_[key(pd::kModDvs, pd::dvs::kHasStatistics)] = model_.statistics ? 1 : 0;
+  regs_[key(pd::kModDvs, pd::dvs::kHasBackgroundActivityFilter)] = model_.ba_filter ? 1 : 0;
+  running_ = false;
+  pending_.clear();
+  next_ = 0;
+  pass_ = 0;
+  encoder_.reset_state();
+}
+
+// ---- control requests ------------------------------------------------------------------
+
+UsbReply EmulatedDavis::control(const UsbSetup& setup, std::span<std::uint8_t> data) {
+  std::unique_lock lock(mutex_);
+  ++control_requests_;
+  if (take(DavisFault::kControlTimeout)) return {UsbStatus::kPending, 0};
+  if (take(DavisFault::kControlStall)) return {UsbStatus::kStall, 0};
+  UsbReply r;
+  if (usb_standard_request(identity(), setup, data, r)) return r;
+  return vendor(setup, data);
+}
+
+UsbReply EmulatedDavis::vendor(const UsbSetup& s, std::span<std::uint8_t> data) {
+  const bool config = s.request == pd::kRequestConfig;
+  if (s.request_type == pd::kRequestTypeOut && config) {
+    if (data.size() != pd::kValueBytes) return {UsbStatus::kStall, 0};
+    write_reg(false, static_cast<std::uint8_t>(s.value), static_cast<std::uint8_t>(s.index), pd::be32(data.data()));
+    return {UsbStatus::kOk, 0};
+  }
+  if (s.request_type == pd::kRequestTypeIn && config) {
+    if (data.size() != pd::kValueBytes) return {UsbStatus::kStall, 0};
+    const auto module = static_cast<std::uint8_t>(s.value);
+    const auto param = static_cast<std::uint8_t>(s.index);
+    reads_.emplace_back(module, param);
+    const std::uint32_t v = take(DavisFault::kGarbageProbe) ? 0xFFFFFFFFU : read_reg(module, param);
+    pd::put_be32(v, data.data());
+    return {UsbStatus::kOk, pd::kValueBytes};
+  }
+  if (s.request_type == pd::kRequestTypeOut && s.request == pd::kRequestConfigMultiple) {
+    const std::size_t n = s.value;
+    if (n == 0 || n > pd::kMaxRecords || s.index != 0 || data.size() != n * pd::kRecordBytes)
+      return {UsbStatus::kStall, 0};
+    for (std::size_t i = 0; i < n; ++i) {
+      const pd::ParamWrite w = pd::decode_record(data, i);
+      write_reg(true, w.module, w.param, w.value);
+    }
+    return {UsbStatus::kOk, 0};
+  }
+  return {UsbStatus::kStall, 0};  // unknown vendor request
+}
+
+void EmulatedDavis::write_reg(bool multi, std::uint8_t module, std::uint8_t param, std::uint32_t value) {
+  writes_.push_back({multi, module, param, value,
+                     std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count()});
+  if (module == pd::kModSysInfo) return;  // read-only
+  if (module == pd::kModDvs && param <= pd::dvs::kOrientationInfo) return;
+  const bool was = run_bits();
+  regs_[key(module, param)] = value;
+  const bool now = run_bits();
+  if (now && !was) {  // the stream starts: timestamp reset first, then the recording from its start
+    running_ = true;
+    t0_ = Clock::now();
+    pending_.clear();
+    encoder_.reset_state();
+    next_ = 0;
+    pass_ = 0;
+  } else if (!now && was) {
+    running_ = false;
+    pending_.clear();  // the FPGA's buffers are not sent once the multiplexer stops
+  }
+}
+
+std::uint32_t EmulatedDavis::read_reg(std::uint8_t module, std::uint8_t param) const {
+  if (module == pd::kModMux && param == pd::mux::kStatisticsDvsDropped)
+    return static_cast<std::uint32_t>(mux_dropped_ >> 32);
+  if (module == pd::kModMux && param == pd::mux::kStatisticsDvsDropped + 1)
+    return static_cast<std::uint32_t>(mux_dropped_);
+  if (module == pd::kModDvs && param == pd::dvs::kStatisticsEventsDropped)
+    return static_cast<std::uint32_t>(dvs_dropped_ >> 32);
+  if (module == pd::kModDvs && param == pd::dvs::kStatisticsEventsDropped + 1)
+    return static_cast<std::uint32_t>(dvs_dropped_);
+  const auto it = regs_.find(key(module, param));
+  return it == regs_.end() ? 0 : it->second;
+}
+
+bool EmulatedDavis::run_bits() const {
+  const auto on = [this](std::uint8_t m, std::uint8_t p) { return read_reg(m, p) != 0; };
+  return on(pd::kModMux, pd::mux::kRunChip) && on(pd::kModUsb, pd::usb::kRun) &&
+         on(pd::kModMux, pd::mux::kTimestampRun) && on(pd::kModMux, pd::mux::kRun) && on(pd::kModDvs, pd::dvs::kRun);
+}
+
+bool EmulatedDavis::take(DavisFault f) {
+  const auto it = faults_.find(f);
+  if (it == faults_.end() || it->second <= 0) return false;
+  --it->second;
+  return true;
+}
+
+// ---- the event stream ------------------------------------------------------------------
+
+void EmulatedDavis::refill(std::size_t want) {
+  if (recording_.empty()) return;
+  const double elapsed_us = std::chrono::duration<double, std::micro>(Clock::now() - t0_).count() * speed_;
+  const std::int64_t first = static_cast<std::int64_t>(recording_.front().t_us);
+  std::array<events::Event, kChunkEvents> chunk{};
+  std::array<std::byte, kChunkEvents * 2 * protocol::DavisWireEncoder::kMaxFixedWordsPerEvent + 64> buf{};
+  while (pending_.size() < want) {
+    const std::int64_t shift = static_cast<std::int64_t>(pass_) * pass_us_;
+    std::size_t n = 0;
+    while (n < chunk.size() && next_ + n < recording_.size()) {
+      events::Event e = recording_[next_ + n];
+      // The camera clock starts at 0 with the stream: the recording's times, shifted.
+      e.t_us = static_cast<events::CameraTimeUs>(static_cast<std::int64_t>(e.t_us) - first + shift);
+      if (static_cast<double>(e.t_us) > elapsed_us) break;
+      chunk[n++] = e;
+    }
+    if (n == 0) return;  // nothing due yet
+    const auto r = encoder_.encode(std::span<const events::Event>(chunk.data(), n), buf);
+    if (r.items_consumed == 0) return;
+    const auto* b = reinterpret_cast<const std::uint8_t*>(buf.data());
+    pending_.insert(pending_.end(), b, b + r.bytes_written);
+    events_encoded_ += r.items_consumed;
+    next_ += r.items_consumed;
+    if (next_ >= recording_.size()) {
+      next_ = 0;
+      ++pass_;
+    }
+  }
+}
+
+UsbReply EmulatedDavis::bulk_in(std::uint8_t endpoint, std::span<std::uint8_t> buffer) {
+  std::unique_lock lock(mutex_);
+  if (endpoint != pd::kDataEndpoint) return {UsbStatus::kPending, 0};
+  if (take(DavisFault::kStall)) return {UsbStatus::kStall, 0};
+  if (take(DavisFault::kOverflow)) return {UsbStatus::kOverflow, buffer.size()};
+  if (take(DavisFault::kBusError)) return {UsbStatus::kError, 0};
+  if (!running_) return {UsbStatus::kPending, 0};
+  if (take(DavisFault::kZeroLength)) {
+    ++data_transfers_;
+    return {UsbStatus::kOk, 0};
+  }
+  refill(buffer.size());
+  if (pending_.empty()) return {UsbStatus::kPending, 0};
+  std::size_t n = std::min(pending_.size(), buffer.size());
+  if (take(DavisFault::kShortPackets)) n = std::min<std::size_t>(n, 2);
+  std::memcpy(buffer.data(), pending_.data(), n);
+  pending_.erase(pending_.begin(), pending_.begin() + static_cast<std::ptrdiff_t>(n));
+  bytes_sent_ += n;
+  ++data_transfers_;
+  if (pending_.empty()) events_sent_ = events_encoded_;
+  return {UsbStatus::kOk, n};
+}
+
+void EmulatedDavis::clear_halt(std::uint8_t endpoint) {
+  const std::lock_guard lock(mutex_);
+  if (endpoint == pd::kDataEndpoint) ++clear_halts_;
+}
+
+// ---- inspection ------------------------------------------------------------------------
+
+std::vector<EmulatedDavis::Write> EmulatedDavis::writes() const {
+  const std::lock_guard lock(mutex_);
+  return writes_;
+}
+std::uint64_t EmulatedDavis::control_requests() const {
+  const std::lock_guard lock(mutex_);
+  return control_requests_;
+}
+std::vector<std::pair<std::uint8_t, std::uint8_t>> EmulatedDavis::reads() const {
+  const std::lock_guard lock(mutex_);
+  return reads_;
+}
+std::uint32_t EmulatedDavis::reg(std::uint8_t module, std::uint8_t param) const {
+  const std::lock_guard lock(mutex_);
+  return read_reg(module, param);
+}
+void EmulatedDavis::set_drop_counters(std::uint64_t mux_dvs_dropped, std::uint64_t dvs_events_dropped) {
+  const std::lock_guard lock(mutex_);
+  mux_dropped_ = mux_dvs_dropped;
+  dvs_dropped_ = dvs_events_dropped;
+}
+bool EmulatedDavis::streaming() const {
+  const std::lock_guard lock(mutex_);
+  return running_;
+}
+std::uint64_t EmulatedDavis::events_sent() const {
+  const std::lock_guard lock(mutex_);
+  return events_sent_;
+}
+std::uint64_t EmulatedDavis::bytes_sent() const {
+  const std::lock_guard lock(mutex_);
+  return bytes_sent_;
+}
+std::uint64_t EmulatedDavis::data_transfers() const {
+  const std::lock_guard lock(mutex_);
+  return data_transfers_;
+}
+std::uint64_t EmulatedDavis::clear_halts() const {
+  const std::lock_guard lock(mutex_);
+  return clear_halts_;
+}
+void EmulatedDavis::inject(DavisFault fault, int count) {
+  const std::lock_guard lock(mutex_);
+  faults_[fault] += count;
+}
+int EmulatedDavis::pending(DavisFault fault) const {
+  const std::lock_guard lock(mutex_);
+  const auto it = faults_.find(fault);
+  return it == faults_.end() ? 0 : it->second;
+}
+void EmulatedDavis::power_cycle() {
+  const std::lock_guard lock(mutex_);
+  reset_registers();
+}
+
+std::vector<events::Event> read_recording_events(const std::string& path) {
+  std::vector<events::Event> out;
+  try {
+    auto reader = io::open_reader(path);
+    io::Batch b;
+    while (reader->next(b) == io::ReadStatus::kOk) out.insert(out.end(), b.events.begin(), b.events.end());
+  } catch (const std::exception&) {
+    out.clear();
+  }
+  return out;
+}
+
+}  // namespace horizon::test
