@@ -1,4 +1,4 @@
-// src/cli/devices.cpp — `horizon devices [--json]`: the event cameras on the USB buses.
+// src/cli/devices.cpp — `horizon devices [--json FILE|-]`: the event cameras on the USB buses.
 //
 // One line per DAVIS: model (from the chip id), serial, USB firmware and FPGA logic versions,
 // bus and address, sensor size, and whether horizon can drive it — with the reason and the fix
@@ -14,6 +14,7 @@
 #include "guarded.hpp"
 #include "horizon/runtime/davis_port.hpp"
 #include "horizon/runtime/davis_protocol.hpp"
+#include "json_out.hpp"
 
 namespace horizon::cli {
 namespace {
@@ -44,17 +45,17 @@ void print_listing(const runtime::DavisListing& l) {
 }
 
 void setup_devices(CLI::App& app, int& exit_code) {
-  auto json = std::make_shared<bool>(false);
+  auto json = std::make_shared<std::string>();
   CLI::App* cmd =
       app.add_subcommand("devices", "List the event cameras on the USB buses and whether horizon can use them");
-  cmd->add_flag("--json", *json, "Print the list as JSON");
+  add_json_option(cmd, *json, "the list (one object per camera)");
   on_run(cmd, exit_code, [json] {
     const auto list = runtime::list_davis_devices();
-    if (*json) {
+    if (!json->empty()) {
       nlohmann::json a = nlohmann::json::array();
       for (const auto& l : list) a.push_back(listing_json(l));
-      std::printf("%s\n", a.dump(2).c_str());
-      return 0;
+      write_json(*json, a.dump(2));
+      if (json_to_stdout(*json)) return 0;
     }
     if (list.empty()) {
       std::printf("no DAVIS camera found (USB VID 0x152A, PID 0x841B FX2 / 0x841A FX3)\n");

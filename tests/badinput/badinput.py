@@ -95,7 +95,7 @@ KNOWN_FAILURES: dict[str, str] = {
 
 # Every subcommand (and experiment) must have at least one case: a new one on main
 # without a row here fails the `coverage` group.
-SUBCOMMANDS = ["run", "record", "replay", "sim", "info", "convert", "trace", "experiment"]
+SUBCOMMANDS = ["run", "record", "replay", "sim", "info", "convert", "trace", "devices", "experiment"]
 
 
 @dataclasses.dataclass
@@ -420,6 +420,7 @@ def paths_cases(inp: Inputs) -> list[Case]:
         ("sim_events_out", lambda o: ["sim", "--scenario", "spin", "--duration-s", "0.3", "--quiet", "--events-out",
                                       str(o)]),
         ("record_out", lambda o: ["record", "--duration-s", "0.3", "--no-rt", "-q", "-o", str(o)]),
+        ("devices_json", lambda o: ["devices", "--json", str(o)]),
         ("experiment_all_out", lambda o: ["experiment", "all", "--quick", "--quiet", "--out", str(o)]),
     ]
     for name, argv in writers + no_input_writers:

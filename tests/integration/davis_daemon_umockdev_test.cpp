@@ -148,7 +148,8 @@ class DavisDaemon : public ::testing::Test {
     fc.join();
     r.err = slurp(dir_ / "err.txt");
     if (fs::exists(json)) r.summary = nlohmann::json::parse(slurp(json), nullptr, false);
-    const pid_t tp = spawn({HORIZON_EXE, "trace", trace.string(), "--json"}, dir_ / "budget.json", dir_ / "terr.txt");
+    const pid_t tp =
+        spawn({HORIZON_EXE, "trace", trace.string(), "--json", "-"}, dir_ / "budget.json", dir_ / "terr.txt");
     int ts = 0;
     if (tp > 0) ::waitpid(tp, &ts, 0);
     r.budget = nlohmann::json::parse(slurp(dir_ / "budget.json"), nullptr, false);
@@ -263,7 +264,7 @@ TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_hori
   EmulatedDavis c640(m640, "EMU00640", {});
   UmockdevUsbDevice dev640(*tb_, c640, c640.identity(), 1, 4, 3);
   dev640.plug();
-  const pid_t pid = spawn({HORIZON_EXE, "devices", "--json"}, dir_ / "devices.json", dir_ / "derr.txt");
+  const pid_t pid = spawn({HORIZON_EXE, "devices", "--json", "-"}, dir_ / "devices.json", dir_ / "derr.txt");
   ASSERT_GT(pid, 0);
   int status = 0;
   ::waitpid(pid, &status, 0);

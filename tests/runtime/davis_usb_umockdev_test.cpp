@@ -238,8 +238,12 @@ TEST_F(DavisUsb, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_plugged_
   ASSERT_TRUE(run_until([&] { return cam_->state() == DavisState::kWaiting; }, 5.0)) << to_string(cam_->state());
   ASSERT_GE(states_.size(), 2U);
   EXPECT_FALSE(states_.back().first);
-  EXPECT_NE(states_.back().second.find("device gone"), std::string::npos) << states_.back().second;
-  EXPECT_NE(states_.back().second.find(kSerial), std::string::npos) << states_.back().second;
+  // The loss report; a rescan may follow it and report the half-removed node (cannot open,
+  // LIBUSB_ERROR_NO_DEVICE) when sysfs still lists the device.
+  const auto lost = std::find_if(states_.begin(), states_.end(), [](const auto& x) { return !x.first; });
+  ASSERT_NE(lost, states_.end());
+  EXPECT_NE(lost->second.find("device gone"), std::string::npos) << lost->second;
+  EXPECT_NE(lost->second.find(kSerial), std::string::npos) << lost->second;
   EXPECT_EQ(dev_->node().queued(), 0U);
   const std::size_t before = got_.size();
   const std::uint64_t last_id = cam_->stream().next_packet_id();

@@ -181,6 +181,12 @@ void UsbdevfsNode::reap(const IoctlCall& call) {
     out.status = -ENOENT;
     out.actual = 0;
     found = true;
+  } else if (!killed_.empty()) {
+    out = std::move(killed_.front());
+    killed_.pop_front();
+    out.status = -ESHUTDOWN;
+    out.actual = 0;
+    found = true;
   } else if (gone_) {
     if (queue_.empty()) {
       call.complete(-1, ENODEV);
@@ -248,8 +254,10 @@ void UsbdevfsNode::disconnect() {
 void UsbdevfsNode::reconnect() {
   const std::lock_guard lock(mutex_);
   gone_ = false;
+  // A replugged device is a new one: what the host submitted to the one that left is still
+  // owed to it, and comes back killed (cancelled ones as cancelled), never lost.
+  for (Urb& u : queue_) killed_.push_back(std::move(u));
   queue_.clear();
-  cancelled_.clear();
 }
 
 UsbdevfsNode::Counters UsbdevfsNode::counters() const {
@@ -259,7 +267,7 @@ UsbdevfsNode::Counters UsbdevfsNode::counters() const {
 
 std::size_t UsbdevfsNode::queued() const {
   const std::lock_guard lock(mutex_);
-  return queue_.size() + cancelled_.size();
+  return queue_.size() + cancelled_.size() + killed_.size();
 }
 
 // ---- the record ------------------------------------------------------------------------

@@ -72,6 +72,7 @@ class UsbdevfsNode : public IoctlHandler {
   mutable std::mutex mutex_;
   std::deque<Urb> queue_;
   std::deque<Urb> cancelled_;
+  std::deque<Urb> killed_;  ///< URBs of a connection that left before the host reaped them
   bool gone_ = false;
   Counters counters_;
 };
