@@ -78,17 +78,42 @@ EventCamera::EventCamera(const CameraConfig& config, double initial_roll_rad)
   lut_inv_step_ = 1.0 / kLutStepPx;
   for (std::size_t i = 0; i < n; ++i) lut_[i] = log_irradiance(lut_s0_ + static_cast<double>(i) * kLutStepPx);
 
+  if (!c.scene.ideal()) scene_.emplace(c.scene, c.geometry, c.blur_sigma_px, c.white_dark_ratio);
+  init_pixels(initial_roll_rad);
+  const double total_noise_hz = c.noise_rate_hz * c.geometry.pixel_count();
+  next_noise_s_ = total_noise_hz > 0.0 ? rng_.exponential(1.0 / total_noise_hz) : INFINITY;
+  if (scene_) {
+    for (std::size_t i = 0; i < scene_->hot_pixels().size(); ++i) {
+      hot_next_s_.push_back(rng_.exponential(1.0 / c.scene.hot_pixel_rate_hz));
+      hot_on_.push_back(rng_.uniform() < 0.5 ? 1 : 0);
+    }
+  }
+  held_.reserve(1 << 14);
+}
+
+void EventCamera::init_pixels(double initial_roll_rad) {
+  const CameraConfig& c = config_;
   pixels_.resize(c.geometry.pixel_count());
+  if (scene_) scene_px_.resize(c.geometry.pixel_count());
   const double sb = std::sin(-initial_roll_rad);
   const double cb = std::cos(-initial_roll_rad);
+  const SceneModel::Pose pose0 = scene_ ? scene_->pose(initial_roll_rad, 0.0) : SceneModel::Pose{};
   for (int y = 0; y < c.geometry.height; ++y) {
     for (int x = 0; x < c.geometry.width; ++x) {
-      Pixel& p = pixels_[static_cast<std::size_t>(y) * c.geometry.width + x];
+      const std::size_t i = static_cast<std::size_t>(y) * c.geometry.width + x;
+      Pixel& p = pixels_[i];
       p.c_on = static_cast<float>(std::max(c.min_contrast, c.contrast_on + c.contrast_sigma * rng_.normal()));
       p.c_off = static_cast<float>(std::max(c.min_contrast, c.contrast_off + c.contrast_sigma * rng_.normal()));
-      const double u = x - c.geometry.cx();
-      const double v = c.geometry.cy() - y;
-      double l = lut(-sb * u + cb * v);
+      double l = 0.0;
+      if (scene_) {
+        const SceneModel::Sample smp = scene_->sample(i, pose0);
+        scene_px_[i] = {smp.log_irradiance, initial_roll_rad, static_cast<float>(smp.slack_rad), smp.every_step};
+        l = smp.log_irradiance;
+      } else {
+        const double u = x - c.geometry.cx();
+        const double v = c.geometry.cy() - y;
+        l = lut(-sb * u + cb * v);
+      }
       if (c.random_initial_reference)
         l += (rng_.uniform() - 0.5) * 0.999 * (p.c_on + p.c_off) + 0.5 * (p.c_off - p.c_on);
       p.l_ref = l;
@@ -96,9 +121,6 @@ EventCamera::EventCamera(const CameraConfig& config, double initial_roll_rad)
       p.pending = false;
     }
   }
-  const double total_noise_hz = c.noise_rate_hz * c.geometry.pixel_count();
-  next_noise_s_ = total_noise_hz > 0.0 ? rng_.exponential(1.0 / total_noise_hz) : INFINITY;
-  held_.reserve(1 << 14);
 }
 
 double EventCamera::log_irradiance(double s_px) const noexcept {
@@ -126,7 +148,7 @@ void EventCamera::emit(double t_s, int x, int y, bool on) {
   e.t_us = static_cast<events::CameraTimeUs>(std::floor(t * 1e6));
   e.x = static_cast<std::int16_t>(x);
   e.y = static_cast<std::int16_t>(y);
-  e.polarity = on ? 1 : 0;
+  e.polarity = on != config_.on_is_darker ? 1 : 0;
   held_.push_back(e);
 }
 
@@ -229,6 +251,22 @@ void EventCamera::advance(double t1_s, double roll_rad, double roll_rate_rad_s, 
   const double t0 = t_s_;
   const double dt = t1_s - t0;
   if (!(dt > 0.0)) return;
+  if (scene_) {
+    advance_scene(t1_s, roll_rad, roll_rate_rad_s);
+  } else {
+    advance_ideal(t1_s, roll_rad, roll_rate_rad_s);
+  }
+  emit_noise(t1_s);
+  if (scene_) emit_hot_pixels(t1_s);
+  t_s_ = t1_s;
+  roll_rad_ = roll_rad;
+  rate_rad_s_ = roll_rate_rad_s;
+  release(t1_s, out);
+}
+
+void EventCamera::advance_ideal(double t1_s, double roll_rad, double roll_rate_rad_s) {
+  const double t0 = t_s_;
+  const double dt = t1_s - t0;
   const double a0 = roll_rad_, r0 = rate_rad_s_;
   const double a1 = roll_rad, r1 = roll_rate_rad_s;
   const double mean_rate = std::abs(a1 - a0) / dt;
@@ -248,6 +286,9 @@ void EventCamera::advance(double t1_s, double roll_rad, double roll_rate_rad_s, 
       prev_beta = beta;
     }
   }
+}
+
+void EventCamera::emit_noise(double t1_s) {
   // Background activity: one Poisson process over all pixels.
   const double total_noise_hz = config_.noise_rate_hz * config_.geometry.pixel_count();
   while (next_noise_s_ < t1_s) {
@@ -259,15 +300,14 @@ void EventCamera::advance(double t1_s, double roll_rad, double roll_rate_rad_s, 
     e.t_us = static_cast<events::CameraTimeUs>(std::floor(t * 1e6));
     e.x = static_cast<std::int16_t>(idx % config_.geometry.width);
     e.y = static_cast<std::int16_t>(idx / config_.geometry.width);
-    e.polarity = on ? 1 : 0;
+    e.polarity = on != config_.on_is_darker ? 1 : 0;
     held_.push_back(e);
     ++stats_.noise_events;
     next_noise_s_ += rng_.exponential(1.0 / total_noise_hz);
   }
-  t_s_ = t1_s;
-  roll_rad_ = a1;
-  rate_rad_s_ = r1;
+}
 
+void EventCamera::release(double t1_s, std::vector<events::Event>& out) {
   const auto limit = static_cast<events::CameraTimeUs>(std::floor(t1_s * 1e6 + 1e-6));
   std::sort(held_.begin(), held_.end(), [](const events::Event& a, const events::Event& b) {
     if (a.t_us != b.t_us) return a.t_us < b.t_us;

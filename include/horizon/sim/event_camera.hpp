@@ -14,14 +14,25 @@
 // the sub-step by inverting the erf profile. Pure, deterministic per seed,
 // single-threaded; allocates at construction (and grows its event buffers if a
 // burst exceeds the reserve).
+//
+// Other scenes (CameraConfig::scene, horizon/sim/scene.hpp: spokes, off-centre
+// disk, texture, distractor bars, lens distortion, flicker, hot pixels) take a
+// general path: every sub-step each pixel whose scene can have changed is
+// re-evaluated from the SceneModel (the others are skipped while the disk has
+// not turned far enough to reach their nearest edge), crossings are placed by
+// linear interpolation of the log irradiance within the sub-step, and sub-steps
+// are kept to ≤ max_step_px of motion anywhere (roll and shaking bars) and to
+// small flicker steps. The ideal disk keeps the exact path above, unchanged.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "horizon/events/event.hpp"
 #include "horizon/events/sensor_geometry.hpp"
 #include "horizon/sim/rng.hpp"
+#include "horizon/sim/scene.hpp"
 
 namespace horizon::sim {
 
@@ -42,6 +53,8 @@ struct CameraConfig {
   double band_sigmas = 3.5;              ///< half-width of the evaluated band [σ]
   bool random_initial_reference = true;  ///< memorised levels start uniformly inside (−C_off, C_on)
   std::uint64_t seed = 1;
+  SceneConfig scene{};        ///< what the camera looks at (default: the paper's disk)
+  bool on_is_darker = false;  ///< a camera of the other convention: polarity 1 = darker (default 1 = brighter)
 };
 
 struct CameraStats {
@@ -79,6 +92,17 @@ class EventCamera {
     bool pending;  ///< waiting for the refractory reset
   };
   void substep(double ta, double tb, double beta_a, double beta_b);
+  /// The general path's sub-step (roll α at ta and tb).
+  void substep_scene(double ta, double tb, double alpha_a, double alpha_b);
+  /// Crossings of one pixel whose log level goes linearly from l_a (ta) to l_b (tb).
+  void cross_linear(Pixel& p, int x, int y, double ta, double tb, double l_a, double l_b);
+  void advance_ideal(double t1_s, double roll_rad, double roll_rate_rad_s);
+  void advance_scene(double t1_s, double roll_rad, double roll_rate_rad_s);
+  void emit_noise(double t1_s);
+  /// Hands the held events older than t1 to out, in time order.
+  void release(double t1_s, std::vector<events::Event>& out);
+  void emit_hot_pixels(double t1_s);
+  void init_pixels(double initial_roll_rad);
   void emit(double t_s, int x, int y, bool on);
   [[nodiscard]] double lut(double s_px) const noexcept;
   [[nodiscard]] double s_of_level(double level) const noexcept;
@@ -100,6 +124,17 @@ class EventCamera {
   double next_noise_s_ = 0.0;
   std::vector<events::Event> held_;
   CameraStats stats_{};
+  // --- the general path (non-ideal scenes)
+  struct SceneCache {
+    double level;       ///< scene log irradiance at the last evaluation (flicker excluded)
+    double alpha_eval;  ///< roll of that evaluation
+    float slack_rad;    ///< the scene here holds until the roll moves this far from alpha_eval
+    bool every_step;
+  };
+  std::optional<SceneModel> scene_;
+  std::vector<SceneCache> scene_px_;
+  std::vector<double> hot_next_s_;
+  std::vector<std::uint8_t> hot_on_;
 };
 
 }  // namespace horizon::sim
