@@ -43,6 +43,14 @@ void validate_refined(const EstimatorConfig& c) {
   require(c.polarity_decay > 0.0 && c.polarity_decay <= 1.0, "polarity_decay", "must be in (0, 1]");
   require(c.r_meas_min > 0.0 && c.r_meas_min <= c.r_meas, "r_meas_min", "must be in (0, r_meas]");
   require(c.r_fit_scale > 0.0, "r_fit_scale", "must be > 0");
+  require(c.polarity_convention == PolarityConvention::kOnBrighter ||
+              c.polarity_convention == PolarityConvention::kOnDarker,
+          "polarity_convention", "must be on_brighter or on_darker");
+  require(c.track_band_px > 0.0 && std::isfinite(c.track_band_px), "track_band_px", "must be > 0");
+  require(c.track_min_inliers >= 3, "track_min_inliers", "must be >= 3");
+  require(c.track_gate_deg > 0.0 && c.track_gate_deg <= c.gate_deg, "track_gate_deg", "must be in (0, gate_deg]");
+  require(c.ambiguity_ratio > 0.0 && c.ambiguity_ratio <= 1.0, "ambiguity_ratio", "must be in (0, 1]");
+  require(c.switch_after_ticks >= c.reacquire_ticks, "switch_after_ticks", "must be >= reacquire_ticks");
 }
 
 void validate_line_memory(const EstimatorConfig& c) {

@@ -18,6 +18,7 @@
 #include "horizon/estimate/kalman_filter.hpp"
 #include "horizon/units.hpp"
 #include "line_memory.hpp"
+#include "line_track.hpp"
 #include "window_fit.hpp"
 #include "window_ingest.hpp"
 
@@ -38,8 +39,9 @@ struct HorizonEstimator::Impl {
   /// One tick's measurement, before it is fed to the filter.
   struct Measurement {
     bool valid = false;
-    double angle = 0.0;  ///< unwrapped near the prediction once locked [rad]
-    double r = 0.0;      ///< variance [rad²]
+    double angle = 0.0;   ///< unwrapped near the prediction once locked [rad]
+    double r = 0.0;       ///< variance [rad²]
+    bool reinit = false;  ///< a line switch: restart the angle at this measurement
   };
 
   EstimatorConfig config;
@@ -57,9 +59,11 @@ struct HorizonEstimator::Impl {
     double line_mu_u = 0.0;           ///< centroid of the last accepted fit [px]
     double line_mu_v = 0.0;
     double half_length_px = 0.0;  ///< half length of the last accepted fit's line [px]
+    detail::PivotEstimate pivot;  ///< where the tracked line turns (hold_line)
   };
   Track track;
-  std::uint64_t flips = 0;  ///< side flips since construction (kept by reset())
+  std::uint64_t flips = 0;     ///< side flips since construction (kept by reset())
+  std::uint64_t switches = 0;  ///< line switches since construction (kept by reset())
 
   void reset_state() noexcept {
     ingest.clear();
@@ -90,49 +94,175 @@ struct HorizonEstimator::Impl {
 
   HoughGate last_gate;  ///< the columns find_peak() searched last (read by last_gate())
 
+  /// Records the ±gate_deg columns around the prediction as the last gate (last_gate()).
+  void note_gate() noexcept {
+    const HoughAccumulator& acc = ingest.accumulator();
+    // Predicted line: β = −α, normal θ = β + 90°.
+    last_gate.active = true;
+    last_gate.center_column = acc.column_of(-kf.angle() + 0.5 * units::kPi);
+    last_gate.half_width = static_cast<int>(std::ceil(config.gate_deg * kRadPerDeg / acc.theta_step_rad()));
+  }
+
   /// The strongest line: global, or (refined, locked) within ±gate_deg of the prediction.
   HoughPeak find_peak(bool gated) noexcept {
     HoughAccumulator& acc = ingest.accumulator();
     last_gate.active = gated;
     if (!gated) return acc.peak();
-    // Predicted line: β = −α, normal θ = β + 90°.
-    const int center = acc.column_of(-kf.angle() + 0.5 * units::kPi);
-    const int half = static_cast<int>(std::ceil(config.gate_deg * kRadPerDeg / acc.theta_step_rad()));
-    last_gate.center_column = center;
-    last_gate.half_width = half;
-    return acc.peak_near(center, half);
+    note_gate();
+    return acc.peak_near(last_gate.center_column, last_gate.half_width);
   }
 
   /// Refined: the sub-bin fit around the peak, carried to the tick, with R from the fit.
   Measurement measure_refined(const HoughPeak& pk, std::int64_t t_us, Estimate& out) noexcept {
     Measurement m;
-    const double pred_angle = kf.angle();
-    const double pred_rate = kf.rate();
-    const bool moving = std::abs(pred_rate * kDegPerRad) >= config.polarity_min_rate_dps;
     const bool use_offset = config.refine_split_polarity && kf.initialized();
-    const detail::WindowFit rf = detail::fit_window_line(ingest.window(), ingest.accumulator(), pk, t_us, pred_angle,
+    const detail::WindowFit rf = detail::fit_window_line(ingest.window(), ingest.accumulator(), pk, t_us, kf.angle(),
                                                          use_offset ? track.polarity_offset_px : 0.0,
                                                          config.refine_inlier_px, config.refine_min_inliers);
-    if (use_offset && moving && rf.ok && rf.offset_valid && rf.inliers >= config.refine_min_inliers) {
-      // Slow estimate: the offset is a property of the sensor (contrast, blur), not of one tick.
-      track.polarity_offset_px += config.refine_offset_gain * rf.offset_residual_px;
-      track.polarity_offset_px = std::clamp(track.polarity_offset_px, -2.0, 2.0);
-    }
+    update_polarity_offset(rf);
     // A thin main fit at slow motion (few inliers, window mostly noise) is left
     // to the line memory when that is on and holds more evidence.
     const bool thin = config.line_memory && kf.initialized() && rf.inliers < config.line_memory_below_inliers &&
                       ingest.memory().size() > static_cast<std::size_t>(rf.inliers);
     if (!rf.ok || rf.inliers < config.refine_min_inliers || thin) return m;
+    return accept_fit(rf, out);
+  }
+
+  /// The slow ON/OFF offset estimate (the offset is a property of the sensor, not of one tick).
+  void update_polarity_offset(const detail::WindowFit& rf) noexcept {
+    const bool moving = std::abs(kf.rate() * kDegPerRad) >= config.polarity_min_rate_dps;
+    if (!config.refine_split_polarity || !kf.initialized() || !moving) return;
+    if (!rf.ok || !rf.offset_valid || rf.inliers < config.refine_min_inliers) return;
+    track.polarity_offset_px += config.refine_offset_gain * rf.offset_residual_px;
+    track.polarity_offset_px = std::clamp(track.polarity_offset_px, -2.0, 2.0);
+  }
+
+  /// A refined fit becomes the measurement: carried from the inliers' mean time
+  /// to the tick with the predicted rate, R from the fit, the dark side updated.
+  Measurement accept_fit(const detail::WindowFit& rf, Estimate& out) noexcept {
+    Measurement m;
+    const double pred_angle = kf.angle();
+    const double pred_rate = kf.rate();
     remember_line(rf.mu_u, rf.mu_v, rf.var_along);
     out.inliers = rf.inliers;
     out.fit_residual_px = rf.residual_px;
     m.angle = rf.alpha_raw;
-    // The fit describes the line at the inliers' mean time; carry it to the tick.
     if (kf.initialized()) m.angle += pred_rate * (-rf.t_mean_rel_us * 1e-6);
     m.r = clamp_r(rf.var_angle);
     m.valid = true;
     if (kf.initialized()) m.angle = unwrap_to(m.angle, pred_angle, units::kPi);
     if (config.polarity_disambiguation) update_side(rf, m.angle, pred_rate);
+    if (config.hold_line) {
+      const double nu = -std::sin(rf.beta), nv = std::cos(rf.beta);
+      track.pivot.add(nu, nv, nu * rf.mu_u + nv * rf.mu_v, rf.mu_u, rf.mu_v);
+    }
+    return m;
+  }
+
+  /// Holding one line (refined, locked): the support within the band of the
+  /// predicted line is fitted; when the track has been lost for reacquire_ticks,
+  /// the Hough candidates are scored against the prediction instead.
+  Measurement measure_held(std::int64_t t_us, Estimate& out) noexcept {
+    const double alpha = kf.angle();
+    const double nu = std::sin(alpha), nv = std::cos(alpha);  // n = (−sin β, cos β), β = −α
+    const double offset = config.refine_split_polarity ? track.polarity_offset_px : 0.0;
+    int support = 0;
+    const detail::WindowFit rf =
+        detail::fit_band_line(ingest.window(), nu, nv, track.pivot.offset(nu, nv), config.track_band_px, t_us, alpha,
+                              offset, config.refine_inlier_px, config.track_min_inliers, support);
+    out.support = support;
+    update_polarity_offset(rf);
+    const bool thin = config.line_memory && rf.inliers < config.line_memory_below_inliers &&
+                      ingest.memory().size() > static_cast<std::size_t>(rf.inliers);
+    if (rf.ok && rf.inliers >= config.track_min_inliers && !thin && consistent(rf)) {
+      check_ambiguity(rf, out);
+      out.tracked = true;
+      return accept_fit(rf, out);
+    }
+    // Lost this tick (the line left the band: a rate not yet known, a gap):
+    // the Hough candidates consistent with the prediction, at once.
+    return reacquire(t_us, out);
+  }
+
+  /// The fit's angle (at its mean time) agrees with the prediction: within 4σ of
+  /// the innovation (at least track_gate_deg, at most gate_deg). A line that
+  /// crosses the band at an angle (a static edge, another spoke) fails this.
+  [[nodiscard]] bool consistent(const detail::WindowFit& rf) const noexcept {
+    const double predicted = kf.angle() + kf.rate() * rf.t_mean_rel_us * 1e-6;
+    const double sigma = std::sqrt(kf.covariance()(0, 0) + clamp_r(rf.var_angle));
+    const double limit =
+        std::clamp(4.0 * sigma, config.track_gate_deg * kRadPerDeg, config.gate_deg * kRadPerDeg);
+    return std::abs(wrap_centered(rf.alpha_raw - predicted, units::kPi)) <= limit;
+  }
+
+  /// Refined, not yet locked: the Hough candidate with the most inliers, weighed
+  /// by how close its line passes to the image centre (where the disk's line does).
+  Measurement acquire(std::int64_t t_us, Estimate& out) noexcept {
+    detail::TrackPrediction pred;
+    pred.known = false;
+    const double offset = 0.0;
+    const detail::Reacquisition ra =
+        detail::reacquire(ingest.window(), ingest.accumulator(), track.pivot, pred, config, t_us, offset, true);
+    out.candidates = ra.candidates;
+    out.ambiguous = ra.ambiguous;
+    if (!ra.found) return Measurement{};
+    return accept_fit(ra.fit, out);
+  }
+
+  /// The strongest other line within the gate (the tracked segment's bins left
+  /// out of every gated column) against the tracked line's own votes.
+  void check_ambiguity(const detail::WindowFit& rf, Estimate& out) noexcept {
+    HoughAccumulator& acc = ingest.accumulator();
+    const int center = acc.column_of(rf.beta + 0.5 * units::kPi);
+    const int half = std::min(static_cast<int>(std::ceil(config.gate_deg * kRadPerDeg / acc.theta_step_rad())),
+                              (acc.theta_columns() - 1) / 2);
+    const double h = std::sqrt(3.0 * rf.var_along);
+    const double du = std::cos(rf.beta) * h, dv = std::sin(rf.beta) * h;
+    HoughAccumulator::RhoRange ranges[2 * 90 + 1];
+    const int n = std::min(2 * half + 1, 2 * 90 + 1);
+    for (int i = 0; i < n; ++i) {
+      int k = (center - half + i) % acc.theta_columns();
+      if (k < 0) k += acc.theta_columns();
+      const int j1 = acc.rho_index_of(k, rf.mu_u - du, rf.mu_v - dv);
+      const int j2 = acc.rho_index_of(k, rf.mu_u + du, rf.mu_v + dv);
+      ranges[i] = {std::min(j1, j2) - 1, std::max(j1, j2) + 1};
+    }
+    const HoughPeak other = acc.peak_near_excluding(center, std::min(half, 90), ranges);
+    const HoughAccumulator::RhoRange& own = ranges[std::min(half, 90)];
+    int votes = 0;
+    for (int j = std::max(own.lo, 0); j <= std::min(own.hi, acc.rho_bins() - 1); ++j) {
+      votes = std::max(votes, acc.count(center, j));
+    }
+    out.votes = votes;
+    out.competitor_votes = other.votes;
+    const int candidate_votes =
+        std::max(1, static_cast<int>(std::ceil(config.refine_candidate_fraction * config.min_votes)));
+    out.ambiguous = other.votes >= candidate_votes && other.votes >= config.ambiguity_ratio * votes;
+  }
+
+  /// The track's band held no consistent line: the candidate most consistent
+  /// with the prediction (angle and pivot); after switch_after_ticks without one,
+  /// also an inconsistent one (a switch).
+  Measurement reacquire(std::int64_t t_us, Estimate& out) noexcept {
+    detail::TrackPrediction pred;
+    pred.angle_rad = kf.angle();
+    pred.rate_rad_s = kf.rate();
+    const bool allow_switch = track.gate_misses + 1 >= config.switch_after_ticks;
+    const double offset = config.refine_split_polarity ? track.polarity_offset_px : 0.0;
+    const detail::Reacquisition ra = detail::reacquire(ingest.window(), ingest.accumulator(), track.pivot, pred, config,
+                                                       t_us, offset, allow_switch);
+    out.candidates = ra.candidates;
+    out.ambiguous = ra.ambiguous;
+    if (!ra.found) return Measurement{};
+    out.reacquired = true;
+    if (ra.consistent) return accept_fit(ra.fit, out);
+    // A switch: the old line is given up; the new one starts its own pivot and side.
+    ++switches;
+    out.line_switch = true;
+    track.pivot.reset();
+    track.side_evidence = 0.0;
+    Measurement m = accept_fit(ra.fit, out);
+    m.reinit = true;
     return m;
   }
 
@@ -195,6 +325,9 @@ struct HorizonEstimator::Impl {
       if (!kf.initialized()) {
         m.angle = wrap_centered(m.angle, units::kPi);
         kf.initialize(m.angle, 0.0, m.r, config.q_rate * kDeg2ToRad2);
+      } else if (m.reinit) {
+        m.angle = unwrap_to(m.angle, kf.angle(), units::kPi);
+        kf.initialize(m.angle, kf.rate(), m.r, config.q_rate * kDeg2ToRad2);
       } else {
         m.angle = unwrap_to(m.angle, kf.angle(), units::kPi);
         kf.update(m.angle, m.r);
@@ -220,12 +353,22 @@ struct HorizonEstimator::Impl {
     Estimate out;
     out.t_us = t_us;
     predict(t_us, input_accel);
-    const bool gated = refined() && kf.initialized() && track.gate_misses < config.reacquire_ticks;
-    const HoughPeak pk = find_peak(gated);
+    const bool held = refined() && config.hold_line && kf.initialized();
+    const bool gated = refined() && kf.initialized() && (held || track.gate_misses < config.reacquire_ticks);
     out.gated = gated;
-    out.votes = pk.votes;
     out.window_size = ingest.window().size();
-    const Measurement m = measure(pk, t_us, out);
+    Measurement m;
+    if (held) {
+      note_gate();  // the band and the candidates are judged within the gate around the prediction
+      m = measure_held(t_us, out);
+    } else if (refined() && config.hold_line) {
+      last_gate.active = false;
+      m = acquire(t_us, out);
+    } else {
+      const HoughPeak pk = find_peak(gated);
+      out.votes = pk.votes;
+      m = measure(pk, t_us, out);
+    }
     track.main_misses = m.valid ? 0 : track.main_misses + 1;
     if (refined() && config.line_memory && kf.initialized() && !m.valid &&
         track.main_misses >= config.line_memory_after_misses) {
@@ -240,6 +383,7 @@ struct HorizonEstimator::Impl {
     out.angle_rad = kf.angle();
     out.rate_rad_s = kf.rate();
     if (refined() && out.locked) out.angle_rad += kf.rate() * config.latency_compensation_us * 1e-6;
+    out.line_switches = switches;
     return out;
   }
 
@@ -255,8 +399,10 @@ struct HorizonEstimator::Impl {
     const long m = std::lround((meas - rf.alpha_raw) / units::kPi);
     const double dir_sign = (m % 2 == 0) ? 1.0 : -1.0;
     const double beta_rate_sign = rate_dps > 0.0 ? -1.0 : 1.0;  // β̇ = −α̇
-    // Consistent with the current side: Σ sign(r)·pol has the sign of −β̇.
-    const double e = -beta_rate_sign * dir_sign * rf.polarity_sum / rf.polarity_n;
+    // Consistent with the current side: Σ sign(r)·pol has the sign of −β̇ (ON =
+    // brighter; the other convention reverses every polarity).
+    const double convention = config.polarity_convention == PolarityConvention::kOnBrighter ? 1.0 : -1.0;
+    const double e = -beta_rate_sign * dir_sign * convention * rf.polarity_sum / rf.polarity_n;
     track.side_evidence = config.polarity_decay * track.side_evidence + e;
     if (track.side_evidence < -config.polarity_flip_threshold) {
       const double shift = kf.angle() > 0.0 ? -units::kPi : units::kPi;
@@ -288,6 +434,7 @@ std::uint64_t HorizonEstimator::dropped_events() const noexcept {
 std::uint64_t HorizonEstimator::dropped_out_of_sensor() const noexcept { return impl_->ingest.dropped_out_of_sensor(); }
 std::uint64_t HorizonEstimator::dropped_out_of_order() const noexcept { return impl_->ingest.dropped_out_of_order(); }
 std::uint64_t HorizonEstimator::side_flips() const noexcept { return impl_->flips; }
+std::uint64_t HorizonEstimator::line_switches() const noexcept { return impl_->switches; }
 
 const HoughAccumulator& HorizonEstimator::accumulator() const noexcept { return impl_->ingest.accumulator(); }
 HoughGate HorizonEstimator::last_gate() const noexcept { return impl_->last_gate; }

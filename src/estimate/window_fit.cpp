@@ -42,12 +42,15 @@ void polarity_sums(const EventWindow& window, const PolarityShift& shift, const 
   }
 }
 
+/// The fit after pass 1 (moments m of the selected events).
+WindowFit finish_fit(const EventWindow& window, PolarityMoments m, const PolarityShift& shift, double nru, double nrv,
+                     std::int64_t t_us, double tol_px, int min_inliers) noexcept;
+
 }  // namespace
 
 WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc, const HoughPeak& peak,
                           std::int64_t t_us, double pred_angle, double offset_px, double tol_px,
                           int min_inliers) noexcept {
-  WindowFit r;
   const int k = peak.theta_index;
   const int j = peak.rho_index;
   // ON/OFF offset correction along the predicted line's normal (β_ref = −α_pred):
@@ -64,6 +67,30 @@ WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc
       m.add(u, v, static_cast<double>(e.t_us - t_us), e.polarity);
     }
   });
+  return finish_fit(window, m, shift, nru, nrv, t_us, tol_px, min_inliers);
+}
+
+WindowFit fit_band_line(const EventWindow& window, double nu, double nv, double c, double band_px, std::int64_t t_us,
+                        double pred_angle, double offset_px, double tol_px, int min_inliers, int& support) noexcept {
+  const double nru = -std::sin(-pred_angle);
+  const double nrv = std::cos(-pred_angle);
+  const PolarityShift shift{offset_px * nru, offset_px * nrv};
+  PolarityMoments m;
+  window.for_each([&](std::size_t, const WindowEvent& e) {
+    double u, v;
+    shift.position(e, u, v);
+    if (std::abs(u * nu + v * nv - c) <= band_px) m.add(u, v, static_cast<double>(e.t_us - t_us), e.polarity);
+  });
+  support = static_cast<int>(m.n());
+  if (support < min_inliers) return WindowFit{};
+  return finish_fit(window, m, shift, nru, nrv, t_us, tol_px, min_inliers);
+}
+
+namespace {
+
+WindowFit finish_fit(const EventWindow& window, PolarityMoments m, const PolarityShift& shift, double nru, double nrv,
+                     std::int64_t t_us, double tol_px, int min_inliers) noexcept {
+  WindowFit r;
   LineFit f = m.fit();
   if (!f.ok) return r;
   refit(window, shift, tol_px, min_inliers, 2, t_us, f, m);
@@ -83,4 +110,5 @@ WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc
   return r;
 }
 
+}  // namespace
 }  // namespace horizon::estimate::detail

@@ -36,4 +36,10 @@ WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc
                           std::int64_t t_us, double pred_angle, double offset_px, double tol_px,
                           int min_inliers) noexcept;
 
+/// The same fit, pass 1 taking the events within band_px of the line
+/// nu·u + nv·v = c (the tracked line as predicted) instead of a Hough peak;
+/// `support` receives how many events that band holds.
+WindowFit fit_band_line(const EventWindow& window, double nu, double nv, double c, double band_px, std::int64_t t_us,
+                        double pred_angle, double offset_px, double tol_px, int min_inliers, int& support) noexcept;
+
 }  // namespace horizon::estimate::detail

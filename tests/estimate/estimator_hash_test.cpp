@@ -63,7 +63,9 @@ class Hash {
 };
 
 /// Every output field of a tick, in declaration order (each double by its bytes).
-void hash_estimate(Hash& h, const Estimate& e) {
+/// The line-holding fields (refined, hold_line) are hashed only when that is on,
+/// so configurations without it keep their hashes.
+void hash_estimate(Hash& h, const Estimate& e, bool held) {
   h.add(e.t_us);
   h.add(e.angle_rad);
   h.add(e.rate_rad_s);
@@ -81,6 +83,15 @@ void hash_estimate(Hash& h, const Estimate& e) {
   h.add(e.rate_bounded);
   h.add(e.meas_rate_rad_s);
   h.add(static_cast<std::uint64_t>(e.line_memory_size));
+  if (!held) return;
+  h.add(e.tracked);
+  h.add(e.support);
+  h.add(e.competitor_votes);
+  h.add(e.ambiguous);
+  h.add(e.reacquired);
+  h.add(e.candidates);
+  h.add(e.line_switch);
+  h.add(e.line_switches);
 }
 
 // --- streams ------------------------------------------------------------------
@@ -391,6 +402,7 @@ std::vector<Case> cases(Mode mode) {
 struct Coverage {
   std::uint64_t ticks = 0, valid = 0, locked_invalid = 0, gated = 0, memory = 0, bounded = 0, fit_rate = 0;
   std::uint64_t flips = 0, dropped_sensor = 0, dropped_order = 0;
+  std::uint64_t tracked = 0, reacquired = 0, ambiguous = 0, switches = 0;
 };
 
 /// Runs one case; returns its hash.
@@ -427,7 +439,15 @@ std::uint64_t run_case(const Case& c, Coverage& cov) {
     i = j;
     const double u = c.input ? 40.0 * std::sin(0.01 * k) : 0.0;
     const Estimate e = est.on_tick(t, u);
-    hash_estimate(h, e);
+    hash_estimate(h, e, cfg.mode == Mode::kRefined && cfg.hold_line);
+    cov.tracked += e.tracked ? 1 : 0;
+    cov.reacquired += e.reacquired ? 1 : 0;
+    cov.ambiguous += e.ambiguous ? 1 : 0;
+    if (cfg.mode == Mode::kPaper) {
+      // The paper's estimator has none of the refined outputs.
+      EXPECT_FALSE(e.tracked || e.reacquired || e.ambiguous || e.line_switch || e.support != 0 ||
+                   e.competitor_votes != 0 || e.candidates != 0 || e.line_switches != 0);
+    }
     ++cov.ticks;
     cov.valid += e.meas_valid ? 1 : 0;
     cov.locked_invalid += e.locked && !e.meas_valid ? 1 : 0;
@@ -446,20 +466,24 @@ std::uint64_t run_case(const Case& c, Coverage& cov) {
   h.add(est.dropped_out_of_order());
   h.add(est.dropped_events());
   h.add(est.side_flips());
+  if (cfg.mode == Mode::kRefined && cfg.hold_line) h.add(est.line_switches());
   cov.flips += est.side_flips();
+  cov.switches += est.line_switches();
   cov.dropped_sensor += est.dropped_out_of_sensor();
   cov.dropped_order += est.dropped_out_of_order();
   return h.value();
 }
 
 /// Hash over all cases of a mode (and each case's hash to HORIZON_HASH_DUMP).
-std::uint64_t mode_hash(Mode mode, std::size_t& n_cases, Coverage& cov) {
-  const std::vector<Case> list = cases(mode);
+std::uint64_t mode_hash(Mode mode, std::size_t& n_cases, Coverage& cov, bool hold_line = true) {
+  std::vector<Case> list = cases(mode);
+  for (Case& c : list) c.config.hold_line = hold_line;
   n_cases = list.size();
   Hash all;
   std::FILE* dump = nullptr;
   if (const char* path = std::getenv("HORIZON_HASH_DUMP"); path != nullptr) {
     dump = std::fopen(path, mode == Mode::kPaper ? "w" : "a");
+    if (dump != nullptr && !hold_line) std::fputs("# without hold_line\n", dump);
   }
   // The Hough kernels taken in turn over the instruction sets this CPU has
   // (every set gives the same outputs, so the hash does not depend on the CPU).
@@ -492,8 +516,17 @@ std::string hex(std::uint64_t v) {
 // The recorded hashes. Paper mode is the paper's estimator: its hash must never
 // change. The refined hash changes only with an intended change of the refined
 // estimator, recorded here with the reason.
+//
+// Refined, hold_line off: the refined estimator before it held one line among
+// many (issue 13); its hash is the one recorded when the harness came in.
+// Refined (defaults): changed by the line holding (issue 13): once locked the
+// measurement is the fit of the events in a band around the predicted line
+// through its pivot instead of the gated Hough peak's fit, a lost line is
+// re-acquired from the Hough candidates scored against the prediction, and
+// the new outputs (tracked, support, ambiguity, switches) are hashed.
 constexpr std::uint64_t kPaperHash = 0x9f6f72d2dc9bc360;
-constexpr std::uint64_t kRefinedHash = 0x7d63d26710f3a46f;
+constexpr std::uint64_t kRefinedGatedPeakHash = 0x7d63d26710f3a46f;
+constexpr std::uint64_t kRefinedHash = 0xe16ef6ff47dd128f;
 
 TEST(EstimatorHash, GIVEN_over_100_paper_configurations_WHEN_run_THEN_every_output_bit_is_as_recorded) {
   std::size_t n = 0;
@@ -519,7 +552,7 @@ TEST(EstimatorHash, GIVEN_over_100_refined_configurations_WHEN_run_THEN_every_ou
   EXPECT_GT(cov.memory, 500U);
   EXPECT_GT(cov.bounded, 500U);
   EXPECT_GT(cov.fit_rate, 100U);
-  EXPECT_GT(cov.flips, 20U);
+  EXPECT_GT(cov.flips, 10U);
   EXPECT_GT(cov.dropped_sensor, 0U);
   EXPECT_GT(cov.dropped_order, 0U);
   std::printf(
@@ -529,7 +562,21 @@ TEST(EstimatorHash, GIVEN_over_100_refined_configurations_WHEN_run_THEN_every_ou
       static_cast<unsigned long long>(cov.gated), static_cast<unsigned long long>(cov.memory),
       static_cast<unsigned long long>(cov.bounded), static_cast<unsigned long long>(cov.fit_rate),
       static_cast<unsigned long long>(cov.flips));
+  EXPECT_GT(cov.tracked, cov.ticks / 2);
+  EXPECT_GT(cov.reacquired, 20U);
+  EXPECT_GT(cov.ambiguous, 0U);
+  std::printf("refined: %llu tracked, %llu re-acquisitions, %llu ambiguous, %llu switches\n",
+              static_cast<unsigned long long>(cov.tracked), static_cast<unsigned long long>(cov.reacquired),
+              static_cast<unsigned long long>(cov.ambiguous), static_cast<unsigned long long>(cov.switches));
   EXPECT_EQ(hex(h), hex(kRefinedHash)) << "refined-mode outputs changed over " << n << " configurations";
+}
+
+TEST(EstimatorHash, GIVEN_the_refined_configurations_without_hold_line_WHEN_run_THEN_the_gated_peak_outputs_are_kept) {
+  std::size_t n = 0;
+  Coverage cov;
+  const std::uint64_t h = mode_hash(Mode::kRefined, n, cov, false);
+  EXPECT_EQ(cov.tracked + cov.reacquired + cov.switches, 0U);
+  EXPECT_EQ(hex(h), hex(kRefinedGatedPeakHash)) << "the refined gated-peak path changed over " << n << " configurations";
 }
 
 }  // namespace

@@ -13,6 +13,14 @@
 
 namespace horizon::estimate {
 
+/// What an event's polarity bit means. The dark-side logic (refined mode,
+/// docs/conventions.md) assumes ON = the pixel got brighter; a camera or file
+/// of the other convention is read with kOnDarker.
+enum class PolarityConvention : std::uint8_t {
+  kOnBrighter,  ///< polarity 1 = brighter (DAVIS, libcaer, AEDAT, the sim camera)
+  kOnDarker,    ///< polarity 1 = darker
+};
+
 enum class Mode {
   kPaper,    ///< the paper's estimator, exactly
   kRefined,  ///< sub-bin refinement, gating, latency compensation, 360° polarity
@@ -35,6 +43,7 @@ struct EstimatorConfig {
   double gate_deg = 25.0;                ///< peak search restricted to ±gate around the prediction once locked
   double latency_compensation_us = 0.0;  ///< predict the output forward by this pipeline delay
   bool polarity_disambiguation = true;   ///< resolve the 180° ambiguity from event polarity
+  PolarityConvention polarity_convention = PolarityConvention::kOnBrighter;  ///< what polarity 1 means
   // --- refined mode tuning (see docs/estimator.md)
   double refine_inlier_px = 2.5;           ///< second-pass inlier distance of the line fit [px]
   double refine_candidate_fraction = 0.3;  ///< refined: a peak with ≥ this × min_votes is fitted
@@ -47,6 +56,13 @@ struct EstimatorConfig {
   double polarity_decay = 0.99;            ///< per-tick decay of the side evidence
   double r_meas_min = 1.0;                 ///< floor of the residual-scaled R [deg²]
   double r_fit_scale = 4.0;                ///< R = scale × fit angle variance, clamped to [r_meas_min, r_meas]
+  // --- refined mode: holding one line among many (docs/estimator.md, "Holding one line")
+  bool hold_line = true;         ///< track the line's support around the prediction (false: the gated Hough peak)
+  double track_band_px = 3.0;    ///< support band around the predicted line [px]
+  int track_min_inliers = 10;    ///< the tracked line's fit is accepted with ≥ this many inliers
+  double track_gate_deg = 3.0;   ///< smallest innovation gate of the tracked fit (4σ, at most gate_deg)
+  double ambiguity_ratio = 0.6;  ///< another line in the gate with ≥ this × the tracked line's votes: ambiguous
+  int switch_after_ticks = 250;  ///< lost this long: re-acquire the strongest line even if inconsistent (a switch)
   // --- refined mode: slow motion and rest (docs/estimator.md, "Line memory")
   bool line_memory = true;               ///< keep the events near the estimated line for slow motion / rest
   double line_band_px = 3.0;             ///< an event within this distance of the estimated line is remembered

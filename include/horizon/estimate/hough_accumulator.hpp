@@ -80,6 +80,23 @@ class HoughAccumulator {
   /// (wrapping modulo 180°).
   [[nodiscard]] HoughPeak peak_near(int center_column, int half_width) noexcept;
 
+  /// An inclusive range of ρ bins (lo > hi: empty).
+  struct RhoRange {
+    int lo = 1;
+    int hi = 0;
+  };
+  /// As peak_near, leaving out in the i-th gated column (center − half_width + i)
+  /// the bins exclude[i] (2·half_width + 1 entries): the strongest line in the
+  /// gate other than the one the ranges cover. Ties: first column, lowest bin.
+  [[nodiscard]] HoughPeak peak_near_excluding(int center_column, int half_width, const RhoRange* exclude) noexcept;
+
+  /// Up to max_peaks local maxima (no neighbour in the 3 × 3 bins around is
+  /// larger; the θ ends do not wrap) with ≥ min_votes votes, strongest first;
+  /// returns how many. One scan of every bin.
+  std::size_t local_peaks(HoughPeak* out, std::size_t max_peaks, int min_votes) noexcept;
+  /// ρ bin of the point (u, v) [px] in θ column k (clamped to the bins).
+  [[nodiscard]] int rho_index_of(int theta_index, double u_px, double v_px) const noexcept;
+
   /// Votes in one bin, including deferred work (O(deferred events); for tests).
   [[nodiscard]] int count(int theta_index, int rho_index) const noexcept;
   /// ρ-bin of `slot` in θ column k (valid while the slot is voted).
