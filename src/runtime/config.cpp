@@ -163,6 +163,9 @@ constexpr std::array<std::pair<std::string_view, estimate::Mode>, 2> kModes{
     {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}}};
 constexpr std::array<std::pair<std::string_view, Preset>, 2> kPresets{
     {{"best", Preset::kBest}, {"paper", Preset::kPaper}}};
+constexpr std::array<std::pair<std::string_view, estimate::PolarityConvention>, 2> kConventions{
+    {{"on_brighter", estimate::PolarityConvention::kOnBrighter},
+     {"on_darker", estimate::PolarityConvention::kOnDarker}}};
 
 template <class E, std::size_t N>
 std::string_view name_of(E v, const std::array<std::pair<std::string_view, E>, N>& choices) {
@@ -272,6 +275,8 @@ void read_all(Ctx& c, const toml::table* root, DaemonConfig& d) {
     s.get("gate_deg", e.gate_deg, 0.0, 180.0);
     s.get("latency_compensation_us", e.latency_compensation_us, 0.0, 1e6);
     s.get("polarity_disambiguation", e.polarity_disambiguation);
+    s.get_enum("polarity_convention", e.polarity_convention, kConventions);
+    s.get("hold_line", e.hold_line);
   }
   {
     Section s = top.sub("control");
@@ -486,9 +491,10 @@ std::string to_toml(const DaemonConfig& d) {
   o += fmt::format(
       "[estimator]\nmode = \"{}\"\nwindow_events = {}\nwindow_us = {}\nrho_bin_px = {}\ntheta_bin_deg = {}\nmin_votes "
       "= {}\nq_angle = {}\nq_rate = {}\nr_meas = {}\ngate_deg = {}\nlatency_compensation_us = "
-      "{}\npolarity_disambiguation = {}\n\n",
+      "{}\npolarity_disambiguation = {}\npolarity_convention = \"{}\"\nhold_line = {}\n\n",
       name_of(e.mode, kModes), e.window_events, e.window_us, e.rho_bin_px, e.theta_bin_deg, e.min_votes, e.q_angle,
-      e.q_rate, e.r_meas, e.gate_deg, e.latency_compensation_us, b(e.polarity_disambiguation));
+      e.q_rate, e.r_meas, e.gate_deg, e.latency_compensation_us, b(e.polarity_disambiguation),
+      name_of(e.polarity_convention, kConventions), b(e.hold_line));
   const auto& k = d.control;
   o += fmt::format(
       "[control]\ngains_from_inertia = {}\nkp = {}\nkd = {}\ninertia_kg_m2 = {}\ntau_s = {}\nzeta = "

@@ -235,6 +235,9 @@ SimSummary SimLoop::run(const TickCallback& on_tick, const ProgressCallback& pro
     r.encoder_angle_deg = enc * units::kDegPerRad;
     r.feedback_angle_deg = fb_angle_held * units::kDegPerRad;
     r.events = delivered;
+    r.ambiguous = est.ambiguous;
+    r.line_switch = est.line_switch;
+    r.line_switches = est.line_switches;
     if (on_tick) on_tick(r);
 
     const double track_err = r.true_angle_deg - r.angle_des_deg;
@@ -275,6 +278,8 @@ SimSummary SimLoop::run(const TickCallback& on_tick, const ProgressCallback& pro
         last_outside_s < c.duration_s - tick_s * 0.5 ? std::max(0.0, last_outside_s - c.reference.step_time_s) : -1.0;
   }
   sum.events = camera_.stats().edge_events + camera_.stats().noise_events;
+  sum.line_switches = estimator_.line_switches();
+  sum.side_flips = estimator_.side_flips();
   return sum;
 }
 

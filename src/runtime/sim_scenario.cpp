@@ -88,6 +88,87 @@ void apply_scenario(const ScenarioOptions& o, SimLoopConfig& c) {
   if (o.scenario == Scenario::kRamp) c.profile.ramp_s = c.duration_s;
 }
 
+const std::vector<std::string>& scene_names() {
+  static const std::vector<std::string> names = {
+      "disk",       "spokes2", "spokes4", "spokes8",   "sectors4",  "sectors8", "offcentre",   "partial",
+      "texture",    "distractor", "lens", "flicker50", "flicker100", "hot",     "noisy",       "lowcontrast"};
+  return names;
+}
+
+namespace {
+
+sim::Distractor default_distractor() {
+  sim::Distractor d;
+  d.x_px = 160.0;
+  d.y_px = 45.0;
+  d.angle_deg = 30.0;
+  d.width_px = 10.0;
+  d.jitter_px = 1.0;
+  d.jitter_hz = 15.0;
+  return d;
+}
+
+/// Barrel distortion of a wide DAVIS240C lens (fx = fy = 200 px, principal
+/// point 12 px right and 20 px below the centre, k1 = −0.35, k2 = 0.15).
+sim::LensDistortion default_lens(const events::SensorGeometry& g) {
+  sim::LensDistortion l;
+  l.enabled = true;
+  l.fx = l.fy = 200.0;
+  l.cx = g.cx() + 12.0;
+  l.cy = g.cy() + 20.0;
+  l.k1 = -0.35;
+  l.k2 = 0.15;
+  return l;
+}
+
+}  // namespace
+
+void apply_scene(const SceneOptions& o, SimLoopConfig& c) {
+  sim::SceneConfig& s = c.camera.scene;
+  s = sim::SceneConfig{};
+  const std::string& n = o.scene;
+  if (n == "spokes2" || n == "spokes4" || n == "spokes8") {
+    s.pattern = sim::DiskPattern::kSpokes;
+    s.spokes = std::stoi(n.substr(6));
+  } else if (n == "sectors4" || n == "sectors8") {
+    s.pattern = sim::DiskPattern::kSectors;
+    s.spokes = std::stoi(n.substr(7));
+  } else if (n == "offcentre") {
+    s.disk_dx_px = 40.0;
+    s.disk_dy_px = -15.0;
+    s.disk_radius_px = 75.0;
+  } else if (n == "partial") {
+    s.disk_dx_px = 85.0;
+    s.disk_dy_px = 30.0;
+    s.disk_radius_px = 120.0;
+  } else if (n == "texture") {
+    s.disk_radius_px = 70.0;
+    s.textured_background = true;
+  } else if (n == "distractor") {
+    s.distractors.push_back(default_distractor());
+  } else if (n == "lens") {
+    s.lens = o.lens ? *o.lens : default_lens(c.camera.geometry);
+  } else if (n == "flicker50" || n == "flicker100") {
+    s.flicker_hz = n == "flicker50" ? 50.0 : 100.0;
+    s.flicker_depth = 0.3;
+  } else if (n == "hot") {
+    s.hot_pixels = 40;
+    s.hot_pixel_rate_hz = 1000.0;
+  } else if (n == "noisy") {
+    c.camera.noise_rate_hz = 5.0;
+  } else if (n == "lowcontrast") {
+    c.camera.white_dark_ratio = 1.6;
+  } else if (n != "disk") {
+    throw std::invalid_argument("unknown scene '" + n + "' (expected one of: disk, spokes2, spokes4, spokes8, " +
+                                "sectors4, sectors8, offcentre, partial, texture, distractor, lens, flicker50, " +
+                                "flicker100, hot, noisy, lowcontrast)");
+  }
+  if (o.lens && n != "lens") s.lens = *o.lens;
+  if (o.distractor && n != "distractor") s.distractors.push_back(default_distractor());
+  c.camera.on_is_darker = o.camera_on_darker;
+  s.validate();
+}
+
 double nominal_pipeline_delay_us(const SimLoopConfig& c) noexcept {
   return c.camera.latency_us + c.camera.jitter_mean_us + 0.5 * c.transport.early_packet_slices * 125.0 +
          c.transport.usb_latency_us + c.transport.extra_delay_us + c.extra_delay_us;

@@ -10,6 +10,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "horizon/runtime/sim_loop.hpp"
 
@@ -34,6 +35,28 @@ struct ScenarioOptions {
 /// Applies the scenario to `config` (profile, reference, loop, duration). Throws
 /// std::invalid_argument on negative rates, amplitudes or frequencies.
 void apply_scenario(const ScenarioOptions& options, SimLoopConfig& config);
+
+/// What the camera looks at (horizon/sim/scene.hpp): a named scene, optionally
+/// with a distractor bar, a lens calibration, the other polarity convention.
+/// Scenes: disk (the paper's, default), spokes2, spokes4, spokes8 (dark bars
+/// through the centre), sectors4, sectors8 (alternating sectors), offcentre
+/// (the disk 40 px off centre with its rim), partial (the disk partly out of
+/// view), texture (a textured background around a smaller disk), distractor
+/// (the disk and a static bar of equal contrast), lens (barrel distortion),
+/// flicker50, flicker100, hot (hot pixels), noisy (25× the background
+/// activity), lowcontrast (white/dark 1.6 instead of 6).
+struct SceneOptions {
+  std::string scene = "disk";
+  bool distractor = false;                  ///< add the static bar (x 160, y 45, 30°, 10 px wide, shaking 1 px at 15 Hz)
+  std::optional<sim::LensDistortion> lens;  ///< from a calibration file (the lens scene's default otherwise)
+  bool camera_on_darker = false;            ///< the camera's polarity 1 = darker
+};
+
+/// The scene names above, in order.
+[[nodiscard]] const std::vector<std::string>& scene_names();
+/// Sets config.camera's scene, contrast and noise for `options`. Throws
+/// std::invalid_argument naming an unknown scene.
+void apply_scene(const SceneOptions& options, SimLoopConfig& config);
 
 /// Mean camera→estimator delay the simulated pipeline introduces [µs]: pixel
 /// latency + mean jitter + half the early-packet delay + USB latency + extra delay.
