@@ -47,6 +47,7 @@ void validate_refined(const EstimatorConfig& c) {
               c.polarity_convention == PolarityConvention::kOnDarker,
           "polarity_convention", "must be on_brighter or on_darker");
   require(c.track_band_px > 0.0 && std::isfinite(c.track_band_px), "track_band_px", "must be > 0");
+  require(c.track_inlier_px > 0.0 && std::isfinite(c.track_inlier_px), "track_inlier_px", "must be > 0");
   require(c.track_min_inliers >= 3, "track_min_inliers", "must be >= 3");
   require(c.track_gate_deg > 0.0 && c.track_gate_deg <= c.gate_deg, "track_gate_deg", "must be in (0, gate_deg]");
   require(c.ambiguity_ratio > 0.0 && c.ambiguity_ratio <= 1.0, "ambiguity_ratio", "must be in (0, 1]");

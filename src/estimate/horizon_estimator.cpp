@@ -25,6 +25,7 @@
 namespace horizon::estimate {
 namespace {
 constexpr double kDeg2ToRad2 = kRadPerDeg * kRadPerDeg;
+constexpr double kSingleEdge = 0.5;  ///< |mean sign(r)·polarity| of a single edge's fit (1 = ideal)
 
 const EstimatorConfig& validated(const EstimatorConfig& c) {
   validate(c);
@@ -133,6 +134,11 @@ struct HorizonEstimator::Impl {
     const bool moving = std::abs(kf.rate() * kDegPerRad) >= config.polarity_min_rate_dps;
     if (!config.refine_split_polarity || !kf.initialized() || !moving) return;
     if (!rf.ok || !rf.offset_valid || rf.inliers < config.refine_min_inliers) return;
+    // The ON/OFF gap is that of one edge only where ON and OFF lie on opposite
+    // halves of the line (the disk turning, |e| ≈ 1); a bar's two edges give
+    // both polarities on both halves (e ≈ 0), and learning a gap there tilts
+    // the fit (a spoke bar: +0.9° at 90 °/s). Part of holding one line.
+    if (config.hold_line && (rf.polarity_n <= 0 || std::abs(rf.polarity_sum) < kSingleEdge * rf.polarity_n)) return;
     track.polarity_offset_px += config.refine_offset_gain * rf.offset_residual_px;
     track.polarity_offset_px = std::clamp(track.polarity_offset_px, -2.0, 2.0);
   }
@@ -169,7 +175,7 @@ struct HorizonEstimator::Impl {
     int support = 0;
     const detail::WindowFit rf =
         detail::fit_band_line(ingest.window(), nu, nv, track.pivot.offset(nu, nv), config.track_band_px, t_us, alpha,
-                              offset, config.refine_inlier_px, config.track_min_inliers, support);
+                              offset, config.track_inlier_px, config.track_min_inliers, support);
     out.support = support;
     update_polarity_offset(rf);
     const bool thin = config.line_memory && rf.inliers < config.line_memory_below_inliers &&
@@ -190,8 +196,7 @@ struct HorizonEstimator::Impl {
   [[nodiscard]] bool consistent(const detail::WindowFit& rf) const noexcept {
     const double predicted = kf.angle() + kf.rate() * rf.t_mean_rel_us * 1e-6;
     const double sigma = std::sqrt(kf.covariance()(0, 0) + clamp_r(rf.var_angle));
-    const double limit =
-        std::clamp(4.0 * sigma, config.track_gate_deg * kRadPerDeg, config.gate_deg * kRadPerDeg);
+    const double limit = std::clamp(4.0 * sigma, config.track_gate_deg * kRadPerDeg, config.gate_deg * kRadPerDeg);
     return std::abs(wrap_centered(rf.alpha_raw - predicted, units::kPi)) <= limit;
   }
 
@@ -249,8 +254,8 @@ struct HorizonEstimator::Impl {
     pred.rate_rad_s = kf.rate();
     const bool allow_switch = track.gate_misses + 1 >= config.switch_after_ticks;
     const double offset = config.refine_split_polarity ? track.polarity_offset_px : 0.0;
-    const detail::Reacquisition ra = detail::reacquire(ingest.window(), ingest.accumulator(), track.pivot, pred, config,
-                                                       t_us, offset, allow_switch);
+    const detail::Reacquisition ra =
+        detail::reacquire(ingest.window(), ingest.accumulator(), track.pivot, pred, config, t_us, offset, allow_switch);
     out.candidates = ra.candidates;
     out.ambiguous = ra.ambiguous;
     if (!ra.found) return Measurement{};

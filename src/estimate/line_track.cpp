@@ -60,7 +60,8 @@ Reacquisition reacquire(const EventWindow& window, HoughAccumulator& acc, const 
     const double nu = -std::sin(f.beta), nv = std::cos(f.beta);
     const double doff = nu * f.mu_u + nv * f.mu_v - pivot.offset(nu, nv);
     const double z = pred.known ? delta / (0.5 * gate) : 0.0;
-    const double score = f.inliers * std::exp(-0.5 * z * z) * std::exp(-0.5 * (doff / kOffsetSigmaPx) * (doff / kOffsetSigmaPx));
+    const double score =
+        f.inliers * std::exp(-0.5 * z * z) * std::exp(-0.5 * (doff / kOffsetSigmaPx) * (doff / kOffsetSigmaPx));
     if (f.inliers > strongest) {
       strongest = f.inliers;
       strongest_fit = f;

@@ -38,7 +38,7 @@ class PivotEstimate {
 
 /// What the filter predicts for the tracked line at the tick.
 struct TrackPrediction {
-  bool known = true;  ///< false: first acquisition, no angle to be consistent with
+  bool known = true;       ///< false: first acquisition, no angle to be consistent with
   double angle_rad = 0.0;  ///< α (line direction β = −α)
   double rate_rad_s = 0.0;
 };

@@ -526,7 +526,7 @@ std::string hex(std::uint64_t v) {
 // the new outputs (tracked, support, ambiguity, switches) are hashed.
 constexpr std::uint64_t kPaperHash = 0x9f6f72d2dc9bc360;
 constexpr std::uint64_t kRefinedGatedPeakHash = 0x7d63d26710f3a46f;
-constexpr std::uint64_t kRefinedHash = 0xe16ef6ff47dd128f;
+constexpr std::uint64_t kRefinedHash = 0x670b9c83d9ad05d0;
 
 TEST(EstimatorHash, GIVEN_over_100_paper_configurations_WHEN_run_THEN_every_output_bit_is_as_recorded) {
   std::size_t n = 0;
@@ -576,7 +576,8 @@ TEST(EstimatorHash, GIVEN_the_refined_configurations_without_hold_line_WHEN_run_
   Coverage cov;
   const std::uint64_t h = mode_hash(Mode::kRefined, n, cov, false);
   EXPECT_EQ(cov.tracked + cov.reacquired + cov.switches, 0U);
-  EXPECT_EQ(hex(h), hex(kRefinedGatedPeakHash)) << "the refined gated-peak path changed over " << n << " configurations";
+  EXPECT_EQ(hex(h), hex(kRefinedGatedPeakHash))
+      << "the refined gated-peak path changed over " << n << " configurations";
 }
 
 }  // namespace

@@ -59,6 +59,7 @@ struct EstimatorConfig {
   // --- refined mode: holding one line among many (docs/estimator.md, "Holding one line")
   bool hold_line = true;         ///< track the line's support around the prediction (false: the gated Hough peak)
   double track_band_px = 3.0;    ///< support band around the predicted line [px]
+  double track_inlier_px = 3.0;  ///< refit distance of the tracked line's fit [px] (a bar's two edges fit whole)
   int track_min_inliers = 10;    ///< the tracked line's fit is accepted with ≥ this many inliers
   double track_gate_deg = 3.0;   ///< smallest innovation gate of the tracked fit (4σ, at most gate_deg)
   double ambiguity_ratio = 0.6;  ///< another line in the gate with ≥ this × the tracked line's votes: ambiguous

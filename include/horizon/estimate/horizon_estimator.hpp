@@ -38,13 +38,13 @@ struct Estimate {
   double meas_rate_rad_s = 0.0;  ///< rate measured (or bound centre 0) this tick when from_line_memory / rate_bounded
   std::size_t line_memory_size = 0;  ///< events in the line memory at this tick
   // --- holding one line (refined, hold_line)
-  bool tracked = false;            ///< the measurement is the tracked line's support around the prediction
-  int support = 0;                 ///< window events within track_band_px of the predicted line
-  int competitor_votes = 0;        ///< strongest other line within the gate [votes]
-  bool ambiguous = false;          ///< another line in the gate is nearly as strong as the tracked one
-  bool reacquired = false;         ///< the track was lost and found again from the Hough candidates this tick
-  int candidates = 0;              ///< candidates fitted by that re-acquisition
-  bool line_switch = false;        ///< ... onto a line inconsistent with the prediction (counted in line_switches)
+  bool tracked = false;             ///< the measurement is the tracked line's support around the prediction
+  int support = 0;                  ///< window events within track_band_px of the predicted line
+  int competitor_votes = 0;         ///< strongest other line within the gate [votes]
+  bool ambiguous = false;           ///< another line in the gate is nearly as strong as the tracked one
+  bool reacquired = false;          ///< the track was lost and found again from the Hough candidates this tick
+  int candidates = 0;               ///< candidates fitted by that re-acquisition
+  bool line_switch = false;         ///< ... onto a line inconsistent with the prediction (counted in line_switches)
   std::uint64_t line_switches = 0;  ///< switches so far (as HorizonEstimator::line_switches())
 };
 
