@@ -90,8 +90,8 @@ void apply_scenario(const ScenarioOptions& o, SimLoopConfig& c) {
 
 const std::vector<std::string>& scene_names() {
   static const std::vector<std::string> names = {
-      "disk",       "spokes2", "spokes4", "spokes8",   "sectors4",  "sectors8", "offcentre",   "partial",
-      "texture",    "distractor", "lens", "flicker50", "flicker100", "hot",     "noisy",       "lowcontrast"};
+      "disk",    "spokes2",    "spokes4", "spokes8",   "sectors4",   "sectors8", "offcentre", "partial",
+      "texture", "distractor", "lens",    "flicker50", "flicker100", "hot",      "noisy",     "lowcontrast"};
   return names;
 }
 

@@ -151,8 +151,8 @@ SceneModel::SceneModel(const SceneConfig& scene, const events::SensorGeometry& g
     spoke_sin_.push_back(std::sin(a));
   }
   if (scene.textured_background) {
-    texture_n_ = static_cast<std::size_t>(std::ceil(2.0 * (max_radius_px_ + 3.0 * scene.texture_scale_px) /
-                                                    scene.texture_scale_px)) +
+    texture_n_ = static_cast<std::size_t>(
+                     std::ceil(2.0 * (max_radius_px_ + 3.0 * scene.texture_scale_px) / scene.texture_scale_px)) +
                  2;
     Rng rng(scene.seed * 0x9E3779B97F4A7C15ULL + 11);
     texture_grid_.resize(texture_n_ * texture_n_);

@@ -47,7 +47,7 @@ void apply_scenario(const ScenarioOptions& options, SimLoopConfig& config);
 /// activity), lowcontrast (white/dark 1.6 instead of 6).
 struct SceneOptions {
   std::string scene = "disk";
-  bool distractor = false;                  ///< add the static bar (x 160, y 45, 30°, 10 px wide, shaking 1 px at 15 Hz)
+  bool distractor = false;  ///< add the static bar (x 160, y 45, 30°, 10 px wide, shaking 1 px at 15 Hz)
   std::optional<sim::LensDistortion> lens;  ///< from a calibration file (the lens scene's default otherwise)
   bool camera_on_darker = false;            ///< the camera's polarity 1 = darker
 };

@@ -36,14 +36,14 @@ enum class DiskPattern : std::uint8_t {
 
 /// A dark bar fixed in the image (it does not turn with the disk).
 struct Distractor {
-  double x_px = 160.0;        ///< centre, image coordinates (x right, y down)
+  double x_px = 160.0;  ///< centre, image coordinates (x right, y down)
   double y_px = 60.0;
-  double angle_deg = 30.0;    ///< direction of the bar, counter-clockwise from +u (u right, v up)
-  double length_px = 1e4;     ///< along the bar (the default crosses the view)
-  double width_px = 10.0;     ///< across the bar (two parallel edges)
-  double jitter_px = 1.0;     ///< amplitude of a perpendicular sinusoidal shake (a static edge fires nothing)
-  double jitter_hz = 15.0;    ///< its frequency
-  double dark_ratio = 0.0;    ///< irradiance ratio outside/inside the bar; 0 = the disk's white/dark ratio
+  double angle_deg = 30.0;  ///< direction of the bar, counter-clockwise from +u (u right, v up)
+  double length_px = 1e4;   ///< along the bar (the default crosses the view)
+  double width_px = 10.0;   ///< across the bar (two parallel edges)
+  double jitter_px = 1.0;   ///< amplitude of a perpendicular sinusoidal shake (a static edge fires nothing)
+  double jitter_hz = 15.0;  ///< its frequency
+  double dark_ratio = 0.0;  ///< irradiance ratio outside/inside the bar; 0 = the disk's white/dark ratio
 };
 
 /// Pinhole + radial-tangential distortion (OpenCV order: fx fy cx cy k1 k2 p1 p2 k3).
@@ -59,12 +59,12 @@ struct LensDistortion {
 
 struct SceneConfig {
   DiskPattern pattern = DiskPattern::kHalf;
-  int spokes = 2;                ///< kSpokes: bars; kSectors: boundaries (even, ≥ 2)
-  double spoke_width_px = 4.0;   ///< kSpokes: bar width
-  double disk_dx_px = 0.0;       ///< disk centre − image centre, x right
-  double disk_dy_px = 0.0;       ///< ... y down
-  double disk_radius_px = 0.0;   ///< 0: the disk fills the view (no rim)
-  double background_level = 0.5;    ///< irradiance outside the disk, white = 1
+  int spokes = 2;                    ///< kSpokes: bars; kSectors: boundaries (even, ≥ 2)
+  double spoke_width_px = 4.0;       ///< kSpokes: bar width
+  double disk_dx_px = 0.0;           ///< disk centre − image centre, x right
+  double disk_dy_px = 0.0;           ///< ... y down
+  double disk_radius_px = 0.0;       ///< 0: the disk fills the view (no rim)
+  double background_level = 0.5;     ///< irradiance outside the disk, white = 1
   bool textured_background = false;  ///< a smooth random texture outside the disk
   double texture_scale_px = 10.0;    ///< feature size of the texture
   double texture_contrast = 0.8;     ///< log-irradiance amplitude of the texture
