@@ -146,13 +146,15 @@ BENCHMARK(BM_KalmanPredictUpdate);
 
 // --- the full tick ----------------------------------------------------------
 
-// Args: window N, θ bin ×10, rotation rate [°/s], mode (0 paper, 1 refined),
+// Args: window N, θ bin ×10, rotation rate [°/s], mode (0 paper, 1 refined,
+// 2 refined without line holding: the gated Hough peak of before issue 13),
 // packets per tick (the DAVIS flushes USB packets every 125 µs: 8 per tick).
 void BM_Tick(benchmark::State& state) {
   EstimatorConfig cfg;
   cfg.window_events = static_cast<std::size_t>(state.range(0));
   cfg.theta_bin_deg = static_cast<double>(state.range(1)) / 10.0;
   cfg.mode = state.range(3) != 0 ? Mode::kRefined : Mode::kPaper;
+  cfg.hold_line = state.range(3) != 2;
   const Stream& s = stream_for(static_cast<int>(state.range(2)));
   HorizonEstimator est(cfg);
   const std::size_t packets = static_cast<std::size_t>(state.range(4));
@@ -192,6 +194,7 @@ void tick_args(benchmark::internal::Benchmark* b) {
     for (int bin : {25, 10}) b->Args({80, bin, 360, mode, 1});
   }
   b->Args({640, 10, 360, 0, 1});
+  for (int rate : {360, 1600}) b->Args({80, 50, rate, 2, 1});
   // Incremental vs rebuild: new events per tick (30/100/360/1600 °/s ≈ 8/27/91/388) against N.
   for (int rate : {30, 100}) b->Args({80, 50, rate, 0, 1});
   for (int rate : {30, 100, 1600}) b->Args({640, 50, rate, 0, 1});

@@ -1,6 +1,6 @@
 // src/cli/experiment.cpp — `horizon experiment`: the paper's experiments and the latency question.
 //
-// Subcommands: rmse-speed, step, bode, inertia, thrust-map, latency, all (see
+// Subcommands: rmse-speed, step, bode, inertia, thrust-map, latency, all, accuracy (see
 // docs/experiments.md). Each lives in its own experiment_*.cpp; this file only
 // registers the parent command. Every subcommand runs in cli::on_run() (guarded.hpp).
 #include "command.hpp"
@@ -21,6 +21,7 @@ void setup_experiment(CLI::App& app, int& exit_code) {
   setup_thrust_map(e, exit_code);
   setup_latency(e, exit_code);
   setup_all(e, exit_code);
+  setup_accuracy(e, exit_code);
 }
 
 }  // namespace

@@ -175,6 +175,7 @@ void setup_inertia(CLI::App* parent, int& exit_code);
 void setup_thrust_map(CLI::App* parent, int& exit_code);
 void setup_latency(CLI::App* parent, int& exit_code);
 void setup_all(CLI::App* parent, int& exit_code);
+void setup_accuracy(CLI::App* parent, int& exit_code);
 
 }  // namespace horizon::cli::exp
 namespace horizon::cli::exp {

@@ -49,7 +49,7 @@ double since(std::chrono::steady_clock::time_point t0) {
 }
 
 struct ReplayOptions {
-  std::string file, preset = "best", mode, pace = "max", log, json, format;
+  std::string file, preset = "best", mode, pace = "max", log, json, format, polarity_convention = "on_brighter";
   double rate_hz = 1000.0;
   double max_gap_s = 1.0;
   bool keep_going = false;
@@ -108,6 +108,10 @@ horizon::estimate::EstimatorConfig estimator_config(const ReplayOptions& o) {
   cfg.mode = cli::choose<estimate::Mode>("--mode", effective_mode(o),
                                          {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}});
   (void)cli::choose<bool>("--pace", o.pace, {{"max", false}, {"realtime", true}});
+  cfg.polarity_convention =
+      horizon::cli::choose<estimate::PolarityConvention>("--polarity-convention", o.polarity_convention,
+                                                         {{"on_brighter", estimate::PolarityConvention::kOnBrighter},
+                                                          {"on_darker", estimate::PolarityConvention::kOnDarker}});
   return cfg;
 }
 
@@ -124,8 +128,8 @@ class TickCsv {
     std::FILE* f = f_.get();
     if (!header_done_) {
       imu_cols_ = t.imu != nullptr;
-      std::fprintf(f, "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps%s\n",
-                   imu_cols_ ? ",gyro_z_dps,gyro_z_angle_deg" : "");
+      std::fprintf(f, "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps%s%s\n",
+                   imu_cols_ ? ",gyro_z_dps,gyro_z_angle_deg" : "", ",ambiguous,line_switch,line_switches");
       header_done_ = true;
     }
     std::fprintf(f, "%lld,%.6f,%.6f,%d,%d,", static_cast<long long>(t.est.t_us), t.est.angle_rad * kDegPerRad,
@@ -141,7 +145,8 @@ class TickCsv {
       std::fprintf(f, ",%.6f,%.6f", g, gyro_angle_);
     }
     last_tick_ = t.est.t_us;
-    std::fputc('\n', f);
+    std::fprintf(f, ",%d,%d,%llu\n", t.est.ambiguous ? 1 : 0, t.est.line_switch ? 1 : 0,
+                 static_cast<unsigned long long>(t.est.line_switches));
   }
   /// Throws RuntimeFailure if the file could not be written completely.
   void close() { f_.close(); }
@@ -197,6 +202,8 @@ nlohmann::json summary_json(const ReplayOptions& o, const horizon::io::EventRead
   j["dropped_events"] = est.dropped_events();
   j["gaps"] = s.gaps;
   j["gap_skipped_s"] = static_cast<double>(s.gap_skipped_us) * 1e-6;
+  j["line_switches"] = est.line_switches();
+  j["side_flips"] = est.side_flips();
   j["complete"] = s.complete;
   return j;
 }
@@ -207,9 +214,10 @@ int run(const ReplayOptions& o) {
   if (o.print_config) {
     std::printf(
         "# effective `horizon replay` settings: preset %s: %s estimator, tick trigger\npreset = \"%s\"\nmode = "
-        "\"%s\"\ntrigger = \"tick\"\nrate_hz = %g\npace = \"%s\"\nmax_gap_s = %g\nformat = \"%s\"\n",
+        "\"%s\"\ntrigger = \"tick\"\nrate_hz = %g\npace = \"%s\"\nmax_gap_s = %g\nformat = \"%s\"\npolarity_convention "
+        "= \"%s\"\n",
         o.preset.c_str(), effective_mode(o).c_str(), o.preset.c_str(), effective_mode(o).c_str(), o.rate_hz,
-        o.pace.c_str(), o.max_gap_s, o.format.empty() ? "auto" : o.format.c_str());
+        o.pace.c_str(), o.max_gap_s, o.format.empty() ? "auto" : o.format.c_str(), o.polarity_convention.c_str());
     return 0;
   }
   Throughput tp;
@@ -284,6 +292,9 @@ void setup_replay(CLI::App& app, int& exit_code) {
       ->check(horizon::cli::number({"seconds", 0.0, 86400.0, true, "a day of recording time ticked through"}));
   c->add_flag("--print-config", o->print_config, "print the effective settings (preset first) and exit");
   c->add_option("--format", o->format, "override input format detection (default: detected)");
+  c->add_option("--polarity-convention", o->polarity_convention,
+                "what polarity 1 means in this recording: on_brighter | on_darker (refined mode's dark side)")
+      ->capture_default_str();
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
   horizon::cli::on_run(c, exit_code, [o] { return run(*o); });
 }

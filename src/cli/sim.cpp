@@ -37,6 +37,8 @@ struct SimFlags {
   std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
   std::optional<std::uint64_t> seed;
   std::string log_path, json_path, config_path, events_out;
+  std::optional<std::string> scene, lens_calib, polarity_convention;
+  bool distractor = false, camera_on_darker = false, no_hold_line = false;
   bool quiet = false;
   bool print_config = false;
 };
@@ -144,15 +146,16 @@ int write_events(const SimFlags& fl, const SimSettings& st) {
 void write_csv_header(std::FILE* f) {
   std::fputs(
       "t_us,est_angle_deg,est_rate_dps,meas_valid,locked,votes,window_size,true_angle_deg,true_rate_dps,error_deg,"
-      "ref_angle_deg,torque_nm,duty0,duty1,encoder_angle_deg\n",
+      "ref_angle_deg,torque_nm,duty0,duty1,encoder_angle_deg,ambiguous,line_switch,line_switches\n",
       f);
 }
 
 void write_csv_row(std::FILE* f, const runtime::TickRecord& r) {
-  std::fprintf(f, "%lld,%.5f,%.4f,%d,%d,%d,%zu,%.5f,%.4f,%.5f,%.5f,%.6f,%.5f,%.5f,%.5f\n",
+  std::fprintf(f, "%lld,%.5f,%.4f,%d,%d,%d,%zu,%.5f,%.4f,%.5f,%.5f,%.6f,%.5f,%.5f,%.5f,%d,%d,%llu\n",
                static_cast<long long>(r.t_us), r.est_angle_deg, r.est_rate_dps, r.meas_valid ? 1 : 0, r.locked ? 1 : 0,
                r.votes, r.window_size, r.true_angle_deg, r.true_rate_dps, r.error_deg, r.angle_des_deg, r.torque_nm,
-               r.duty0, r.duty1, r.encoder_angle_deg);
+               r.duty0, r.duty1, r.encoder_angle_deg, r.ambiguous ? 1 : 0, r.line_switch ? 1 : 0,
+               static_cast<unsigned long long>(r.line_switches));
 }
 
 nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg) {
@@ -181,7 +184,11 @@ nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg
                       {"loop", cfg.loop.loop == runtime::SimLoopKind::kClosed ? "closed" : "estimate"},
                       {"feedback", cfg.loop.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder"},
                       {"duration_s", cfg.loop.duration_s},
-                      {"seed", cfg.loop.seed}};
+                      {"seed", cfg.loop.seed},
+                      {"scene", cfg.scene.scene},
+                      {"distractor", cfg.scene.distractor},
+                      {"line_switches", s.line_switches},
+                      {"side_flips", s.side_flips}};
   if (cfg.loop.loop == runtime::SimLoopKind::kClosed) {
     j["tracking_rmse_deg"] = s.tracking_rmse_deg;
     j["final_error_deg"] = s.final_error_deg;
@@ -237,6 +244,16 @@ SimSettings sim_settings(const SimFlags& fl) {
   if (fl.extra_delay_us) st.loop.extra_delay_us = at_least("--extra-delay-us", *fl.extra_delay_us, 0.0);
   if (fl.speed_bin_dps) st.loop.speed_bin_dps = at_least("--speed-bin-dps", *fl.speed_bin_dps, 0.0, true);
   if (fl.seed) st.loop.seed = *fl.seed;
+  if (fl.scene) st.scene.scene = *fl.scene;
+  if (fl.distractor) st.scene.distractor = true;
+  if (fl.camera_on_darker) st.scene.camera_on_darker = true;
+  if (fl.lens_calib) st.lens_calib = *fl.lens_calib;
+  if (fl.no_hold_line) st.loop.estimator.hold_line = false;
+  if (fl.polarity_convention)
+    st.loop.estimator.polarity_convention =
+        choose<estimate::PolarityConvention>("--polarity-convention", *fl.polarity_convention,
+                                             {{"on_brighter", estimate::PolarityConvention::kOnBrighter},
+                                              {"on_darker", estimate::PolarityConvention::kOnDarker}});
   finalize_sim_settings(st);
   check_motion_bounds(st);
   return st;
@@ -298,6 +315,10 @@ void print_summary(const runtime::SimSummary& sum, const SimSettings& st) {
   std::printf("  ticks %zu scored, valid %.1f%%, locked %.1f%%\n", sum.ticks, 100.0 * sum.valid_fraction,
               100.0 * sum.locked_fraction);
   std::printf("  estimate error: RMSE %.3f deg, max |error| %.3f deg\n", sum.rmse_deg, sum.max_abs_error_deg);
+  if (st.loop.estimator.mode == estimate::Mode::kRefined) {
+    std::printf("  line switches %llu, side flips %llu\n", static_cast<unsigned long long>(sum.line_switches),
+                static_cast<unsigned long long>(sum.side_flips));
+  }
   if (sum.rmse_by_speed.size() > 1) {
     std::printf("  RMSE by speed:");
     std::string too_few;
@@ -384,6 +405,20 @@ void setup_sim(CLI::App& app, int& exit_code) {
                   "write the simulated camera packets to FILE (horizon capture) instead of running the estimator; "
                   "estimation-only scenarios (default: none)");
   cmd->add_flag("--print-config", flags->print_config, "print the effective settings (preset first) as TOML and exit");
+  cmd->add_option("--scene", flags->scene,
+                  "what the camera sees: disk (default) | spokes2 | spokes4 | spokes8 | sectors4 | sectors8 | "
+                  "offcentre | partial | texture | distractor | lens | flicker50 | flicker100 | hot | noisy | "
+                  "lowcontrast (default: the config's scene.scene, else disk; docs/simulator.md)");
+  cmd->add_flag("--distractor", flags->distractor, "add a static dark bar of the disk's contrast to the scene");
+  cmd->add_option(
+      "--lens-calib", flags->lens_calib,
+      "lens distortion from a calibration file: fx fy cx cy k1 k2 p1 p2 k3 (with --scene lens or any; default: none)");
+  cmd->add_flag("--camera-on-darker", flags->camera_on_darker,
+                "simulate a camera of the other polarity convention (polarity 1 = darker)");
+  cmd->add_option("--polarity-convention", flags->polarity_convention,
+                  "what the estimator takes polarity 1 for: on_brighter | on_darker (default: on_brighter)");
+  cmd->add_flag("--no-hold-line", flags->no_hold_line,
+                "refined estimator: the gated Hough peak instead of holding the tracked line");
   cmd->add_flag("--quiet", flags->quiet, "no progress output on stderr");
   on_run(cmd, exit_code, [flags] { return run_sim(*flags); });
 }

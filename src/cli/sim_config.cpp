@@ -156,6 +156,27 @@ void add_estimator_keys(Setters& m, SimSettings& s) {
     s.latency_compensation_us = as_number(n, k);
   };
   m["estimator.polarity_disambiguation"] = boolean(e.polarity_disambiguation);
+  m["estimator.polarity_convention"] = text([&e](const std::string& v, const std::string& k) {
+    if (v == "on_brighter")
+      e.polarity_convention = estimate::PolarityConvention::kOnBrighter;
+    else if (v == "on_darker")
+      e.polarity_convention = estimate::PolarityConvention::kOnDarker;
+    else
+      fail(k, "expected 'on_brighter' or 'on_darker', got '" + v + "'");
+  });
+  m["estimator.hold_line"] = boolean(e.hold_line);
+  m["estimator.track_band_px"] = num(e.track_band_px, 0.0, true);
+  m["estimator.track_inlier_px"] = num(e.track_inlier_px, 0.0, true);
+  m["estimator.track_min_inliers"] = integer(e.track_min_inliers, 3, 65534);
+  m["estimator.track_gate_deg"] = num(e.track_gate_deg, 0.0, true);
+  m["estimator.ambiguity_ratio"] = num(e.ambiguity_ratio, 0.0, true);
+  m["estimator.switch_after_ticks"] = integer(e.switch_after_ticks, 1, 1'000'000);
+  m["estimator.refine_inlier_px"] = num(e.refine_inlier_px, 0.0, true);
+  // [scene]
+  m["scene.name"] = text([&s](const std::string& v, const std::string&) { s.scene.scene = v; });
+  m["scene.distractor"] = boolean(s.scene.distractor);
+  m["scene.lens_calib"] = text([&s](const std::string& v, const std::string&) { s.lens_calib = v; });
+  m["scene.camera_on_darker"] = boolean(s.scene.camera_on_darker);
 }
 
 /// [camera] keys.
@@ -361,8 +382,17 @@ std::string sim_settings_toml(const SimSettings& s) {
 }
 
 void finalize_sim_settings(SimSettings& s) {
+  if (!s.lens_calib.empty()) {
+    const std::string text = read_file(s.lens_calib, "lens calibration");
+    try {
+      s.scene.lens = sim::parse_calibration(text, s.lens_calib);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(e.what());
+    }
+  }
   try {
     runtime::apply_scenario(s.scenario, s.loop);
+    runtime::apply_scene(s.scene, s.loop);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }

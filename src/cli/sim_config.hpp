@@ -26,6 +26,8 @@ struct SimSettings {
   runtime::ScenarioOptions scenario{};
   std::string profile_csv;                        ///< recorded profile file ("" = none)
   std::optional<double> latency_compensation_us;  ///< refined mode; default = nominal pipeline delay
+  runtime::SceneOptions scene{};                  ///< what the camera looks at
+  std::string lens_calib;  ///< calibration file for the lens (fx fy cx cy k1 k2 p1 p2 k3; "" = none)
   bool control_from_inertia = false;
   double inertia_kg_m2 = 0.00788, tau_s = 0.149, zeta = 0.7;
 };
