@@ -511,7 +511,7 @@ void setup_accuracy(CLI::App* parent, int& exit_code) {
       if (o->sim.duration_s == SimRunOptions{}.duration_s) so.duration_s = 1.0;
       if (o->sim.skip_s == SimRunOptions{}.skip_s) so.skip_s = 0.3;
     }
-    const std::vector<SimRow> rows = run_sim_suite(so, o->quiet || o->out.json);
+    const std::vector<SimRow> rows = run_sim_suite(so, o->quiet || o->out.json == "-");
     std::vector<RealRow> real;
     std::string dir = o->data_dir;
     if (dir.empty()) {
@@ -548,9 +548,7 @@ void setup_accuracy(CLI::App* parent, int& exit_code) {
     }
     if (!o->out.plot_dir.empty())
       plot_or_warn("experiment accuracy", "plot_accuracy.py", o->out.plot_dir, "accuracy", j);
-    if (o->out.json) {
-      std::cout << j.dump(2) << "\n";
-    } else {
+    if (!emit_json(o->out, j)) {
       print_sim(rows, so);
       print_real(real);
     }
