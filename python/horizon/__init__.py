@@ -266,7 +266,7 @@ class Estimator:
         period makes an extra packet; the paper estimator does not depend on
         packet boundaries, the refined one can, slightly.) Returns a TICK_DTYPE array (t, angle_deg, rate_dps, valid,
         locked, votes, window_size, meas_angle_deg, diagnostics, var_angle,
-        cov_angle_rate, var_rate). The GIL is released.
+        cov_angle_rate, var_rate, ambiguous, line_switch, line_switches). The GIL is released.
         """
         if isinstance(events, _np.ndarray) or isinstance(events, dict):
             return self._e.run(as_events(events), float(tick_hz), True)
@@ -307,6 +307,11 @@ class Estimator:
     def side_flips(self) -> int:
         """180° side flips made by the polarity disambiguation (refined)."""
         return self._e.side_flips
+
+    @property
+    def line_switches(self) -> int:
+        """Re-acquisitions onto a line inconsistent with the prediction (refined, hold_line)."""
+        return self._e.line_switches
 
 
 def simulate(scenario: str = "step", *, mode: Optional[str] = None, loop: Optional[str] = None,

@@ -86,6 +86,9 @@ class Estimate:
     meas_rate_dps: float
     line_memory_size: int
     covariance: npt.NDArray[np.float64]
+    ambiguous: bool
+    line_switch: bool
+    line_switches: int
 
 class Estimator:
     def __init__(self, mode: str = ..., width: int = ..., height: int = ..., **config: Any) -> None: ...
@@ -102,6 +105,8 @@ class Estimator:
     def dropped_out_of_order(self) -> int: ...
     @property
     def side_flips(self) -> int: ...
+    @property
+    def line_switches(self) -> int: ...
 
 def open(path: PathLike, format: Optional[str] = ..., *, n_events: Optional[int] = ...,
          delta_t_us: Optional[int] = ..., keep_going: bool = ..., batch_events: int = ...) -> Reader: ...

@@ -30,7 +30,8 @@ struct TickRow {
   double angle_deg = 0, rate_dps = 0, meas_angle_deg = 0;
   std::int32_t votes = 0, inliers = 0;
   std::uint8_t valid = 0, locked = 0, gated = 0, from_line_memory = 0, rate_bounded = 0;
-  std::uint64_t window_size = 0, line_memory_size = 0;
+  std::uint8_t ambiguous = 0, line_switch = 0;
+  std::uint64_t window_size = 0, line_memory_size = 0, line_switches = 0;
   double fit_residual_px = 0, side_evidence = 0, polarity_offset_px = 0, meas_rate_dps = 0;
   double var_angle = 0, cov_angle_rate = 0, var_rate = 0;  ///< Kalman P [rad², rad²/s, rad²/s²]
 };
@@ -63,6 +64,9 @@ py::dtype tick_dtype() {
     add("var_angle", "<f8", offsetof(TickRow, var_angle));
     add("cov_angle_rate", "<f8", offsetof(TickRow, cov_angle_rate));
     add("var_rate", "<f8", offsetof(TickRow, var_rate));
+    add("ambiguous", "?", offsetof(TickRow, ambiguous));
+    add("line_switch", "?", offsetof(TickRow, line_switch));
+    add("line_switches", "<u8", offsetof(TickRow, line_switches));
     py::dict d;
     d["names"] = names;
     d["formats"] = formats;
@@ -95,6 +99,9 @@ TickRow make_row(const Estimate& e, const std::array<double, 4>& p) {
   r.var_angle = p[0];
   r.cov_angle_rate = p[1];
   r.var_rate = p[3];
+  r.ambiguous = e.ambiguous;
+  r.line_switch = e.line_switch;
+  r.line_switches = e.line_switches;
   return r;
 }
 
@@ -257,6 +264,8 @@ class Estimator {
     d["gate_deg"] = c.gate_deg;
     d["latency_compensation_us"] = c.latency_compensation_us;
     d["polarity_disambiguation"] = c.polarity_disambiguation;
+    d["polarity_convention"] = c.polarity_convention == estimate::PolarityConvention::kOnDarker ? "on_darker" : "on_brighter";
+    d["hold_line"] = c.hold_line;
     d["width"] = c.geometry.width;
     d["height"] = c.geometry.height;
     return d;
@@ -295,6 +304,9 @@ void bind_estimator(py::module_& m) {
       .def_property_readonly("rate_bounded", [](const TickResult& r) { return r.est.rate_bounded; })
       .def_property_readonly("meas_rate_dps", [](const TickResult& r) { return r.est.meas_rate_rad_s * kDegPerRad; })
       .def_property_readonly("line_memory_size", [](const TickResult& r) { return r.est.line_memory_size; })
+      .def_property_readonly("ambiguous", [](const TickResult& r) { return r.est.ambiguous; })
+      .def_property_readonly("line_switch", [](const TickResult& r) { return r.est.line_switch; })
+      .def_property_readonly("line_switches", [](const TickResult& r) { return r.est.line_switches; })
       .def_property_readonly("covariance",
                              [](const TickResult& r) {
                                py::array_t<double> a({2, 2});
@@ -322,7 +334,8 @@ void bind_estimator(py::module_& m) {
       .def_property_readonly("dropped_out_of_sensor",
                              [](const Estimator& e) { return e.est().dropped_out_of_sensor(); })
       .def_property_readonly("dropped_out_of_order", [](const Estimator& e) { return e.est().dropped_out_of_order(); })
-      .def_property_readonly("side_flips", [](const Estimator& e) { return e.est().side_flips(); });
+      .def_property_readonly("side_flips", [](const Estimator& e) { return e.est().side_flips(); })
+      .def_property_readonly("line_switches", [](const Estimator& e) { return e.est().line_switches(); });
 }
 
 }  // namespace horizon::python
