@@ -264,7 +264,8 @@ class Estimator {
     d["gate_deg"] = c.gate_deg;
     d["latency_compensation_us"] = c.latency_compensation_us;
     d["polarity_disambiguation"] = c.polarity_disambiguation;
-    d["polarity_convention"] = c.polarity_convention == estimate::PolarityConvention::kOnDarker ? "on_darker" : "on_brighter";
+    d["polarity_convention"] =
+        c.polarity_convention == estimate::PolarityConvention::kOnDarker ? "on_darker" : "on_brighter";
     d["hold_line"] = c.hold_line;
     d["width"] = c.geometry.width;
     d["height"] = c.geometry.height;

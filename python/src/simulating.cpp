@@ -163,6 +163,10 @@ py::dict summary_dict(const runtime::SimSummary& s, const cli::SimSettings& cfg)
   j["feedback"] = cfg.loop.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder";
   j["duration_s"] = cfg.loop.duration_s;
   j["seed"] = cfg.loop.seed;
+  j["scene"] = cfg.scene.scene;
+  j["distractor"] = cfg.scene.distractor;
+  j["line_switches"] = s.line_switches;
+  j["side_flips"] = s.side_flips;
   if (cfg.loop.loop == runtime::SimLoopKind::kClosed) {
     j["tracking_rmse_deg"] = s.tracking_rmse_deg;
     j["final_error_deg"] = s.final_error_deg;
