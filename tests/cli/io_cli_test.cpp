@@ -352,7 +352,8 @@ std::vector<LogRow> read_log(const fs::path& p, std::int64_t t0) {
   std::ifstream f(p);
   std::string line;
   std::getline(f, line);
-  EXPECT_EQ(line.substr(0, 90), "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps");
+  const std::string head = "t_us,est_angle_deg,est_rate_dps,meas_valid,votes,true_angle_deg,true_rate_dps";
+  EXPECT_EQ(line.substr(0, head.size()), head);
   std::vector<LogRow> rows;
   while (std::getline(f, line)) {
     std::stringstream ss(line);
