@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -30,8 +32,17 @@ Result run(const std::string& args) {
 }
 
 TEST(ExperimentAccuracy, GIVEN_the_quick_suite_WHEN_run_THEN_refined_holds_one_spoke_and_every_mode_is_reported) {
-  const Result r = run("experiment accuracy --quick --json");
+  // The plot too, when matplotlib is there: a figure failing its layout check exits with 3.
+  const bool plots = std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0;
+  const std::filesystem::path dir =
+      std::filesystem::path(::testing::TempDir()) / ("horizon_accuracy_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  const Result r = run("experiment accuracy --quick --json -" + (plots ? " --plot " + dir.string() : std::string()));
   ASSERT_EQ(r.code, 0) << r.out;
+  if (plots) {
+    EXPECT_TRUE(std::filesystem::exists(dir / "accuracy.png"));
+  }
+  std::filesystem::remove_all(dir);
   const nlohmann::json j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["sim"].size(), 4U);
   bool saw_spokes = false;
