@@ -159,6 +159,7 @@ void Daemon::on_packet(const events::EventPacket& packet) {
   if (uart_sink_) uart_sink_->check_completion();
   trace_.record(Stage::kUsbComplete, packet.id, arrival, monotonic_ns(),
                 packet.empty() ? events::kUnknownHostTime : packet.last_t_us());
+  if (observer_) observer_->on_packet(packet);
   if (camera_->finished() && !stopping_) request_stop(StopReason::kReplayFinished);
 }
 
@@ -184,6 +185,7 @@ void Daemon::control_and_send(std::int64_t t_us, std::int64_t now_ns) {
     const std::int64_t lat = sent_ns - newest_arrival_ns_;
     period_latency_.add(lat);
     total_latency_.add(lat);
+    if (observer_) observer_->on_command(lat);
   }
 }
 
@@ -237,8 +239,37 @@ void Daemon::on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64
     }
   }
   if (uart_sink_) uart_sink_->check_completion();
+  if (observer_) notify_tick(wake_ns);
   if (camera_->finished() && !stopping_) request_stop(StopReason::kReplayFinished);
   if (tick_probe_) tick_probe_(false);
+  tick_path_.add(monotonic_ns() - wake_ns);
+}
+
+void Daemon::notify_tick(std::int64_t wake_ns) noexcept {
+  DaemonTickInfo t;
+  t.wake_ns = wake_ns;
+  t.start_ns = start_ns_;
+  t.output = &last_;
+  t.encoder = &last_encoder_;
+  t.estimator = &pipeline_.estimator();
+  t.trace = &trace_;
+  if (world_) {
+    t.has_truth = true;
+    t.truth_rel_rad = world_->truth().relative_rad();
+  }
+  DaemonStatus& st = t.status;
+  st.armed = last_.command.armed;
+  st.camera_connected = camera_connected_;
+  st.has_uart = uart_sink_ != nullptr;
+  st.uart_up = uart_sink_ && uart_sink_->link_up();
+  st.stopping = stopping_;
+  st.camera = camera_->counters();
+  st.ticks = ticks_;
+  st.missed_ticks = tick_.missed();
+  st.estimator_drops = pipeline_.estimator().dropped_events();
+  st.sink_drops = uart_sink_ ? uart_sink_->counters().dropped : 0;
+  st.commands = commands_;
+  observer_->on_tick(t);
 }
 
 void Daemon::on_status() {
@@ -532,6 +563,9 @@ std::string Daemon::summary_json() const {
                    {"latency_p99_us", s.latency_p99_us},
                    {"latency_max_us", s.latency_max_us},
                    {"latency_samples", s.latency_samples},
+                   {"tick_path_p50_us", tick_path_.quantile_ns(0.5) / 1e3},
+                   {"tick_path_p99_us", tick_path_.quantile_ns(0.99) / 1e3},
+                   {"tick_path_max_us", static_cast<double>(tick_path_.max_ns()) / 1e3},
                    {"locked_fraction", s.locked_fraction},
                    {"est_rmse_deg", s.est_rmse_deg},
                    {"track_rmse_deg", s.track_rmse_deg},

@@ -28,6 +28,7 @@
 #include "horizon/runtime/clock_mapping.hpp"
 #include "horizon/runtime/config.hpp"
 #include "horizon/runtime/control_pipeline.hpp"
+#include "horizon/runtime/daemon_observer.hpp"
 #include "horizon/runtime/devices.hpp"
 #include "horizon/runtime/encoder_guard.hpp"
 #include "horizon/runtime/latency_histogram.hpp"
@@ -124,6 +125,11 @@ class Daemon {
   /// Load shedding of the DAVIS / replay camera (default: on, stale after estimator.window_us).
   /// Off (`horizon run --no-shed`): every transfer is decoded however late it is handed over.
   void set_shedding(const ShedConfig& c);
+  /// Observer called on the reactor thread after each packet's and tick's work
+  /// (daemon_observer.hpp; the live view). nullptr = none. Set before run().
+  void set_observer(DaemonObserver* observer) noexcept { observer_ = observer; }
+  /// The estimator the daemon runs (read-only: its geometry and accumulator shape for the view).
+  [[nodiscard]] const estimate::HorizonEstimator& estimator() const noexcept { return pipeline_.estimator(); }
 
  private:
   void build_devices();
@@ -132,6 +138,7 @@ class Daemon {
   void on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64_t expirations);
   void control_and_send(std::int64_t t_us, std::int64_t now_ns);
   void read_encoder(std::int64_t wake_ns) noexcept;
+  void notify_tick(std::int64_t wake_ns) noexcept;
   [[nodiscard]] bool armed_now(std::int64_t now_ns) const noexcept;
   void send_safe();
   void on_status();
@@ -163,7 +170,9 @@ class Daemon {
   ClockMapping mapping_;
   LatencyHistogram period_latency_;
   LatencyHistogram total_latency_;
+  LatencyHistogram tick_path_;  ///< timer wake -> end of the tick handler (observer included)
   std::function<void(bool)> tick_probe_;
+  DaemonObserver* observer_ = nullptr;
   std::thread dump_thread_;
 
   // loop state

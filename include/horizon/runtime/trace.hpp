@@ -116,6 +116,9 @@ class TraceRing {
   [[nodiscard]] std::uint64_t total() const noexcept { return head_; }
   /// Spans lost to overwrite.
   [[nodiscard]] std::uint64_t overwritten() const noexcept { return head_ > spans_.size() ? head_ - spans_.size() : 0; }
+  /// Record number `seq` (0 = the first ever recorded); valid while it is retained:
+  /// total() − capacity() ≤ seq < total(). Reactor thread only (the ring has one writer and no lock).
+  [[nodiscard]] const Span& at(std::uint64_t seq) const noexcept { return spans_[seq & mask_]; }
   /// Copies the retained spans, oldest first, into `out` (resized; call off the hot path).
   void snapshot(std::vector<Span>& out) const;
   void clear() noexcept { head_ = 0; }
