@@ -33,6 +33,22 @@ if(HORIZON_IO_URING)
   target_compile_definitions(horizon_runtime PUBLIC BOOST_ASIO_HAS_IO_URING BOOST_ASIO_DISABLE_EPOLL HORIZON_IO_URING=1)
 endif()
 
+# The live view (docs/view.md): a web server above the runtime, its page embedded at build time.
+set(view_page index.html view.js view.css)
+list(JOIN view_page "," view_page_csv)
+set(view_page_paths ${view_page})
+list(TRANSFORM view_page_paths PREPEND ${PROJECT_SOURCE_DIR}/src/view/page/)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/view_page_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/view_page_assets.cpp
+          -DDIR=${PROJECT_SOURCE_DIR}/src/view/page -DFILES=${view_page_csv} -P ${PROJECT_SOURCE_DIR}/src/view/embed.cmake
+  DEPENDS ${view_page_paths} ${PROJECT_SOURCE_DIR}/src/view/embed.cmake
+  COMMENT "Embedding the live view's page"
+  VERBATIM)
+horizon_layer(view DEPS horizon::runtime Boost::headers fmt::fmt nlohmann_json::nlohmann_json Threads::Threads)
+target_sources(horizon_view PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/view_page_assets.cpp)
+target_include_directories(horizon_view PRIVATE ${PROJECT_SOURCE_DIR}/src/view)
+
 file(GLOB_RECURSE cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(horizon ${cli_srcs})
 target_link_libraries(horizon PRIVATE horizon::runtime CLI11::CLI11 horizon_warnings)
