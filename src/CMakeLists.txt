@@ -51,7 +51,7 @@ target_include_directories(horizon_view PRIVATE ${PROJECT_SOURCE_DIR}/src/view)
 
 file(GLOB_RECURSE cli_srcs CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
 add_executable(horizon ${cli_srcs})
-target_link_libraries(horizon PRIVATE horizon::runtime CLI11::CLI11 horizon_warnings)
+target_link_libraries(horizon PRIVATE horizon::runtime horizon::view CLI11::CLI11 horizon_warnings)
 set_target_properties(horizon PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 
 include(HorizonInstall)   # install rules, data staged beside the executable

@@ -59,6 +59,20 @@ endforeach()
 
 # Every subcommand against generated bad input (tests/badinput/badinput.py).
 add_subdirectory(badinput)
+# The live view (docs/view.md): a scripted bad-input client and fuzz against `horizon run --view`,
+# and headless Chromium (DevTools protocol) against `horizon replay --view` of a real recording.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME view.bad_input
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/view_bad_input_test.py
+                   --horizon $<TARGET_FILE:horizon>)
+  add_test(NAME view.browser
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/view_browser_test.py
+                   --horizon $<TARGET_FILE:horizon> --data ${PROJECT_SOURCE_DIR}/../shared/data
+                   --screenshot ${PROJECT_BINARY_DIR}/view-screenshot.png)
+  set_tests_properties(view.bad_input view.browser PROPERTIES LABELS "integration;view" TIMEOUT 180
+                       SKIP_RETURN_CODE 77)
+endif()
 
 # STM32F405 firmware ELF for the QEMU integration tests (see firmware/).
 include(${PROJECT_SOURCE_DIR}/firmware/cmake/HorizonFirmwareExternal.cmake)

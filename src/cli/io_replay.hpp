@@ -22,6 +22,17 @@ struct ReplayTick {
   const io::ImuSample* imu = nullptr;  ///< newest IMU sample at or before the tick (null if none yet)
 };
 
+/// Optional observer of the loop (the live view): each packet after the estimator took it and
+/// each tick after its estimate, with the host time [CLOCK_MONOTONIC ns] the estimator call began
+/// and ended. Called on the loop's thread; must return at once.
+class ReplayObserver {
+ public:
+  virtual ~ReplayObserver() = default;
+  virtual void on_packet(const events::EventPacket& p, std::int64_t begin_ns, std::int64_t end_ns) noexcept = 0;
+  virtual void on_tick(const ReplayTick& t, const estimate::HorizonEstimator& est, std::int64_t begin_ns,
+                       std::int64_t end_ns) noexcept = 0;
+};
+
 struct ReplayStats {
   std::uint64_t events = 0;
   std::uint64_t ticks = 0;
@@ -45,7 +56,7 @@ inline constexpr std::int64_t kDefaultMaxGapUs = 1'000'000;
 /// (counted in ReplayStats::gaps), so the work stays bounded by the data.
 inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimator& est, std::int64_t tick_us,
                               bool realtime, const std::function<void(const ReplayTick&)>& on_tick = {},
-                              std::int64_t max_gap_us = kDefaultMaxGapUs) {
+                              std::int64_t max_gap_us = kDefaultMaxGapUs, ReplayObserver* observer = nullptr) {
   using Clock = std::chrono::steady_clock;
   ReplayStats s;
   io::BatchView b;
@@ -55,14 +66,20 @@ inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimato
   bool have_imu = false;
   std::uint64_t packet_id = 0;
   const auto wall0 = Clock::now();
+  const auto now_ns = [] {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+  };
   auto tick = [&](std::int64_t t) {
     if (realtime) std::this_thread::sleep_until(wall0 + std::chrono::microseconds(t - first_tick - s.gap_skipped_us));
     ReplayTick rt;
+    const std::int64_t b0 = observer ? now_ns() : 0;
     rt.est = est.on_tick(t);
+    const std::int64_t b1 = observer ? now_ns() : 0;
     rt.imu = have_imu ? &last_imu : nullptr;
     ++s.ticks;
     if (rt.est.meas_valid) ++s.valid_ticks;
     if (on_tick) on_tick(rt);
+    if (observer) observer->on_tick(rt, est, b0, b1);
   };
   for (;;) {
     const auto st = reader.next_view(b);
@@ -92,8 +109,10 @@ inline ReplayStats run_replay(io::EventReader& reader, estimate::HorizonEstimato
       std::size_t j = i;
       while (j < ev.size() && ev[j].t_us <= next_tick) ++j;
       if (j > i) {
-        est.on_packet(
-            events::EventPacket{std::span<const events::Event>(ev.data() + i, j - i), b.arrival_ns, packet_id++});
+        const events::EventPacket pk{std::span<const events::Event>(ev.data() + i, j - i), b.arrival_ns, packet_id++};
+        const std::int64_t b0 = observer ? now_ns() : 0;
+        est.on_packet(pk);
+        if (observer) observer->on_packet(pk, b0, now_ns());
         s.events += j - i;
       }
       if (j == ev.size()) break;

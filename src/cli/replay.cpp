@@ -29,9 +29,12 @@
 #include "horizon/estimate/horizon_estimator.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/units.hpp"
+#include "horizon/view/publisher.hpp"
+#include "horizon/view/server.hpp"
 #include "io_common.hpp"
 #include "io_replay.hpp"
 #include "json_out.hpp"
+#include "view_flags.hpp"
 
 namespace {
 using horizon::RuntimeFailure;
@@ -54,6 +57,8 @@ struct ReplayOptions {
   double max_gap_s = 1.0;
   bool keep_going = false;
   bool print_config = false;
+  horizon::cli::ViewFlags view;
+  double view_wait_s = 0.0;
 };
 
 /// The estimator mode in force: --mode, else the preset's (best: refined, paper: paper).
@@ -159,6 +164,50 @@ class TickCsv {
   std::int64_t last_tick_ = INT64_MIN;
 };
 
+/// `--view`: the replay loop publishes into the live view's channel (docs/view.md): events,
+/// ticks with the ground truth when the recording has it, and the estimator's two stages.
+class ReplayView final : public horizon::cli::ReplayObserver {
+ public:
+  ReplayView(horizon::view::Channel& ch, const std::vector<horizon::io::PoseSample>& truth)
+      : pub_(ch), truth_(truth), start_ns_(now_ns()) {}
+  void on_packet(const horizon::events::EventPacket& p, std::int64_t begin_ns, std::int64_t end_ns) noexcept override {
+    ++packets_;
+    events_ += p.size();
+    pub_.on_packet(p);
+    pub_.on_stage(horizon::runtime::Stage::kWindowHough, end_ns - begin_ns);
+  }
+  void on_tick(const horizon::cli::ReplayTick& t, const horizon::estimate::HorizonEstimator& est, std::int64_t begin_ns,
+               std::int64_t end_ns) noexcept override {
+    using namespace horizon;
+    pub_.on_stage(runtime::Stage::kPeakKalman, end_ns - begin_ns);
+    view::TickInput in;
+    in.host_ns = end_ns;
+    in.start_ns = start_ns_;
+    in.estimate = t.est;
+    double a = 0, r = 0;
+    if (!truth_.empty() && truth_.at(t.est.t_us, a, r)) {
+      in.reference = view::Reference::kTruth;
+      in.ref_rad = a * units::kRadPerDeg;
+    }
+    in.status.camera_connected = true;  // the recording
+    in.status.camera.packets = packets_;
+    in.status.camera.events = events_;
+    in.status.ticks = ++ticks_;
+    in.status.estimator_drops = est.dropped_events();
+    pub_.on_tick(in, est);
+  }
+
+ private:
+  static std::int64_t now_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
+  horizon::view::Publisher pub_;
+  TruthTrack truth_;
+  std::int64_t start_ns_;
+  std::uint64_t packets_ = 0, events_ = 0, ticks_ = 0;
+};
+
 /// The replay loop's own throughput and the whole process's (start-up and open included).
 struct Throughput {
   double open_s = 0.0, loop_cpu_s = 0.0, process_wall_s = 0.0, process_cpu_s = 0.0;
@@ -220,6 +269,12 @@ int run(const ReplayOptions& o) {
         o.pace.c_str(), o.max_gap_s, o.format.empty() ? "auto" : o.format.c_str(), o.polarity_convention.c_str());
     return 0;
   }
+  view::Channel::Config view_channel;
+  view::ServerConfig view_server;
+  if (o.view.enabled() || o.view.allow_remote || o.view.rate_hz >= 0 || o.view.clients >= 0)
+    view_server = cli::view_server_config(o.view, cli::ViewDefaults{}, view_channel);  // before the file is read
+  if (!(o.view_wait_s >= 0 && o.view_wait_s <= 3600)) throw UsageError("--view-wait-s: expected 0 ≤ s ≤ 3600");
+  if (o.view_wait_s > 0 && !o.view.enabled()) throw UsageError("--view-wait-s needs --view [ADDR:]PORT");
   Throughput tp;
   const auto open_t0 = std::chrono::steady_clock::now();
   auto reader = io::open_reader(o.file, cli::reader_options(o.format, o.keep_going));
@@ -227,6 +282,28 @@ int run(const ReplayOptions& o) {
   cfg.geometry = reader->info().geometry;
   estimate::HorizonEstimator est(cfg);
   TickCsv csv(o.log, reader->ground_truth());
+  std::unique_ptr<view::Channel> channel;
+  std::unique_ptr<ReplayView> feed;
+  std::unique_ptr<view::ViewServer> server;
+  if (o.view.enabled()) {
+    channel = std::make_unique<view::Channel>(view_channel, view::Source::kReplay, cfg.geometry, view::hough_shape(est),
+                                              std::string(io::to_string(reader->info().format)));
+    feed = std::make_unique<ReplayView>(*channel, reader->ground_truth());
+    server = std::make_unique<view::ViewServer>(*channel, view_server);
+    server->start();
+    std::fprintf(stderr, "horizon replay: view: %s (%d viewers at most, %g frames/s)\n", server->url().c_str(),
+                 view_server.max_viewers, view_channel.rate_hz);
+    if (o.pace != "realtime")
+      std::fprintf(stderr, "horizon replay: note: --pace %s replays as fast as it can; --pace realtime to watch it\n",
+                   o.pace.c_str());
+    if (o.view_wait_s > 0) {
+      std::fprintf(stderr, "horizon replay: waiting up to %g s for a viewer\n", o.view_wait_s);
+      std::fflush(stderr);
+      if (!server->wait_for_viewer(std::chrono::milliseconds(std::llround(o.view_wait_s * 1e3))))
+        std::fprintf(stderr, "horizon replay: no viewer after %g s; replaying anyway\n", o.view_wait_s);
+    }
+    std::fflush(stderr);
+  }
   double rate_sum = 0.0;
   std::uint64_t locked_ticks = 0;
   const auto tick_us = static_cast<std::int64_t>(std::llround(1e6 / o.rate_hz));
@@ -240,8 +317,12 @@ int run(const ReplayOptions& o) {
         }
         csv.write(t);
       },
-      static_cast<std::int64_t>(std::llround(o.max_gap_s * 1e6)));
+      static_cast<std::int64_t>(std::llround(o.max_gap_s * 1e6)), feed.get());
   tp.loop_cpu_s = process_cpu_s() - cpu0;
+  if (server) {
+    server->stop();
+    std::fprintf(stderr, "horizon replay: %s\n", server->summary_line(s.wall_s).c_str());
+  }
   csv.close();
   // Whole process so far (the JSON write below is not counted).
   tp.process_wall_s = since(g_process_t0);
@@ -296,6 +377,11 @@ void setup_replay(CLI::App& app, int& exit_code) {
                 "what polarity 1 means in this recording: on_brighter | on_darker (refined mode's dark side)")
       ->capture_default_str();
   c->add_flag("--keep-going", o->keep_going, "resume after a corrupt record instead of stopping");
+  horizon::cli::add_view_flags(c, o->view);
+  c->add_option("--view-wait-s", o->view_wait_s,
+                "with --view: start when the first viewer connects, waiting at most this long [s] (default 0: at "
+                "once)")
+      ->check(horizon::cli::number({"seconds", 0.0, 3600.0, false, "an hour is long enough to open a browser"}));
   horizon::cli::on_run(c, exit_code, [o] { return run(*o); });
 }
 

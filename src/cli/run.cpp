@@ -1,8 +1,10 @@
 // src/cli/run.cpp — `horizon run`: the daemon (simulated devices unless a config says otherwise).
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <memory>
 #include <optional>
 
 #include "command.hpp"
@@ -12,7 +14,10 @@
 #include "horizon/runtime/daemon.hpp"
 #include "horizon/runtime/davis_camera.hpp"
 #include "horizon/runtime/reactor.hpp"
+#include "horizon/view/publisher.hpp"
+#include "horizon/view/server.hpp"
 #include "json_out.hpp"
+#include "view_flags.hpp"
 
 namespace horizon::cli {
 namespace {
@@ -36,6 +41,7 @@ struct RunOptions {
   bool no_rt = false;
   bool no_shed = false;
   bool quiet = false;
+  ViewFlags view;
 };
 
 /// Defaults (or --config), then the flags; validated.
@@ -76,8 +82,29 @@ int run_daemon(const RunOptions& o) {
     std::fputs(to_toml(cfg).c_str(), stdout);
     return 0;
   }
+  view::Channel::Config view_channel;
+  view::ServerConfig view_server;
+  if (o.view.enabled() || o.view.allow_remote || o.view.rate_hz >= 0 || o.view.clients >= 0)
+    view_server = view_server_config(o.view, ViewDefaults{}, view_channel);  // refused before anything runs
   Reactor reactor;
   Daemon daemon(cfg, reactor);
+  // The live view: the daemon publishes into the channel, the server thread reads it (docs/view.md).
+  std::unique_ptr<view::Channel> channel;
+  std::unique_ptr<view::DaemonFeed> feed;
+  std::unique_ptr<view::ViewServer> server;
+  if (o.view.enabled()) {
+    channel =
+        std::make_unique<view::Channel>(view_channel, view::Source::kDaemon, daemon.estimator().config().geometry,
+                                        view::hough_shape(daemon.estimator()), std::string(daemon.camera().kind()));
+    feed = std::make_unique<view::DaemonFeed>(*channel);
+    server = std::make_unique<view::ViewServer>(*channel, view_server);
+    daemon.set_observer(feed.get());
+    server->start();
+    fmt::print(stderr, "horizon run: view: {} ({} viewers at most, {} frames/s)\n", server->url(),
+               view_server.max_viewers, view_channel.rate_hz);
+    std::fflush(stderr);
+  }
+  const auto run_t0 = std::chrono::steady_clock::now();
   daemon.set_status_output(!o.quiet);
   if (o.no_shed) {
     ShedConfig off;
@@ -85,6 +112,11 @@ int run_daemon(const RunOptions& o) {
     daemon.set_shedding(off);
   }
   const int rc = daemon.run();  // non-zero: the trace could not be written at exit
+  if (server) {
+    server->stop();
+    fmt::print(stderr, "horizon run: {}\n",
+               server->summary_line(std::chrono::duration<double>(std::chrono::steady_clock::now() - run_t0).count()));
+  }
   if (!json_to_stdout(o.json)) std::fputs(daemon.summary_text().c_str(), stdout);
   write_json(o.json, daemon.summary_json());
   return rc == 0 ? 0 : static_cast<int>(ErrorKind::kRuntime);
@@ -124,6 +156,7 @@ void setup_run(CLI::App& app, int& exit_code) {
   cmd->add_flag("--no-shed", opts->no_shed,
                 "Camera: decode every transfer however late (no shedding of data older than the estimator's window)");
   cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");
+  add_view_flags(cmd, opts->view);
   on_run(cmd, exit_code, [opts] { return run_daemon(*opts); });
 }
 
