@@ -269,20 +269,17 @@ RefLine reference_line(const std::vector<events::Event>& ev, std::size_t lo, std
   // TLS over the inliers of the peak line, twice.
   double nu = cs[bk], nv = sn[bk], rho = bj - half;
   for (int pass = 0; pass < 2; ++pass) {
-    double n = 0, su = 0, sv = 0, suu = 0, suv = 0, svv = 0;
+    std::array<double, 6> m{};  // Σ 1, u, v, u², uv, v² over the inliers
     for (std::size_t i = lo; i < hi; ++i) {
       const double u = ev[i].x - cx, v = cy - ev[i].y;
       if (std::abs(u * nu + v * nv - rho) > 1.5) continue;
-      n += 1;
-      su += u;
-      sv += v;
-      suu += u * u;
-      suv += u * v;
-      svv += v * v;
+      const std::array<double, 6> term{1.0, u, v, u * u, u * v, v * v};
+      for (std::size_t q = 0; q < m.size(); ++q) m[q] += term[q];
     }
+    const double n = m[0];
     if (n < 10) return r;
-    const double mu = su / n, mv = sv / n;
-    const double cuu = suu / n - mu * mu, cvv = svv / n - mv * mv, cuv = suv / n - mu * mv;
+    const double mu = m[1] / n, mv = m[2] / n;
+    const double cuu = m[3] / n - mu * mu, cvv = m[5] / n - mv * mv, cuv = m[4] / n - mu * mv;
     const double beta = 0.5 * std::atan2(2.0 * cuv, cuu - cvv);
     nu = -std::sin(beta);
     nv = std::cos(beta);

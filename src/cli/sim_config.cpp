@@ -157,12 +157,9 @@ void add_estimator_keys(Setters& m, SimSettings& s) {
   };
   m["estimator.polarity_disambiguation"] = boolean(e.polarity_disambiguation);
   m["estimator.polarity_convention"] = text([&e](const std::string& v, const std::string& k) {
-    if (v == "on_brighter")
-      e.polarity_convention = estimate::PolarityConvention::kOnBrighter;
-    else if (v == "on_darker")
-      e.polarity_convention = estimate::PolarityConvention::kOnDarker;
-    else
-      fail(k, "expected 'on_brighter' or 'on_darker', got '" + v + "'");
+    if (v != "on_brighter" && v != "on_darker") fail(k, "expected 'on_brighter' or 'on_darker', got '" + v + "'");
+    e.polarity_convention =
+        v == "on_darker" ? estimate::PolarityConvention::kOnDarker : estimate::PolarityConvention::kOnBrighter;
   });
   m["estimator.hold_line"] = boolean(e.hold_line);
   m["estimator.track_band_px"] = num(e.track_band_px, 0.0, true);

@@ -97,15 +97,10 @@ const std::vector<std::string>& scene_names() {
 
 namespace {
 
+/// The scenes' static bar: 30° across the upper right of the view, 10 px wide, shaken 1 px at 15 Hz.
 sim::Distractor default_distractor() {
-  sim::Distractor d;
-  d.x_px = 160.0;
-  d.y_px = 45.0;
-  d.angle_deg = 30.0;
-  d.width_px = 10.0;
-  d.jitter_px = 1.0;
-  d.jitter_hz = 15.0;
-  return d;
+  return sim::Distractor{
+      .x_px = 160.0, .y_px = 45.0, .angle_deg = 30.0, .width_px = 10.0, .jitter_px = 1.0, .jitter_hz = 15.0};
 }
 
 /// Barrel distortion of a wide DAVIS240C lens (fx = fy = 200 px, principal

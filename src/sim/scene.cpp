@@ -2,11 +2,13 @@
 #include "horizon/sim/scene.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "horizon/sim/rng.hpp"
 #include "horizon/units.hpp"
@@ -66,18 +68,21 @@ LensDistortion parse_calibration(std::string_view text, std::string_view source)
   return l;
 }
 
+namespace {
+constexpr std::array<std::pair<std::string_view, DiskPattern>, 3> kPatterns{
+    {{"half", DiskPattern::kHalf}, {"spokes", DiskPattern::kSpokes}, {"sectors", DiskPattern::kSectors}}};
+}  // namespace
+
 DiskPattern parse_disk_pattern(std::string_view name) {
-  if (name == "half") return DiskPattern::kHalf;
-  if (name == "spokes") return DiskPattern::kSpokes;
-  if (name == "sectors") return DiskPattern::kSectors;
+  for (const auto& [n, p] : kPatterns) {
+    if (n == name) return p;
+  }
   throw std::invalid_argument("unknown disk pattern '" + std::string(name) + "' (expected half, spokes or sectors)");
 }
 
 std::string_view disk_pattern_name(DiskPattern p) noexcept {
-  switch (p) {
-    case DiskPattern::kHalf: return "half";
-    case DiskPattern::kSpokes: return "spokes";
-    case DiskPattern::kSectors: return "sectors";
+  for (const auto& [n, q] : kPatterns) {
+    if (q == p) return n;
   }
   return "?";
 }

@@ -465,4 +465,39 @@ TEST(ExperimentCli, bad_flags_give_clear_errors) {
   }
 }
 
+TEST(ExperimentCli, accuracy_quick_holds_one_spoke_among_eight_and_reports_every_mode) {
+  // The CI form of the accuracy suite (docs/estimator.md, "Accuracy suite"), with its plot.
+  const fs::path d = temp_dir("accuracy");
+  const bool plots = have_matplotlib();
+  const Result r = run("experiment accuracy --quick --json -" + (plots ? " --plot " + d.string() : std::string()));
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["sim"].size(), 4U);
+  bool saw_spokes = false;
+  for (const auto& row : j["sim"]) {
+    for (const char* m : {"paper", "refined", "refined-gated"}) {
+      ASSERT_TRUE(row["modes"].contains(m)) << row.dump();
+      EXPECT_GT(row["modes"][m]["ticks"].get<int>(), 500);
+    }
+    const auto& ref = row["modes"]["refined"];
+    if (row["scene"] == "spokes8") {
+      saw_spokes = true;
+      EXPECT_EQ(ref["line_switches"].get<int>(), 0);
+      EXPECT_EQ(ref["hops"].get<int>(), 0);
+      EXPECT_LT(ref["orientation_rmse_deg"].get<double>(), 1.0);
+      // The paper's 40-vote rule cannot see four lines of 20 events each.
+      EXPECT_LT(row["modes"]["paper"]["valid_fraction"].get<double>(), 0.2);
+    }
+    if (row["scene"] == "disk") {
+      EXPECT_LT(ref["orientation_rmse_deg"].get<double>(), 0.2);
+      EXPECT_LT(ref["rmse_360_deg"].get<double>(), 0.2);  // the dark side found
+      EXPECT_GT(ref["valid_fraction"].get<double>(), 0.95);
+    }
+  }
+  EXPECT_TRUE(saw_spokes);
+  if (plots) expect_png(d / "accuracy.png");
+  EXPECT_EQ(run("experiment accuracy --quick --scenes nowhere").code, 1);
+  EXPECT_EQ(run("experiment accuracy --quick --seeds 0").code, 1);
+}
+
 }  // namespace

@@ -84,14 +84,9 @@ void hash_estimate(Hash& h, const Estimate& e, bool held) {
   h.add(e.meas_rate_rad_s);
   h.add(static_cast<std::uint64_t>(e.line_memory_size));
   if (!held) return;
-  h.add(e.tracked);
-  h.add(e.support);
-  h.add(e.competitor_votes);
-  h.add(e.ambiguous);
-  h.add(e.reacquired);
-  h.add(e.candidates);
-  h.add(e.line_switch);
-  h.add(e.line_switches);
+  const auto add_each = [&h](const auto&... v) { (h.add(v), ...); };
+  add_each(e.tracked, e.support, e.competitor_votes, e.ambiguous, e.reacquired, e.candidates, e.line_switch,
+           e.line_switches);
 }
 
 // --- streams ------------------------------------------------------------------

@@ -14,23 +14,16 @@ using namespace horizon::sim;
 
 namespace {
 
-CameraConfig quiet_camera() {
-  CameraConfig c;
-  c.noise_rate_hz = 0.0;
-  c.jitter_mean_us = 0.0;
-  c.latency_us = 0.0;
-  return c;
-}
+/// The default camera without background noise, timestamp jitter or pixel latency.
+CameraConfig quiet_camera() { return CameraConfig{.noise_rate_hz = 0.0, .latency_us = 0.0, .jitter_mean_us = 0.0}; }
 
 /// Events of a camera turning the disk at rate_dps for duration_s, ticks of 1 ms.
 std::vector<events::Event> run(const CameraConfig& c, double rate_dps, double duration_s, double start_deg = 0.0) {
-  EventCamera cam(c, start_deg * units::kRadPerDeg);
+  const double a0 = start_deg * units::kRadPerDeg, w = rate_dps * units::kRadPerDeg;
+  EventCamera cam(c, a0);
   std::vector<events::Event> out;
-  const int n = static_cast<int>(std::lround(duration_s * 1000.0));
-  for (int i = 1; i <= n; ++i) {
-    const double t = i * 1e-3;
-    cam.advance(t, (start_deg + rate_dps * t) * units::kRadPerDeg, rate_dps * units::kRadPerDeg, out);
-  }
+  for (double t_ms = 1.0; t_ms < duration_s * 1000.0 + 0.5; t_ms += 1.0)
+    cam.advance(t_ms * 1e-3, a0 + w * t_ms * 1e-3, w, out);
   return out;
 }
 
@@ -110,14 +103,8 @@ TEST(Scene, GIVEN_a_half_disk_off_centre_with_a_rim_WHEN_turning_THEN_events_sta
 TEST(Scene, GIVEN_a_shaking_bar_that_does_not_turn_WHEN_the_disk_is_still_THEN_it_fires_on_its_edges) {
   CameraConfig c = quiet_camera();
   c.scene.disk_radius_px = 40.0;  // the disk's own edge is far from the bar
-  Distractor d;
-  d.x_px = 120.0;
-  d.y_px = 20.0;
-  d.angle_deg = 0.0;
-  d.width_px = 8.0;
-  d.jitter_px = 1.5;
-  d.jitter_hz = 20.0;
-  c.scene.distractors.push_back(d);
+  c.scene.distractors.push_back(
+      Distractor{.x_px = 120.0, .y_px = 20.0, .angle_deg = 0.0, .width_px = 8.0, .jitter_px = 1.5, .jitter_hz = 20.0});
   const auto evs = run(c, 0.0, 0.2);
   ASSERT_GT(evs.size(), 2000U);
   for (const auto& e : evs) EXPECT_NEAR(std::abs(e.y - 20.0), 4.0, 1.5 + 3.5 + 1.0) << e.x << "," << e.y;
