@@ -55,5 +55,32 @@ constexpr bool crc_ok(const std::uint8_t* frame, std::size_t size) noexcept {
   return crc16_ccitt(frame + 2, size - 4) == get_u16(frame + size - 2);
 }
 
+/// What every frame's flags byte must hold: kProtocolVersion in bits 4..7, bits 2..3 clear.
+constexpr FrameError check_flags(std::uint8_t flags) noexcept {
+  if ((flags >> 4U) != kProtocolVersion) {
+    return FrameError::kBadVersion;
+  }
+  if ((flags & 0x0CU) != 0) {
+    return FrameError::kBadFlags;
+  }
+  return FrameError::kNone;
+}
+
 }  // namespace wire
+
+/// Encoded bytes of one frame of a Codec.
+template <class Codec>
+struct FrameBytes {
+  std::uint8_t bytes[Codec::kSize] = {};
+  static constexpr std::size_t size() noexcept { return Codec::kSize; }
+  const std::uint8_t* data() const noexcept { return bytes; }
+};
+
+/// Encodes `f` into a fresh byte array.
+template <class Codec>
+constexpr FrameBytes<Codec> encode_frame(const typename Codec::Frame& f) noexcept {
+  FrameBytes<Codec> b;
+  Codec::encode(f, b.bytes);
+  return b;
+}
 }  // namespace horizon::protocol

@@ -48,11 +48,8 @@ struct MotorFrameCodec {
   /// Decodes a CRC-checked frame into `f` and validates its fields.
   static constexpr FrameError decode(const std::uint8_t* in, MotorFrame& f) noexcept {
     const std::uint8_t flags = in[3];
-    if ((flags >> 4U) != kProtocolVersion) {
-      return FrameError::kBadVersion;
-    }
-    if ((flags & 0x0CU) != 0) {
-      return FrameError::kBadFlags;
+    if (const FrameError e = wire::check_flags(flags); e != FrameError::kNone) {
+      return e;
     }
     f.seq = in[2];
     f.arm = (flags & kMotorFlagArm) != 0;
@@ -72,19 +69,10 @@ struct MotorFrameCodec {
   }
 };
 
-/// Encoded bytes of one frame.
-struct MotorFrameBytes {
-  std::uint8_t bytes[MotorFrameCodec::kSize] = {};
-  static constexpr std::size_t size() noexcept { return MotorFrameCodec::kSize; }
-  const std::uint8_t* data() const noexcept { return bytes; }
-};
+using MotorFrameBytes = FrameBytes<MotorFrameCodec>;
 
 /// Encodes `f` into a fresh byte array.
-constexpr MotorFrameBytes encode_motor_frame(const MotorFrame& f) noexcept {
-  MotorFrameBytes b;
-  MotorFrameCodec::encode(f, b.bytes);
-  return b;
-}
+constexpr MotorFrameBytes encode_motor_frame(const MotorFrame& f) noexcept { return encode_frame<MotorFrameCodec>(f); }
 
 /// Controller command → frame: duties map to 48 + round(t·1999) when armed,
 /// 0 (stop) when disarmed (dshot_value_from_duty).

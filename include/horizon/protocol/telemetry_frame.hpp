@@ -75,10 +75,10 @@ struct TelemetryFrameCodec {
   /// Decodes a CRC-checked frame into `f` and validates its fields.
   static constexpr FrameError decode(const std::uint8_t* in, TelemetryFrame& f) noexcept {
     const std::uint8_t flags = in[3];
-    if ((flags >> 4U) != kProtocolVersion) {
-      return FrameError::kBadVersion;
+    if (const FrameError e = wire::check_flags(flags); e != FrameError::kNone) {
+      return e;
     }
-    if ((flags & 0x0CU) != 0 || (flags & 0x03U) == 3U) {
+    if ((flags & 0x03U) == 3U) {  // state 3 is not defined
       return FrameError::kBadFlags;
     }
     f.last_seq = in[2];
@@ -99,18 +99,11 @@ struct TelemetryFrameCodec {
   }
 };
 
-/// Encoded bytes of one telemetry frame.
-struct TelemetryFrameBytes {
-  std::uint8_t bytes[TelemetryFrameCodec::kSize] = {};
-  static constexpr std::size_t size() noexcept { return TelemetryFrameCodec::kSize; }
-  const std::uint8_t* data() const noexcept { return bytes; }
-};
+using TelemetryFrameBytes = FrameBytes<TelemetryFrameCodec>;
 
 /// Encodes `f` into a fresh byte array.
 constexpr TelemetryFrameBytes encode_telemetry_frame(const TelemetryFrame& f) noexcept {
-  TelemetryFrameBytes b;
-  TelemetryFrameCodec::encode(f, b.bytes);
-  return b;
+  return encode_frame<TelemetryFrameCodec>(f);
 }
 
 }  // namespace horizon::protocol
