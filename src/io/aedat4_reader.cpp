@@ -220,17 +220,22 @@ class Aedat4Reader final : public StreamReader {
       if (!fault(at + 8, "an " + type + " packet whose element vector fits in the packet")) failed_ = true;
       return;
     }
-    if (type == "TRIG") {
-      // Trigger table: timestamp (int64), type (int8). External input/generator edges and
-      // pulses are triggers; timestamp resets and frame/exposure markers are not.
+    // The n tables of the element vector at `first`; one that does not parse is counted.
+    const auto each_table = [&](const char* malformed, auto&& use) {
       for (std::uint32_t i = 0; i < n; ++i) {
         std::uint32_t off = 0;
         root.buf.get(first + 4ull * i, off);
         const auto t = FlatTable::at(b, first + 4ull * i + off);
-        if (!t.ok) {
-          count("trigger_malformed");
-          continue;
-        }
+        if (t.ok)
+          use(t);
+        else
+          count(malformed);
+      }
+    };
+    if (type == "TRIG") {
+      // Trigger table: timestamp (int64), type (int8). External input/generator edges and
+      // pulses are triggers; timestamp resets and frame/exposure markers are not.
+      each_table("trigger_malformed", [&](const FlatTable& t) {
         const auto kind = t.scalar<std::int8_t>(1, 0);
         const auto ts = t.scalar<std::int64_t>(0, 0);
         if (kind == 1 || kind == 3 || kind == 4)
@@ -239,17 +244,10 @@ class Aedat4Reader final : public StreamReader {
           out.triggers.push_back({ts, 0, 0});
         else
           skip("trigger_markers");  // timestamp reset, frame / exposure begin and end
-      }
+      });
       return;
     }
-    for (std::uint32_t i = 0; i < n; ++i) {
-      std::uint32_t off = 0;
-      root.buf.get(first + 4ull * i, off);
-      const auto t = FlatTable::at(b, first + 4ull * i + off);
-      if (!t.ok) {
-        count("imu_malformed");
-        continue;
-      }
+    each_table("imu_malformed", [&](const FlatTable& t) {
       ImuSample s;
       s.t_us = t.scalar<std::int64_t>(0, 0);
       s.temperature_c = t.scalar<float>(1, NAN);
@@ -258,7 +256,7 @@ class Aedat4Reader final : public StreamReader {
         s.gyro_dps[k] = t.scalar<float>(5 + k, 0.f);
       }
       out.imu.push_back(s);
-    }
+    });
   }
 
   void deliver_slice(Batch& out) {

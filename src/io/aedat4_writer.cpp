@@ -93,6 +93,20 @@ std::string info_node(const Aedat4WriterOptions& o) {
   return x;
 }
 
+// A packet's payload as the codec stores it: `raw` itself, or its LZ4 frame / zstd frame in `packed`.
+std::span<const std::byte> compressed(Aedat4Codec codec, const std::vector<std::byte>& raw,
+                                      std::vector<std::byte>& packed) {
+  if (codec == Aedat4Codec::kLz4) {
+    detail::lz4_frame_compress(raw, packed);
+    return packed;
+  }
+  if (codec == Aedat4Codec::kZstd) {
+    detail::zstd_compress(raw, packed, 3);
+    return packed;
+  }
+  return raw;
+}
+
 }  // namespace
 
 Aedat4Writer::Aedat4Writer(const std::filesystem::path& path, Aedat4WriterOptions options)
@@ -168,14 +182,7 @@ void Aedat4Writer::write_triggers(std::span<const TriggerEvent> triggers) {
 
 // Compresses fb_ (a size-prefixed flatbuffer) and writes it as one packet of `stream`.
 void Aedat4Writer::emit(std::int32_t stream, std::size_t elements, std::int64_t t0, std::int64_t t1) {
-  std::span<const std::byte> payload(fb_);
-  if (options_.codec == Aedat4Codec::kLz4) {
-    detail::lz4_frame_compress(fb_, packed_);
-    payload = packed_;
-  } else if (options_.codec == Aedat4Codec::kZstd) {
-    detail::zstd_compress(fb_, packed_, 3);
-    payload = packed_;
-  }
+  const std::span<const std::byte> payload = compressed(options_.codec, fb_, packed_);
   const std::int32_t hdr[2] = {stream, static_cast<std::int32_t>(payload.size())};
   put(hdr, 8);
   table_.push_back({static_cast<std::int64_t>(offset_), stream, hdr[1], static_cast<std::int64_t>(elements), t0, t1});
@@ -318,14 +325,7 @@ void Aedat4Writer::close() {
     fb.put<std::int64_t>(table_[i].t_end);
   }
   fb.set<std::uint32_t>(0, static_cast<std::uint32_t>(fb_.size() - 4));
-  std::span<const std::byte> payload(fb_);
-  if (options_.codec == Aedat4Codec::kLz4) {
-    detail::lz4_frame_compress(fb_, packed_);
-    payload = packed_;
-  } else if (options_.codec == Aedat4Codec::kZstd) {
-    detail::zstd_compress(fb_, packed_, 3);
-    payload = packed_;
-  }
+  const std::span<const std::byte> payload = compressed(options_.codec, fb_, packed_);
   put(payload.data(), payload.size());
   // Patch IOHeader.dataTablePosition.
   std::byte pos[8];

@@ -2,6 +2,7 @@
 // /events/{x,y,t,p} (u16, u16, i64 µs, u8) with width and height attributes on /events, optional
 // /imu {t, accel (N x 3), gyro (N x 3), temperature} and /triggers {t, channel, edge}; chunked in
 // blocks of 65,536 rows, uncompressed or gzip.
+#include <initializer_list>
 #include <string>
 
 #include "hdf5_id.hpp"
@@ -94,28 +95,36 @@ class Hdf5Out final : public RecordingWriter {
     return d;
   }
 
-  void append(hid_t ds, hid_t mem_type, const void* data, std::size_t n, std::uint64_t& rows_written,
-              hsize_t cols = 1) {
+  /// One dataset of a group and the rows to append to it (n × cols values of mem_type).
+  struct Column {
+    hid_t ds;
+    hid_t mem_type;
+    const void* data;
+    hsize_t cols = 1;
+  };
+
+  /// Appends n rows to every column of a group that holds `rows` rows, then counts them.
+  void append_rows(std::initializer_list<Column> columns, std::size_t n, std::uint64_t& rows) {
     if (n == 0) return;
-    const int rank = cols > 1 ? 2 : 1;
-    const hsize_t size[2] = {rows_written + n, cols};
-    if (H5Dset_extent(ds, size) < 0) fail("cannot extend a dataset");
-    Id fs(H5Dget_space(ds), H5Sclose);
-    const hsize_t start[2] = {rows_written, 0}, count[2] = {n, cols};
-    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
-    Id ms(H5Screate_simple(rank, count, nullptr), H5Sclose);
-    if (H5Dwrite(ds, mem_type, ms, fs, H5P_DEFAULT, data) < 0) fail("cannot write a dataset");
-    (void)rows_written;
+    for (const Column& c : columns) {
+      const int rank = c.cols > 1 ? 2 : 1;
+      const hsize_t size[2] = {rows + n, c.cols};
+      if (H5Dset_extent(c.ds, size) < 0) fail("cannot extend a dataset");
+      Id fs(H5Dget_space(c.ds), H5Sclose);
+      const hsize_t start[2] = {rows, 0}, count[2] = {n, c.cols};
+      H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, count, nullptr);
+      Id ms(H5Screate_simple(rank, count, nullptr), H5Sclose);
+      if (H5Dwrite(c.ds, c.mem_type, ms, fs, H5P_DEFAULT, c.data) < 0) fail("cannot write a dataset");
+    }
+    rows += n;
   }
 
   void flush_events() {
-    const auto n = x_.size();
-    std::uint64_t r = rows_;
-    append(ev_[0], H5T_NATIVE_UINT16, x_.data(), n, r);
-    append(ev_[1], H5T_NATIVE_UINT16, y_.data(), n, r);
-    append(ev_[2], H5T_NATIVE_INT64, t_.data(), n, r);
-    append(ev_[3], H5T_NATIVE_UINT8, p_.data(), n, r);
-    rows_ += n;
+    append_rows({{ev_[0], H5T_NATIVE_UINT16, x_.data()},
+                 {ev_[1], H5T_NATIVE_UINT16, y_.data()},
+                 {ev_[2], H5T_NATIVE_INT64, t_.data()},
+                 {ev_[3], H5T_NATIVE_UINT8, p_.data()}},
+                x_.size(), rows_);
     x_.clear();
     y_.clear();
     t_.clear();
@@ -132,13 +141,11 @@ class Hdf5Out final : public RecordingWriter {
       imu_[2] = dataset(g, "gyro", H5T_IEEE_F32LE, 3);
       imu_[3] = dataset(g, "temperature", H5T_IEEE_F32LE, 1);
     }
-    const auto n = imu_t_.size();
-    std::uint64_t r = imu_rows_;
-    append(imu_[0], H5T_NATIVE_INT64, imu_t_.data(), n, r);
-    append(imu_[1], H5T_NATIVE_FLOAT, imu_a_.data(), n, r, 3);
-    append(imu_[2], H5T_NATIVE_FLOAT, imu_g_.data(), n, r, 3);
-    append(imu_[3], H5T_NATIVE_FLOAT, imu_c_.data(), n, r);
-    imu_rows_ += n;
+    append_rows({{imu_[0], H5T_NATIVE_INT64, imu_t_.data()},
+                 {imu_[1], H5T_NATIVE_FLOAT, imu_a_.data(), 3},
+                 {imu_[2], H5T_NATIVE_FLOAT, imu_g_.data(), 3},
+                 {imu_[3], H5T_NATIVE_FLOAT, imu_c_.data()}},
+                imu_t_.size(), imu_rows_);
     imu_t_.clear();
     imu_a_.clear();
     imu_g_.clear();
@@ -153,12 +160,10 @@ class Hdf5Out final : public RecordingWriter {
       trig_[1] = dataset(g, "channel", H5T_STD_U8LE, 1);
       trig_[2] = dataset(g, "edge", H5T_STD_U8LE, 1);
     }
-    const auto n = trig_t_.size();
-    std::uint64_t r = trig_rows_;
-    append(trig_[0], H5T_NATIVE_INT64, trig_t_.data(), n, r);
-    append(trig_[1], H5T_NATIVE_UINT8, trig_c_.data(), n, r);
-    append(trig_[2], H5T_NATIVE_UINT8, trig_e_.data(), n, r);
-    trig_rows_ += n;
+    append_rows({{trig_[0], H5T_NATIVE_INT64, trig_t_.data()},
+                 {trig_[1], H5T_NATIVE_UINT8, trig_c_.data()},
+                 {trig_[2], H5T_NATIVE_UINT8, trig_e_.data()}},
+                trig_t_.size(), trig_rows_);
     trig_t_.clear();
     trig_c_.clear();
     trig_e_.clear();
