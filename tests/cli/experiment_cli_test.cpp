@@ -12,42 +12,16 @@
 #include <random>
 #include <string>
 
+#include "cli_test_util.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out;
-};
-
-Result run(const std::string& args) {
-  Result r;
-  const std::string cmd = std::string(HORIZON_EXE) + " " + args + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-Result run_err(const std::string& args) {  // stderr captured instead of stdout
-  Result r;
-  const std::string cmd = std::string(HORIZON_EXE) + " " + args + " 2>&1 >/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-bool have_matplotlib() { return std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0; }
+using horizon::test::cli::have_matplotlib;
+using horizon::test::cli::Result;
+Result run(const std::string& args) { return horizon::test::cli::horizon_stdout(args); }
+Result run_err(const std::string& args) { return horizon::test::cli::horizon_stderr(args); }
 
 fs::path temp_dir(const std::string& name) {
   // Per process: several builds of the suite may run at once on one machine.

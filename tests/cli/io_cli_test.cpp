@@ -19,32 +19,17 @@
 #include <string>
 #include <vector>
 
+#include "cli_test_util.hpp"
 #include "horizon/io/event_reader.hpp"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("horizon_io_cli_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d / name;
-}
-
-int run(const std::string& args, const fs::path& out = {}) {
-  std::string cmd = std::string(HORIZON_EXE) + " " + args;
-  if (!out.empty()) cmd += " > " + out.string();
-  cmd += " 2>/dev/null";
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-}
-
-nlohmann::json info_json(const fs::path& file) {
-  const auto out = tmp("info.json");
-  EXPECT_EQ(run("info --json - '" + file.string() + "'", out), 0);
-  std::ifstream f(out);
-  return nlohmann::json::parse(f);
-}
+using horizon::test::cli::slurp;
+fs::path tmp(const std::string& name) { return horizon::test::cli::scratch_dir("io_cli") / name; }
+int run(const std::string& args, const fs::path& out = {}) { return horizon::test::cli::horizon_to(args, out); }
+nlohmann::json info_json(const fs::path& file) { return horizon::test::cli::info_json(file, tmp("info.json")); }
 
 const fs::path kData(HORIZON_SHARED_DATA_DIR);
 
@@ -88,11 +73,6 @@ TEST(IoCli, convert_to_aedat4_capture_and_text_preserve_counts) {
   EXPECT_EQ(j["format"], "capture");
   EXPECT_EQ(j["on_events"], 115532);
   EXPECT_EQ(j["off_events"], 104064);
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
 }
 
 fs::path fresh_dir(const std::string& name) {

@@ -11,33 +11,18 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli_test_util.hpp"
+
 namespace fs = std::filesystem;
 
 namespace {
 
-struct Result {
-  int code = -1;
-  std::string out;  ///< stdout and stderr
-  double wall_s = 0;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string("timeout 60 ") + HORIZON_EXE + " " + args + " 2>&1";
-  Result r;
-  const auto t0 = std::chrono::steady_clock::now();
-  std::FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.out += buf;
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return r;
+using horizon::test::cli::Result;
+Result run(const std::string& args) {  // stdout and stderr; stopped after 60 s
+  return horizon::test::cli::capture("timeout 60 " + horizon::test::cli::horizon_line(args) + " 2>&1");
 }
 
-fs::path tmp(const std::string& name) {
-  return fs::temp_directory_path() / ("horizon_options_cli_" + std::to_string(::getpid()) + "_" + name);
-}
+fs::path tmp(const std::string& name) { return horizon::test::cli::scratch_dir("options_cli") / name; }
 
 std::size_t lines(const std::string& s) {
   std::size_t n = 0;

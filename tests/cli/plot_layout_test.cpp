@@ -15,28 +15,15 @@
 #include <fstream>
 #include <string>
 
+#include "cli_test_util.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out;  ///< stdout and stderr
-};
-
-Result run(const std::string& cmd) {
-  Result r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  std::size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-bool have_matplotlib() { return std::system("/usr/bin/python3 -c 'import matplotlib' >/dev/null 2>&1") == 0; }
+using horizon::test::cli::have_matplotlib;
+using horizon::test::cli::Result;
+Result run(const std::string& cmd) { return horizon::test::cli::capture(cmd + " 2>&1"); }  // stdout and stderr
 
 // The staged copy of tools/plot_*.py next to the horizon executable (cmake/HorizonInstall.cmake).
 const fs::path kTools = fs::path(HORIZON_BINARY_DIR) / "share" / "horizon" / "plot";
@@ -87,6 +74,12 @@ save(fig, out)
     EXPECT_TRUE(fs::exists(png)) << name << "\n" << r.out;
     return r;
   }
+  // The layout check refuses the figure: exit 4, and `why` in its report.
+  void expect_refused(const std::string& name, const std::string& why) {
+    const Result r = draw(name);
+    EXPECT_EQ(r.code, 4) << r.out;
+    EXPECT_NE(r.out.find(why), std::string::npos) << r.out;
+  }
   fs::path dir_;
 };
 
@@ -103,22 +96,10 @@ TEST_F(PlotLayout, a_deliberately_overlapping_label_fails) {
   EXPECT_NE(r.out.find("text 'first label' overlaps text 'second label'"), std::string::npos) << r.out;
 }
 
-TEST_F(PlotLayout, a_legend_over_the_data_fails) {
-  const Result r = draw("legend_on_data");
-  EXPECT_EQ(r.code, 4) << r.out;
-  EXPECT_NE(r.out.find("legend covers plotted data"), std::string::npos) << r.out;
-}
+TEST_F(PlotLayout, a_legend_over_the_data_fails) { expect_refused("legend_on_data", "legend covers plotted data"); }
 
-TEST_F(PlotLayout, a_clipped_title_fails) {
-  const Result r = draw("clipped");
-  EXPECT_EQ(r.code, 4) << r.out;
-  EXPECT_NE(r.out.find("is clipped"), std::string::npos) << r.out;
-}
+TEST_F(PlotLayout, a_clipped_title_fails) { expect_refused("clipped", "is clipped"); }
 
-TEST_F(PlotLayout, crowded_tick_labels_fail) {
-  const Result r = draw("crowded_ticks");
-  EXPECT_EQ(r.code, 4) << r.out;
-  EXPECT_NE(r.out.find("overlaps text 'paper_era_paced'"), std::string::npos) << r.out;
-}
+TEST_F(PlotLayout, crowded_tick_labels_fail) { expect_refused("crowded_ticks", "overlaps text 'paper_era_paced'"); }
 
 }  // namespace

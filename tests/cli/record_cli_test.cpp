@@ -16,6 +16,7 @@
 #include <string>
 #include <thread>
 
+#include "cli_test_util.hpp"
 #include "horizon/io/capture.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 
@@ -25,32 +26,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path tmp(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("horizon_record_cli_" + std::to_string(::getpid()));
-  fs::create_directories(d);
-  return d / name;
-}
-
+using horizon::test::cli::slurp;
+fs::path tmp(const std::string& name) { return horizon::test::cli::scratch_dir("record_cli") / name; }
 int run(const std::string& args, const fs::path& out = {}, const fs::path& err = {}) {
-  std::string cmd = std::string(HORIZON_EXE) + " " + args;
-  cmd += " > " + (out.empty() ? std::string("/dev/null") : out.string());
-  cmd += " 2> " + (err.empty() ? std::string("/dev/null") : err.string());
-  const int rc = std::system(cmd.c_str());
-  return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  return horizon::test::cli::horizon_to(args, out, err);
 }
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
-
 nlohmann::json info_json(const fs::path& file, int expect_rc = 0) {
-  const auto out = tmp("info.json");
-  EXPECT_EQ(run("info --json - '" + file.string() + "'", out), expect_rc);
-  std::ifstream f(out);
-  return nlohmann::json::parse(f);
+  return horizon::test::cli::info_json(file, tmp("info.json"), expect_rc);
 }
 
 // Decodes every transfer of a capture; returns events and checks arrival order.

@@ -9,28 +9,13 @@
 #include <sstream>
 #include <string>
 
+#include "cli_test_util.hpp"
+
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(HORIZON_EXE) + " sim " + args + " 2>&1";
-  Result r{-1, {}};
-  std::FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p)) r.out += buf;
-  const int st = pclose(p);
-  r.code = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
-
-std::filesystem::path tmp(const std::string& name) {
-  return std::filesystem::temp_directory_path() / ("horizon_sim_cli_" + std::to_string(::getpid()) + "_" + name);
-}
+using horizon::test::cli::Result;
+Result run(const std::string& args) { return horizon::test::cli::horizon("sim " + args); }  // stdout and stderr
+std::filesystem::path tmp(const std::string& name) { return horizon::test::cli::scratch_dir("sim_cli") / name; }
 
 }  // namespace
 
