@@ -12,7 +12,7 @@ if(NOT Python3_Interpreter_FOUND)
 endif()
 
 add_executable(badinput_make_inputs ${PROJECT_SOURCE_DIR}/tests/fuzz/make_corpus.cpp)
-target_link_libraries(badinput_make_inputs PRIVATE horizon::io horizon_warnings)
+target_link_libraries(badinput_make_inputs PRIVATE horizon::io horizon::test_support horizon_warnings)
 
 foreach(group files formats paths options coverage)
   add_test(NAME badinput.${group}

@@ -40,7 +40,7 @@ if(horizon_libfuzzer)
   set(corpus_dir ${CMAKE_CURRENT_BINARY_DIR}/corpus)
 
   add_executable(fuzz_make_corpus make_corpus.cpp)
-  target_link_libraries(fuzz_make_corpus PRIVATE horizon::io horizon_warnings)
+  target_link_libraries(fuzz_make_corpus PRIVATE horizon::io horizon::test_support horizon_warnings)
 
   add_custom_target(fuzz_all)
   add_test(NAME fuzz_corpus COMMAND fuzz_make_corpus ${corpus_dir} ${PROJECT_SOURCE_DIR}/../shared/data)

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "byte_builder.hpp"
 #include "horizon/io/aedat4_writer.hpp"
 #include "horizon/io/capture.hpp"
 #include "horizon/io/writer.hpp"
@@ -38,24 +39,7 @@ std::vector<Event> events(std::size_t n, int w, int h, std::int64_t t0, unsigned
   return v;
 }
 
-struct B {
-  std::vector<std::byte> b;
-  template <class T>
-  B& le(T v) {
-    const auto at = b.size();
-    b.resize(at + sizeof(T));
-    std::memcpy(b.data() + at, &v, sizeof(T));
-    return *this;
-  }
-  B& str(std::string_view s) {
-    for (char c : s) b.push_back(static_cast<std::byte>(c));
-    return *this;
-  }
-  B& raw(const std::vector<std::byte>& o) {
-    b.insert(b.end(), o.begin(), o.end());
-    return *this;
-  }
-};
+using B = horizon::test::ByteBuilder;
 
 void put(const fs::path& p, const std::vector<std::byte>& b) {
   std::ofstream f(p, std::ios::binary);
@@ -80,21 +64,7 @@ std::vector<std::byte> wire(const std::vector<Event>& ev) {
   return out;
 }
 
-B fields(std::initializer_list<std::pair<std::string, std::vector<std::byte>>> kv) {
-  B h;
-  for (const auto& [k, v] : kv)
-    h.le<std::uint32_t>(static_cast<std::uint32_t>(k.size() + 1 + v.size())).str(k).str("=").raw(v);
-  return h;
-}
-std::vector<std::byte> u8(std::uint8_t v) { return {std::byte{v}}; }
-std::vector<std::byte> u32(std::uint32_t v) { return B{}.le(v).b; }
-std::vector<std::byte> s(std::string_view v) { return B{}.str(v).b; }
-void record(B& out, const B& h, const std::vector<std::byte>& d) {
-  out.le<std::uint32_t>(static_cast<std::uint32_t>(h.b.size()))
-      .raw(h.b)
-      .le<std::uint32_t>(static_cast<std::uint32_t>(d.size()))
-      .raw(d);
-}
+using namespace horizon::test::ros1;
 
 std::vector<std::byte> bag(bool lz4) {
   B inner;
@@ -104,16 +74,7 @@ std::vector<std::byte> bag(bool lz4) {
                  {"md5sum", s("5e8beee5a6c107e504c2e78903c224b8")}})
              .b);
   const auto ev = events(40, 240, 180, 1'000'000, 5);
-  B m;
-  m.le<std::uint32_t>(1).le<std::uint32_t>(1).le<std::uint32_t>(0).le<std::uint32_t>(0);
-  m.le<std::uint32_t>(180).le<std::uint32_t>(240).le<std::uint32_t>(static_cast<std::uint32_t>(ev.size()));
-  for (const auto& e : ev)
-    m.le<std::uint16_t>(static_cast<std::uint16_t>(e.x))
-        .le<std::uint16_t>(static_cast<std::uint16_t>(e.y))
-        .le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us / 1000000))
-        .le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000))
-        .le<std::uint8_t>(e.polarity);
-  record(inner, fields({{"op", u8(2)}, {"conn", u32(0)}, {"time", B{}.le<std::uint64_t>(1).b}}), m.b);
+  record(inner, fields({{"op", u8(2)}, {"conn", u32(0)}, {"time", u64(1)}}), event_array(ev, 1, 1));
   std::vector<std::byte> data = inner.b;
   if (lz4) {
     LZ4F_preferences_t prefs{};
@@ -122,7 +83,7 @@ std::vector<std::byte> bag(bool lz4) {
   }
   B out;
   out.str("#ROSBAG V2.0\n");
-  record(out, fields({{"op", u8(3)}, {"index_pos", B{}.le<std::uint64_t>(0).b}}), {});
+  record(out, fields({{"op", u8(3)}, {"index_pos", u64(0)}}), {});
   record(out,
          fields({{"op", u8(5)},
                  {"compression", s(lz4 ? "lz4" : "none")},

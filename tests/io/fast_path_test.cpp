@@ -256,24 +256,33 @@ TEST(Aedat4FastPath, NextViewGivesTheSameBatchesAsNextForEveryCodec) {
   }
 }
 
+// Compressible input of up to 300,000 bytes: runs of random bytes.
+std::vector<std::byte> compressible(std::mt19937_64& rng) {
+  std::vector<std::byte> raw;
+  const std::size_t n = rng() % 300'000;
+  while (raw.size() < n) raw.insert(raw.end(), 1 + rng() % 50, static_cast<std::byte>(rng() & 0xFF));
+  return raw;
+}
+
+// Half of a frame: what a damaged frame between good ones gives the decoder.
+std::vector<std::byte> cut_in_half(std::vector<std::byte> z) {
+  z.resize(z.size() / 2);
+  return z;
+}
+
 TEST(Compression, ZstdDecoderReusedAcrossFramesAndAfterAFailure) {
   std::mt19937_64 rng(13);
   io::detail::ZstdDecoder d;
   io::ByteBuffer out;
   for (int i = 0; i < 40; ++i) {
-    // Compressible: runs of random bytes.
-    std::vector<std::byte> raw;
-    const std::size_t n = rng() % 300'000;
-    while (raw.size() < n) raw.insert(raw.end(), 1 + rng() % 50, static_cast<std::byte>(rng() & 0xFF));
+    const std::vector<std::byte> raw = compressible(rng);
     std::vector<std::byte> z;
     io::detail::zstd_compress(raw, z, 3);
     std::size_t got = 0;
     std::string why;
     if (i % 5 == 4) {
       // A damaged frame between good ones must fail and leave the context usable.
-      auto bad = z;
-      bad.resize(bad.size() / 2);
-      EXPECT_FALSE(d.decompress(bad, out, got, why, raw.size()));
+      EXPECT_FALSE(d.decompress(cut_in_half(z), out, got, why, raw.size()));
       EXPECT_FALSE(why.empty());
     }
     // The size from the container, from the frame header, or (a frame without one) streamed.
@@ -300,17 +309,13 @@ TEST(Compression, Lz4FrameDecoderReusedAcrossFramesAndAfterAFailure) {
   io::detail::Lz4FrameDecoder d;
   io::ByteBuffer out;
   for (int i = 0; i < 40; ++i) {
-    std::vector<std::byte> raw;
-    const std::size_t n = rng() % 300'000;
-    while (raw.size() < n) raw.insert(raw.end(), 1 + rng() % 50, static_cast<std::byte>(rng() & 0xFF));
+    const std::vector<std::byte> raw = compressible(rng);
     std::vector<std::byte> z;
     io::detail::lz4_frame_compress(raw, z);
     std::size_t got = 0;
     std::string why;
     if (i % 5 == 4) {
-      auto bad = z;
-      bad.resize(bad.size() / 2);
-      EXPECT_FALSE(d.decompress(bad, out, got, why));
+      EXPECT_FALSE(d.decompress(cut_in_half(z), out, got, why));
     }
     ASSERT_TRUE(d.decompress(z, out, got, why)) << why;
     ASSERT_EQ(got, raw.size());

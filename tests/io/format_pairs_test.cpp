@@ -57,37 +57,19 @@ const Out kOutputs[] = {
 };
 // clang-format on
 
-struct Rec {
-  horizon::events::SensorGeometry geometry{};
-  std::vector<Event> events;
-  std::vector<io::ImuSample> imu;
-  std::vector<io::TriggerEvent> triggers;
-};
+using Rec = Recording;
 
-// IMU values on jAER's AEDAT 2.0 grid (k/8192 g, k/65.5 °/s, k/340 + 35 °C), which every format
-// holds exactly; triggers on channels 0..2 with both edges.
 Rec recording(int w, int h, std::int64_t t0, std::uint64_t seed) {
   Rec r;
   r.geometry = {static_cast<std::uint16_t>(w), static_cast<std::uint16_t>(h)};
   r.events = random_events(3000, w, h, seed, t0);
-  std::mt19937_64 rng(seed + 1);
-  for (std::int64_t t = r.events.front().t_us + 3; t < r.events.back().t_us; t += 997) {
-    io::ImuSample s;
-    s.t_us = t;
-    for (std::size_t k = 0; k < 3; ++k) {
-      s.accel_g[k] = static_cast<float>(static_cast<int>(rng() % 60000) - 30000) / 8192.0f;
-      s.gyro_dps[k] = static_cast<float>(static_cast<double>(static_cast<int>(rng() % 60000) - 30000) / 65.5);
-    }
-    s.temperature_c = static_cast<float>(static_cast<double>(static_cast<int>(rng() % 2000) - 1000) / 340.0 + 35.0);
-    r.imu.push_back(s);
-  }
+  r.imu = grid_imu(r.events.front().t_us + 3, r.events.back().t_us, 997, seed + 1);
   int i = 0;
   for (std::int64_t t = r.events.front().t_us + 13; t < r.events.back().t_us; t += 1321, ++i)
     r.triggers.push_back({t, static_cast<std::uint8_t>(i % 3), static_cast<std::uint8_t>((i / 3) & 1)});
   return r;
 }
 
-// What both A and B hold of r.
 Rec common(Rec r, const Out& a, const Out& b) {
   if (!(a.imu && b.imu)) r.imu.clear();
   if (!(a.temperature && b.temperature))
@@ -108,35 +90,15 @@ void write_rec(const Rec& r, const Out& o, const fs::path& p) {
   wo.layout = o.layout;
   wo.codec = o.codec;
   auto w = io::open_writer(o.format, p, wo);
-  // In batches of 700 events, each with the IMU samples and triggers of its time span.
-  std::size_t j = 0, k = 0;
-  for (std::size_t i = 0; i < r.events.size(); i += 700) {
-    const std::size_t e = std::min(r.events.size(), i + 700);
-    const std::int64_t until = e == r.events.size() ? INT64_MAX : r.events[e].t_us;
-    std::size_t j1 = j, k1 = k;
-    while (j1 < r.imu.size() && r.imu[j1].t_us < until) ++j1;
-    while (k1 < r.triggers.size() && r.triggers[k1].t_us < until) ++k1;
-    w->write(std::span(r.events).subspan(i, e - i), std::span(r.imu).subspan(j, j1 - j),
-             std::span(r.triggers).subspan(k, k1 - k), horizon::events::kUnknownHostTime);
-    j = j1;
-    k = k1;
-  }
-  w->close();
+  write_batches(*w, r, 700);
   for (const auto& [what, n] : w->dropped())
     EXPECT_TRUE(kAllowedDrops.count(what)) << o.name << " dropped " << n << " " << what;
 }
 
 Rec read_rec(const fs::path& p) {
   auto r = io::open_reader(p);
-  auto a = read_all(*r);
-  EXPECT_EQ(a.last, io::ReadStatus::kEnd) << p;
-  EXPECT_TRUE(r->errors().empty()) << p << ": " << (r->errors().empty() ? "" : r->errors()[0].message());
+  Rec out = read_recording(*r);
   EXPECT_FALSE(r->skipped_event_data()) << p;
-  Rec out;
-  out.geometry = r->info().geometry;
-  out.events = std::move(a.events);
-  out.imu = std::move(a.imu);
-  out.triggers = std::move(a.triggers);
   return out;
 }
 

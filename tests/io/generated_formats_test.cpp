@@ -167,39 +167,10 @@ TEST(Aedat4, zero_size_io_header_is_a_clear_error) {
 
 // ------------------------------------------------------------------ ROS 1 bag
 
-struct Bag {
-  Bytes f;
-  static Bytes fields(std::initializer_list<std::pair<std::string, std::vector<std::byte>>> kv) {
-    Bytes h;
-    for (const auto& [k, v] : kv) {
-      h.le<std::uint32_t>(static_cast<std::uint32_t>(k.size() + 1 + v.size())).str(k).str("=").raw(v);
-    }
-    return h;
-  }
-  static std::vector<std::byte> u8(std::uint8_t v) { return {std::byte{v}}; }
-  static std::vector<std::byte> u32(std::uint32_t v) { return Bytes{}.le(v).b; }
-  static std::vector<std::byte> u64(std::uint64_t v) { return Bytes{}.le(v).b; }
-  static std::vector<std::byte> s(std::string_view v) { return Bytes{}.str(v).b; }
-  static void record(Bytes& out, const Bytes& header, const std::vector<std::byte>& data) {
-    out.le<std::uint32_t>(static_cast<std::uint32_t>(header.b.size())).raw(header.b);
-    out.le<std::uint32_t>(static_cast<std::uint32_t>(data.size())).raw(data);
-  }
-};
+namespace ros1 = horizon::test::ros1;
 
 std::vector<std::byte> event_array_msg(std::span<const Event> ev, std::uint32_t seq) {
-  Bytes m;
-  m.le<std::uint32_t>(seq)
-      .le<std::uint32_t>(static_cast<std::uint32_t>(ev.front().t_us / 1000000))
-      .le<std::uint32_t>(0);
-  m.le<std::uint32_t>(3).str("dvs");
-  m.le<std::uint32_t>(180).le<std::uint32_t>(240).le<std::uint32_t>(static_cast<std::uint32_t>(ev.size()));
-  for (const auto& e : ev) {
-    m.le<std::uint16_t>(static_cast<std::uint16_t>(e.x)).le<std::uint16_t>(static_cast<std::uint16_t>(e.y));
-    m.le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us / 1000000))
-        .le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000));
-    m.le<std::uint8_t>(e.polarity);
-  }
-  return m.b;
+  return ros1::event_array(ev, seq, static_cast<std::uint32_t>(ev.front().t_us / 1000000), "dvs");
 }
 
 std::vector<std::byte> imu_msg(std::int64_t t_us) {
@@ -220,19 +191,20 @@ std::vector<std::byte> imu_msg(std::int64_t t_us) {
 std::vector<std::byte> make_bag(const std::vector<Event>& ev, const std::string& compression, std::size_t per_msg) {
   Bytes out;
   out.str("#ROSBAG V2.0\n");
-  Bag::record(
-      out,
-      Bag::fields(
-          {{"op", Bag::u8(3)}, {"index_pos", Bag::u64(0)}, {"conn_count", Bag::u32(2)}, {"chunk_count", Bag::u32(1)}}),
-      std::vector<std::byte>(4000, std::byte{' '}));
+  ros1::record(out,
+               ros1::fields({{"op", ros1::u8(3)},
+                             {"index_pos", ros1::u64(0)},
+                             {"conn_count", ros1::u32(2)},
+                             {"chunk_count", ros1::u32(1)}}),
+               std::vector<std::byte>(4000, std::byte{' '}));
   auto conn = [](std::uint32_t id, const char* topic, const char* type, const char* md5) {
     Bytes c;
-    Bag::record(c, Bag::fields({{"op", Bag::u8(7)}, {"conn", Bag::u32(id)}, {"topic", Bag::s(topic)}}),
-                Bag::fields({{"topic", Bag::s(topic)},
-                             {"type", Bag::s(type)},
-                             {"md5sum", Bag::s(md5)},
-                             {"message_definition", Bag::s("...")}})
-                    .b);
+    ros1::record(c, ros1::fields({{"op", ros1::u8(7)}, {"conn", ros1::u32(id)}, {"topic", ros1::s(topic)}}),
+                 ros1::fields({{"topic", ros1::s(topic)},
+                               {"type", ros1::s(type)},
+                               {"md5sum", ros1::s(md5)},
+                               {"message_definition", ros1::s("...")}})
+                     .b);
     return c;
   };
   for (std::size_t chunk0 = 0; chunk0 < ev.size(); chunk0 += 4 * per_msg) {
@@ -244,10 +216,10 @@ std::vector<std::byte> make_bag(const std::vector<Event>& ev, const std::string&
     for (std::size_t i = chunk0; i < std::min(ev.size(), chunk0 + 4 * per_msg); i += per_msg) {
       const std::span<const Event> part(ev.data() + i, std::min(per_msg, ev.size() - i));
       const auto t = static_cast<std::uint64_t>(part.front().t_us);
-      Bag::record(inner, Bag::fields({{"op", Bag::u8(2)}, {"conn", Bag::u32(0)}, {"time", Bag::u64(t)}}),
-                  event_array_msg(part, static_cast<std::uint32_t>(i)));
-      Bag::record(inner, Bag::fields({{"op", Bag::u8(2)}, {"conn", Bag::u32(1)}, {"time", Bag::u64(t)}}),
-                  imu_msg(part.back().t_us));
+      ros1::record(inner, ros1::fields({{"op", ros1::u8(2)}, {"conn", ros1::u32(0)}, {"time", ros1::u64(t)}}),
+                   event_array_msg(part, static_cast<std::uint32_t>(i)));
+      ros1::record(inner, ros1::fields({{"op", ros1::u8(2)}, {"conn", ros1::u32(1)}, {"time", ros1::u64(t)}}),
+                   imu_msg(part.back().t_us));
     }
     std::vector<std::byte> data = inner.b;
     if (compression == "lz4") {
@@ -264,20 +236,21 @@ std::vector<std::byte> make_bag(const std::vector<Event>& ev, const std::string&
       c.resize(n);
       data = c;
     }
-    Bag::record(out,
-                Bag::fields({{"op", Bag::u8(5)},
-                             {"compression", Bag::s(compression)},
-                             {"size", Bag::u32(static_cast<std::uint32_t>(inner.b.size()))}}),
-                data);
-    Bag::record(out,
-                Bag::fields({{"op", Bag::u8(4)}, {"ver", Bag::u32(1)}, {"conn", Bag::u32(0)}, {"count", Bag::u32(0)}}),
-                {});
+    ros1::record(out,
+                 ros1::fields({{"op", ros1::u8(5)},
+                               {"compression", ros1::s(compression)},
+                               {"size", ros1::u32(static_cast<std::uint32_t>(inner.b.size()))}}),
+                 data);
+    ros1::record(
+        out,
+        ros1::fields({{"op", ros1::u8(4)}, {"ver", ros1::u32(1)}, {"conn", ros1::u32(0)}, {"count", ros1::u32(0)}}),
+        {});
   }
   const std::uint64_t index_pos = out.b.size();
   std::memcpy(out.b.data() + 13 + 4 + 8 + 4 + 10, &index_pos, 8);  // bag header field index_pos
   out.raw(conn(0, "/dvs/events", "dvs_msgs/EventArray", "5e8beee5a6c107e504c2e78903c224b8").b);
   out.raw(conn(1, "/dvs/imu", "sensor_msgs/Imu", "6a62c6daae103f4ff57a132d6f95cec2").b);
-  Bag::record(out, Bag::fields({{"op", Bag::u8(6)}, {"ver", Bag::u32(1)}}), {});
+  ros1::record(out, ros1::fields({{"op", ros1::u8(6)}, {"ver", ros1::u32(1)}}), {});
   return out.b;
 }
 

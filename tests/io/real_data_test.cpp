@@ -96,14 +96,17 @@ TEST_P(RealData, decodes_exact_readme_counts) {
   EXPECT_EQ(reader->violations().count("non_monotonic_time"), 0u) << p;
 }
 
-std::string name_of(const ::testing::TestParamInfo<Expected>& i) {
+// A test name from a recording's path: its first 60 characters with every one that is not a
+// letter or digit as '_', and the case's index.
+template <class P>
+std::string name_of(const ::testing::TestParamInfo<P>& i) {
   std::string n = i.param.path;
   for (auto& c : n)
     if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
   return n.substr(0, 60) + "_" + std::to_string(i.index);
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedData, RealData, ::testing::ValuesIn(kFiles), name_of);
+INSTANTIATE_TEST_SUITE_P(SharedData, RealData, ::testing::ValuesIn(kFiles), name_of<Expected>);
 
 // From ../shared/data/README.md ("Measured details"): first and last polarity-event time [µs]
 // and the x and y ranges (ECD times rounded to the nearest µs, as the reader does).
@@ -191,14 +194,7 @@ TEST_P(RealDataSpan, first_last_time_and_address_ranges_match_the_readme) {
   EXPECT_EQ(y1, e.y_max) << p;
 }
 
-std::string span_name(const ::testing::TestParamInfo<Span>& i) {
-  std::string n = i.param.path;
-  for (auto& c : n)
-    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
-  return n.substr(0, 60) + "_" + std::to_string(i.index);
-}
-
-INSTANTIATE_TEST_SUITE_P(SharedData, RealDataSpan, ::testing::ValuesIn(kSpans), span_name);
+INSTANTIATE_TEST_SUITE_P(SharedData, RealDataSpan, ::testing::ValuesIn(kSpans), name_of<Span>);
 
 TEST(RealData, davis240_first_last_times_and_imu_tail) {
   const fs::path p = fs::path(HORIZON_SHARED_DATA_DIR) / "davis240c/IMU_translBoxes.aedat";

@@ -1,19 +1,24 @@
-// tests/io/test_util.hpp — helpers shared by the io tests: temp files, readers to vectors.
+// tests/io/test_util.hpp — helpers shared by the io tests: temp files, readers to vectors,
+// recordings written in batches and read back.
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "byte_builder.hpp"
 #include "horizon/io/event_reader.hpp"
+#include "horizon/io/writer.hpp"
 
 namespace iotest {
 
@@ -80,30 +85,65 @@ inline std::vector<Event> random_events(std::size_t n, int w, int h, std::uint64
   return v;
 }
 
-// Little-endian byte builder.
-struct Bytes {
-  std::vector<std::byte> b;
-  template <class T>
-  Bytes& le(T v) {
-    const auto at = b.size();
-    b.resize(at + sizeof(T));
-    std::memcpy(b.data() + at, &v, sizeof(T));
-    return *this;
-  }
-  template <class T>
-  Bytes& be(T v) {
-    for (int i = static_cast<int>(sizeof(T)) - 1; i >= 0; --i)
-      b.push_back(static_cast<std::byte>((static_cast<std::uint64_t>(v) >> (8 * i)) & 0xFF));
-    return *this;
-  }
-  Bytes& str(std::string_view s) {
-    for (char c : s) b.push_back(static_cast<std::byte>(c));
-    return *this;
-  }
-  Bytes& raw(const std::vector<std::byte>& o) {
-    b.insert(b.end(), o.begin(), o.end());
-    return *this;
-  }
+/// A whole recording in memory.
+struct Recording {
+  horizon::events::SensorGeometry geometry{240, 180};
+  std::vector<Event> events;
+  std::vector<horizon::io::ImuSample> imu;
+  std::vector<horizon::io::TriggerEvent> triggers;
 };
+
+/// IMU samples from `from` (every `step_us`, before `to`) with values on jAER's AEDAT 2.0 grid
+/// (k/8192 g, k/65.5 °/s, k/340 + 35 °C), so that every format, AEDAT 2.0's int16 words
+/// included, holds them exactly.
+inline std::vector<horizon::io::ImuSample> grid_imu(std::int64_t from, std::int64_t to, std::int64_t step_us,
+                                                    std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::vector<horizon::io::ImuSample> v;
+  for (std::int64_t t = from; t < to; t += step_us) {
+    horizon::io::ImuSample s;
+    s.t_us = t;
+    for (std::size_t k = 0; k < 3; ++k) {
+      s.accel_g[k] = static_cast<float>(static_cast<int>(rng() % 60000) - 30000) / 8192.0f;
+      s.gyro_dps[k] = static_cast<float>(static_cast<double>(static_cast<int>(rng() % 60000) - 30000) / 65.5);
+    }
+    s.temperature_c = static_cast<float>(static_cast<double>(static_cast<int>(rng() % 2000) - 1000) / 340.0 + 35.0);
+    v.push_back(s);
+  }
+  return v;
+}
+
+/// Feeds a recording to a writer in batches of `batch` events, each with the IMU samples and
+/// triggers of its time span, and closes it.
+inline void write_batches(horizon::io::RecordingWriter& w, const Recording& r, std::size_t batch) {
+  std::size_t j = 0, k = 0;
+  for (std::size_t i = 0; i < r.events.size(); i += batch) {
+    const std::size_t e = std::min(r.events.size(), i + batch);
+    const std::int64_t until = e == r.events.size() ? INT64_MAX : r.events[e].t_us;
+    std::size_t j1 = j, k1 = k;
+    while (j1 < r.imu.size() && r.imu[j1].t_us < until) ++j1;
+    while (k1 < r.triggers.size() && r.triggers[k1].t_us < until) ++k1;
+    w.write(std::span(r.events).subspan(i, e - i), std::span(r.imu).subspan(j, j1 - j),
+            std::span(r.triggers).subspan(k, k1 - k), horizon::events::kUnknownHostTime);
+    j = j1;
+    k = k1;
+  }
+  w.close();
+}
+
+/// Everything a reader gives, which must read to its end without an error.
+inline Recording read_recording(horizon::io::EventReader& r) {
+  auto a = read_all(r);
+  EXPECT_EQ(a.last, horizon::io::ReadStatus::kEnd) << r.info().file;
+  EXPECT_TRUE(r.errors().empty()) << r.info().file << ": " << (r.errors().empty() ? "" : r.errors()[0].message());
+  Recording out;
+  out.geometry = r.info().geometry;
+  out.events = std::move(a.events);
+  out.imu = std::move(a.imu);
+  out.triggers = std::move(a.triggers);
+  return out;
+}
+
+using Bytes = horizon::test::ByteBuilder;
 
 }  // namespace iotest

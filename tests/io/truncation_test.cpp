@@ -73,44 +73,19 @@ std::vector<Sample> samples() {
     v.push_back(std::move(s));
   }
   {  // ROS 1 bag, hand-built: bag header record, one uncompressed chunk, no index section.
-    Bytes out;
-    auto fields = [](std::initializer_list<std::pair<std::string, std::vector<std::byte>>> kv) {
-      Bytes h;
-      for (const auto& [k, val] : kv)
-        h.le<std::uint32_t>(static_cast<std::uint32_t>(k.size() + 1 + val.size())).str(k).str("=").raw(val);
-      return h;
-    };
-    auto record = [](Bytes& o, const Bytes& h, const std::vector<std::byte>& data) {
-      o.le<std::uint32_t>(static_cast<std::uint32_t>(h.b.size())).raw(h.b);
-      o.le<std::uint32_t>(static_cast<std::uint32_t>(data.size())).raw(data);
-    };
-    const std::vector<std::byte> op2{std::byte{2}}, op3{std::byte{3}}, op5{std::byte{5}}, op7{std::byte{7}};
+    using namespace horizon::test::ros1;
     Bytes inner;
-    record(inner, fields({{"op", op7}, {"conn", Bytes{}.le<std::uint32_t>(0).b}, {"topic", Bytes{}.str("/e").b}}),
-           fields({{"topic", Bytes{}.str("/e").b},
-                   {"type", Bytes{}.str("dvs_msgs/EventArray").b},
-                   {"md5sum", Bytes{}.str("*").b}})
-               .b);
-    Bytes m;
+    record(inner, fields({{"op", u8(7)}, {"conn", u32(0)}, {"topic", s("/e")}}),
+           fields({{"topic", s("/e")}, {"type", s("dvs_msgs/EventArray")}, {"md5sum", s("*")}}).b);
     const auto ev = some_events(240, 180, 5000);
-    m.le<std::uint32_t>(1).le<std::uint32_t>(0).le<std::uint32_t>(0).le<std::uint32_t>(0);
-    m.le<std::uint32_t>(180).le<std::uint32_t>(240).le<std::uint32_t>(static_cast<std::uint32_t>(ev.size()));
-    for (const auto& e : ev)
-      m.le<std::uint16_t>(static_cast<std::uint16_t>(e.x))
-          .le<std::uint16_t>(static_cast<std::uint16_t>(e.y))
-          .le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us / 1000000))
-          .le<std::uint32_t>(static_cast<std::uint32_t>(e.t_us % 1000000 * 1000))
-          .le<std::uint8_t>(e.polarity);
-    record(inner,
-           fields({{"op", op2}, {"conn", Bytes{}.le<std::uint32_t>(0).b}, {"time", Bytes{}.le<std::uint64_t>(1).b}}),
-           m.b);
+    record(inner, fields({{"op", u8(2)}, {"conn", u32(0)}, {"time", u64(1)}}), event_array(ev, 1, 0));
+    Bytes out;
     out.str("#ROSBAG V2.0\n");
-    record(out, fields({{"op", op3}, {"index_pos", Bytes{}.le<std::uint64_t>(0).b}}), {});
-    record(out,
-           fields({{"op", op5},
-                   {"compression", Bytes{}.str("none").b},
-                   {"size", Bytes{}.le<std::uint32_t>(static_cast<std::uint32_t>(inner.b.size())).b}}),
-           inner.b);
+    record(out, fields({{"op", u8(3)}, {"index_pos", u64(0)}}), {});
+    record(
+        out,
+        fields({{"op", u8(5)}, {"compression", s("none")}, {"size", u32(static_cast<std::uint32_t>(inner.b.size()))}}),
+        inner.b);
     v.push_back({"rosbag1", out.b});
   }
   {  // Prophesee DAT version 2: '%' lines, event type and size bytes, 8-byte records.

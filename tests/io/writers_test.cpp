@@ -18,30 +18,13 @@ using namespace iotest;
 namespace io = horizon::io;
 using io::OutputFormat;
 
-struct Rec {
-  horizon::events::SensorGeometry geometry{240, 180};
-  std::vector<Event> events;
-  std::vector<io::ImuSample> imu;
-  std::vector<io::TriggerEvent> triggers;
-};
+using Rec = Recording;
 
-// IMU values on jAER's AEDAT 2.0 grid (k/8192 g, k/65.5 °/s, k/340 + 35 °C) so that every
-// format, including AEDAT 2.0's int16 words, can hold them exactly.
 Rec synthetic(int w, int h, std::size_t n, std::uint64_t seed, std::int64_t t0) {
   Rec r;
   r.geometry = {static_cast<std::uint16_t>(w), static_cast<std::uint16_t>(h)};
   r.events = random_events(n, w, h, seed, t0);
-  std::mt19937_64 rng(seed + 1);
-  for (std::int64_t t = r.events.front().t_us; t < r.events.back().t_us; t += 997) {
-    io::ImuSample s;
-    s.t_us = t;
-    for (std::size_t k = 0; k < 3; ++k) {
-      s.accel_g[k] = static_cast<float>(static_cast<int>(rng() % 60000) - 30000) / 8192.0f;
-      s.gyro_dps[k] = static_cast<float>(static_cast<double>(static_cast<int>(rng() % 60000) - 30000) / 65.5);
-    }
-    s.temperature_c = static_cast<float>(static_cast<double>(static_cast<int>(rng() % 2000) - 1000) / 340.0 + 35.0);
-    r.imu.push_back(s);
-  }
+  r.imu = grid_imu(r.events.front().t_us, r.events.back().t_us, 997, seed + 1);
   for (std::int64_t t = r.events.front().t_us + 13; t < r.events.back().t_us; t += 4321)
     r.triggers.push_back({t, 0, static_cast<std::uint8_t>((t / 4321) & 1)});
   return r;
@@ -53,35 +36,10 @@ void write_rec(const Rec& r, OutputFormat f, const fs::path& p, const std::strin
   o.geometry = r.geometry;
   o.camera = "DAVIS240C";
   o.layout = layout;
-  auto w = io::open_writer(f, p, o);
-  // Feed in batches, each batch holding the IMU samples and triggers of its time span.
-  std::size_t j = 0, k = 0;
-  for (std::size_t i = 0; i < r.events.size(); i += batch) {
-    const std::size_t e = std::min(r.events.size(), i + batch);
-    const std::int64_t until = e == r.events.size() ? INT64_MAX : r.events[e].t_us;
-    std::size_t j1 = j, k1 = k;
-    while (j1 < r.imu.size() && r.imu[j1].t_us < until) ++j1;
-    while (k1 < r.triggers.size() && r.triggers[k1].t_us < until) ++k1;
-    w->write(std::span(r.events).subspan(i, e - i), std::span(r.imu).subspan(j, j1 - j),
-             std::span(r.triggers).subspan(k, k1 - k), horizon::events::kUnknownHostTime);
-    j = j1;
-    k = k1;
-  }
-  w->close();
+  write_batches(*io::open_writer(f, p, o), r, batch);
 }
 
-Rec read_rec(const fs::path& p) {
-  auto r = io::open_reader(p);
-  auto a = read_all(*r);
-  EXPECT_EQ(a.last, io::ReadStatus::kEnd) << p;
-  EXPECT_TRUE(r->errors().empty()) << p << ": " << (r->errors().empty() ? "" : r->errors()[0].message());
-  Rec out;
-  out.geometry = r->info().geometry;
-  out.events = std::move(a.events);
-  out.imu = std::move(a.imu);
-  out.triggers = std::move(a.triggers);
-  return out;
-}
+Rec read_rec(const fs::path& p) { return read_recording(*io::open_reader(p)); }
 
 bool same_imu(const io::ImuSample& a, const io::ImuSample& b) {
   return a.t_us == b.t_us && a.accel_g == b.accel_g && a.gyro_dps == b.gyro_dps &&
@@ -255,11 +213,10 @@ TEST(TextWriter, keeps_events_and_reports_dropped_imu_and_triggers) {
   EXPECT_TRUE(a.events == r.events);
 }
 
-TEST(Writers, a_to_b_to_a_chains_are_exact) {
+// r written as A, read and written as B, read and written as A again: exactly r, for every
+// ordered pair of the formats.
+void expect_chains_exact(const Rec& r, const std::vector<std::pair<OutputFormat, std::string>>& formats) {
   const auto d = temp_dir();
-  const auto r = synthetic(240, 180, 20000, 9, 123456);
-  const std::vector<std::pair<OutputFormat, std::string>> formats = {{OutputFormat::kAedat2, ".aedat"},
-                                                                     {OutputFormat::kAedat4, ".aedat4"}};
   for (const auto& [fa, ea] : formats)
     for (const auto& [fb, eb] : formats) {
       const auto pa = d / ("a" + ea), pb = d / ("b" + eb), pa2 = d / ("a2" + ea);
@@ -271,25 +228,23 @@ TEST(Writers, a_to_b_to_a_chains_are_exact) {
     }
 }
 
+TEST(Writers, a_to_b_to_a_chains_are_exact) {
+  const auto r = synthetic(240, 180, 20000, 9, 123456);
+  const std::vector<std::pair<OutputFormat, std::string>> formats = {{OutputFormat::kAedat2, ".aedat"},
+                                                                     {OutputFormat::kAedat4, ".aedat4"}};
+  expect_chains_exact(r, formats);
+}
+
 // The formats that hold events, IMU samples without temperature and channel-0 triggers alike:
 // AEDAT 4.0, HDF5 and ROS 2 bags (sqlite3 and MCAP, libcaer), every ordered pair A → B → A.
 TEST(Writers, a_to_b_to_a_chains_with_ros_bags_and_hdf5_are_exact) {
-  const auto d = temp_dir();
   auto r = synthetic(346, 260, 20000, 10, 1'700'000'000'000'000);
   for (auto& s : r.imu) s.temperature_c = NAN;
   const std::vector<std::pair<OutputFormat, std::string>> formats = {{OutputFormat::kAedat4, ".aedat4"},
                                                                      {OutputFormat::kHdf5, ".h5"},
                                                                      {OutputFormat::kRosBag2Sqlite, ".db3"},
                                                                      {OutputFormat::kRosBag2Mcap, ".mcap"}};
-  for (const auto& [fa, ea] : formats)
-    for (const auto& [fb, eb] : formats) {
-      const auto pa = d / ("a" + ea), pb = d / ("b" + eb), pa2 = d / ("a2" + ea);
-      for (const auto& p : {pa, pb, pa2}) fs::remove(p);
-      write_rec(r, fa, pa);
-      write_rec(read_rec(pa), fb, pb);
-      write_rec(read_rec(pb), fa, pa2);
-      expect_same(r, read_rec(pa2));
-    }
+  expect_chains_exact(r, formats);
 }
 
 TEST(OutputFormats, extensions_name_formats) {
