@@ -217,26 +217,17 @@ std::vector<Case> cases(Mode mode) {
   }
   std::size_t rot = 0;  // streams taken in turn by the variations below
   auto next = [&] { return rot++; };
-  for (std::size_t n : {1U, 8U, 40U, 160U, 300U, 640U, 1100U}) {
-    add(
-        "window_events=" + std::to_string(n), [n](EstimatorConfig& c) { c.window_events = n; }, next());
-  }
-  for (std::int64_t w : {500, 1000, 10000}) {
-    add(
-        "window_us=" + std::to_string(w), [w](EstimatorConfig& c) { c.window_us = w; }, next());
-  }
-  for (double r : {2.0, 3.5, 8.0}) {
-    add(
-        "rho_bin_px=" + std::to_string(r), [r](EstimatorConfig& c) { c.rho_bin_px = r; }, next());
-  }
-  for (double t : {1.0, 2.5, 7.5, 12.0, 45.0}) {
-    add(
-        "theta_bin_deg=" + std::to_string(t), [t](EstimatorConfig& c) { c.theta_bin_deg = t; }, next());
-  }
-  for (int v : {1, 10, 25, 60, 90}) {
-    add(
-        "min_votes=" + std::to_string(v), [v](EstimatorConfig& c) { c.min_votes = v; }, next());
-  }
+  // One case per value of one field, "field=value", on the streams in turn.
+  auto sweep = [&]<class T, class F>(const char* name, F EstimatorConfig::*field, std::initializer_list<T> values) {
+    for (T v : values)
+      add(
+          std::string(name) + "=" + std::to_string(v), [field, v](EstimatorConfig& c) { c.*field = v; }, next());
+  };
+  sweep("window_events", &EstimatorConfig::window_events, {1U, 8U, 40U, 160U, 300U, 640U, 1100U});
+  sweep("window_us", &EstimatorConfig::window_us, {500, 1000, 10000});
+  sweep("rho_bin_px", &EstimatorConfig::rho_bin_px, {2.0, 3.5, 8.0});
+  sweep("theta_bin_deg", &EstimatorConfig::theta_bin_deg, {1.0, 2.5, 7.5, 12.0, 45.0});
+  sweep("min_votes", &EstimatorConfig::min_votes, {1, 10, 25, 60, 90});
   add(
       "q,r", [](EstimatorConfig& c) { c.q_angle = 0.1, c.q_rate = 100.0, c.r_meas = 2.0; }, next());
   add(
@@ -261,19 +252,9 @@ std::vector<Case> cases(Mode mode) {
       "slow/theta_bin_deg=1", [](EstimatorConfig& c) { c.min_votes = 4, c.window_us = 20000, c.theta_bin_deg = 1.0; },
       creep5);
   if (refined) {
-    for (double g : {5.0, 10.0, 45.0, 90.0}) {
-      add(
-          "gate_deg=" + std::to_string(g), [g](EstimatorConfig& c) { c.gate_deg = g; }, next());
-    }
-    for (int r : {1, 3, 100}) {
-      add(
-          "reacquire_ticks=" + std::to_string(r), [r](EstimatorConfig& c) { c.reacquire_ticks = r; }, next());
-    }
-    for (double l : {-500.0, 250.0, 3000.0}) {
-      add(
-          "latency_compensation_us=" + std::to_string(l), [l](EstimatorConfig& c) { c.latency_compensation_us = l; },
-          next());
-    }
+    sweep("gate_deg", &EstimatorConfig::gate_deg, {5.0, 10.0, 45.0, 90.0});
+    sweep("reacquire_ticks", &EstimatorConfig::reacquire_ticks, {1, 3, 100});
+    sweep("latency_compensation_us", &EstimatorConfig::latency_compensation_us, {-500.0, 250.0, 3000.0});
     for (std::size_t s = 0; s < n_streams; ++s) {
       add(
           std::string("no_polarity/") + streams()[s].name,
@@ -284,23 +265,10 @@ std::vector<Case> cases(Mode mode) {
           std::string("no_split_polarity/") + streams()[s].name,
           [](EstimatorConfig& c) { c.refine_split_polarity = false; }, s);
     }
-    for (double t : {1.0, 4.0}) {
-      add(
-          "refine_inlier_px=" + std::to_string(t), [t](EstimatorConfig& c) { c.refine_inlier_px = t; }, next());
-    }
-    for (double f : {0.1, 1.0}) {
-      add(
-          "refine_candidate_fraction=" + std::to_string(f),
-          [f](EstimatorConfig& c) { c.refine_candidate_fraction = f; }, next());
-    }
-    for (int m : {3, 50}) {
-      add(
-          "refine_min_inliers=" + std::to_string(m), [m](EstimatorConfig& c) { c.refine_min_inliers = m; }, next());
-    }
-    for (double g : {0.0, 0.5}) {
-      add(
-          "refine_offset_gain=" + std::to_string(g), [g](EstimatorConfig& c) { c.refine_offset_gain = g; }, next());
-    }
+    sweep("refine_inlier_px", &EstimatorConfig::refine_inlier_px, {1.0, 4.0});
+    sweep("refine_candidate_fraction", &EstimatorConfig::refine_candidate_fraction, {0.1, 1.0});
+    sweep("refine_min_inliers", &EstimatorConfig::refine_min_inliers, {3, 50});
+    sweep("refine_offset_gain", &EstimatorConfig::refine_offset_gain, {0.0, 0.5});
     add(
         "polarity_tuning",
         [](EstimatorConfig& c) {
@@ -316,28 +284,11 @@ std::vector<Case> cases(Mode mode) {
         "r_fit_slow", [](EstimatorConfig& c) { c.r_meas_min = 1e-3, c.r_fit_scale = 2.0; }, stream_index("creep30"));
     add(
         "r_fit_big", [](EstimatorConfig& c) { c.r_meas_min = 10.0, c.r_fit_scale = 100.0; }, next());
-    for (double b : {1.0, 8.0}) {
-      add(
-          "line_band_px=" + std::to_string(b), [b](EstimatorConfig& c) { c.line_band_px = b; }, next());
-    }
-    for (std::size_t n : {8U, 64U, 2000U}) {
-      add(
-          "line_memory_events=" + std::to_string(n), [n](EstimatorConfig& c) { c.line_memory_events = n; }, next());
-    }
-    for (std::int64_t us : {5000, 200000}) {
-      add(
-          "line_memory_us=" + std::to_string(us), [us](EstimatorConfig& c) { c.line_memory_us = us; }, next());
-    }
-    for (int b : {40, 80}) {
-      add(
-          "line_memory_below_inliers=" + std::to_string(b),
-          [b](EstimatorConfig& c) { c.line_memory_below_inliers = b; }, next());
-    }
-    for (int m : {1, 20}) {
-      add(
-          "line_memory_after_misses=" + std::to_string(m), [m](EstimatorConfig& c) { c.line_memory_after_misses = m; },
-          next());
-    }
+    sweep("line_band_px", &EstimatorConfig::line_band_px, {1.0, 8.0});
+    sweep("line_memory_events", &EstimatorConfig::line_memory_events, {8U, 64U, 2000U});
+    sweep("line_memory_us", &EstimatorConfig::line_memory_us, {5000, 200000});
+    sweep("line_memory_below_inliers", &EstimatorConfig::line_memory_below_inliers, {40, 80});
+    sweep("line_memory_after_misses", &EstimatorConfig::line_memory_after_misses, {1, 20});
     add(
         "no_fit_rate", [](EstimatorConfig& c) { c.line_memory_fit_rate = false; }, next());
     add(

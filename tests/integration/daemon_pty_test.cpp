@@ -107,6 +107,17 @@ class DaemonPty : public ::testing::Test {
     ADD_FAILURE() << "daemon did not exit within " << timeout_s << " s\n" << slurp(dir_ / "err.txt");
     return status;
   }
+  // Reads frames in steps of 200 ms, from `first` after start_t, until more than n have come
+  // (start-up under ASan on a loaded machine can be slow), at most until start_t + cap.
+  Received frames_until(pid_t pid, Clock::time_point start_t, std::size_t n, std::chrono::milliseconds first,
+                        std::chrono::seconds cap) {
+    horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
+    Received r;
+    for (auto until = start_t + first; r.frames.size() <= n && until < start_t + cap;
+         until += std::chrono::milliseconds(200))
+      read_frames(pty_.master, pid, start_t, until, r, parser, nullptr);
+    return r;
+  }
   Pty pty_;
   fs::path dir_;
 };
@@ -177,14 +188,9 @@ TEST_F(DaemonPty, packet_trigger_rate_is_limited_and_above_tick_rate) {
   const auto start_t = Clock::now();
   const pid_t pid = start("packet");
   ASSERT_GT(pid, 0);
-  horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
-  Received r;
-  // Read until 600 frames have come (start-up under ASan on a loaded machine can
-  // take more than a second), at most 10 s. SIGTERM only after frames flow: sent
-  // before the daemon has installed its handlers, it would just kill it.
-  for (auto until = start_t + std::chrono::milliseconds(1500);
-       r.frames.size() <= 600U && until < start_t + std::chrono::seconds(10); until += std::chrono::milliseconds(200))
-    read_frames(pty_.master, pid, start_t, until, r, parser, nullptr);
+  // SIGTERM only after frames flow: sent before the daemon has installed its handlers, it
+  // would just kill it.
+  const Received r = frames_until(pid, start_t, 600, std::chrono::milliseconds(1500), std::chrono::seconds(10));
   ::kill(pid, SIGTERM);
   const int status = wait_exit(pid, 10);
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0) << " after "
@@ -202,12 +208,7 @@ TEST_F(DaemonPty, hang_up_reports_link_down_and_daemon_keeps_running_then_exits_
   const auto start_t = Clock::now();
   const pid_t pid = start("tick");
   ASSERT_GT(pid, 0);
-  horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
-  Received r;
-  // Read until the link has carried 100 frames (start-up is slow under ASan), at most 8 s.
-  for (auto until = start_t + std::chrono::milliseconds(800);
-       r.frames.size() <= 100U && until < start_t + std::chrono::seconds(8); until += std::chrono::milliseconds(200))
-    read_frames(pty_.master, pid, start_t, until, r, parser, nullptr);
+  const Received r = frames_until(pid, start_t, 100, std::chrono::milliseconds(800), std::chrono::seconds(8));
   ASSERT_GT(r.frames.size(), 100U);
   ::close(pty_.master);  // the "flight controller" goes away: slave reads/writes now fail
   pty_.master = -1;

@@ -9,6 +9,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -91,47 +93,58 @@ std::vector<hp::MotorFrame> parse_motor(const std::vector<std::uint8_t>& bytes) 
   return out;
 }
 
+// A UartSink on a fresh pty whose master end (fc) plays the flight controller; the sink is
+// stopped and the link removed after each test.
+class UartSinkPty : public ::testing::Test {
+ protected:
+  UartSink& open(const char* tag, UartSinkConfig config = {}) {
+    link = temp_link(tag);
+    fc = std::make_unique<FakeFc>(link);
+    config.device = link.string();
+    return sink_.emplace(io, config);
+  }
+  void TearDown() override {
+    if (sink_) sink_->stop();
+    if (!link.empty()) fs::remove(link);
+  }
+  fs::path link;
+  std::unique_ptr<FakeFc> fc;
+  boost::asio::io_context io;
+
+ private:
+  std::optional<UartSink> sink_;
+};
+
 }  // namespace
 
-TEST(UartSink, frames_written_match_the_commands) {
-  const auto link = temp_link("match");
-  FakeFc fc(link);
-  boost::asio::io_context io;
-  UartSink sink(io, UartSinkConfig{.device = link.string()});
+TEST_F(UartSinkPty, frames_written_match_the_commands) {
+  UartSink& sink = open("match");
   sink.start();
   ASSERT_TRUE(sink.is_open());
-  std::vector<hp::MotorFrame> got;
-  for (int i = 0; i < 50; ++i) {
+  const auto command = [](int i) {
     hp::MotorCommand c;
     c.armed = true;
     c.duty[0] = static_cast<float>(i) / 50.0F;
     c.duty[1] = 1.0F - static_cast<float>(i) / 50.0F;
-    sink.send(c);
+    return c;
+  };
+  std::vector<hp::MotorFrame> got;
+  for (int i = 0; i < 50; ++i) {
+    sink.send(command(i));
     ASSERT_TRUE(run_until(io, [&] { return !sink.write_in_flight(); }));
-    const auto f = parse_motor(fc.read_all());
+    const auto f = parse_motor(fc->read_all());
     got.insert(got.end(), f.begin(), f.end());
   }
   ASSERT_EQ(got.size(), 50U);
-  for (int i = 0; i < 50; ++i) {
-    hp::MotorCommand c;
-    c.armed = true;
-    c.duty[0] = static_cast<float>(i) / 50.0F;
-    c.duty[1] = 1.0F - static_cast<float>(i) / 50.0F;
-    EXPECT_EQ(got[i], hp::make_motor_frame(c, static_cast<std::uint8_t>(i))) << i;
-  }
+  for (int i = 0; i < 50; ++i) EXPECT_EQ(got[i], hp::make_motor_frame(command(i), static_cast<std::uint8_t>(i))) << i;
   EXPECT_EQ(sink.counters().frames_sent, 50U);
   EXPECT_EQ(sink.counters().writes_completed, 50U);
   EXPECT_EQ(sink.counters().bytes_written, 500U);
   EXPECT_EQ(sink.counters().dropped_older, 0U);
-  sink.stop();
-  fs::remove(link);
 }
 
-TEST(UartSink, full_queue_drops_the_older_command_not_the_newer) {
-  const auto link = temp_link("drop");
-  FakeFc fc(link);
-  boost::asio::io_context io;
-  UartSink sink(io, UartSinkConfig{.device = link.string()});
+TEST_F(UartSinkPty, full_queue_drops_the_older_command_not_the_newer) {
+  UartSink& sink = open("drop");
   sink.start();
   ASSERT_TRUE(sink.is_open());
   // Without running the loop, A is in flight, B waits, C replaces B, D replaces C.
@@ -145,20 +158,15 @@ TEST(UartSink, full_queue_drops_the_older_command_not_the_newer) {
   }
   EXPECT_EQ(sink.counters().dropped_older, 2U);
   ASSERT_TRUE(run_until(io, [&] { return sink.counters().writes_completed == 2; }));
-  const auto got = parse_motor(fc.read_all());
+  const auto got = parse_motor(fc->read_all());
   ASSERT_EQ(got.size(), 2U);
   EXPECT_EQ(got[0].value[0], 100);  // the one already in flight
   EXPECT_EQ(got[1].value[0], 400);  // the newest
   EXPECT_EQ(sink.next_seq(), 5);
-  sink.stop();
-  fs::remove(link);
 }
 
-TEST(UartSink, telemetry_is_parsed_and_garbage_counted) {
-  const auto link = temp_link("telem");
-  FakeFc fc(link);
-  boost::asio::io_context io;
-  UartSink sink(io, UartSinkConfig{.device = link.string()});
+TEST_F(UartSinkPty, telemetry_is_parsed_and_garbage_counted) {
+  UartSink& sink = open("telem");
   std::vector<hp::TelemetryFrame> seen;
   sink.on_telemetry([&](const horizon::runtime::TelemetrySample& s) { seen.push_back(s.frame); });
   sink.start();
@@ -168,28 +176,23 @@ TEST(UartSink, telemetry_is_parsed_and_garbage_counted) {
   t.last_seq = 9;
   const auto b = hp::encode_telemetry_frame(t);
   const std::uint8_t junk[] = {0x00, 0xA5, 0x11, 0xA5, 0x5B, 0x01};
-  fc.write(junk, sizeof junk);
-  fc.write(b.bytes, b.size());
-  fc.write(b.bytes, 7);  // split frame
+  fc->write(junk, sizeof junk);
+  fc->write(b.bytes, b.size());
+  fc->write(b.bytes, 7);  // split frame
   ASSERT_TRUE(run_until(io, [&] { return sink.counters().bytes_read >= sizeof junk + b.size() + 7; }));
-  fc.write(b.bytes + 7, b.size() - 7);
+  fc->write(b.bytes + 7, b.size() - 7);
   ASSERT_TRUE(run_until(io, [&] { return seen.size() == 2; }));
   EXPECT_EQ(seen[0], t);
   EXPECT_EQ(seen[1], t);
   ASSERT_TRUE(sink.last_telemetry().has_value());
   EXPECT_GT(sink.last_telemetry()->host_ns, 0);
   EXPECT_GT(sink.telemetry_parser_counters().garbage_bytes, 0U);
-  sink.stop();
-  fs::remove(link);
 }
 
-TEST(UartSink, reopens_after_the_pty_closes) {
-  const auto link = temp_link("reopen");
-  auto fc = std::make_unique<FakeFc>(link);
-  boost::asio::io_context io;
-  UartSink sink(io, UartSinkConfig{.device = link.string(),
-                                   .reopen_initial = std::chrono::milliseconds(5),
-                                   .reopen_max = std::chrono::milliseconds(40)});
+TEST_F(UartSinkPty, reopens_after_the_pty_closes) {
+  UartSink& sink = open("reopen", UartSinkConfig{.device = {},
+                                                 .reopen_initial = std::chrono::milliseconds(5),
+                                                 .reopen_max = std::chrono::milliseconds(40)});
   std::vector<bool> link_events;
   sink.on_link([&](bool up, std::error_code) { link_events.push_back(up); });
   sink.start();
@@ -221,22 +224,15 @@ TEST(UartSink, reopens_after_the_pty_closes) {
   EXPECT_TRUE(link_events.front());
   EXPECT_FALSE(link_events[1]);
   EXPECT_TRUE(link_events.back());
-  sink.stop();
-  fs::remove(link);
 }
 
-TEST(UartSink, oversized_raw_payload_is_refused) {
-  const auto link = temp_link("big");
-  FakeFc fc(link);
-  boost::asio::io_context io;
-  UartSink sink(io, UartSinkConfig{.device = link.string(), .max_raw_bytes = 16});
+TEST_F(UartSinkPty, oversized_raw_payload_is_refused) {
+  UartSink& sink = open("big", UartSinkConfig{.device = {}, .max_raw_bytes = 16});
   sink.start();
   std::vector<std::uint8_t> big(17, 0x55);
   EXPECT_EQ(sink.send_raw(big), horizon::runtime::SerialError::kFrameTooLarge);
   EXPECT_EQ(sink.counters().dropped_too_large, 1U);
   EXPECT_FALSE(sink.send_raw(std::span<const std::uint8_t>(big.data(), 16)));
-  sink.stop();
-  fs::remove(link);
 }
 
 TEST(UartSink, missing_device_retries_without_throwing) {
