@@ -1,11 +1,10 @@
 // python/src/simulating.cpp — horizon.simulate(): `horizon sim` returning arrays.
 //
-// The settings are built as `horizon sim` builds them (defaults → config TOML →
-// options, finalised by the same cli::load_sim_toml / finalize_sim_settings, with
-// the flags' checks and messages), then runtime::SimLoop runs with the GIL
-// released. Returned: the events the estimator received (and the packets they came
-// in), every TickRecord as the per-tick log (the columns of `horizon sim --log`),
-// the truth columns, and the summary of `horizon sim --json`.
+// The settings are built by `horizon sim`'s own cli::sim_settings (defaults → preset →
+// config TOML → options, finalised and checked, with the flags' messages), then
+// runtime::SimLoop runs with the GIL released; the summary is cli::sim_summary_json's. Returned: the events the
+// estimator received (and the packets they came in), every TickRecord as the per-tick log (the columns of `horizon sim
+// --log`), the truth columns, and the summary of `horizon sim --json`.
 #include <chrono>
 #include <optional>
 
@@ -80,103 +79,30 @@ py::dtype packet_dtype() {
   return *dt;
 }
 
-struct SimOptions {
-  std::string scenario = "step";
-  std::optional<std::string> mode, loop, feedback, transport, fc, config;
-  std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
-  std::optional<std::uint64_t> seed;
-};
-
-/// `horizon sim`'s settings: defaults → config TOML → options, finalised (UsageError / InputError).
-cli::SimSettings sim_settings(const SimOptions& fl) {
-  using cli::at_least;
-  using cli::choose;
-  cli::SimSettings st;
-  try {
-    st.scenario.scenario = runtime::parse_scenario(fl.scenario);
-  } catch (const std::invalid_argument& e) {
-    throw UsageError(std::string("--scenario: ") + e.what());
-  }
-  // As horizon sim without --preset: the best preset first (a config file's sim.preset replaces it), then the file.
-  cli::apply_sim_preset(st, runtime::Preset::kBest);
-  if (fl.config) cli::load_sim_toml(*fl.config, st);
-  if (fl.mode)
-    st.loop.estimator.mode = choose<estimate::Mode>(
-        "--mode", *fl.mode, {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}});
-  if (fl.loop)
-    st.scenario.loop = choose<runtime::SimLoopKind>(
-        "--loop", *fl.loop, {{"estimate", runtime::SimLoopKind::kEstimate}, {"closed", runtime::SimLoopKind::kClosed}});
-  if (fl.feedback)
-    st.loop.feedback = choose<runtime::SimFeedback>(
-        "--feedback", *fl.feedback,
-        {{"vision", runtime::SimFeedback::kVision}, {"encoder", runtime::SimFeedback::kEncoder}});
-  if (fl.fc) st.loop.firmware_in_loop = choose<bool>("--fc", *fl.fc, {{"delayed", false}, {"firmware", true}});
-  if (fl.transport)
-    st.loop.transport = choose<sim::TransportConfig>("--transport", *fl.transport,
-                                                     {{"low-latency", sim::TransportConfig::low_latency()},
-                                                      {"paper-era", sim::TransportConfig::paper_era()},
-                                                      {"low_latency", sim::TransportConfig::low_latency()},
-                                                      {"paper_era", sim::TransportConfig::paper_era()}});
-  if (fl.max_rate_dps) st.scenario.max_rate_dps = at_least("--max-rate-dps", *fl.max_rate_dps, 0.0);
-  if (fl.amplitude_deg) st.scenario.amplitude_deg = at_least("--amplitude-deg", *fl.amplitude_deg, 0.0);
-  if (fl.freq_hz) st.scenario.freq_hz = at_least("--freq-hz", *fl.freq_hz, 0.0);
-  if (fl.duration_s) st.scenario.duration_s = at_least("--duration-s", *fl.duration_s, 0.0, true);
-  if (fl.extra_delay_us) st.loop.extra_delay_us = at_least("--extra-delay-us", *fl.extra_delay_us, 0.0);
-  if (fl.speed_bin_dps) st.loop.speed_bin_dps = at_least("--speed-bin-dps", *fl.speed_bin_dps, 0.0, true);
-  if (fl.seed) st.loop.seed = *fl.seed;
-  cli::finalize_sim_settings(st);
-  return st;
-}
-
-py::dict summary_dict(const runtime::SimSummary& s, const cli::SimSettings& cfg) {
-  // As horizon sim: a bin of fewer than 20 ticks is not reported; it is listed as too few.
-  constexpr std::size_t kMinBinTicks = 20;
-  py::list bins, too_few;
-  for (const auto& b : s.rmse_by_speed) {
-    py::dict d;
-    d["speed_dps"] = b.speed_dps;
-    if (b.ticks < kMinBinTicks) {
-      d["ticks"] = b.ticks;
-      too_few.append(d);
-      continue;
+// A JSON value as the Python object json.loads would give, NaN and infinities kept as floats.
+py::object to_python(const nlohmann::json& j) {
+  using V = nlohmann::json::value_t;
+  switch (j.type()) {
+    case V::object: {
+      py::dict d;
+      for (const auto& [k, v] : j.items()) d[py::str(k)] = to_python(v);
+      return d;
     }
-    d["rmse_deg"] = b.rmse_deg;
-    d["ticks"] = b.ticks;
-    bins.append(d);
+    case V::array: {
+      py::list l;
+      for (const auto& v : j) l.append(to_python(v));
+      return l;
+    }
+    case V::string: return py::str(j.get<std::string>());
+    case V::boolean: return py::bool_(j.get<bool>());
+    case V::number_integer: return py::int_(j.get<std::int64_t>());
+    case V::number_unsigned: return py::int_(j.get<std::uint64_t>());
+    case V::number_float: return py::float_(j.get<double>());
+    default: return py::none();
   }
-  py::dict j;
-  j["ticks"] = s.ticks;
-  j["valid_fraction"] = s.valid_fraction;
-  j["locked_fraction"] = s.locked_fraction;
-  j["rmse_deg"] = s.rmse_deg;
-  j["max_abs_error_deg"] = s.max_abs_error_deg;
-  j["rmse_by_speed"] = bins;
-  j["rmse_by_speed_too_few"] = too_few;
-  j["events"] = s.events;
-  j["packets"] = s.packets;
-  j["wall_s"] = s.wall_s;
-  j["scenario"] = std::string(runtime::scenario_name(cfg.scenario.scenario));
-  j["mode"] = cfg.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined";
-  j["preset"] = cfg.preset ? std::string(runtime::to_string(*cfg.preset)) : std::string("none");
-  j["trigger"] = "tick";
-  j["loop"] = cfg.loop.loop == runtime::SimLoopKind::kClosed ? "closed" : "estimate";
-  j["feedback"] = cfg.loop.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder";
-  j["duration_s"] = cfg.loop.duration_s;
-  j["seed"] = cfg.loop.seed;
-  j["scene"] = cfg.scene.scene;
-  j["distractor"] = cfg.scene.distractor;
-  j["line_switches"] = s.line_switches;
-  j["side_flips"] = s.side_flips;
-  if (cfg.loop.loop == runtime::SimLoopKind::kClosed) {
-    j["tracking_rmse_deg"] = s.tracking_rmse_deg;
-    j["final_error_deg"] = s.final_error_deg;
-    if (s.settling_time_s != -1.0 || cfg.loop.reference.kind == sim::ProfileKind::kStep)
-      j["settling_time_s"] = s.settling_time_s;
-  }
-  return j;
 }
 
-py::dict simulate(const SimOptions& o, bool keep_events) {
+py::dict simulate(const cli::SimOptions& o, bool keep_events) {
   std::vector<LogRow> log;
   std::vector<events::Event> evs;
   std::vector<PacketRow> packets;
@@ -184,7 +110,7 @@ py::dict simulate(const SimOptions& o, bool keep_events) {
   cli::SimSettings st;
   try {
     py::gil_scoped_release nogil;
-    st = sim_settings(o);
+    st = cli::sim_settings(o);
     runtime::SimLoop loop(st.loop);
     if (keep_events)
       loop.set_packet_observer([&](const events::EventPacket& p) {
@@ -217,7 +143,7 @@ py::dict simulate(const SimOptions& o, bool keep_events) {
     r["events"] = py::none();
     r["packets"] = py::none();
   }
-  r["summary"] = summary_dict(sum, st);
+  r["summary"] = to_python(cli::sim_summary_json(sum, st));
   return r;
 }
 
@@ -231,7 +157,7 @@ void bind_simulator(py::module_& m) {
          std::optional<double> max_rate_dps, std::optional<double> amplitude_deg, std::optional<double> freq_hz,
          std::optional<double> duration_s, std::optional<std::int64_t> seed, std::optional<double> extra_delay_us,
          std::optional<double> speed_bin_dps, std::optional<std::string> config, bool events) {
-        SimOptions o;
+        cli::SimOptions o;
         o.scenario = scenario;
         o.mode = std::move(mode);
         o.loop = std::move(loop);
@@ -248,7 +174,7 @@ void bind_simulator(py::module_& m) {
         }
         o.extra_delay_us = extra_delay_us;
         o.speed_bin_dps = speed_bin_dps;
-        o.config = std::move(config);
+        if (config) o.config_path = *config;
         return simulate(o, events);
       },
       py::arg("scenario"), py::arg("mode"), py::arg("loop"), py::arg("feedback"), py::arg("fc"), py::arg("transport"),

@@ -31,52 +31,12 @@
 namespace horizon::cli {
 namespace {
 
-struct SimFlags {
-  std::optional<std::string> scenario;  ///< default step (or the config file's sim.scenario)
-  std::optional<std::string> preset, mode, loop, feedback, transport, fc;
-  std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
-  std::optional<std::uint64_t> seed;
-  std::string log_path, json_path, config_path, events_out;
-  std::optional<std::string> scene, lens_calib, polarity_convention;
-  bool distractor = false, camera_on_darker = false, no_hold_line = false;
+/// The settings' options (sim_config.hpp) and what only the command does with a run.
+struct SimFlags : SimOptions {
+  std::string log_path, json_path, events_out;
   bool quiet = false;
   bool print_config = false;
 };
-
-// Upper bounds of the simulated motion, and why (docs/simulator.md, "Limits").
-constexpr double kMaxRateDps = kSimRate.hi;
-constexpr const char* kMaxRateWhy = kSimRate.why_hi;
-constexpr double kMaxFreqHz = 100.0;
-constexpr const char* kMaxFreqWhy = "a sine period must span at least 10 ticks of the 1 kHz control loop";
-constexpr double kMaxDurationS = kSimSeconds.hi;
-constexpr const char* kMaxDurationWhy = kSimSeconds.why_hi;
-
-/// The motion the settings ask for stays within what the simulator renders: the
-/// peak disk/body rate (spin, ramp, sine 2π·f·A) ≤ kMaxRateDps, sine f ≤ tick_hz / 10.
-void check_motion_bounds(const SimSettings& st) {
-  const runtime::ScenarioOptions& o = st.scenario;
-  const double tick_hz = st.loop.tick_hz;
-  if (o.scenario == runtime::Scenario::kSine) {
-    const double f = o.freq_hz, a = o.amplitude_deg < 0 ? 30.0 : o.amplitude_deg;
-    if (f > tick_hz / 10.0)
-      throw UsageError(fmt::format("--freq-hz (sim.freq_hz): expected a finite number of Hz ≤ {:g}, got {:g} ({})",
-                                   tick_hz / 10.0, f, kMaxFreqWhy));
-    const double peak = 2.0 * std::numbers::pi * f * a;
-    if (peak > kMaxRateDps)
-      throw UsageError(
-          fmt::format("--freq-hz {:g} with --amplitude-deg {:g}: the sine's peak rate 2π·f·A = {:.0f} deg/s exceeds "
-                      "{:g} deg/s ({})",
-                      f, a, peak, kMaxRateDps, kMaxRateWhy));
-  }
-  if (o.max_rate_dps > kMaxRateDps)
-    throw UsageError(
-        fmt::format("--max-rate-dps (sim.max_rate_dps): expected a finite number of deg/s ≤ {:g}, got {:g} ({})",
-                    kMaxRateDps, o.max_rate_dps, kMaxRateWhy));
-  if (st.loop.duration_s > kMaxDurationS)
-    throw UsageError(
-        fmt::format("--duration-s (sim.duration_s): expected a finite number of seconds ≤ {:g}, got {:g} ({})",
-                    kMaxDurationS, st.loop.duration_s, kMaxDurationWhy));
-}
 
 /// --events-out: the camera + transport of the estimation-only loop (same seeds
 /// as SimLoop, so the file holds the packets `horizon sim` would deliver),
@@ -156,107 +116,6 @@ void write_csv_row(std::FILE* f, const runtime::TickRecord& r) {
                r.votes, r.window_size, r.true_angle_deg, r.true_rate_dps, r.error_deg, r.angle_des_deg, r.torque_nm,
                r.duty0, r.duty1, r.encoder_angle_deg, r.ambiguous ? 1 : 0, r.line_switch ? 1 : 0,
                static_cast<unsigned long long>(r.line_switches));
-}
-
-nlohmann::json summary_json(const runtime::SimSummary& s, const SimSettings& cfg) {
-  // A bin of fewer than exp::kMinBinTicks ticks is not reported; it is listed as too few.
-  nlohmann::json bins = nlohmann::json::array(), too_few = nlohmann::json::array();
-  for (const auto& b : s.rmse_by_speed) {
-    if (b.ticks < exp::kMinBinTicks)
-      too_few.push_back({{"speed_dps", b.speed_dps}, {"ticks", b.ticks}});
-    else
-      bins.push_back({{"speed_dps", b.speed_dps}, {"rmse_deg", b.rmse_deg}, {"ticks", b.ticks}});
-  }
-  nlohmann::json j = {{"ticks", s.ticks},
-                      {"valid_fraction", s.valid_fraction},
-                      {"locked_fraction", s.locked_fraction},
-                      {"rmse_deg", s.rmse_deg},
-                      {"max_abs_error_deg", s.max_abs_error_deg},
-                      {"rmse_by_speed", bins},
-                      {"rmse_by_speed_too_few", too_few},
-                      {"events", s.events},
-                      {"packets", s.packets},
-                      {"wall_s", s.wall_s},
-                      {"scenario", std::string(runtime::scenario_name(cfg.scenario.scenario))},
-                      {"mode", cfg.loop.estimator.mode == estimate::Mode::kPaper ? "paper" : "refined"},
-                      {"preset", cfg.preset ? std::string(runtime::to_string(*cfg.preset)) : std::string("none")},
-                      {"trigger", "tick"},
-                      {"loop", cfg.loop.loop == runtime::SimLoopKind::kClosed ? "closed" : "estimate"},
-                      {"feedback", cfg.loop.feedback == runtime::SimFeedback::kVision ? "vision" : "encoder"},
-                      {"duration_s", cfg.loop.duration_s},
-                      {"seed", cfg.loop.seed},
-                      {"scene", cfg.scene.scene},
-                      {"distractor", cfg.scene.distractor},
-                      {"line_switches", s.line_switches},
-                      {"side_flips", s.side_flips}};
-  if (cfg.loop.loop == runtime::SimLoopKind::kClosed) {
-    j["tracking_rmse_deg"] = s.tracking_rmse_deg;
-    j["final_error_deg"] = s.final_error_deg;
-    if (s.settling_time_s != -1.0 || cfg.loop.reference.kind == sim::ProfileKind::kStep) {
-      j["settling_time_s"] = s.settling_time_s;
-    }
-  }
-  return j;
-}
-
-/// Defaults → --config TOML → flags, finalised; throws UsageError / InputError.
-SimSettings sim_settings(const SimFlags& fl) {
-  SimSettings st;
-  // --scenario (default step) is checked first and applied again after the file, which may name one too.
-  const auto scenario = [&fl] {
-    try {
-      return runtime::parse_scenario(fl.scenario.value_or("step"));
-    } catch (const std::invalid_argument& e) {
-      throw UsageError(std::string("--scenario: ") + e.what());
-    }
-  }();
-  st.scenario.scenario = scenario;
-  // The preset first (the flag's, else best; a config file's sim.preset replaces best), then the file, then flags.
-  if (fl.preset) st.preset_from_flag = true;
-  apply_sim_preset(
-      st, fl.preset ? choose<runtime::Preset>("--preset", *fl.preset,
-                                              {{"best", runtime::Preset::kBest}, {"paper", runtime::Preset::kPaper}})
-                    : runtime::Preset::kBest);
-  if (!fl.config_path.empty()) load_sim_toml(fl.config_path, st);
-  if (fl.scenario) st.scenario.scenario = scenario;
-  if (fl.mode)
-    st.loop.estimator.mode = choose<estimate::Mode>(
-        "--mode", *fl.mode, {{"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined}});
-  if (fl.loop)
-    st.scenario.loop = choose<runtime::SimLoopKind>(
-        "--loop", *fl.loop, {{"estimate", runtime::SimLoopKind::kEstimate}, {"closed", runtime::SimLoopKind::kClosed}});
-  if (fl.feedback)
-    st.loop.feedback = choose<runtime::SimFeedback>(
-        "--feedback", *fl.feedback,
-        {{"vision", runtime::SimFeedback::kVision}, {"encoder", runtime::SimFeedback::kEncoder}});
-  if (fl.fc) st.loop.firmware_in_loop = choose<bool>("--fc", *fl.fc, {{"delayed", false}, {"firmware", true}});
-  if (fl.transport)
-    st.loop.transport = choose<sim::TransportConfig>(
-        "--transport", *fl.transport,
-        {{"low-latency", sim::TransportConfig::low_latency()},
-         {"paper-era", sim::TransportConfig::paper_era()},
-         {"low_latency", sim::TransportConfig::low_latency()},  // the older spelling, still read
-         {"paper_era", sim::TransportConfig::paper_era()}});
-  if (fl.max_rate_dps) st.scenario.max_rate_dps = at_least("--max-rate-dps", *fl.max_rate_dps, 0.0);
-  if (fl.amplitude_deg) st.scenario.amplitude_deg = at_least("--amplitude-deg", *fl.amplitude_deg, 0.0);
-  if (fl.freq_hz) st.scenario.freq_hz = at_least("--freq-hz", *fl.freq_hz, 0.0);
-  if (fl.duration_s) st.scenario.duration_s = at_least("--duration-s", *fl.duration_s, 0.0, true);
-  if (fl.extra_delay_us) st.loop.extra_delay_us = at_least("--extra-delay-us", *fl.extra_delay_us, 0.0);
-  if (fl.speed_bin_dps) st.loop.speed_bin_dps = at_least("--speed-bin-dps", *fl.speed_bin_dps, 0.0, true);
-  if (fl.seed) st.loop.seed = *fl.seed;
-  if (fl.scene) st.scene.scene = *fl.scene;
-  if (fl.distractor) st.scene.distractor = true;
-  if (fl.camera_on_darker) st.scene.camera_on_darker = true;
-  if (fl.lens_calib) st.lens_calib = *fl.lens_calib;
-  if (fl.no_hold_line) st.loop.estimator.hold_line = false;
-  if (fl.polarity_convention)
-    st.loop.estimator.polarity_convention =
-        choose<estimate::PolarityConvention>("--polarity-convention", *fl.polarity_convention,
-                                             {{"on_brighter", estimate::PolarityConvention::kOnBrighter},
-                                              {"on_darker", estimate::PolarityConvention::kOnDarker}});
-  finalize_sim_settings(st);
-  check_motion_bounds(st);
-  return st;
 }
 
 /// --log: the tick CSV.
@@ -355,7 +214,7 @@ int run_sim(const SimFlags& fl) {
   // The JSON target was checked when the flags were parsed (json_out.hpp), before the run.
   const runtime::SimSummary sum = run_loop(st, log, fl.quiet);
   log.close();
-  write_json(fl.json_path, summary_json(sum, st).dump(2));
+  write_json(fl.json_path, sim_summary_json(sum, st).dump(2));
   if (!json_to_stdout(fl.json_path)) print_summary(sum, st);
   return 0;
 }

@@ -7,9 +7,12 @@
 // dotted key for unknown keys, wrong types and out-of-range values.
 #pragma once
 
+#include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 
+#include "flag_values.hpp"
 #include "horizon/error.hpp"
 #include "horizon/runtime/config.hpp"
 #include "horizon/runtime/sim_loop.hpp"
@@ -31,6 +34,34 @@ struct SimSettings {
   bool control_from_inertia = false;
   double inertia_kg_m2 = 0.00788, tau_s = 0.149, zeta = 0.7;
 };
+
+/// Upper bounds of the simulated motion, and why (docs/simulator.md, "Limits").
+constexpr double kMaxRateDps = kSimRate.hi;
+constexpr const char* kMaxRateWhy = kSimRate.why_hi;
+constexpr double kMaxFreqHz = 100.0;
+constexpr const char* kMaxFreqWhy = "a sine period must span at least 10 ticks of the 1 kHz control loop";
+constexpr double kMaxDurationS = kSimSeconds.hi;
+constexpr const char* kMaxDurationWhy = kSimSeconds.why_hi;
+
+/// The options of `horizon sim` that shape the simulation; an unset one keeps the value of
+/// the preset, the config file or the scenario. horizon.simulate() fills the same struct.
+struct SimOptions {
+  std::optional<std::string> scenario;  ///< default step (or the config file's sim.scenario)
+  std::optional<std::string> preset, mode, loop, feedback, transport, fc;
+  std::optional<double> max_rate_dps, amplitude_deg, freq_hz, duration_s, extra_delay_us, speed_bin_dps;
+  std::optional<std::uint64_t> seed;
+  std::string config_path;  ///< "" = none
+  std::optional<std::string> scene, lens_calib, polarity_convention;
+  bool distractor = false, camera_on_darker = false, no_hold_line = false;
+};
+
+/// Defaults → preset (the option's, else best; a config file's sim.preset replaces best) →
+/// config TOML → options, finalised and checked against the motion limits above. Throws
+/// UsageError (an option) or InputError (a file).
+SimSettings sim_settings(const SimOptions& options);
+
+/// The summary of a run as `horizon sim --json` writes it (and horizon.simulate() returns it).
+nlohmann::json sim_summary_json(const runtime::SimSummary& summary, const SimSettings& settings);
 
 /// Sets what a preset controls in the simulation: best = refined estimator,
 /// low-latency driver (transport) and horizon's UART/FC chain; paper = the
