@@ -150,7 +150,7 @@ void setup_convert(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<ConvertOptions>();
   CLI::App* c =
       app.add_subcommand("convert", "convert an event recording (AEDAT 2.0/4.0, ROS 2 bag, HDF5, text, capture)");
-  c->add_option("in", o->in, "input recording (any supported format)")->required();
+  c->add_option("in", o->in, "input recording (any supported format)")->required()->each(horizon::cli::input_path);
   c->add_option("out", o->out,
                 "output file; its extension names the format: .aedat (AEDAT 2.0) .aedat4 .txt .hcap .db3 .mcap .h5")
       ->required();

@@ -173,10 +173,10 @@ void setup_all(CLI::App* parent, int& exit_code) {
   auto o = std::make_shared<Opts>();
   CLI::App* c = parent->add_subcommand(
       "all", "run every experiment in simulation and write DIR/report.md with tables and PNG plots");
-  c->add_option("--out", o->out, "output directory")->capture_default_str();
+  c->add_option("--out", o->out, "output directory")->capture_default_str()->check(output_folder());
   c->add_option("--seed", o->sim.seed, "simulation seed")->capture_default_str();
   c->add_option("--mode", o->sim.mode, "estimator mode: paper | refined")->capture_default_str();
-  c->add_option("--config", o->sim.config, "`horizon sim` TOML config applied first (default: none)");
+  c->add_option("--config", o->sim.config, "`horizon sim` TOML config applied first (default: none)")->each(input_path);
   c->add_flag("--quick", o->quick, "fewer rates and frequencies (smoke test, ~1 min)");
   c->add_flag("--quiet", o->sim.quiet, "no progress lines on stderr");
   add_json_option(c, o->json, "results.json (also written to DIR)");

@@ -50,24 +50,38 @@ std::vector<std::string> split_csv_row(const std::string& line) {
   return out;
 }
 
-std::string read_text(const fs::path& path) {
+std::ifstream open_input(const fs::path& path, const char* what) {
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) throw InputError(path.string() + ": no such " + what);
+  if (fs::is_directory(st)) throw InputError(path.string() + ": is a directory, expected a " + what);
+  // A FIFO or device would block the open or never end: only regular files are read.
+  if (!fs::is_regular_file(st)) throw InputError(path.string() + ": is not a regular file, expected a " + what);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open for reading");
+  if (!in) throw InputError(path.string() + ": cannot open " + what + " for reading");
+  return in;
+}
+
+std::string read_text(const fs::path& path) {
+  std::ifstream in = open_input(path, "file");
   std::ostringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
 
 void write_text(const fs::path& path, const std::string& text) {
-  if (path.has_parent_path()) fs::create_directories(path.parent_path());
-  const fs::path tmp = path.string() + ".tmp";
+  std::error_code ec;
+  if (path.has_parent_path() && !fs::create_directories(path.parent_path(), ec) && ec)
+    throw UsageError(path.parent_path().string() + ": cannot create the folder: " + ec.message());
+  io::OutputFile out(path, command_inputs(), true);  // never an input; the old file until complete
   {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw RuntimeFailure(tmp.string() + ": cannot open for writing");
-    out << text;
-    if (!out) throw RuntimeFailure(tmp.string() + ": write failed");
+    std::ofstream f(out.temp_path(), std::ios::binary | std::ios::trunc);
+    if (!f) throw RuntimeFailure(path.string() + ": cannot open for writing");
+    f << text;
+    f.flush();
+    if (!f) throw RuntimeFailure(path.string() + ": write failed");
   }
-  fs::rename(tmp, path);
+  out.commit();
 }
 
 namespace {
@@ -131,8 +145,7 @@ void finish_truth(TickLog& log, std::size_t truth_cells) {
 }  // namespace
 
 TickLog read_tick_log(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open tick log");
+  std::ifstream in = open_input(path, "tick log");
   TickLog log;
   log.source = path.string();
   const std::string& file = log.source;
@@ -172,7 +185,8 @@ bool emit_json(const OutputFlags& f, const nlohmann::json& j) {
 
 void add_output_flags(CLI::App* sub, OutputFlags& f) {
   add_json_option(sub, f.json, "the result");
-  sub->add_option("--plot", f.plot_dir, "write PNG plots and the JSON data behind them into DIR (default: none)");
+  sub->add_option("--plot", f.plot_dir, "write PNG plots and the JSON data behind them into DIR (default: none)")
+      ->check(output_folder());
 }
 
 #ifndef HORIZON_DATA_RELDIR

@@ -9,6 +9,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <istream>
 #include <nlohmann/json.hpp>
@@ -101,6 +102,9 @@ bool plot_or_warn(const std::string& command, const std::string& script, const s
                   const std::string& stem, const nlohmann::json& data);
 
 void write_text(const std::filesystem::path& path, const std::string& text);
+/// Opens a file the command reads; InputError (exit 2) naming `what` when it is
+/// missing, a directory, a FIFO or device (they would block or never end), or unreadable.
+std::ifstream open_input(const std::filesystem::path& path, const char* what);
 std::string read_text(const std::filesystem::path& path);
 
 // --- analyses on logs ---------------------------------------------------------

@@ -354,7 +354,7 @@ void setup_latency(CLI::App* parent, int& exit_code) {
       ->capture_default_str()
       ->check(number(kSimSeconds));
   c->add_option("--trace", o->trace, "daemon trace: `horizon run --trace` Chrome JSON or `horizon trace --json` output")
-      ->check(CLI::ExistingFile);
+      ->each(input_path);
   c->add_flag("--both", o->both, "budget both driver presets (paper-era and low-latency)");
   add_output_flags(c, o->out);
   on_run(c, exit_code, [o] {

@@ -78,7 +78,7 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
   CLI::App* c = parent->add_subcommand(
       "rmse-speed", "RMSE vs angular speed and the delay from its slope (paper Fig. 6: 2.0° floor, 12 ± 1 ms)");
   c->add_option("--log-in", o->logs, "analyse these tick logs (with true_* columns) instead of simulating")
-      ->check(CLI::ExistingFile);
+      ->each(input_path);
   add_sim_flags(c, o->sim);
   c->add_option("--rates-dps", o->sweep.rates_dps, "simulation: constant roll rates [°/s]")
       ->delimiter(',')

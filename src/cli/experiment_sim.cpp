@@ -1,6 +1,8 @@
 // src/cli/experiment_sim.cpp — the experiments' simulation runs on runtime::SimLoop.
 #include "experiment_sim.hpp"
 
+#include "command_files.hpp"
+
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -25,7 +27,8 @@ void add_sim_flags(CLI::App* sub, SimOptions& o) {
       ->check(number({"microseconds", 0.0, 1e6, false, "a second of delay; the estimator's window is 3 ms"}));
   sub->add_option("--mode", o.mode, "estimator mode: paper | refined")->capture_default_str();
   sub->add_option("--seed", o.seed, "simulation seed")->capture_default_str();
-  sub->add_option("--config", o.config, "`horizon sim` TOML config applied before the flags (default: none)");
+  sub->add_option("--config", o.config, "`horizon sim` TOML config applied before the flags (default: none)")
+      ->each(input_path);
   sub->add_option(
          "--window-ref", o.window_ref,
          "estimator window cap measured from the tick (horizon) or, emulated, from the newest event (paper-style)")

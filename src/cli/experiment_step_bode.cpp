@@ -349,7 +349,7 @@ void setup_step(CLI::App* parent, int& exit_code) {
       ->capture_default_str()
       ->check(number({"seconds", 1.5, 3600.0, true, "an hour of simulated time"}));
   c->add_option("--log-in", o->logs, "analyse closed-loop logs with ref_angle_deg / angle_des_deg and true_angle_deg")
-      ->check(CLI::ExistingFile);
+      ->each(input_path);
   add_output_flags(c, o->out);
   on_run(c, exit_code, [o] {
     if (!(o->duration_s > 1.5)) throw UsageError("--duration-s must be > 1.5");

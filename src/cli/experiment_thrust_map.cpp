@@ -76,8 +76,7 @@ std::pair<int, analysis::ThrustSample> thrust_row(const std::vector<std::string>
 }
 
 ThrustData read_thrust_csv(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path.string() + ": cannot open thrust data");
+  std::ifstream in = open_input(path, "thrust data file");
   std::string line;
   std::size_t line_no = 0;
   std::vector<std::string> header;
@@ -144,8 +143,11 @@ void setup_thrust_map(CLI::App* parent, int& exit_code) {
   CLI::App* c = parent->add_subcommand(
       "thrust-map",
       "fit thrust = a·d² + b·d + c per rotor to load-cell data and print the [thrust_map] config section");
-  c->add_option("--data", o->data, "CSV with columns duty, thrust_n (or thrust_g), optional rotor (0/1)")->required();
-  c->add_option("--out", o->out, "also write the TOML section to this file (default: none)");
+  c->add_option("--data", o->data, "CSV with columns duty, thrust_n (or thrust_g), optional rotor (0/1)")
+      ->required()
+      ->each(input_path);
+  c->add_option("--out", o->out, "also write the TOML section to this file (default: none)")
+      ->each(output_path("--out"));
   add_output_flags(c, o->output);
   on_run(c, exit_code, [o] {
     const ThrustData d = read_thrust_csv(o->data);

@@ -34,7 +34,13 @@ std::string command_path(const CLI::App* cmd) {
 
 void on_run(CLI::App* cmd, int& exit_code, std::function<int()> body, ErrorKind unclassified) {
   cmd->callback([name = command_path(cmd), &exit_code, body = std::move(body), unclassified] {
-    exit_code = guarded(name, body, unclassified);
+    exit_code = guarded(
+        name,
+        [&body] {
+          check_command_outputs();  // a refused output costs no work
+          return body();
+        },
+        unclassified);
   });
 }
 

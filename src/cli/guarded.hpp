@@ -11,6 +11,7 @@
 #include <functional>
 #include <string>
 
+#include "command_files.hpp"  // input_path / output_path for the options of every command
 #include "horizon/error.hpp"
 
 namespace horizon::cli {

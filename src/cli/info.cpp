@@ -239,7 +239,8 @@ void setup_info(CLI::App& app, int& exit_code) {
   c->add_option("path", o->paths,
                 "recordings or folders (AEDAT 2/3.1/4, ECD text, ROS 1/2 bags incl. MCAP, Prophesee RAW/DAT, HDF5, "
                 "horizon capture)")
-      ->required();
+      ->required()
+      ->each(horizon::cli::input_path);
   horizon::cli::add_json_option(c, o->json, "one object per recording per line");
   c->add_option(
       "--format", o->format,

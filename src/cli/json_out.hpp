@@ -11,8 +11,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <span>
 #include <string>
 
+#include "command_files.hpp"
 #include "horizon/error.hpp"
 #include "horizon/io/safe_output.hpp"
 
@@ -27,6 +29,7 @@ inline CLI::Option* add_json_option(CLI::App* cmd, std::string& target, const st
       ->add_option("--json", target,
                    "write " + what + " as JSON to FILE (- = to stdout instead of the text; default: none)")
       ->type_name("FILE|-")
+      ->each(output_path("--json"))
       ->check(CLI::Validator(
           [](std::string& s) -> std::string {
             if (s == "-") return {};
@@ -42,8 +45,10 @@ inline CLI::Option* add_json_option(CLI::App* cmd, std::string& target, const st
 }
 
 /// Writes `json` (with a final newline) to `target`: stdout for "-", else the file,
-/// atomically. Nothing for "". Throws RuntimeFailure when the file cannot be written.
-inline void write_json(const std::string& target, const std::string& json) {
+/// atomically, never over one of the command's `inputs`. Nothing for "". Throws
+/// UsageError for a refused target, RuntimeFailure when the file cannot be written.
+inline void write_json(const std::string& target, const std::string& json,
+                       std::span<const std::filesystem::path> inputs = command_inputs()) {
   if (target.empty()) return;
   if (json_to_stdout(target)) {
     std::fputs(json.c_str(), stdout);
@@ -52,7 +57,7 @@ inline void write_json(const std::string& target, const std::string& json) {
     return;
   }
   try {
-    io::OutputFile out(target, {}, true);
+    io::OutputFile out(target, inputs, true);
     {
       std::ofstream f(out.temp_path(), std::ios::binary | std::ios::trunc);
       f << json;
@@ -61,6 +66,8 @@ inline void write_json(const std::string& target, const std::string& json) {
       if (!f) throw RuntimeFailure("--json " + target + ": write failed");
     }
     out.commit();
+  } catch (const UsageError& e) {
+    throw UsageError(std::string("--json ") + e.what());
   } catch (const Error&) {
     throw;
   } catch (const std::exception& e) {

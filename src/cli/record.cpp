@@ -38,6 +38,7 @@ struct RecordOptions {
   bool zstd = false;
   bool no_rt = false;
   bool quiet = false;
+  bool force = false;
 };
 
 std::int64_t realtime_ns() {
@@ -152,8 +153,18 @@ class Recorder {
 int run_record(const RecordOptions& o) {
   using namespace horizon::runtime;
   const DaemonConfig cfg = record_config(o);
+  if (cfg.camera == CameraKind::kReplay) add_command_input(cfg.replay.file);  // re-recording a recording
+  // Fail before starting, not at the first transfer. The capture is written in place
+  // (append-only, readable after SIGKILL: capture-format.md), so it is checked here
+  // as io::OutputFile would: never an input, a directory, a FIFO or a device, and an
+  // existing capture only with --force.
+  try {
+    io::check_output_target(o.out, command_inputs(), o.force);
+  } catch (const UsageError& e) {
+    throw UsageError(std::string("--out ") + e.what());
+  }
   {
-    std::ofstream probe(o.out, std::ios::binary | std::ios::trunc);  // fail before starting, not at the first transfer
+    std::ofstream probe(o.out, std::ios::binary | std::ios::trunc);
     if (!probe) throw UsageError("--out '" + o.out + "': cannot create the file");
   }
   Reactor reactor;
@@ -189,13 +200,15 @@ void setup_record(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "record", "Run the daemon with its camera and write every raw USB transfer to a horizon capture (.hcap)");
   cmd->add_option("-o,--out", opts->out, "Capture file to write")->required();
-  cmd->add_option("-c,--config", opts->config, "TOML config (default: none, the simulated closed loop)");
+  cmd->add_option("-c,--config", opts->config, "TOML config (default: none, the simulated closed loop)")
+      ->each(input_path);
   cmd->add_option("--duration-s", opts->duration_s,
                   "Stop after this many seconds (default: daemon.duration_s, 0 = until SIGINT/SIGTERM)")
       ->check(number(kDaemonDuration));
   cmd->add_flag("--zstd", opts->zstd, "Compress chunks with zstd (costs CPU on the loop)");
   cmd->add_flag("--no-rt", opts->no_rt, "Skip SCHED_FIFO / affinity / mlockall");
   cmd->add_flag("-q,--quiet", opts->quiet, "No once-per-second status line");
+  cmd->add_flag("--force", opts->force, "Replace an existing capture file");
   on_run(cmd, exit_code, [opts] { return run_record(*opts); });
 }
 

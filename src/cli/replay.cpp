@@ -125,7 +125,7 @@ horizon::estimate::EstimatorConfig estimator_config(const ReplayOptions& o) {
 class TickCsv {
  public:
   TickCsv(const std::string& path, const std::vector<horizon::io::PoseSample>& truth)
-      : f_(path, "--log", "wb"), truth_(truth) {}
+      : f_(path, "--log"), truth_(truth) {}
 
   void write(const horizon::cli::ReplayTick& t) {
     using horizon::units::kDegPerRad;
@@ -354,14 +354,15 @@ void setup_replay(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<ReplayOptions>();
   CLI::App* c =
       app.add_subcommand("replay", "run the horizon estimator on a recording with 1 kHz ticks in recording time");
-  c->add_option("file", o->file, "recording (any supported format)")->required();
+  c->add_option("file", o->file, "recording (any supported format)")->required()->each(horizon::cli::input_path);
   c->add_option("--preset", o->preset,
                 "best (refined estimator) | paper (the paper's estimator); the estimate is sampled on the tick in "
                 "both")
       ->capture_default_str();
   c->add_option("--mode", o->mode, "estimator: paper | refined (default: the preset's, refined)");
   c->add_option("--pace", o->pace, "max (as fast as possible) | realtime")->capture_default_str();
-  c->add_option("--log", o->log, "per-tick CSV (columns of `horizon sim --log`; default: none)");
+  c->add_option("--log", o->log, "per-tick CSV (columns of `horizon sim --log`; default: none)")
+      ->each(horizon::cli::output_path("--log"));
   horizon::cli::add_json_option(c, o->json, "the summary (events, ticks, valid_fraction, loop and process throughput)");
   c->add_option("--rate-hz", o->rate_hz, "tick rate in recording time [Hz]")
       ->capture_default_str()

@@ -78,6 +78,10 @@ runtime::DaemonConfig daemon_config(const RunOptions& o) {
 int run_daemon(const RunOptions& o) {
   using namespace horizon::runtime;
   const DaemonConfig cfg = daemon_config(o);
+  if (cfg.camera == CameraKind::kReplay) {  // a recording a config file names is an input too
+    add_command_input(cfg.replay.file);
+    check_command_outputs();
+  }
   if (o.print_config) {
     std::fputs(to_toml(cfg).c_str(), stdout);
     return 0;
@@ -119,7 +123,12 @@ int run_daemon(const RunOptions& o) {
   }
   if (!json_to_stdout(o.json)) std::fputs(daemon.summary_text().c_str(), stdout);
   write_json(o.json, daemon.summary_json());
-  return rc == 0 ? 0 : static_cast<int>(ErrorKind::kRuntime);
+  if (rc != 0) return static_cast<int>(ErrorKind::kRuntime);
+  if (const auto fault = daemon.camera().input_fault()) {  // played up to the fault; the data was bad
+    std::fprintf(stderr, "horizon run: error: %s\n", fault->c_str());
+    return static_cast<int>(ErrorKind::kInput);
+  }
+  return 0;
 }
 
 void setup_run(CLI::App& app, int& exit_code) {
@@ -127,7 +136,8 @@ void setup_run(CLI::App& app, int& exit_code) {
   CLI::App* cmd = app.add_subcommand(
       "run", "Run the daemon: camera -> estimator -> PD -> motors on one reactor (simulated devices by default)");
   cmd->add_option("-c,--config", opts->config,
-                  "TOML config (default: none, the simulated closed loop of tools/horizon-sim.toml)");
+                  "TOML config (default: none, the simulated closed loop of tools/horizon-sim.toml)")
+      ->each(input_path);
   cmd->add_option("--preset", opts->preset,
                   "best (default: refined estimator, packet trigger, low-latency driver) | paper (the paper's "
                   "setup: paper estimator, 1 kHz tick trigger, paper-era DAVIS driver); applied before the config "
@@ -142,9 +152,10 @@ void setup_run(CLI::App& app, int& exit_code) {
   cmd->add_option("--motors", opts->motors, "Motor sink: sim, uart, both, none (default: motors.sink, sim)");
   cmd->add_option("--uart", opts->uart, "UART device (default: uart.device, /dev/ttyACM0)");
   cmd->add_option(
-      "--replay", opts->replay,
-      "Replay camera: play this recording (capture or any format) in real time; sim motors/encoder become none "
-      "(use --motors uart for frames; default: none, camera.kind)");
+         "--replay", opts->replay,
+         "Replay camera: play this recording (capture or any format) in real time; sim motors/encoder become none "
+         "(use --motors uart for frames; default: none, camera.kind)")
+      ->each(input_path);
   cmd->add_flag("--loop", opts->replay_loop, "Replay camera: loop the recording (camera.replay.loop)");
   add_json_option(cmd, opts->json, "the final summary");
   cmd->add_flag("--print-config", opts->print_config,

@@ -59,7 +59,8 @@ int write_events(const SimFlags& fl, const SimSettings& st) {
   h.config.emplace_back("seed", std::to_string(c.seed));
   h.config.emplace_back("duration_s", std::to_string(c.duration_s));
   std::uint64_t events = 0, transfers = 0;
-  io::CaptureWriter writer(fl.events_out, h, {true, 3, std::size_t{1} << 20});
+  io::OutputFile out(fl.events_out, command_inputs(), true);  // the old file until the new one is complete
+  io::CaptureWriter writer(out.temp_path(), h, {true, 3, std::size_t{1} << 20});
   protocol::DavisWireEncoder enc;
   std::vector<std::byte> bytes;
   std::vector<events::Event> buf;
@@ -94,6 +95,7 @@ int write_events(const SimFlags& fl, const SimSettings& st) {
     }
   }
   writer.close();
+  out.commit();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (!fl.quiet) std::fprintf(stderr, "\n");
   std::printf(
@@ -256,13 +258,16 @@ void setup_sim(CLI::App& app, int& exit_code) {
       ->check(number({"microseconds", 0.0, 1e6, false, "a second of delay; the estimator's window is 3 ms"}));
   cmd->add_option("--speed-bin-dps", flags->speed_bin_dps, "width of the RMSE-by-speed bins [deg/s] (default 100)")
       ->check(number({"deg/s", 0.0, kMaxRateDps, true}));
-  cmd->add_option("--log", flags->log_path, "write one CSV row per tick to FILE (default: none)");
+  cmd->add_option("--log", flags->log_path, "write one CSV row per tick to FILE (default: none)")
+      ->each(output_path("--log"));
   add_json_option(cmd, flags->json_path, "the summary");
   cmd->add_option("--config", flags->config_path,
-                  "TOML config (see tools/sim-default.toml; default: none); flags override it");
+                  "TOML config (see tools/sim-default.toml; default: none); flags override it")
+      ->each(input_path);
   cmd->add_option("--events-out", flags->events_out,
                   "write the simulated camera packets to FILE (horizon capture) instead of running the estimator; "
-                  "estimation-only scenarios (default: none)");
+                  "estimation-only scenarios (default: none)")
+      ->each(output_path("--events-out"));
   cmd->add_flag("--print-config", flags->print_config, "print the effective settings (preset first) as TOML and exit");
   cmd->add_option("--scene", flags->scene,
                   "what the camera sees: disk (default) | spokes2 | spokes4 | spokes8 | sectors4 | sectors8 | "

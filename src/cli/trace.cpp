@@ -17,7 +17,9 @@ void setup_trace(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<Opts>();
   CLI::App* cmd =
       app.add_subcommand("trace", "Latency budget (per stage and end to end) of a `horizon run --trace` file");
-  cmd->add_option("file", o->file, "Chrome Trace Event JSON written by horizon run --trace")->required();
+  cmd->add_option("file", o->file, "Chrome Trace Event JSON written by horizon run --trace")
+      ->required()
+      ->each(input_path);
   add_json_option(cmd, o->json, "the budget");
   on_run(cmd, exit_code, [o] {
     using namespace horizon::runtime;

@@ -53,24 +53,29 @@ void refuse_overwriting_inputs(const fs::path& output, std::span<const fs::path>
   }
 }
 
-OutputFile::OutputFile(fs::path target, std::span<const fs::path> inputs, bool force) : target_(std::move(target)) {
-  refuse_overwriting_inputs(target_, inputs);
+void check_output_target(const fs::path& target, std::span<const fs::path> inputs, bool force) {
+  refuse_overwriting_inputs(target, inputs);
   std::error_code ec;
-  const auto st = fs::status(target_, ec);
+  const auto st = fs::status(target, ec);
   if (fs::exists(st)) {
-    if (fs::is_directory(st)) throw UsageError(target_.string() + ": is a directory; expected a file name");
+    if (fs::is_directory(st)) throw UsageError(target.string() + ": is a directory; expected a file name");
     // Renaming over a FIFO, socket or device would replace the node itself (as root, /dev/full):
     // never, --force or not.
     if (!fs::is_regular_file(st))
-      throw UsageError(target_.string() +
+      throw UsageError(target.string() +
                        ": is not a regular file (a FIFO, socket or device); outputs are written beside the target "
                        "and renamed over it, which only a regular file allows");
-    if (!force) throw UsageError(target_.string() + ": exists; use --force to replace it");
+    if (!force) throw UsageError(target.string() + ": exists; use --force to replace it");
   }
+  fs::path dir = target.parent_path();
+  if (dir.empty()) dir = ".";
+  if (!fs::is_directory(dir, ec)) throw UsageError(target.string() + ": directory " + dir.string() + " does not exist");
+}
+
+OutputFile::OutputFile(fs::path target, std::span<const fs::path> inputs, bool force) : target_(std::move(target)) {
+  check_output_target(target_, inputs, force);
   fs::path dir = target_.parent_path();
   if (dir.empty()) dir = ".";
-  if (!fs::is_directory(dir, ec))
-    throw UsageError(target_.string() + ": directory " + dir.string() + " does not exist");
   // Appended piece by piece: GCC 12 at -O3 reports a false -Wrestrict overlap for "." + string.
   std::string name(1, '.');
   name.append(target_.filename().string()).append(".horizon-tmp-XXXXXX");

@@ -523,6 +523,10 @@ void ReplayCamera::set_raw_tap(RawHandler tap) { impl_->stream.set_raw_tap(std::
 void ReplayCamera::set_shedding(const ShedConfig& c) noexcept { impl_->stream.set_shedding(c); }
 const DavisStream& ReplayCamera::stream() const noexcept { return impl_->stream; }
 const ReplayStats& ReplayCamera::stats() const noexcept { return impl_->stats; }
+std::optional<std::string> ReplayCamera::input_fault() const {
+  if (impl_->stats.read_errors == 0) return std::nullopt;
+  return impl_->stats.last_error;
+}
 bool ReplayCamera::from_capture() const noexcept { return impl_->capture; }
 std::int64_t ReplayCamera::current_scheduled_ns() const noexcept { return impl_->scheduled; }
 std::int64_t ReplayCamera::origin_ns() const noexcept { return impl_->origin; }

@@ -24,6 +24,13 @@ void refuse_overwriting_inputs(const std::filesystem::path& output, std::span<co
 /// True if a and b both exist and are the same file (device and inode).
 [[nodiscard]] bool same_file(const std::filesystem::path& a, const std::filesystem::path& b);
 
+/// The checks of OutputFile's constructor without the temporary (for an output
+/// that is written in place, such as a live capture): throws UsageError naming
+/// `target` if it is an input, a directory, not a regular file, an existing file
+/// without `force`, or in a folder that does not exist.
+void check_output_target(const std::filesystem::path& target, std::span<const std::filesystem::path> inputs,
+                         bool force);
+
 class OutputFile {
  public:
   /// Checks the target (see above; throws UsageError naming it: an input, a directory, an

@@ -83,6 +83,10 @@ class CameraSource {
   /// The physical device (as last opened); nullopt for sources that are not a device
   /// (simulation, replay).
   [[nodiscard]] virtual std::optional<CameraDescription> device_description() const { return std::nullopt; }
+  /// A fault in the data the source reads (a recording cut short or corrupt), as the
+  /// message of the newest one; nullopt when there was none (or the source reads no file).
+  /// `horizon run` exits 2 (bad input data) after such a run.
+  [[nodiscard]] virtual std::optional<std::string> input_fault() const { return std::nullopt; }
 };
 
 struct SinkCounters {

@@ -72,6 +72,8 @@ class ReplayCamera final : public CameraSource {
   [[nodiscard]] const DavisStream& stream() const noexcept;
 
   [[nodiscard]] const ReplayStats& stats() const noexcept;
+  /// stats().last_error once a read fault ended a pass.
+  [[nodiscard]] std::optional<std::string> input_fault() const override;
   /// True when the file is a horizon capture (original USB transfers and arrival times).
   [[nodiscard]] bool from_capture() const noexcept;
   /// Scheduled host time [CLOCK_MONOTONIC ns] of the packet being delivered
