@@ -87,10 +87,15 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
   c->add_option("--duration-s", o->sweep.duration_s, "simulation: seconds per rate")
       ->capture_default_str()
       ->check(number(kSimSeconds));
-  c->add_option("--skip-s", o->sweep.skip_s, "seconds at the start of each run/log not scored")->capture_default_str();
+  c->add_option("--skip-s", o->sweep.skip_s, "seconds at the start of each run/log not scored")
+      ->capture_default_str()
+      ->check(number({"seconds", 0.0, 3600.0, false, "a run is at most an hour (and must be longer than this)"}));
   c->add_option("--floor-ratio", o->sweep.floor_ratio, "a point enters the linear fit if RMSE ≥ ratio × floor")
-      ->capture_default_str();
-  c->add_option("--bin-dps", o->log_opts.bin_dps, "logs: speed-bin width [°/s]")->capture_default_str();
+      ->capture_default_str()
+      ->check(number({"", 0.0, 1e3, false, "no rate's RMSE is 1000 times the floor"}));
+  c->add_option("--bin-dps", o->log_opts.bin_dps, "logs: speed-bin width [°/s]")
+      ->capture_default_str()
+      ->check(number({"deg/s", 0.0, 20000.0, true, "the simulated rates stop at 20000 deg/s"}));
   c->add_option("--min-samples", o->log_opts.min_samples, "logs: minimum ticks per bin")->capture_default_str();
   c->add_flag("--wrap-180", o->wrap_180, "logs: compare angles modulo 180° (paper-mode estimates)");
   add_output_flags(c, o->out);
@@ -107,6 +112,9 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
       r = rmse_speed_from_logs(logs, lo);
       what = std::to_string(logs.size()) + " log(s)";
     } else {
+      if (o->sweep.skip_s >= o->sweep.duration_s)
+        throw UsageError(fmt::format("--skip-s {:g} must be below --duration-s {:g}: nothing would be scored",
+                                     o->sweep.skip_s, o->sweep.duration_s));
       (void)base_sim_config(o->sim);  // validate flags before the long run
       r = rmse_speed_sim(o->sim, o->sweep, &logs);
       what = "simulation, driver " + o->sim.driver + ", extra delay " + fmt(o->sim.extra_delay_ms, 1) + " ms, mode " +

@@ -241,20 +241,33 @@ void add_bode_flags(CLI::App* c, BodeFlags& b) {
   c->add_option("--segments", b.sweep.segments, "batch-means parts for the per-point uncertainty")
       ->capture_default_str();
   c->add_option("--min-snr", b.sweep.snr_rule.min_snr, "weighted/joint fits drop points with |H|/σ below this")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number({"", 0.0, 1e6, true, "an SNR of 1e6 keeps no measured point"}));
   c->add_option(
        "--model-feedback-delay-s", b.model_feedback_delay_s,
        "--plant model: add a second output delayed by this [s] (checks the joint fit and the model-free delay)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number({"seconds", 0.0, 10.0, false, "the loops identified here have delays of milliseconds"}));
   c->add_option(
        "--rate-feedforward", b.sweep.rate_feedforward,
        "sim: feed α̇_des forward into the PD (horizon's loop); false = α̇_des = 0, the paper's identification loop")
       ->capture_default_str();
-  c->add_option("--model-wn", b.model.wn_rad_s, "--plant model: ωn [rad/s]")->capture_default_str();
-  c->add_option("--model-zeta", b.model.zeta, "--plant model: ζ")->capture_default_str();
-  c->add_option("--model-t-s", b.model.t_pole_s, "--plant model: T [s]")->capture_default_str();
-  c->add_option("--model-td-s", b.model.delay_s, "--plant model: Td [s]")->capture_default_str();
-  c->add_option("--model-noise-deg", b.noise_deg, "--plant model: output noise σ [°]")->capture_default_str();
+  // The model's bounds: the sweep's frequencies lie in (0, 1e4) rad/s, so a plant outside them is not identifiable.
+  c->add_option("--model-wn", b.model.wn_rad_s, "--plant model: ωn [rad/s]")
+      ->capture_default_str()
+      ->check(number({"rad/s", 0.0, 1e4, true, "the sweep's frequencies are below 1e4 rad/s"}));
+  c->add_option("--model-zeta", b.model.zeta, "--plant model: ζ")
+      ->capture_default_str()
+      ->check(number({"", 0.0, 100.0, true, "ζ = 100 is already two real poles four decades apart"}));
+  c->add_option("--model-t-s", b.model.t_pole_s, "--plant model: T [s]")
+      ->capture_default_str()
+      ->check(number({"seconds", 0.0, 10.0, false, "a 10 s pole is below every swept frequency"}));
+  c->add_option("--model-td-s", b.model.delay_s, "--plant model: Td [s]")
+      ->capture_default_str()
+      ->check(number({"seconds", 0.0, 10.0, false, "the loops identified here have delays of milliseconds"}));
+  c->add_option("--model-noise-deg", b.noise_deg, "--plant model: output noise σ [°]")
+      ->capture_default_str()
+      ->check(number({"deg", 0.0, 180.0}));
   c->add_option("--plant-inertia", b.plant_inertia,
                 "sim: plant inertia [kg·m²] (gains stay at kp, kd; default: the plant's)")
       ->check(number({"kg·m²", 0.0, 10.0}));
@@ -574,9 +587,15 @@ void setup_inertia(CLI::App* parent, int& exit_code) {
       "inertia from the Bode-fitted ωn of the PD loop: J = kp/ωn², τ = 1/ωn (paper: 6.69 rad/s → 0.00788 kg·m²)");
   add_sim_flags(c, o->sim);
   add_bode_flags(c, o->bode);
-  c->add_option("--wn", o->wn, "use this natural frequency [rad/s] instead of running a Bode sweep");
-  c->add_option("--kp", o->kp, "PD proportional gain [N·m/rad]")->capture_default_str();
-  c->add_option("--kd", o->kd, "PD derivative gain [N·m·s/rad]")->capture_default_str();
+  c->add_option("--wn", o->wn, "use this natural frequency [rad/s] instead of running a Bode sweep (default: none)")
+      ->check(number({"rad/s", 0.0, 1e4, true, "the sweep's frequencies are below 1e4 rad/s"}));
+  // Gains: the paper's are 0.353 and 0.071; 100 times the motors' whole torque per radian is no PD loop.
+  c->add_option("--kp", o->kp, "PD proportional gain [N·m/rad]")
+      ->capture_default_str()
+      ->check(number({"N·m/rad", 0.0, 100.0, true, "the paper's kp is 0.353"}));
+  c->add_option("--kd", o->kd, "PD derivative gain [N·m·s/rad]")
+      ->capture_default_str()
+      ->check(number({"N·m·s/rad", 0.0, 100.0, false, "the paper's kd is 0.071"}));
   add_output_flags(c, o->out);
   on_run(c, exit_code, [o] {
     const InertiaEstimate e = estimate_inertia(*o);

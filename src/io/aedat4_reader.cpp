@@ -136,7 +136,10 @@ class Aedat4Reader final : public StreamReader {
       lz4_frame_decompress(raw, tab, why);
     else if (compression_ >= 3)
       zstd_decompress(raw, tab, why);
-    if (tab.size() < 12 || std::memcmp(tab.data() + 8, "FTAB", 4) != 0) {
+    // The table is a size-prefixed flatbuffer: fewer bytes than its prefix says is a cut table.
+    std::uint32_t declared = 0;
+    if (tab.size() >= 4) std::memcpy(&declared, tab.data(), 4);
+    if (tab.size() < 12 || std::memcmp(tab.data() + 8, "FTAB", 4) != 0 || declared > tab.size() - 4) {
       info_.attributes["data_table"] = "unreadable";
       table_problem_ = "a whole FileDataTable at byte " + std::to_string(pos) +
                        " (the file is cut short or damaged there" + (why.empty() ? std::string(")") : ": " + why + ")");

@@ -46,49 +46,7 @@ from harness import INPUT, OK, RUNTIME, USAGE, Case, Inputs, Result, run_case
 # elsewhere, each listed here with the reason (never silently skipped). A listed
 # case that passes is reported, so the list shrinks as the fixes land. Keys are
 # case names or fnmatch patterns.
-_CUT_SHORT = ("readers that take a file cut short for a whole one (evt3 header line cut, AEDAT 4.0 FileDataTable "
-              "cut, MCAP without its footer and closing magic, sqlite3 bag not a whole number of pages): the "
-              "cut-short checks of the io readers (issue 14 item 3) are on their way")
-_CONFIG = ("issue 14 item 4 (config): `-c` naming a directory, a FIFO or a device is not yet refused "
-           "(a directory runs the defaults; a FIFO or /dev/full blocks the config loader)")
-_CLI_OUT = ("issue 14 item 1 in the commands' own outputs (src/cli): replay --log/--json, run --json, sim "
-            "--log/--json/--events-out, record -o and experiment all --out open their file in place, not through "
-            "io::OutputFile with the command's inputs: an input under any spelling is overwritten, a FIFO blocks "
-            "the open, a /dev/full write error passes unnoticed, a directory or missing folder is a late exit 3")
-_NUMBERS = ("issue 14 item 2 (numbers): numeric options are not yet checked for finiteness and range "
-            "(the option checks of the command line)")
-_EXP_IN = ("experiment inputs (src/cli): rmse-speed --log-in naming a directory or a missing file exits 1, not 2; "
-           "a FIFO given to --log-in or thrust-map --data blocks the open")
-_RUN_REPLAY = ("run --replay: a recording with faults (cut mid-record) plays what it decoded and exits 0; the "
-               "replay camera's read faults do not reach the exit code (2)")
-KNOWN_FAILURES: dict[str, str] = {
-    "experiment_rmse_log/dir": _EXP_IN,
-    "experiment_rmse_log/missing": _EXP_IN,
-    "experiment_rmse_log/fifo": _EXP_IN,
-    "experiment_thrust_map/fifo": _EXP_IN,
-    "run_replay/cut_*": _RUN_REPLAY,
-    "options/*": _NUMBERS,
-    "replay_log/*": _CLI_OUT,
-    "replay_json/*": _CLI_OUT,
-    "run_json/*": _CLI_OUT,
-    "sim_log/dev_full": _CLI_OUT,
-    "sim_log/fifo": _CLI_OUT,
-    "sim_json/dev_full": _CLI_OUT,
-    "sim_json/fifo": _CLI_OUT,
-    "sim_events_out/*": _CLI_OUT,
-    "record_out/fifo": _CLI_OUT,
-    "experiment_all_out/regular_file": _CLI_OUT,
-    "*/cut_aedat4_gen0_10789": _CUT_SHORT,
-    "*/cut_evt3_gen_20": _CUT_SHORT,
-    "*/cut_evt3_gen_40": _CUT_SHORT,
-    "*/cut_mcap_evt3_lz4_8": _CUT_SHORT,
-    "*/cut_mcap_evt3_lz4_4412": _CUT_SHORT,
-    "*/cut_rosbag2_evt3_24575": _CUT_SHORT,
-    "run/config_dir": _CONFIG,
-    "run/config_empty_dir": _CONFIG,
-    "run/config_fifo": _CONFIG,
-    "run/config_dev_full": _CONFIG,
-}
+KNOWN_FAILURES: dict[str, str] = {}
 
 # Every subcommand (and experiment) must have at least one case: a new one on main
 # without a row here fails the `coverage` group.
@@ -439,7 +397,7 @@ def main() -> int:
     print(f"{len(results)} cases in {time.monotonic() - t0:.1f} s: {len(results) - len(failed) - len(known)} passed, "
           f"{len(failed)} failed, {len(known)} known failures"
           + (f"; slowest {slow.seconds:.2f} s ({slow.case.name})" if slow else ""))
-    return 1 if failed else 0
+    return 1 if failed or unexpected_pass else 0  # a passing known failure must leave the list
 
 
 if __name__ == "__main__":
