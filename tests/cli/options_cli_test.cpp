@@ -60,7 +60,7 @@ TEST(OptionsCli, bad_numbers_are_refused_in_the_options_own_words_before_any_wor
            Case{"replay --rate-hz 0 x.aedat", "--rate-hz: expected a finite number of Hz > 0"},
            Case{"replay --max-gap-s nan x.aedat", "--max-gap-s"},
            // An option no rule names still takes no nan (the generic check).
-           Case{"experiment bode --plant model --model-wn nan", "--model-wn: expected a finite number, got nan"},
+           Case{"experiment bode --plant model --model-wn nan", "--model-wn: expected a finite number of rad/s > 0"},
            Case{"experiment bode --plant model --points -3", "--points: expected a whole number of frequencies"},
        }) {
     const Result r = run(c.args);
