@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "experiment_common.hpp"
+#include "flag_values.hpp"
 #include "guarded.hpp"
 #include "horizon/estimate/angles.hpp"
 #include "horizon/estimate/horizon_estimator.hpp"
@@ -469,10 +470,17 @@ void setup_accuracy(CLI::App* parent, int& exit_code) {
       "contrast) × speeds × modes, and on the real rotation recordings: one table");
   c->add_option("--scenes", o->sim.scenes, "scenes (horizon sim --scene names; NAME+bar adds the distractor)")
       ->delimiter(',');
-  c->add_option("--rates-dps", o->sim.rates_dps, "spin rates [°/s]")->delimiter(',')->capture_default_str();
+  c->add_option("--rates-dps", o->sim.rates_dps, "spin rates [°/s]")
+      ->delimiter(',')
+      ->capture_default_str()
+      ->check(number(kSimRate));
   c->add_option("--seeds", o->sim.seeds, "seeds per scene and rate")->capture_default_str();
-  c->add_option("--duration-s", o->sim.duration_s, "simulated seconds per run")->capture_default_str();
-  c->add_option("--skip-s", o->sim.skip_s, "seconds at the start of each run not scored")->capture_default_str();
+  c->add_option("--duration-s", o->sim.duration_s, "simulated seconds per run")
+      ->capture_default_str()
+      ->check(number(kSimSeconds));
+  c->add_option("--skip-s", o->sim.skip_s, "seconds at the start of each run not scored")
+      ->capture_default_str()
+      ->check(number({"seconds", 0.0, 3600.0, false, "a run is at most an hour (and must be longer than this)"}));
   c->add_flag("--quick", o->quick, "the CI form: 4 scenes, 90 °/s, 1 seed, 1 s, no real recordings");
   c->add_option("--data-dir", o->data_dir, "real recordings (default $HORIZON_SHARED_DATA_DIR)");
   c->add_flag("--no-real", o->no_real, "skip the real recordings");
