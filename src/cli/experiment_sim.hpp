@@ -118,6 +118,8 @@ BodeResult bode_sim(const SimOptions& sim, runtime::SimFeedback feedback, const 
                     const runtime::SimLoopConfig* override_config = nullptr);
 /// Fits Bode points (unwrapping their phase first) with `starts` restarts.
 analysis::BodeFit fit_points(std::vector<analysis::BodePoint>& points, int starts, double zero_s = 0.0);
+/// Prints one sweep's points and fits on stdout (experiment_bode_print.cpp).
+void print_bode(const BodeResult& r);
 /// The additions of BodeResult (weighted, joint, ratio) from its points, σ's and ratio (points unwrapped).
 void fit_additions(BodeResult& r, const BodeSweepOptions& sweep);
 /// Run length of one frequency: settle + whole periods (≥ min_periods, ≥ min_analysis_s).
