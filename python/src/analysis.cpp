@@ -14,6 +14,8 @@
 #include "horizon/runtime/trace_export.hpp"
 
 namespace horizon::python {
+
+using namespace pybind11::literals;  // "name"_a
 namespace {
 
 using DArray = py::array_t<double, py::array::c_style | py::array::forcecast>;
@@ -39,15 +41,8 @@ py::dict stats_dict(const std::vector<runtime::LatencyStats>& v) {
     mx.mutable_at(i) = s.max_ns / 1e3;
     mean.mutable_at(i) = s.mean_ns / 1e3;
   }
-  py::dict d;
-  d["name"] = py::array(names);
-  d["count"] = count;
-  d["p50_us"] = p50;
-  d["p90_us"] = p90;
-  d["p99_us"] = p99;
-  d["p999_us"] = p999;
-  d["max_us"] = mx;
-  d["mean_us"] = mean;
+  py::dict d("name"_a = py::array(names), "count"_a = count, "p50_us"_a = p50, "p90_us"_a = p90, "p99_us"_a = p99,
+             "p999_us"_a = p999, "max_us"_a = mx, "mean_us"_a = mean);
   return d;
 }
 
@@ -66,13 +61,8 @@ py::dict load_trace(const std::string& path) {
   } catch (...) {
     rethrow_as_python(PyExc_ValueError);
   }
-  py::dict d;
-  d["stages"] = stats_dict(b.stages);
-  d["end_to_end"] = stats_dict(b.end_to_end);
-  d["packets"] = b.packets;
-  d["commands"] = b.commands;
-  d["mapping_valid"] = b.mapping_valid;
-  d["drift_ppm"] = b.drift_ppm;
+  py::dict d("stages"_a = stats_dict(b.stages), "end_to_end"_a = stats_dict(b.end_to_end), "packets"_a = b.packets,
+             "commands"_a = b.commands, "mapping_valid"_a = b.mapping_valid, "drift_ppm"_a = b.drift_ppm);
   py::dict m;
   m["backend"] = meta.backend;
   m["trigger"] = meta.trigger;
@@ -127,13 +117,8 @@ std::vector<analysis::BodePoint> bode_points(const DArray& omega, const DArray& 
 }
 
 py::dict model_dict(const analysis::ThirdOrderDelay& m) {
-  py::dict d;
-  d["gain"] = m.gain;
-  d["wn_rad_s"] = m.wn_rad_s;
-  d["zeta"] = m.zeta;
-  d["t_pole_s"] = m.t_pole_s;
-  d["delay_s"] = m.delay_s;
-  d["zero_s"] = m.zero_s;
+  py::dict d("gain"_a = m.gain, "wn_rad_s"_a = m.wn_rad_s, "zeta"_a = m.zeta, "t_pole_s"_a = m.t_pole_s,
+             "delay_s"_a = m.delay_s, "zero_s"_a = m.zero_s);
   return d;
 }
 
@@ -188,17 +173,11 @@ void bind_analysis(py::module_& m) {
         const auto pts = bode_points(omega, gain_db, phase_deg, weight);
         const auto o = fit_options(phase_weight, std::nullopt, true, 0.0, starts, seed);
         const analysis::PdLoopFit f = guarded([&] { return analysis::fit_pd_loop(pts, kp, kd, o, rate_feedforward); });
-        py::dict d;
-        d["kp"] = f.model.kp;
-        d["kd"] = f.model.kd;
-        d["inertia_kg_m2"] = f.model.inertia_kg_m2;
-        d["motor_tau_s"] = f.model.motor_tau_s;
-        d["delay_s"] = f.model.delay_s;
-        d["rate_feedforward"] = f.model.rate_feedforward;
-        d["cost"] = f.cost;
-        d["mean_abs_gain_db"] = f.mean_abs_gain_db;
-        d["mean_abs_phase_deg"] = f.mean_abs_phase_deg;
-        d["evals"] = f.evals;
+        py::dict d("kp"_a = f.model.kp, "kd"_a = f.model.kd, "inertia_kg_m2"_a = f.model.inertia_kg_m2,
+                   "motor_tau_s"_a = f.model.motor_tau_s, "delay_s"_a = f.model.delay_s,
+                   "rate_feedforward"_a = f.model.rate_feedforward, "cost"_a = f.cost,
+                   "mean_abs_gain_db"_a = f.mean_abs_gain_db, "mean_abs_phase_deg"_a = f.mean_abs_phase_deg,
+                   "evals"_a = f.evals);
         return d;
       },
       py::arg("omega_rad_s"), py::arg("gain_db"), py::arg("phase_deg"), py::arg("weight"), py::arg("kp"), py::arg("kd"),
@@ -218,11 +197,8 @@ void bind_analysis(py::module_& m) {
         const auto w = span_of(omega, "omega_rad_s"), p = span_of(phase_deg, "phase_deg"),
                    s = span_of(sigma, "phase_sigma_deg");
         const analysis::PhaseDelayFit f = guarded([&] { return analysis::fit_phase_delay(w, p, s); });
-        py::dict d;
-        d["delay_s"] = f.delay_s;
-        d["delay_stderr_s"] = f.delay_stderr_s;
-        d["chi2_per_dof"] = f.chi2_per_dof;
-        d["n"] = f.n;
+        py::dict d("delay_s"_a = f.delay_s, "delay_stderr_s"_a = f.delay_stderr_s, "chi2_per_dof"_a = f.chi2_per_dof,
+                   "n"_a = f.n);
         return d;
       },
       py::arg("omega_rad_s"), py::arg("phase_deg"), py::arg("phase_sigma_deg"));
@@ -250,14 +226,8 @@ void bind_analysis(py::module_& m) {
         std::vector<analysis::SpeedRmsePoint> pts(v.size());
         for (std::size_t i = 0; i < v.size(); ++i) pts[i] = {v[i], r[i], 0};
         const analysis::DelayFit f = guarded([&] { return analysis::fit_delay_from_rmse(pts, o); });
-        py::dict d;
-        d["ok"] = f.ok;
-        d["floor"] = f.floor;
-        d["intercept"] = f.intercept;
-        d["delay_s"] = f.delay_s;
-        d["delay_stderr_s"] = f.delay_stderr_s;
-        d["r2"] = f.r2;
-        d["n_used"] = f.n_used;
+        py::dict d("ok"_a = f.ok, "floor"_a = f.floor, "intercept"_a = f.intercept, "delay_s"_a = f.delay_s,
+                   "delay_stderr_s"_a = f.delay_stderr_s, "r2"_a = f.r2, "n_used"_a = f.n_used);
         py::array_t<bool> used(static_cast<py::ssize_t>(f.used.size()));
         for (std::size_t i = 0; i < f.used.size(); ++i) used.mutable_at(static_cast<py::ssize_t>(i)) = f.used[i];
         d["used"] = used;
@@ -269,11 +239,8 @@ void bind_analysis(py::module_& m) {
       "inertia_from_pd",
       [](double kp, double kd, double wn_rad_s) {
         const analysis::PdInertia r = guarded([&] { return analysis::inertia_from_pd(kp, kd, wn_rad_s); });
-        py::dict d;
-        d["wn_rad_s"] = r.wn_rad_s;
-        d["tau_s"] = r.tau_s;
-        d["inertia_kg_m2"] = r.inertia_kg_m2;
-        d["zeta_implied"] = r.zeta_implied;
+        py::dict d("wn_rad_s"_a = r.wn_rad_s, "tau_s"_a = r.tau_s, "inertia_kg_m2"_a = r.inertia_kg_m2,
+                   "zeta_implied"_a = r.zeta_implied);
         return d;
       },
       py::arg("kp"), py::arg("kd"), py::arg("wn_rad_s"),
@@ -284,10 +251,7 @@ void bind_analysis(py::module_& m) {
       [](double kp, double wn_rad_s, double zeta, double t_pole_s) {
         const analysis::ThirdOrderInertia r =
             guarded([&] { return analysis::inertia_from_third_order(kp, wn_rad_s, zeta, t_pole_s); });
-        py::dict d;
-        d["inertia_kg_m2"] = r.inertia_kg_m2;
-        d["motor_tau_s"] = r.motor_tau_s;
-        d["kd_implied"] = r.kd_implied;
+        py::dict d("inertia_kg_m2"_a = r.inertia_kg_m2, "motor_tau_s"_a = r.motor_tau_s, "kd_implied"_a = r.kd_implied);
         return d;
       },
       py::arg("kp"), py::arg("wn_rad_s"), py::arg("zeta"), py::arg("t_pole_s"),

@@ -9,18 +9,9 @@
 #include "horizon/error.hpp"
 
 namespace horizon::python {
-namespace {
 
-// The dtypes live as long as the process: created once under the GIL, never destroyed
-// (destroying a py::object after the interpreter has finalised would crash at exit).
-py::dtype make_dtype(py::list names, py::list formats, py::list offsets, std::size_t itemsize) {
-  py::dict d;
-  d["names"] = std::move(names);
-  d["formats"] = std::move(formats);
-  d["offsets"] = std::move(offsets);
-  d["itemsize"] = itemsize;
-  return py::dtype::from_args(d);
-}
+using namespace pybind11::literals;  // "name"_a
+namespace {
 
 template <class T>
 bool same_dtype(const py::array& a, const py::dtype& dt) {
@@ -41,35 +32,50 @@ std::span<const T> checked_span(const py::array& a, const py::dtype& dt, const c
 
 }  // namespace
 
+// The dtypes live as long as the process: created once under the GIL, never destroyed
+// (destroying a py::object after the interpreter has finalised would crash at exit).
+py::dtype record_dtype(std::initializer_list<DtypeField> fields, std::size_t itemsize) {
+  py::list names, formats, offsets;
+  for (const auto& [n, f, o] : fields) {
+    names.append(n);
+    formats.append(f);
+    offsets.append(o);
+  }
+  return py::dtype::from_args(
+      py::dict("names"_a = names, "formats"_a = formats, "offsets"_a = offsets, "itemsize"_a = itemsize));
+}
+
 py::dtype event_dtype() {
-  static auto* dt = new py::dtype(
-      make_dtype(py::list(py::make_tuple("t", "x", "y", "p")), py::list(py::make_tuple("<i8", "<u2", "<u2", "u1")),
-                 py::list(py::make_tuple(offsetof(events::Event, t_us), offsetof(events::Event, x),
-                                         offsetof(events::Event, y), offsetof(events::Event, polarity))),
-                 sizeof(events::Event)));
+  using events::Event;
+  static auto* dt = new py::dtype(record_dtype({{"t", "<i8", offsetof(Event, t_us)},
+                                                {"x", "<u2", offsetof(Event, x)},
+                                                {"y", "<u2", offsetof(Event, y)},
+                                                {"p", "u1", offsetof(Event, polarity)}},
+                                               sizeof(Event)));
   return *dt;
 }
 
 py::dtype imu_dtype() {
   using io::ImuSample;
-  static auto* dt = new py::dtype(
-      make_dtype(py::list(py::make_tuple("t", "ax", "ay", "az", "gx", "gy", "gz", "temperature")),
-                 py::list(py::make_tuple("<i8", "<f4", "<f4", "<f4", "<f4", "<f4", "<f4", "<f4")),
-                 py::list(py::make_tuple(offsetof(ImuSample, t_us), offsetof(ImuSample, accel_g),
-                                         offsetof(ImuSample, accel_g) + 4, offsetof(ImuSample, accel_g) + 8,
-                                         offsetof(ImuSample, gyro_dps), offsetof(ImuSample, gyro_dps) + 4,
-                                         offsetof(ImuSample, gyro_dps) + 8, offsetof(ImuSample, temperature_c))),
-                 sizeof(ImuSample)));
+  constexpr std::size_t a = offsetof(ImuSample, accel_g), g = offsetof(ImuSample, gyro_dps);
+  static auto* dt = new py::dtype(record_dtype({{"t", "<i8", offsetof(ImuSample, t_us)},
+                                                {"ax", "<f4", a},
+                                                {"ay", "<f4", a + 4},
+                                                {"az", "<f4", a + 8},
+                                                {"gx", "<f4", g},
+                                                {"gy", "<f4", g + 4},
+                                                {"gz", "<f4", g + 8},
+                                                {"temperature", "<f4", offsetof(ImuSample, temperature_c)}},
+                                               sizeof(ImuSample)));
   return *dt;
 }
 
 py::dtype trigger_dtype() {
   using io::TriggerEvent;
-  static auto* dt = new py::dtype(
-      make_dtype(py::list(py::make_tuple("t", "channel", "edge")), py::list(py::make_tuple("<i8", "u1", "u1")),
-                 py::list(py::make_tuple(offsetof(TriggerEvent, t_us), offsetof(TriggerEvent, channel),
-                                         offsetof(TriggerEvent, edge))),
-                 sizeof(TriggerEvent)));
+  static auto* dt = new py::dtype(record_dtype({{"t", "<i8", offsetof(TriggerEvent, t_us)},
+                                                {"channel", "u1", offsetof(TriggerEvent, channel)},
+                                                {"edge", "u1", offsetof(TriggerEvent, edge)}},
+                                               sizeof(TriggerEvent)));
   return *dt;
 }
 

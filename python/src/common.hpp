@@ -12,9 +12,11 @@
 #include <pybind11/stl.h>
 
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <span>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "horizon/events/event.hpp"
@@ -23,6 +25,11 @@
 namespace horizon::python {
 
 namespace py = pybind11;
+
+/// One field of a record dtype: name, NumPy format ("<i8", "?", ...), byte offset.
+using DtypeField = std::tuple<const char*, const char*, std::size_t>;
+/// A structured dtype of `fields` at their offsets in a C++ struct of `itemsize` bytes.
+py::dtype record_dtype(std::initializer_list<DtypeField> fields, std::size_t itemsize);
 
 /// dtype of horizon.EVENT_DTYPE: t int64 µs, x, y uint16, p uint8 at the offsets of events::Event (16 bytes).
 py::dtype event_dtype();

@@ -19,6 +19,8 @@
 #include "horizon/units.hpp"
 
 namespace horizon::python {
+
+using namespace pybind11::literals;  // "name"_a
 namespace {
 
 using estimate::Estimate;
@@ -37,43 +39,30 @@ struct TickRow {
 };
 
 py::dtype tick_dtype() {
-  static auto* dt = [] {
-    py::list names, formats, offsets;
-    const auto add = [&](const char* n, const char* f, std::size_t o) {
-      names.append(n);
-      formats.append(f);
-      offsets.append(o);
-    };
-    add("t", "<i8", offsetof(TickRow, t));
-    add("angle_deg", "<f8", offsetof(TickRow, angle_deg));
-    add("rate_dps", "<f8", offsetof(TickRow, rate_dps));
-    add("valid", "?", offsetof(TickRow, valid));
-    add("locked", "?", offsetof(TickRow, locked));
-    add("votes", "<i4", offsetof(TickRow, votes));
-    add("window_size", "<u8", offsetof(TickRow, window_size));
-    add("meas_angle_deg", "<f8", offsetof(TickRow, meas_angle_deg));
-    add("inliers", "<i4", offsetof(TickRow, inliers));
-    add("fit_residual_px", "<f8", offsetof(TickRow, fit_residual_px));
-    add("side_evidence", "<f8", offsetof(TickRow, side_evidence));
-    add("polarity_offset_px", "<f8", offsetof(TickRow, polarity_offset_px));
-    add("gated", "?", offsetof(TickRow, gated));
-    add("from_line_memory", "?", offsetof(TickRow, from_line_memory));
-    add("rate_bounded", "?", offsetof(TickRow, rate_bounded));
-    add("meas_rate_dps", "<f8", offsetof(TickRow, meas_rate_dps));
-    add("line_memory_size", "<u8", offsetof(TickRow, line_memory_size));
-    add("var_angle", "<f8", offsetof(TickRow, var_angle));
-    add("cov_angle_rate", "<f8", offsetof(TickRow, cov_angle_rate));
-    add("var_rate", "<f8", offsetof(TickRow, var_rate));
-    add("ambiguous", "?", offsetof(TickRow, ambiguous));
-    add("line_switch", "?", offsetof(TickRow, line_switch));
-    add("line_switches", "<u8", offsetof(TickRow, line_switches));
-    py::dict d;
-    d["names"] = names;
-    d["formats"] = formats;
-    d["offsets"] = offsets;
-    d["itemsize"] = sizeof(TickRow);
-    return new py::dtype(py::dtype::from_args(d));
-  }();
+  static auto* dt = new py::dtype(record_dtype({{"t", "<i8", offsetof(TickRow, t)},
+                                                {"angle_deg", "<f8", offsetof(TickRow, angle_deg)},
+                                                {"rate_dps", "<f8", offsetof(TickRow, rate_dps)},
+                                                {"valid", "?", offsetof(TickRow, valid)},
+                                                {"locked", "?", offsetof(TickRow, locked)},
+                                                {"votes", "<i4", offsetof(TickRow, votes)},
+                                                {"window_size", "<u8", offsetof(TickRow, window_size)},
+                                                {"meas_angle_deg", "<f8", offsetof(TickRow, meas_angle_deg)},
+                                                {"inliers", "<i4", offsetof(TickRow, inliers)},
+                                                {"fit_residual_px", "<f8", offsetof(TickRow, fit_residual_px)},
+                                                {"side_evidence", "<f8", offsetof(TickRow, side_evidence)},
+                                                {"polarity_offset_px", "<f8", offsetof(TickRow, polarity_offset_px)},
+                                                {"gated", "?", offsetof(TickRow, gated)},
+                                                {"from_line_memory", "?", offsetof(TickRow, from_line_memory)},
+                                                {"rate_bounded", "?", offsetof(TickRow, rate_bounded)},
+                                                {"meas_rate_dps", "<f8", offsetof(TickRow, meas_rate_dps)},
+                                                {"line_memory_size", "<u8", offsetof(TickRow, line_memory_size)},
+                                                {"var_angle", "<f8", offsetof(TickRow, var_angle)},
+                                                {"cov_angle_rate", "<f8", offsetof(TickRow, cov_angle_rate)},
+                                                {"var_rate", "<f8", offsetof(TickRow, var_rate)},
+                                                {"ambiguous", "?", offsetof(TickRow, ambiguous)},
+                                                {"line_switch", "?", offsetof(TickRow, line_switch)},
+                                                {"line_switches", "<u8", offsetof(TickRow, line_switches)}},
+                                               sizeof(TickRow)));
   return *dt;
 }
 
@@ -251,25 +240,15 @@ class Estimator {
 
   py::dict config() const {
     const estimate::EstimatorConfig& c = est_->config();
-    py::dict d;
-    d["mode"] = c.mode == estimate::Mode::kPaper ? "paper" : "refined";
-    d["window_events"] = c.window_events;
-    d["window_us"] = c.window_us;
-    d["rho_bin_px"] = c.rho_bin_px;
-    d["theta_bin_deg"] = c.theta_bin_deg;
-    d["min_votes"] = c.min_votes;
-    d["q_angle"] = c.q_angle;
-    d["q_rate"] = c.q_rate;
-    d["r_meas"] = c.r_meas;
-    d["gate_deg"] = c.gate_deg;
-    d["latency_compensation_us"] = c.latency_compensation_us;
-    d["polarity_disambiguation"] = c.polarity_disambiguation;
-    d["polarity_convention"] =
-        c.polarity_convention == estimate::PolarityConvention::kOnDarker ? "on_darker" : "on_brighter";
-    d["hold_line"] = c.hold_line;
-    d["width"] = c.geometry.width;
-    d["height"] = c.geometry.height;
-    return d;
+    const bool on_darker = c.polarity_convention == estimate::PolarityConvention::kOnDarker;
+    return py::dict("mode"_a = c.mode == estimate::Mode::kPaper ? "paper" : "refined",
+                    "window_events"_a = c.window_events, "window_us"_a = c.window_us, "rho_bin_px"_a = c.rho_bin_px,
+                    "theta_bin_deg"_a = c.theta_bin_deg, "min_votes"_a = c.min_votes, "q_angle"_a = c.q_angle,
+                    "q_rate"_a = c.q_rate, "r_meas"_a = c.r_meas, "gate_deg"_a = c.gate_deg,
+                    "latency_compensation_us"_a = c.latency_compensation_us,
+                    "polarity_disambiguation"_a = c.polarity_disambiguation,
+                    "polarity_convention"_a = on_darker ? "on_darker" : "on_brighter", "hold_line"_a = c.hold_line,
+                    "width"_a = c.geometry.width, "height"_a = c.geometry.height);
   }
   [[nodiscard]] const estimate::HorizonEstimator& est() const { return *est_; }
 

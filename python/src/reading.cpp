@@ -19,6 +19,8 @@
 #include "common.hpp"
 
 namespace horizon::python {
+
+using namespace pybind11::literals;  // "name"_a
 namespace {
 
 using events::Event;
@@ -279,15 +281,9 @@ class Reader {
 py::list streams_of(const io::EventReader& r) {
   py::list out;
   for (const auto& s : r.streams()) {
-    py::dict d;
-    d["name"] = s.name;
-    d["type"] = s.type;
-    d["encoding"] = s.encoding;
-    d["messages"] = s.messages;
-    d["items"] = s.items;
-    d["first_t_us"] = s.first_t_us;
-    d["last_t_us"] = s.last_t_us;
-    d["decoded"] = s.decoded;
+    py::dict d("name"_a = s.name, "type"_a = s.type, "encoding"_a = s.encoding, "messages"_a = s.messages,
+               "items"_a = s.items, "first_t_us"_a = s.first_t_us, "last_t_us"_a = s.last_t_us,
+               "decoded"_a = s.decoded);
     out.append(d);
   }
   return out;
@@ -333,11 +329,7 @@ py::dict cpp_read_throughput(const std::string& path, std::int64_t batch_events)
   } catch (...) {
     rethrow_as_python(PyExc_ValueError);
   }
-  py::dict d;
-  d["events"] = n;
-  d["wall_s"] = wall;
-  d["cpu_s"] = cpu;
-  d["complete"] = complete;
+  py::dict d("events"_a = n, "wall_s"_a = wall, "cpu_s"_a = cpu, "complete"_a = complete);
   return d;
 }
 

@@ -15,6 +15,8 @@
 #include "sim_config.hpp"
 
 namespace horizon::python {
+
+using namespace pybind11::literals;  // "name"_a
 namespace {
 
 struct LogRow {
@@ -32,22 +34,6 @@ struct PacketRow {
   std::int64_t arrival_ns = 0;
   std::uint64_t first = 0, count = 0;
 };
-
-py::dtype record_dtype(std::initializer_list<std::tuple<const char*, const char*, std::size_t>> fields,
-                       std::size_t itemsize) {
-  py::list names, formats, offsets;
-  for (const auto& [n, f, o] : fields) {
-    names.append(n);
-    formats.append(f);
-    offsets.append(o);
-  }
-  py::dict d;
-  d["names"] = names;
-  d["formats"] = formats;
-  d["offsets"] = offsets;
-  d["itemsize"] = itemsize;
-  return py::dtype::from_args(d);
-}
 
 py::dtype log_dtype() {
   static auto* dt = new py::dtype(record_dtype({{"t", "<i8", offsetof(LogRow, t)},

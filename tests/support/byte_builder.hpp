@@ -19,11 +19,13 @@ namespace horizon::test {
 /// Appends values to a byte vector.
 struct ByteBuilder {
   std::vector<std::byte> b;
+  // Byte by byte: GCC 12 at -O3 misreads a resize + memcpy (or a range insert) into a
+  // vector that grows in the same expression as an overflow.
   template <class T>
   ByteBuilder& le(T v) {
-    const auto at = b.size();
-    b.resize(at + sizeof(T));
-    std::memcpy(b.data() + at, &v, sizeof(T));
+    unsigned char bytes[sizeof(T)];
+    std::memcpy(bytes, &v, sizeof(T));
+    for (const unsigned char c : bytes) b.push_back(std::byte{c});
     return *this;
   }
   template <class T>
@@ -37,7 +39,7 @@ struct ByteBuilder {
     return *this;
   }
   ByteBuilder& raw(const std::vector<std::byte>& o) {
-    b.insert(b.end(), o.begin(), o.end());
+    for (const std::byte c : o) b.push_back(c);
     return *this;
   }
 };
