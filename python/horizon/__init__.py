@@ -264,10 +264,13 @@ class Estimator:
         is how replay feeds them, the angle_deg, rate_dps, valid and votes columns
         equal `horizon replay --log` bit for bit. (A batch boundary inside a tick
         period makes an extra packet; the paper estimator does not depend on
-        packet boundaries, the refined one can, slightly.) Returns a TICK_DTYPE array (t, angle_deg, rate_dps, valid,
+        packet boundaries, the refined one can, slightly.) A Reader is streamed
+        in C++, batch by batch, without a Python call per batch. Returns a TICK_DTYPE array (t, angle_deg, rate_dps, valid,
         locked, votes, window_size, meas_angle_deg, diagnostics, var_angle,
         cov_angle_rate, var_rate, ambiguous, line_switch, line_switches). The GIL is released.
         """
+        if isinstance(events, Reader):  # streamed in C++: no Python call per batch
+            return self._e.run_reader(events, float(tick_hz))
         if isinstance(events, _np.ndarray) or isinstance(events, dict):
             return self._e.run(as_events(events), float(tick_hz), True)
         parts = [self._e.run(as_events(b), float(tick_hz), False) for b in events]

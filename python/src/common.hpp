@@ -12,6 +12,7 @@
 #include <pybind11/stl.h>
 
 #include <cstdint>
+#include <functional>
 #include <initializer_list>
 #include <memory>
 #include <span>
@@ -68,6 +69,15 @@ std::span<const io::TriggerEvent> trigger_span(const py::object& a, const char* 
 /// horizon::RuntimeFailure, std::system_error → OSError; other std::runtime_error →
 /// `fallback` (ValueError when reading input, OSError when writing); bad_alloc → MemoryError.
 [[noreturn]] void rethrow_as_python(PyObject* fallback);
+
+/// A recording opened by horizon.open() (reading.cpp).
+class Reader;
+/// The Reader behind a horizon.Reader object, or nullptr if `o` is not one (GIL held).
+Reader* as_reader(const py::handle& o);
+/// Hands every batch left in `r` to `fn`, serialised with r's other calls; call it without
+/// the GIL. Returns "" at the end of the file, else the message of the fault that ended it
+/// (after every batch before the fault was handed on).
+std::string drain_reader(Reader& r, const std::function<void(std::span<const events::Event>)>& fn);
 
 void bind_reading(py::module_& m);
 void bind_writing(py::module_& m);

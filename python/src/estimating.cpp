@@ -174,43 +174,40 @@ class Estimator {
   /// The replay tick loop over `events`; with final=False the tick phase carries on into the next call.
   py::array run(const py::array& events, double tick_hz, bool final) {
     const auto ev = event_span(events, "events");
-    if (!(tick_hz > 0 && tick_hz <= 1e6)) throw py::value_error("--rate-hz: expected 0 < rate ≤ 1e6");
-    const auto tick_us = static_cast<std::int64_t>(std::llround(1e6 / tick_hz));
+    const std::int64_t tick_us = tick_period_us(tick_hz);
     std::vector<TickRow> rows;
     {
       py::gil_scoped_release nogil;
       std::lock_guard<std::mutex> lock(mu_);
-      if (next_tick_ != kNoTick && tick_us != tick_us_)
-        throw py::value_error("tick_hz changed in the middle of a run (finish it with final=True first)");
-      tick_us_ = tick_us;
+      begin_run(tick_us);
       if (!ev.empty())
         rows.reserve(
             static_cast<std::size_t>(std::max<std::int64_t>(0, (ev.back().t_us - ev.front().t_us) / tick_us + 2)));
-      const auto tick = [&](std::int64_t t) {
-        const Estimate e = est_->on_tick(t);  // before covariance(): the P of this tick
-        rows.push_back(make_row(e, est_->covariance()));
-      };
-      std::size_t i = 0;
-      if (!ev.empty() && next_tick_ == kNoTick) {
-        next_tick_ = (ev.front().t_us / tick_us) * tick_us;
-        if (next_tick_ < ev.front().t_us) next_tick_ += tick_us;
-      }
-      while (i < ev.size()) {
-        std::size_t j = i;
-        while (j < ev.size() && ev[j].t_us <= next_tick_) ++j;
-        if (j > i) est_->on_packet(events::EventPacket{ev.subspan(i, j - i), events::kUnknownHostTime, packet_id_++});
-        if (j == ev.size()) break;
-        while (ev[j].t_us > next_tick_) {
-          tick(next_tick_);
-          next_tick_ += tick_us;
-        }
-        i = j;
-      }
-      if (final && next_tick_ != kNoTick) {
-        tick(next_tick_);  // the last, partial period
-        next_tick_ = kNoTick;
-      }
+      run_span(ev, rows);
+      if (final) finish_run(rows);
     }
+    return owning_array(std::move(rows), tick_dtype());
+  }
+
+  /// The same loop over every batch left in a horizon.Reader, streamed in C++ (no
+  /// Python call per batch, the GIL released throughout); ends with the final tick.
+  /// A fault of the file raises ValueError with the reader's message.
+  py::array run_reader(const py::object& reader, double tick_hz) {
+    Reader* r = as_reader(reader);
+    if (r == nullptr) throw py::type_error("run_reader: expected a horizon.Reader");
+    const std::int64_t tick_us = tick_period_us(tick_hz);
+    std::vector<TickRow> rows;
+    std::string fault;
+    try {
+      py::gil_scoped_release nogil;
+      std::lock_guard<std::mutex> lock(mu_);
+      begin_run(tick_us);
+      fault = drain_reader(*r, [&](std::span<const events::Event> ev) { run_span(ev, rows); });
+      if (fault.empty()) finish_run(rows);
+    } catch (...) {
+      rethrow_as_python(PyExc_ValueError);
+    }
+    if (!fault.empty()) throw py::value_error(fault);
     return owning_array(std::move(rows), tick_dtype());
   }
 
@@ -253,6 +250,46 @@ class Estimator {
   [[nodiscard]] const estimate::HorizonEstimator& est() const { return *est_; }
 
  private:
+  static std::int64_t tick_period_us(double tick_hz) {
+    if (!(tick_hz > 0 && tick_hz <= 1e6)) throw py::value_error("--rate-hz: expected 0 < rate ≤ 1e6");
+    return static_cast<std::int64_t>(std::llround(1e6 / tick_hz));
+  }
+
+  // The tick loop, in pieces (under mu_, without the GIL).
+  void begin_run(std::int64_t tick_us) {
+    if (next_tick_ != kNoTick && tick_us != tick_us_)
+      throw py::value_error("tick_hz changed in the middle of a run (finish it with final=True first)");
+    tick_us_ = tick_us;
+  }
+  void tick_into(std::int64_t t, std::vector<TickRow>& rows) {
+    const Estimate e = est_->on_tick(t);  // before covariance(): the P of this tick
+    rows.push_back(make_row(e, est_->covariance()));
+  }
+  /// Feeds `ev`, each tick period's events as one packet, ticking at every period it passes.
+  void run_span(std::span<const events::Event> ev, std::vector<TickRow>& rows) {
+    std::size_t i = 0;
+    if (!ev.empty() && next_tick_ == kNoTick) {
+      next_tick_ = (ev.front().t_us / tick_us_) * tick_us_;
+      if (next_tick_ < ev.front().t_us) next_tick_ += tick_us_;
+    }
+    while (i < ev.size()) {
+      std::size_t j = i;
+      while (j < ev.size() && ev[j].t_us <= next_tick_) ++j;
+      if (j > i) est_->on_packet(events::EventPacket{ev.subspan(i, j - i), events::kUnknownHostTime, packet_id_++});
+      if (j == ev.size()) break;
+      while (ev[j].t_us > next_tick_) {
+        tick_into(next_tick_, rows);
+        next_tick_ += tick_us_;
+      }
+      i = j;
+    }
+  }
+  void finish_run(std::vector<TickRow>& rows) {
+    if (next_tick_ == kNoTick) return;
+    tick_into(next_tick_, rows);  // the last, partial period
+    next_tick_ = kNoTick;
+  }
+
   static constexpr std::int64_t kNoTick = std::numeric_limits<std::int64_t>::min();
   std::mutex mu_;
   std::unique_ptr<estimate::HorizonEstimator> est_;
@@ -308,6 +345,7 @@ void bind_estimator(py::module_& m) {
       .def("feed", &Estimator::feed, py::arg("events"))
       .def("tick", &Estimator::tick, py::arg("t_us"), py::arg("input_accel_rad_s2") = 0.0)
       .def("run", &Estimator::run, py::arg("events"), py::arg("tick_hz"), py::arg("final"))
+      .def("run_reader", &Estimator::run_reader, py::arg("reader"), py::arg("tick_hz"))
       .def("hough", &Estimator::hough)
       .def("reset", &Estimator::reset)
       .def_property_readonly("config", &Estimator::config)

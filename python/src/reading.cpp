@@ -13,6 +13,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <functional>
 #include <mutex>
 #include <optional>
 
@@ -65,6 +66,8 @@ std::unique_ptr<io::EventReader> open_or_raise(const std::string& path, const io
     rethrow_as_python(PyExc_ValueError);
   }
 }
+
+}  // namespace
 
 class Reader {
  public:
@@ -130,6 +133,21 @@ class Reader {
     py::gil_scoped_release nogil;
     std::lock_guard<std::mutex> lock(mu_);
     reader_.reset();
+  }
+
+  /// Every batch left, each handed to `fn` (call without the GIL). "" at the end, else the fault's message.
+  std::string drain(const std::function<void(std::span<const Event>)>& fn) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!reader_) return "the reader is closed";
+    for (;;) {
+      Out out;
+      produce(out);
+      if (out.kind == Out::kEnd) return out.error ? error_message() : std::string();
+      if (out.kind == Out::kView)
+        fn(std::span<const Event>(out.chunk->data() + out.first, out.n));
+      else
+        fn(out.events);
+    }
   }
 
   [[nodiscard]] const io::EventReader& reader() const {
@@ -277,6 +295,17 @@ class Reader {
   std::vector<io::TriggerEvent> triggers_;
   std::uint64_t events_read_ = 0;
 };
+
+Reader* as_reader(const py::handle& o) {
+  if (!py::isinstance<Reader>(o)) return nullptr;
+  return &o.cast<Reader&>();
+}
+
+std::string drain_reader(Reader& r, const std::function<void(std::span<const events::Event>)>& fn) {
+  return r.drain(fn);
+}
+
+namespace {
 
 py::list streams_of(const io::EventReader& r) {
   py::list out;

@@ -31,8 +31,23 @@ def test_run_is_bit_identical_to_replay_log(spin_capture, tmp_path, mode):
     # The same log from a streaming reader (tick phase carried across batches; the batch
     # boundaries make extra packets, which the replay columns do not depend on).
     streamed = horizon.Estimator(mode=mode).run(horizon.open(spin_capture, n_events=777))
+    # Any iterable of arrays takes the Python loop; a Reader is streamed in C++: the same ticks.
+    batches = [b.copy() for b in horizon.open(spin_capture, n_events=777)]
+    looped = horizon.Estimator(mode=mode).run(iter(batches))
     for col in ("t", "angle_deg", "rate_dps", "valid", "votes", "locked"):
         assert np.array_equal(streamed[col], ticks[col]), col
+        assert np.array_equal(looped[col], ticks[col]), col
+
+
+def test_run_on_a_cut_file_raises_with_the_readers_message(spin_capture, tmp_path):
+    cut = tmp_path / "cut.hcap"
+    data = spin_capture.read_bytes() if hasattr(spin_capture, "read_bytes") else open(spin_capture, "rb").read()
+    cut.write_bytes(data[: len(data) // 2])
+    with horizon.open(cut, n_events=0, delta_t_us=0) as r:
+        with pytest.raises(ValueError, match="cut|truncat|end of file|short"):
+            horizon.Estimator(mode="refined").run(r)
+    with pytest.raises(TypeError, match="horizon.Reader"):
+        horizon._horizon._Estimator("refined", 240, 180, {}).run_reader([], 1000.0)
 
 
 def test_feed_and_tick_give_the_run(spin_capture):
