@@ -57,6 +57,14 @@ ControlOutput ControlPipeline::step(std::int64_t t_us, std::uint64_t packet_id, 
   return out;
 }
 
+bool ControlPipeline::set_geometry(const events::SensorGeometry& geometry) {
+  if (geometry == estimator_.config().geometry) return false;
+  estimate::EstimatorConfig c = estimator_.config();
+  c.geometry = geometry;
+  estimator_ = estimate::HorizonEstimator(c);
+  return true;
+}
+
 void ControlPipeline::reset() noexcept {
   estimator_.reset();
   control_.reset();

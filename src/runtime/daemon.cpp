@@ -123,6 +123,9 @@ void Daemon::on_camera_state(bool connected, const std::string& message) {
   if (connected) {
     logger()->info("camera {}: {}", camera_->kind(), message);
     if (!was) {
+      // The estimator works on the camera's own pixel array (a DAVIS346 is 346 × 260).
+      if (const auto g = camera_->geometry(); g && g->width > 0 && g->height > 0 && pipeline_.set_geometry(*g))
+        logger()->info("estimator: sized for the camera's {}x{} pixel array", g->width, g->height);
       pipeline_.reset();
       mapping_.reset();
       have_events_ = false;
@@ -571,6 +574,9 @@ std::string Daemon::summary_json() const {
                    {"track_rmse_deg", s.track_rmse_deg},
                    {"sink_drops", s.sink_drops},
                    {"estimator_drops", s.estimator_drops},
+                   {"estimator_out_of_sensor", pipeline_.estimator().dropped_out_of_sensor()},
+                   {"estimator_width", pipeline_.estimator().config().geometry.width},
+                   {"estimator_height", pipeline_.estimator().config().geometry.height},
                    {"device_drops", s.device_drops},
                    {"decode_violations", s.decode_violations},
                    {"encoder_failures", s.encoder_failures},

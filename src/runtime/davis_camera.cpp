@@ -55,6 +55,11 @@ std::optional<CameraDescription> DavisCamera::device_description() const {
   return d;
 }
 
+std::optional<events::SensorGeometry> DavisCamera::geometry() const {
+  if (info_.width == 0 || info_.height == 0) return std::nullopt;
+  return events::SensorGeometry{info_.width, info_.height};
+}
+
 std::string DavisCamera::device_name() const {
   return fmt::format("{}{} ({} {:04x}:{:04x} at bus {} address {})", davis_model(info_).name,
                      info_.serial.empty() ? std::string() : fmt::format(" serial {}", info_.serial),

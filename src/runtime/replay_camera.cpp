@@ -172,6 +172,7 @@ struct ReplayCamera::Impl {
   DavisStream stream;
   std::vector<std::byte> delivering;  // the slot's bytes, swapped out while they are handed on
   std::uint16_t width = 240, height = 180;
+  bool geometry_known = false;  // the recording states its size
   std::int64_t origin = 0;
   std::int64_t scheduled = 0;
   std::int64_t shift_us = 0;                       // loop shift of decoded times (event files add t0 on top)
@@ -471,9 +472,11 @@ ReplayCamera::ReplayCamera(boost::asio::io_context& io, const ReplaySection& con
   if (m.capture) {
     m.width = m.cap->header().width;
     m.height = m.cap->header().height;
+    m.geometry_known = m.width > 0 && m.height > 0;
   } else if (m.reader->info().geometry_known) {
     m.width = m.reader->info().geometry.width;
     m.height = m.reader->info().geometry.height;
+    m.geometry_known = true;
   } else {
     m.width = m.height = 4096;  // unknown: keep every 12-bit address (the estimator drops what lies outside)
   }
@@ -514,6 +517,11 @@ void ReplayCamera::stop() {
   m.running = false;
   m.stopped = true;
   m.timer.disarm();
+}
+
+std::optional<events::SensorGeometry> ReplayCamera::geometry() const {
+  if (!impl_->geometry_known) return std::nullopt;
+  return events::SensorGeometry{impl_->width, impl_->height};
 }
 
 bool ReplayCamera::finished() const noexcept { return impl_->exhausted && impl_->count == 0; }

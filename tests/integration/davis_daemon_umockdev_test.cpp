@@ -197,6 +197,18 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
   EXPECT_GT(r.summary["events"].get<std::uint64_t>(), min_events) << r.summary.dump(2);
   EXPECT_GT(r.summary["armed_commands"].get<std::uint64_t>(), 0U) << r.summary.dump(2);
   EXPECT_NE(r.err.find(std::string(tc.model) + " serial"), std::string::npos) << r.err;
+  // The estimator works on the camera's pixel array: nothing beyond x 239 / y 179 of a DAVIS346
+  // is dropped as out of the sensor, and it locks on the stream.
+  const bool is346 = std::string(tc.model) == "DAVIS346B";
+  EXPECT_EQ(r.summary["estimator_width"].get<int>(), is346 ? 346 : 240) << r.summary.dump(2);
+  EXPECT_EQ(r.summary["estimator_height"].get<int>(), is346 ? 260 : 180) << r.summary.dump(2);
+  EXPECT_EQ(r.summary["estimator_out_of_sensor"].get<std::uint64_t>(), 0U) << r.summary.dump(2);
+  // Seen: DAVIS346B (the wheel) 0.88-0.91 of the ticks, DAVIS240C (boxes, no single line) 0.28-0.48.
+  EXPECT_GT(r.summary["locked_fraction"].get<double>(), is346 ? 0.5 : 0.1) << r.summary.dump(2);
+  std::printf("[ %s, trigger %s ] estimator %dx%d, locked %.3f, out of sensor %llu\n", tc.model, tc.trigger,
+              r.summary["estimator_width"].get<int>(), r.summary["estimator_height"].get<int>(),
+              r.summary["locked_fraction"].get<double>(),
+              static_cast<unsigned long long>(r.summary["estimator_out_of_sensor"].get<std::uint64_t>()));
   ASSERT_TRUE(r.budget.is_object()) << slurp(dir_ / "terr.txt");
   for (const char* s : {"usb_complete", "decode", "window_hough", "peak_kalman", "pd_alloc", "frame_encode",
                         "uart_submit", "uart_complete", "usb_arrival->uart_submit", "usb_arrival->uart_complete"}) {

@@ -48,6 +48,11 @@ class ControlPipeline {
 
   [[nodiscard]] const estimate::HorizonEstimator& estimator() const noexcept { return estimator_; }
   void reset() noexcept;
+  /// Rebuilds the estimator for another pixel array (its ρ range follows from the size), the
+  /// rest of its configuration unchanged; false (nothing done) when it is already that size.
+  /// Allocates: call when a camera connects, never per packet or tick. Throws
+  /// std::invalid_argument on an empty geometry.
+  bool set_geometry(const events::SensorGeometry& geometry);
 
  private:
   TraceRing& trace_;

@@ -63,6 +63,8 @@ class DavisCamera final : public CameraSource {
   void set_shedding(const ShedConfig& c) noexcept override { stream_.set_shedding(c); }
   /// DAVIS240C, the serial and size of the device last opened, davis_config_pairs().
   [[nodiscard]] std::optional<CameraDescription> device_description() const override;
+  /// The DVS size the probe read (invertXY applied); nullopt before the first probe.
+  [[nodiscard]] std::optional<events::SensorGeometry> geometry() const override;
 
   [[nodiscard]] DavisState state() const noexcept { return state_; }
   /// The device last opened (valid once streaming).

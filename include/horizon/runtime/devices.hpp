@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "horizon/events/event_packet.hpp"
+#include "horizon/events/sensor_geometry.hpp"
 #include "horizon/protocol/motor_command.hpp"
 
 namespace horizon::runtime {
@@ -87,6 +88,10 @@ class CameraSource {
   /// message of the newest one; nullopt when there was none (or the source reads no file).
   /// `horizon run` exits 2 (bad input data) after such a run.
   [[nodiscard]] virtual std::optional<std::string> input_fault() const { return std::nullopt; }
+  /// The pixel array the packets come from, once known (a DAVIS: as its probe reported it; a
+  /// replay: as the recording states it); nullopt when unknown. The daemon sizes the estimator
+  /// with it when the camera connects.
+  [[nodiscard]] virtual std::optional<events::SensorGeometry> geometry() const { return std::nullopt; }
 };
 
 struct SinkCounters {

@@ -68,6 +68,8 @@ class ReplayCamera final : public CameraSource {
   void set_raw_tap(RawHandler tap) override;
   /// Load shedding of transfers delivered later than their schedule + stale_ns (on by default, 3 ms).
   void set_shedding(const ShedConfig& c) noexcept override;
+  /// The recording's size when it states one (capture header, AEDAT/HDF5/... geometry).
+  [[nodiscard]] std::optional<events::SensorGeometry> geometry() const override;
   /// The host-side stream (decode, counters, shed counts).
   [[nodiscard]] const DavisStream& stream() const noexcept;
 
