@@ -24,6 +24,7 @@ UsbContext::UsbContext(boost::asio::io_context& io) : io_(io), timer_(io), perio
     libusb_free_pollfds(fds);
   }
   timeouts_via_fd_ = libusb_pollfds_handle_timeouts(ctx_) != 0;
+  initialised_ = true;
   update_timer();
 }
 
@@ -50,9 +51,11 @@ void UsbContext::add(int fd, short events) {
   remove(fd);
   auto w = std::make_shared<Watch>(io_, fd);
   w->want_write = (events & POLLOUT) != 0;
+  w->device = initialised_;
   watches_[fd] = w;
   if ((events & POLLIN) != 0) wait_read(w);
   if (w->want_write) wait_write(w);
+  if (w->device) arm_period();
 }
 
 void UsbContext::remove(int fd) {
@@ -84,7 +87,7 @@ void UsbContext::wait_write(const std::shared_ptr<Watch>& w) {
 }
 
 // epoll refused the descriptor (asio reports operation_not_supported): it is a regular file,
-// which poll(2) reports always ready, so libusb's events are handled on a period instead.
+// which poll(2) reports always ready, so libusb's events are handled on the short period.
 void UsbContext::watch_unwatchable(const std::shared_ptr<Watch>& w) {
   w->unwatchable = true;
   arm_period();
@@ -96,13 +99,30 @@ std::size_t UsbContext::unwatchable_fds() const noexcept {
   return n;
 }
 
+std::size_t UsbContext::device_fds() const noexcept {
+  std::size_t n = 0;
+  for (const auto& [fd, w] : watches_) n += w->device ? 1 : 0;
+  return n;
+}
+
+// kUnwatchablePeriod while an unwatchable descriptor is registered, kBackstopPeriod while a
+// device's is, 0 (no period) otherwise.
+std::chrono::microseconds UsbContext::period() const noexcept {
+  if (unwatchable_fds() != 0) return kUnwatchablePeriod;
+  if (device_fds() != 0) return kBackstopPeriod;
+  return std::chrono::microseconds{0};
+}
+
 void UsbContext::arm_period() {
   if (period_armed_) return;
+  const std::chrono::microseconds p = period();
+  if (p.count() == 0) return;
   period_armed_ = true;
-  period_.expires_after(kUnwatchablePeriod);
+  period_.expires_after(p);
   period_.async_wait([this](const boost::system::error_code& ec) {
     period_armed_ = false;
-    if (ec || unwatchable_fds() == 0) return;
+    if (ec || period().count() == 0) return;
+    ++backstop_calls_;
     handle_events();
     arm_period();
   });

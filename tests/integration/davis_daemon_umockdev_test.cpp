@@ -229,13 +229,11 @@ INSTANTIATE_TEST_SUITE_P(Modes, DavisDaemonTrigger,
                          [](const auto& p) { return std::string(p.param.model) + "_" + p.param.trigger; });
 
 TEST_F(DavisDaemon, unplug_disarms_at_once_and_the_replug_rearms_after_arm_delay) {
-  // Known open defect (issue 16): after the emulated replug the daemon re-arms in only about half
-  // of the runs (2 of 4 on an idle machine); when it does not, it never reports the camera again
-  // (no "missing", "cannot open" or "streaming"). The in-process hotplug test of the camera passes.
-  // Skipped until that is found, so that CI stays meaningful; HORIZON_TEST_REPLUG=1 runs it.
-  if (std::getenv("HORIZON_TEST_REPLUG") == nullptr)
-    GTEST_SKIP() << "known defect: the daemon does not always re-arm after an emulated replug "
-                    "(set HORIZON_TEST_REPLUG=1 to run this test)";
+  // This test found a lost wake-up: asio's edge-triggered epoll drops a readiness edge that
+  // comes while no wait is queued, and the last transfers of the drain after the unplug have no
+  // later completion to wake the loop again, so the camera stayed "lost" (in about half of the
+  // runs). runtime::UsbContext now also handles libusb's events on a backstop period while a
+  // device is open (docs/davis-driver.md, "The USB event loop").
   std::int64_t unplug_ns = -1, plug_ns = -1;
   const DaemonResult r = run(config("packet", 6.0), 30.0, [&](std::int64_t t, const std::vector<Frame>& frames) {
     const bool armed = !frames.empty() && frames.back().arm;
@@ -251,11 +249,13 @@ TEST_F(DavisDaemon, unplug_disarms_at_once_and_the_replug_rearms_after_arm_delay
   ASSERT_TRUE(WIFEXITED(r.status) && WEXITSTATUS(r.status) == 0) << r.err;
   ASSERT_GT(unplug_ns, 0);
   ASSERT_GT(plug_ns, 0);
-  // After the unplug: the first disarmed frame, and no armed one until the replug.
+  // After the unplug: the first disarmed frame (frames already on their way, and those sent
+  // before the USB stack reports the loss, may still be armed), then no armed one until the
+  // replug.
   std::int64_t disarmed_ns = -1, rearmed_ns = -1;
   for (const Frame& f : r.frames) {
     if (disarmed_ns < 0 && f.t_ns > unplug_ns && !f.arm) disarmed_ns = f.t_ns;
-    if (f.t_ns > unplug_ns && f.t_ns < plug_ns) {
+    if (disarmed_ns > 0 && f.t_ns > disarmed_ns && f.t_ns < plug_ns) {
       EXPECT_FALSE(f.arm) << static_cast<double>(f.t_ns - unplug_ns) / 1e6 << " ms after unplug";
     }
     if (rearmed_ns < 0 && f.t_ns > plug_ns && f.arm) rearmed_ns = f.t_ns;

@@ -6,11 +6,18 @@
 // libusb_handle_events_timeout_completed runs with a zero timeout. Descriptors
 // libusb removes are released (never closed: libusb owns them). When libusb
 // cannot report timeouts through a descriptor, an asio timer follows
-// libusb_get_next_timeout. No libusb thread of ours, no polling sleeps — except for a
-// descriptor epoll cannot watch (a regular file: poll(2) calls it always ready). That never
-// happens with a real usbfs node; under umockdev the emulated /dev/bus/usb node is such a
-// file, and while one is registered libusb's events are handled every kUnwatchablePeriod.
-// Reactor thread only.
+// libusb_get_next_timeout. No libusb thread of ours.
+//
+// libusb's descriptors are level-triggered (a device node stays "ready" while a completed
+// transfer waits to be reaped); asio's epoll reactor is edge-triggered and drops an edge that
+// arrives while no wait is queued (between a wake and the next wait). A completion whose edge
+// is dropped that way waits for the next completion — and the last ones of a drain (every
+// transfer cancelled after an unplug) have none, so the driver never learnt they were back.
+// Hence the backstop: while a device descriptor is registered (a device is open), libusb's
+// events are also handled every kBackstopPeriod, whatever the descriptors say; every
+// kUnwatchablePeriod instead while a descriptor epoll cannot watch at all is registered (a
+// regular file, which poll(2) calls always ready; a real usbfs node never is). docs/davis-driver.md,
+// "The USB event loop". Reactor thread only.
 #pragma once
 
 #include <libusb.h>
@@ -52,6 +59,13 @@ class UsbContext {
   [[nodiscard]] std::size_t unwatchable_fds() const noexcept;
   /// How often libusb's events are handled while an unwatchable descriptor is registered.
   static constexpr std::chrono::microseconds kUnwatchablePeriod{200};
+  /// How often libusb's events are handled anyway while a device descriptor is registered
+  /// (the bound on a completion whose readiness edge the reactor dropped).
+  static constexpr std::chrono::microseconds kBackstopPeriod{1000};
+  /// Registered descriptors that are a device's (libusb's own event and timer descriptors excluded).
+  [[nodiscard]] std::size_t device_fds() const noexcept;
+  /// Event handlings the backstop period ran (not woken by a descriptor or libusb's timer).
+  [[nodiscard]] std::uint64_t backstop_calls() const noexcept { return backstop_calls_; }
   [[nodiscard]] static bool hotplug_supported() noexcept;
   /// Handles pending libusb events now (zero timeout).
   void handle_events() noexcept;
@@ -65,6 +79,7 @@ class UsbContext {
     bool active = true;
     bool want_write = false;
     bool unwatchable = false;  // epoll refused it (a regular file): always ready
+    bool device = false;       // not one of libusb's own descriptors (present at init)
   };
   static void LIBUSB_CALL on_added(int fd, short events, void* self);
   static void LIBUSB_CALL on_removed(int fd, void* self);
@@ -75,6 +90,7 @@ class UsbContext {
   void update_timer();
   void watch_unwatchable(const std::shared_ptr<Watch>& w);
   void arm_period();
+  [[nodiscard]] std::chrono::microseconds period() const noexcept;
 
   boost::asio::io_context& io_;
   libusb_context* ctx_ = nullptr;
@@ -83,7 +99,9 @@ class UsbContext {
   boost::asio::steady_timer period_;
   bool period_armed_ = false;
   bool timeouts_via_fd_ = false;
+  bool initialised_ = false;  // the initial descriptors are registered: later ones are devices'
   std::uint64_t event_calls_ = 0;
+  std::uint64_t backstop_calls_ = 0;
 };
 
 }  // namespace horizon::runtime
