@@ -1,6 +1,6 @@
 // src/cli/devices.cpp — `horizon devices [--json FILE|-]`: the event cameras on the USB buses.
 //
-// One line per DAVIS: model (from the chip id), serial, USB firmware and FPGA logic versions,
+// One line per DAVIS or DVXplorer: model (from the chip id), serial, USB firmware and FPGA logic versions,
 // bus and address, sensor size, and whether horizon can drive it — with the reason and the fix
 // when it cannot (permissions: the udev rule tools/99-horizon.rules; busy; versions; model).
 // Exit 0 also when there is none (the message says what was looked for).
@@ -36,7 +36,7 @@ nlohmann::json listing_json(const runtime::DavisListing& l) {
 void print_listing(const runtime::DavisListing& l) {
   const auto& i = l.info;
   std::printf("%s  serial %s  USB 152a:%04x (%s) bus %03u address %03u  firmware %u", l.model.c_str(),
-              i.serial.empty() ? "?" : i.serial.c_str(), i.pid, i.pid == 0x841A ? "FX3" : "FX2", i.bus, i.address,
+              i.serial.empty() ? "?" : i.serial.c_str(), i.pid, runtime::davis_usb_chip(i.pid), i.bus, i.address,
               i.firmware_version);
   if (l.probed)
     std::printf("  logic %u.%u  chip %u  %ux%u", i.logic_version, i.logic_patch, i.chip_id, i.width, i.height);

@@ -47,7 +47,7 @@ CameraCounters DavisCamera::counters() const noexcept {
 
 std::optional<CameraDescription> DavisCamera::device_description() const {
   CameraDescription d;
-  d.model = davis_model(info_).name;
+  d.model = davis_model_name(info_);
   d.serial = info_.serial;
   d.width = info_.width;
   d.height = info_.height;
@@ -61,9 +61,9 @@ std::optional<events::SensorGeometry> DavisCamera::geometry() const {
 }
 
 std::string DavisCamera::device_name() const {
-  return fmt::format("{}{} ({} {:04x}:{:04x} at bus {} address {})", davis_model(info_).name,
+  return fmt::format("{}{} ({} {:04x}:{:04x} at bus {} address {})", davis_model_name(info_),
                      info_.serial.empty() ? std::string() : fmt::format(" serial {}", info_.serial),
-                     info_.pid == pd::kPidFx3 ? "FX3" : "FX2", pd::kVid, info_.pid, info_.bus, info_.address);
+                     davis_usb_chip(info_.pid), pd::kVid, info_.pid, info_.bus, info_.address);
 }
 
 void DavisCamera::on_event(DavisEvent e) { state_ = davis_next_state(state_, e); }
@@ -99,7 +99,7 @@ void DavisCamera::stop() {
   step_timer_.cancel();
   rescan_timer_.cancel();
   stats_timer_.cancel();
-  port_->shutdown(davis_stop_request());  // no-op when nothing is open
+  port_->shutdown(davis_stop_request(info_.pid));  // no-op when nothing is open
   on_event(DavisEvent::kStop);
 }
 
@@ -132,25 +132,25 @@ void DavisCamera::scan() {
   }
   info_ = r.info;
   on_event(DavisEvent::kFound);
-  probe_values_.assign(davis_probe_params().size(), 0);
+  probe_requests_ = davis_probe_requests(info_.pid);
+  probe_values_.assign(probe_requests_.size(), 0);
   probe(0);
 }
 
 // ---- probe, configure, stream ---------------------------------------------------------
 
 void DavisCamera::probe(std::size_t index) {
-  const auto params = davis_probe_params();
-  if (index == params.size()) {
+  if (index == probe_requests_.size()) {
     configure();
     return;
   }
   const std::uint64_t epoch = epoch_;
-  const davis::ParamAddress a = params[index];
-  port_->control(davis::config_read(a.module, a.param), [this, epoch, index, a](DavisTransferStatus s,
-                                                                                std::span<const std::uint8_t> in) {
+  const davis::ControlRequest& rq = probe_requests_[index];
+  const std::uint16_t module = rq.value, param = rq.index;
+  port_->control(rq, [this, epoch, index, module, param](DavisTransferStatus s, std::span<const std::uint8_t> in) {
     if (epoch == epoch_) {
       if (const std::string why = control_failure(s, in.size(), pd::kValueBytes); !why.empty()) {
-        fail(fmt::format("{}: reading parameter ({}, {}) failed ({})", device_name(), a.module, a.param, why),
+        fail(fmt::format("{}: reading parameter ({}, {}) failed ({})", device_name(), module, param, why),
              s == DavisTransferStatus::kNoDevice);
       } else {
         probe_values_[index] = pd::be32(in.data());
@@ -167,7 +167,7 @@ void DavisCamera::configure() {
     fail(fmt::format("{}: {}", device_name(), why), false);
     return;
   }
-  stream_.reset(info_.width, info_.height);
+  stream_.reset(info_.width, info_.height, davis_wire_format(info_));
   steps_ = davis_start_steps(section_, info_);
   run_step(0);
 }

@@ -1,6 +1,6 @@
 // src/runtime/davis_camera_list.cpp — `horizon devices`: every DAVIS on the bus, opened, probed, released.
 //
-// Synchronous libusb on a private context: find VID 0x152A / PID 0x841B, 0x841A, open (a
+// Synchronous libusb on a private context: find VID 0x152A / PID 0x841B, 0x841A, 0x8419, open (a
 // permission failure names the udev rule), read the serial, claim interface 0 (busy = another
 // program has it), read the probe registers with 0xC0/0xBF requests, check them as the driver
 // does (davis_check_device()), release and close.
@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "horizon/protocol/davis_registers.hpp"
+#include "horizon/protocol/dvxplorer.hpp"
 #include "horizon/runtime/davis_port.hpp"
 
 namespace horizon::runtime {
@@ -26,15 +27,15 @@ std::string serial_of(libusb_device_handle* h, const libusb_device_descriptor& d
   return len > 0 ? std::string(reinterpret_cast<const char*>(sn.data()), static_cast<std::size_t>(len)) : std::string();
 }
 
-// Reads the probe registers; "" on success, else what failed.
+// Reads the probe registers (the device family's, davis_probe_requests()); "" on success, else what failed.
 std::string probe(libusb_device_handle* h, DavisDeviceInfo& info) {
   std::vector<std::uint32_t> values;
-  for (const pd::ParamAddress& a : pd::kProbeParams) {
+  for (const davis::ControlRequest& rq : davis_probe_requests(info.pid)) {
     std::array<unsigned char, pd::kValueBytes> v{};
-    const int n = libusb_control_transfer(h, pd::kRequestTypeIn, pd::kRequestConfig, a.module, a.param, v.data(),
+    const int n = libusb_control_transfer(h, rq.request_type, rq.request, rq.value, rq.index, v.data(),
                                           static_cast<std::uint16_t>(v.size()), kTimeoutMs);
     if (n != static_cast<int>(v.size()))
-      return fmt::format("reading register ({}, {}) failed ({})", a.module, a.param,
+      return fmt::format("reading register ({}, {}) failed ({})", rq.value, rq.index,
                          n < 0 ? libusb_error_name(n) : "short answer");
     values.push_back(pd::be32(v.data()));
   }
@@ -48,7 +49,8 @@ DavisListing list_one(libusb_device* dev, const libusb_device_descriptor& d) {
   l.info.firmware_version = d.bcdDevice & 0xFFU;
   l.info.bus = libusb_get_bus_number(dev);
   l.info.address = libusb_get_device_address(dev);
-  l.model = fmt::format("DAVIS ({})", d.idProduct == pd::kPidFx3 ? "FX3" : "FX2");
+  l.model = d.idProduct == protocol::dvxplorer::kPid ? std::string("DVXplorer")
+                                                     : fmt::format("DAVIS ({})", davis_usb_chip(d.idProduct));
   libusb_device_handle* h = nullptr;
   if (const int e = libusb_open(dev, &h); e != 0) {
     l.why = fmt::format("cannot open ({}){}", libusb_error_name(e),
@@ -68,7 +70,7 @@ DavisListing list_one(libusb_device* dev, const libusb_device_descriptor& d) {
   l.why = probe(h, l.info);
   l.probed = l.why.empty();
   if (l.probed) {
-    l.model = davis_chip_name(l.info.chip_id);
+    l.model = davis_is_dvxplorer(l.info) ? davis_model_name(l.info) : davis_chip_name(l.info.chip_id);
     l.why = davis_check_device(l.info);
     l.usable = l.why.empty();
   }
@@ -94,8 +96,7 @@ std::vector<DavisListing> list_davis_devices() {
   std::vector<DavisListing> out;
   for (ssize_t i = 0; i < n; ++i) {
     libusb_device_descriptor d{};
-    if (libusb_get_device_descriptor(list[i], &d) != 0 || d.idVendor != pd::kVid ||
-        (d.idProduct != pd::kPidFx2 && d.idProduct != pd::kPidFx3))
+    if (libusb_get_device_descriptor(list[i], &d) != 0 || d.idVendor != pd::kVid || !davis_usb_pid(d.idProduct))
       continue;
     out.push_back(list_one(list[i], d));
   }

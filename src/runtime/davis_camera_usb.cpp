@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "horizon/protocol/davis_registers.hpp"
+#include "horizon/protocol/dvxplorer.hpp"
 #include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/davis_port.hpp"
 #include "horizon/runtime/usb_context.hpp"
@@ -48,7 +49,7 @@ class LibusbDavisPort final : public DavisPort {
   explicit LibusbDavisPort(boost::asio::io_context& io) : io_(io), usb_(io) {}
 
   ~LibusbDavisPort() override {
-    shutdown(davis_stop_request());
+    shutdown(davis_stop_request(pid_));
     if (hotplug_registered_) libusb_hotplug_deregister_callback(usb_.get(), hotplug_handle_);
   }
 
@@ -187,13 +188,12 @@ class LibusbDavisPort final : public DavisPort {
   // not be used is appended to `failures`.
   void try_open(libusb_device* dev, const std::string& serial, OpenResult& r, std::string& failures) {
     libusb_device_descriptor d{};
-    if (libusb_get_device_descriptor(dev, &d) != 0 || d.idVendor != pd::kVid ||
-        (d.idProduct != pd::kPidFx2 && d.idProduct != pd::kPidFx3))
-      return;
+    if (libusb_get_device_descriptor(dev, &d) != 0 || d.idVendor != pd::kVid || !davis_usb_pid(d.idProduct)) return;
     const std::uint8_t bus = libusb_get_bus_number(dev);
     const std::uint8_t addr = libusb_get_device_address(dev);
-    const std::string where =
-        fmt::format("DAVIS {:04x}:{:04x} at bus {} address {}", d.idVendor, d.idProduct, bus, addr);
+    const std::string where = fmt::format("{} {:04x}:{:04x} at bus {} address {}",
+                                          d.idProduct == protocol::dvxplorer::kPid ? "DVXplorer" : "DAVIS", d.idVendor,
+                                          d.idProduct, bus, addr);
     const auto add_failure = [&](const std::string& what) {
       failures += (failures.empty() ? "" : "; ") + where + ": " + what;
     };
@@ -215,6 +215,7 @@ class LibusbDavisPort final : public DavisPort {
       return;
     }
     handle_ = h;
+    pid_ = d.idProduct;
     gone_ = false;
     r.kind = OpenResult::Kind::kOpened;
     r.info.pid = d.idProduct;
@@ -286,7 +287,7 @@ class LibusbDavisPort final : public DavisPort {
   static int LIBUSB_CALL on_hotplug(libusb_context*, libusb_device* dev, libusb_hotplug_event, void* user) {
     auto* self = static_cast<LibusbDavisPort*>(user);
     libusb_device_descriptor d{};
-    if (libusb_get_device_descriptor(dev, &d) == 0 && (d.idProduct == pd::kPidFx2 || d.idProduct == pd::kPidFx3)) {
+    if (libusb_get_device_descriptor(dev, &d) == 0 && davis_usb_pid(d.idProduct)) {
       // Never open from inside libusb's callback: let the reactor do it.
       boost::asio::post(self->io_, [self, alive = std::weak_ptr<int>(self->alive_)] {
         if (!alive.expired() && self->on_arrival_) self->on_arrival_();
@@ -313,6 +314,7 @@ class LibusbDavisPort final : public DavisPort {
   std::function<void()> on_arrival_;
   libusb_hotplug_callback_handle hotplug_handle_{};
   bool hotplug_registered_ = false;
+  std::uint16_t pid_ = pd::kPidFx2;  // of the device last opened (its stop request)
   bool gone_ = false;
   std::string last_error_;
   std::shared_ptr<int> alive_ = std::make_shared<int>(0);

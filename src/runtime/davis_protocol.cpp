@@ -23,6 +23,18 @@ ControlRequest config_read(std::uint8_t module, std::uint8_t param) {
                         std::vector<std::uint8_t>(pd::kValueBytes, 0)};
 }
 
+ControlRequest sensor_write(std::uint16_t reg, std::uint8_t value) {
+  ControlRequest r = config_write(protocol::dvxplorer::kModSensor, 0, value);
+  r.index = reg;
+  return r;
+}
+
+ControlRequest sensor_read(std::uint16_t reg) {
+  ControlRequest r = config_read(protocol::dvxplorer::kModSensor, 0);
+  r.index = reg;
+  return r;
+}
+
 ControlRequest config_write_multiple(std::span<const ParamWrite> writes) {
   if (writes.empty() || writes.size() > pd::kMaxRecords)
     throw std::invalid_argument(fmt::format("config_write_multiple: {} records (1..{} fit one 512-byte request)",
@@ -114,8 +126,34 @@ const pd::DavisModel& davis_model(const DavisDeviceInfo& info) noexcept {
 
 std::span<const davis::ParamAddress> davis_probe_params() noexcept { return pd::kProbeParams; }
 
+std::vector<davis::ControlRequest> davis_probe_requests(std::uint16_t pid) {
+  namespace x = protocol::dvxplorer;
+  std::vector<davis::ControlRequest> r;
+  if (pid == x::kPid) {
+    for (const davis::ParamAddress& a : x::kProbeParams) r.push_back(davis::config_read(a.module, a.param));
+    for (const std::uint16_t reg : x::kProbeSensorRegs) r.push_back(davis::sensor_read(reg));
+    return r;
+  }
+  for (const davis::ParamAddress& a : pd::kProbeParams) r.push_back(davis::config_read(a.module, a.param));
+  return r;
+}
+
+std::string davis_model_name(const DavisDeviceInfo& info) {
+  if (davis_is_dvxplorer(info)) {
+    const char* n = protocol::dvxplorer::model_name(info.chip_id);
+    return n != nullptr ? std::string(n) : fmt::format("DVXplorer (chip {})", info.chip_id);
+  }
+  return davis_model(info).name;
+}
+
+const char* davis_usb_chip(std::uint16_t pid) noexcept { return pid == pd::kPidFx2 ? "FX2" : "FX3"; }
+
 void davis_apply_probe(DavisDeviceInfo& d, std::span<const std::uint32_t> v) noexcept {
   namespace i = pd::probe_index;
+  if (davis_is_dvxplorer(d)) {
+    dvx::apply_probe(d, v);
+    return;
+  }
   if (v.size() != pd::kProbeParams.size()) return;
   d.logic_version = v[i::kLogicVersion];
   d.logic_patch = v[i::kLogicPatch];
@@ -136,6 +174,7 @@ void davis_apply_probe(DavisDeviceInfo& d, std::span<const std::uint32_t> v) noe
 }
 
 std::string davis_check_device(const DavisDeviceInfo& d) {
+  if (davis_is_dvxplorer(d)) return dvx::check_device(d);
   std::string why = davis::check_versions(d.pid, d.logic_version, d.logic_patch, d.firmware_version, d.chip_id);
   if (!why.empty()) return why;
   if (d.width == 0 || d.height == 0 || d.width > 4096 || d.height > 4096)
@@ -147,6 +186,7 @@ std::string davis_check_device(const DavisDeviceInfo& d) {
 }
 
 std::vector<DavisStep> davis_start_steps(const DavisSection& s, const DavisDeviceInfo& info) {
+  if (davis_is_dvxplorer(info)) return dvx::start_steps(s, info);
   using K = DavisStep::Kind;
   std::vector<DavisStep> steps;
   add_multiple(steps, model_writes(davis_model(info)), "biases and chip configuration");
@@ -166,11 +206,10 @@ std::vector<DavisStep> davis_start_steps(const DavisSection& s, const DavisDevic
   return steps;
 }
 
-davis::ControlRequest davis_stop_request() { return davis::config_write_multiple(pd::kAllOff); }
-
-std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisSection& s, const DavisDeviceInfo& d) {
+std::vector<std::pair<std::string, std::string>> davis_identity_pairs(const DavisDeviceInfo& d) {
   std::vector<std::pair<std::string, std::string>> c;
-  c.emplace_back("usb.pid", fmt::format("0x{:04X} ({})", d.pid, pid_name(d.pid)));
+  c.emplace_back("usb.pid",
+                 fmt::format("0x{:04X} ({})", d.pid, davis_is_dvxplorer(d) ? "FX3, DVXplorer" : pid_name(d.pid)));
   c.emplace_back("usb.bus_address", fmt::format("{}:{}", d.bus, d.address));
   c.emplace_back("firmware_version", std::to_string(d.firmware_version));
   c.emplace_back("logic_version", fmt::format("{}.{}", d.logic_version, d.logic_patch));
@@ -178,7 +217,20 @@ std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisS
   c.emplace_back("clock.logic_mhz", std::to_string(d.logic_clock_mhz));
   c.emplace_back("clock.usb_mhz", std::to_string(d.usb_clock_mhz));
   c.emplace_back("clock.deviation_x1000", std::to_string(d.clock_deviation_x1000));
-  c.emplace_back("model", davis_model(d).name);
+  c.emplace_back("model", davis_model_name(d));
+  return c;
+}
+
+davis::ControlRequest davis_stop_request() { return davis::config_write_multiple(pd::kAllOff); }
+
+davis::ControlRequest davis_stop_request(std::uint16_t pid) {
+  return pid == protocol::dvxplorer::kPid ? davis::config_write_multiple(protocol::dvxplorer::kAllOff)
+                                          : davis_stop_request();
+}
+
+std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisSection& s, const DavisDeviceInfo& d) {
+  if (davis_is_dvxplorer(d)) return dvx::config_pairs(s, d);
+  std::vector<std::pair<std::string, std::string>> c = davis_identity_pairs(d);
   for (const pd::NamedRegister& r : davis_model(d).biases)
     c.emplace_back(fmt::format("bias.{}", r.name), fmt::format("0x{:04X}", r.value));
   for (const pd::NamedRegister& r : davis_model(d).chip_config)
@@ -196,10 +248,10 @@ std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisS
 
 std::string davis_missing_message(const std::string& serial, bool hotplug, double reconnect_period_s) {
   return fmt::format(
-      "no DAVIS camera found (USB VID 0x{:04X}, PID 0x{:04X} FX2 / 0x{:04X} FX3 — lsusb {:04x}:{:04x} / "
-      "{:04x}:{:04x}{}); {}",
-      pd::kVid, pd::kPidFx2, pd::kPidFx3, pd::kVid, pd::kPidFx2, pd::kVid, pd::kPidFx3,
-      serial.empty() ? std::string() : fmt::format(", serial \"{}\"", serial),
+      "no DAVIS camera found (USB VID 0x{:04X}, PID 0x{:04X} FX2 / 0x{:04X} FX3 / 0x{:04X} DVXplorer — lsusb "
+      "{:04x}:{:04x} / {:04x}:{:04x} / {:04x}:{:04x}{}); {}",
+      pd::kVid, pd::kPidFx2, pd::kPidFx3, protocol::dvxplorer::kPid, pd::kVid, pd::kPidFx2, pd::kVid, pd::kPidFx3,
+      pd::kVid, protocol::dvxplorer::kPid, serial.empty() ? std::string() : fmt::format(", serial \"{}\"", serial),
       hotplug ? std::string("waiting for it to be plugged in (hotplug)")
               : fmt::format("rescanning every {:g} s", reconnect_period_s));
 }

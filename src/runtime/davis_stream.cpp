@@ -1,6 +1,7 @@
 // src/runtime/davis_stream.cpp — DAVIS transfers in, stamped packets out; stale ones shed.
 #include "horizon/runtime/davis_stream.hpp"
 
+#include <algorithm>
 #include <array>
 
 #include "horizon/protocol/davis_wire_scan.hpp"
@@ -8,18 +9,22 @@
 
 namespace horizon::runtime {
 
-DavisStream::DavisStream(TraceRing& trace, std::size_t max_transfer_bytes) : trace_(trace) {
+DavisStream::DavisStream(TraceRing& trace, std::size_t max_transfer_bytes)
+    : trace_(trace), max_transfer_bytes_(max_transfer_bytes) {
   decoded_.resize(max_transfer_bytes / 2 + 2);
 }
 
-void DavisStream::reset(std::uint16_t width, std::uint16_t height) {
+void DavisStream::reset(std::uint16_t width, std::uint16_t height, protocol::WireFormat format) {
   earlier_violations_ += decoder_.counters().total_violations();
-  decoder_ = protocol::DavisWireDecoder(width, height);
+  decoder_ = protocol::DavisWireDecoder(width, height, protocol::OddBytePolicy::kCarry, format);
+  if (format == protocol::WireFormat::kDvxplorer && decoded_.size() < max_transfer_bytes_ / 2 * 8 + 8)
+    decoded_.resize(max_transfer_bytes_ / 2 * 8 + 8);
   mapping_.reset();
   behind_ = false;
 }
 
 void DavisStream::reserve(std::size_t max_transfer_bytes) {
+  max_transfer_bytes_ = std::max(max_transfer_bytes_, max_transfer_bytes);
   if (decoded_.size() < max_transfer_bytes / 2 + 2) decoded_.resize(max_transfer_bytes / 2 + 2);
 }
 
@@ -110,6 +115,19 @@ void DavisStream::decode(std::span<const std::byte> bytes, std::int64_t arrival_
 
 void DavisStream::skip(std::span<const std::byte> bytes, std::uint64_t id) noexcept {
   const std::int64_t begin = monotonic_ns();
+  if (decoder_.format() == protocol::WireFormat::kDvxplorer) {
+    // The state-word scan knows the DAVIS rows and columns only: a DVXplorer transfer is decoded
+    // (its column and groups carry on exactly) and its events are not handed on.
+    for (std::span<const std::byte> rest = bytes; !rest.empty();) {
+      const protocol::DecodeResult r =
+          decoder_.decode(rest, std::span<events::Event>(decoded_.data(), decoded_.size()));
+      if (r.bytes_consumed == 0) break;
+      rest = rest.subspan(r.bytes_consumed);
+    }
+    count_shed(bytes.size());
+    trace_.record(Stage::kShed, id, begin, monotonic_ns(), static_cast<std::int64_t>(bytes.size()));
+    return;
+  }
   std::span<const std::byte> rest = bytes;
   events::Event scratch[2];
   const std::span<events::Event> out(scratch, 2);

@@ -15,6 +15,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -41,6 +42,7 @@ namespace fs = std::filesystem;
 using runtime::monotonic_ns;
 
 fs::path recording_path() { return fs::path(HORIZON_SHARED_DATA_DIR) / "davis240c" / "IMU_translBoxes.aedat"; }
+fs::path recording_dvx_path() { return fs::path(HORIZON_SHARED_DATA_DIR) / "dvxplorer" / "sample.aedat4"; }
 fs::path recording_346_path() {
   return fs::path(HORIZON_SHARED_DATA_DIR) / "davis346-wheel" / "dvSave-2024_11_26_11_34_19.aedat4crop_100x100.aedat4";
 }
@@ -183,11 +185,21 @@ class DavisDaemonTrigger : public DavisDaemon, public ::testing::WithParamInterf
 TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_complete_trace_budget) {
   const TriggerCase tc = GetParam();
   std::uint64_t min_events = 400'000;  // ≈ 9.5 s of a recording with 78 k events/s
-  if (std::string(tc.model) == "DAVIS346B") {
+  const std::string model = tc.model;
+  int want_w = 240, want_h = 180;
+  double min_locked = 0.1;
+  if (model == "DAVIS346B") {
     const auto ev = read_recording_events(recording_346_path().string());
     if (ev.empty()) GTEST_SKIP() << recording_346_path() << " absent (shared data)";
     make(davis346b_model(), "EMU00346", ev);
     min_events = 250'000;  // ≈ 9.5 s at 40 k events/s
+    want_w = 346, want_h = 260, min_locked = 0.5;
+  } else if (model == "DVXplorer Lite") {
+    const auto ev = read_recording_events(recording_dvx_path().string());
+    if (ev.empty()) GTEST_SKIP() << recording_dvx_path() << " absent (shared data)";
+    make(dvxplorer_lite_model(), "EMUDVX01", ev);
+    min_events = 1'500'000;                        // ≈ 8 s at 190 k events/s (0.59 s passes, looped)
+    want_w = 320, want_h = 240, min_locked = 0.3;  // seen 0.69 / 0.76 (packet / tick)
   }
   const DaemonResult r = run(config(tc.trigger, 10.0), 40.0);
   ASSERT_TRUE(WIFEXITED(r.status) && WEXITSTATUS(r.status) == 0) << r.err;
@@ -198,13 +210,12 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
   EXPECT_GT(r.summary["armed_commands"].get<std::uint64_t>(), 0U) << r.summary.dump(2);
   EXPECT_NE(r.err.find(std::string(tc.model) + " serial"), std::string::npos) << r.err;
   // The estimator works on the camera's pixel array: nothing beyond x 239 / y 179 of a DAVIS346
-  // is dropped as out of the sensor, and it locks on the stream.
-  const bool is346 = std::string(tc.model) == "DAVIS346B";
-  EXPECT_EQ(r.summary["estimator_width"].get<int>(), is346 ? 346 : 240) << r.summary.dump(2);
-  EXPECT_EQ(r.summary["estimator_height"].get<int>(), is346 ? 260 : 180) << r.summary.dump(2);
+  // or a DVXplorer is dropped as out of the sensor, and it locks on the stream.
+  EXPECT_EQ(r.summary["estimator_width"].get<int>(), want_w) << r.summary.dump(2);
+  EXPECT_EQ(r.summary["estimator_height"].get<int>(), want_h) << r.summary.dump(2);
   EXPECT_EQ(r.summary["estimator_out_of_sensor"].get<std::uint64_t>(), 0U) << r.summary.dump(2);
   // Seen: DAVIS346B (the wheel) 0.88-0.91 of the ticks, DAVIS240C (boxes, no single line) 0.28-0.48.
-  EXPECT_GT(r.summary["locked_fraction"].get<double>(), is346 ? 0.5 : 0.1) << r.summary.dump(2);
+  EXPECT_GE(r.summary["locked_fraction"].get<double>(), min_locked) << r.summary.dump(2);
   std::printf("[ %s, trigger %s ] estimator %dx%d, locked %.3f, out of sensor %llu\n", tc.model, tc.trigger,
               r.summary["estimator_width"].get<int>(), r.summary["estimator_height"].get<int>(),
               r.summary["locked_fraction"].get<double>(),
@@ -225,8 +236,14 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
 
 INSTANTIATE_TEST_SUITE_P(Modes, DavisDaemonTrigger,
                          ::testing::Values(TriggerCase{"DAVIS240C", "packet"}, TriggerCase{"DAVIS240C", "tick"},
-                                           TriggerCase{"DAVIS346B", "packet"}, TriggerCase{"DAVIS346B", "tick"}),
-                         [](const auto& p) { return std::string(p.param.model) + "_" + p.param.trigger; });
+                                           TriggerCase{"DAVIS346B", "packet"}, TriggerCase{"DAVIS346B", "tick"},
+                                           TriggerCase{"DVXplorer Lite", "packet"},
+                                           TriggerCase{"DVXplorer Lite", "tick"}),
+                         [](const auto& p) {
+                           std::string n = std::string(p.param.model) + "_" + p.param.trigger;
+                           std::replace(n.begin(), n.end(), ' ', '_');
+                           return n;
+                         });
 
 TEST_F(DavisDaemon, unplug_disarms_at_once_and_the_replug_rearms_after_arm_delay) {
   // This test found a lost wake-up: asio's edge-triggered epoll drops a readiness edge that
@@ -283,6 +300,9 @@ TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_hori
   EmulatedDavis c640(m640, "EMU00640", {});
   UmockdevUsbDevice dev640(*tb_, c640, c640.identity(), 1, 4, 3);
   dev640.plug();
+  EmulatedDavis cdvx(dvxplorer_lite_model(), "EMUDVX01", {});  // bus 1 address 5
+  UmockdevUsbDevice devdvx(*tb_, cdvx, cdvx.identity(), 1, 5, 4);
+  devdvx.plug();
   const pid_t pid = spawn({HORIZON_EXE, "devices", "--json", "-"}, dir_ / "devices.json", dir_ / "derr.txt");
   ASSERT_GT(pid, 0);
   int status = 0;
@@ -290,7 +310,7 @@ TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_hori
   ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << slurp(dir_ / "derr.txt");
   const auto j = nlohmann::json::parse(slurp(dir_ / "devices.json"));
   std::printf("[ horizon devices --json ]\n%s\n", j.dump(2).c_str());
-  ASSERT_EQ(j.size(), 3U);
+  ASSERT_EQ(j.size(), 4U);
   std::map<std::string, nlohmann::json> by;
   for (const auto& d : j) by[d["serial"].get<std::string>()] = d;
   const auto& a = by["EMU00240"];
@@ -314,6 +334,16 @@ TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_hori
   EXPECT_EQ(c["model"], "DAVIS640");
   EXPECT_FALSE(c["usable"].get<bool>());
   EXPECT_NE(c["why_not"].get<std::string>().find("chip id 6 is not supported"), std::string::npos) << c.dump();
+  const auto& x = by["EMUDVX01"];
+  EXPECT_EQ(x["model"], "DVXplorer Lite");
+  EXPECT_EQ(x["usb"], "152a:8419");
+  EXPECT_EQ(x["address"], 5);
+  EXPECT_EQ(x["firmware_version"], 8);
+  EXPECT_EQ(x["logic_version"], "18.2");
+  EXPECT_EQ(x["chip_id"], 19);
+  EXPECT_EQ(x["width"], 320);
+  EXPECT_EQ(x["height"], 240);
+  EXPECT_TRUE(x["usable"].get<bool>()) << x.dump();
   // The text form.
   const pid_t tp = spawn({HORIZON_EXE, "devices"}, dir_ / "devices.txt", dir_ / "derr.txt");
   ::waitpid(tp, &status, 0);
@@ -321,6 +351,7 @@ TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_hori
   std::printf("[ horizon devices ]\n%s", text.c_str());
   EXPECT_NE(text.find("DAVIS240C  serial EMU00240"), std::string::npos) << text;
   EXPECT_NE(text.find("not usable: chip id 6"), std::string::npos) << text;
+  EXPECT_NE(text.find("DVXplorer Lite  serial EMUDVX01  USB 152a:8419 (FX3)"), std::string::npos) << text;
 }
 
 // Item 4 of docs/davis-driver.md's latency section: not a CI test (timing is noisy here), the

@@ -1,5 +1,7 @@
-// Tests for the DAVIS USB word codec: built from raw words with tiny helpers.
+// Tests for the DAVIS USB word codec (the DAVIS and the DVXplorer formats): built from raw words with tiny helpers.
 #include "horizon/protocol/davis_wire.hpp"
+
+#include "horizon/protocol/dvxplorer.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,6 +14,7 @@ namespace {
 using horizon::protocol::DavisWireDecoder;
 using horizon::protocol::DavisWireEncoder;
 using horizon::protocol::OddBytePolicy;
+using horizon::protocol::WireFormat;
 using horizon::protocol::WireImuSample;
 using horizon::protocol::WireViolation;
 namespace wire = horizon::protocol::wire;
@@ -40,10 +43,18 @@ struct Words {
   Words& misc8(std::uint16_t sub, std::uint8_t b) {
     return w(wire::word(5, static_cast<std::uint16_t>((sub << 8) | b)));
   }
+  // DVXplorer words: a column; the first group g1 (rows g1*8..) and the second at g1 ± offset
+  // groups; group words (bit i = row group*8 + i, bit 8 set = OFF).
+  Words& column(std::uint16_t x) { return w(wire::word(wire::kDvxColumn, x)); }
+  Words& groups(std::uint16_t g1, std::uint16_t offset = 0, bool minus = false) {
+    return w(wire::word(wire::kDvxGroupAddress, static_cast<std::uint16_t>(g1 | (offset << 6) | (minus ? 0x800 : 0))));
+  }
+  Words& group1(std::uint8_t bits, bool on) { return w(wire::word(wire::kDvxGroup1, bits | (on ? 0 : 0x100))); }
+  Words& group2(std::uint8_t bits, bool on) { return w(wire::word(wire::kDvxGroup2, bits | (on ? 0 : 0x100))); }
 };
 
 std::vector<Ev> decode_all(DavisWireDecoder& d, std::span<const std::byte> b) {
-  std::vector<Ev> out(b.size() / 2 + 2);
+  std::vector<Ev> out(b.size() * 4 + 16);  // a DVXplorer word carries up to 8 events
   auto r = d.decode(b, std::span<Ev>(out));
   EXPECT_EQ(r.bytes_consumed, b.size());
   out.resize(r.events);
@@ -254,6 +265,145 @@ TEST(DavisWire, encoder_round_trips_imu) {
   EXPECT_EQ(imu[0].t_us, 123456);
   EXPECT_EQ(imu[0].gyro_raw, s.gyro_raw);
   EXPECT_EQ(imu[0].accel_raw, s.accel_raw);
+}
+
+// ---- the DVXplorer's format (WireFormat::kDvxplorer, docs/dvxplorer.md) ----
+
+DavisWireDecoder dvx(std::uint16_t w = 640, std::uint16_t h = 480) {
+  return DavisWireDecoder(w, h, OddBytePolicy::kCarry, WireFormat::kDvxplorer);
+}
+
+TEST(DvxplorerWire, a_group_word_carries_up_to_eight_rows_of_one_polarity_at_the_column) {
+  Words w;
+  w.ts(100).column(17).groups(3).group1(0b1000'0101, true).ts(101).group1(0b0000'0010, false);
+  auto d = dvx();
+  const auto ev = decode_all(d, w.bytes);
+  ASSERT_EQ(ev.size(), 4U);
+  EXPECT_EQ(ev[0], (Ev{100, 17, 24, 1}));
+  EXPECT_EQ(ev[1], (Ev{100, 17, 26, 1}));
+  EXPECT_EQ(ev[2], (Ev{100, 17, 31, 1}));
+  EXPECT_EQ(ev[3], (Ev{101, 17, 25, 0}));
+  EXPECT_EQ(d.counters().total_violations(), 0U);
+}
+
+TEST(DvxplorerWire, the_second_group_is_at_a_signed_offset_from_the_first) {
+  Words w;
+  w.ts(5).column(3).groups(10, 4).group2(0x01, true).groups(10, 4, true).group2(0x80, false).group1(0x01, true);
+  auto d = dvx();
+  const auto ev = decode_all(d, w.bytes);
+  ASSERT_EQ(ev.size(), 3U);
+  EXPECT_EQ(ev[0].y, (10 + 4) * 8);
+  EXPECT_EQ(ev[1].y, (10 - 4) * 8 + 7);
+  EXPECT_EQ(ev[2].y, 80);
+}
+
+TEST(DvxplorerWire, out_of_range_addresses_are_counted_and_keep_the_previous_ones) {
+  Words w;
+  w.ts(1).column(5).groups(1).column(320).groups(30).group1(0x01, true);  // 320 ≥ width, 240 ≥ height
+  auto d = dvx(320, 240);
+  const auto ev = decode_all(d, w.bytes);
+  ASSERT_EQ(ev.size(), 1U);
+  EXPECT_EQ(ev[0], (Ev{1, 5, 8, 1}));
+  EXPECT_EQ(d.counters()[WireViolation::kXOutOfRange], 1U);
+  EXPECT_EQ(d.counters()[WireViolation::kYOutOfRange], 1U);
+  Words early;
+  early.group1(0x01, true);
+  auto d2 = dvx();
+  EXPECT_TRUE(decode_all(d2, early.bytes).empty());
+  EXPECT_EQ(d2.counters()[WireViolation::kXWithoutY], 1U);
+}
+
+TEST(DvxplorerWire, the_same_words_mean_davis_rows_and_columns_in_the_davis_format) {
+  Words w;
+  w.ts(1).column(5).groups(1).group1(0x01, true);  // DAVIS: Y 5, APS word, X 1 ON
+  DavisWireDecoder d(640, 480);
+  const auto ev = decode_all(d, w.bytes);
+  ASSERT_EQ(ev.size(), 1U);
+  EXPECT_EQ(ev[0], (Ev{1, 1, 5, 1}));
+}
+
+TEST(DvxplorerWire, resumes_exactly_when_the_output_span_fills) {
+  Words w;
+  w.ts(1).column(2).groups(0);
+  for (int i = 0; i < 20; ++i) w.group1(0xFF, i % 2 == 0);
+  auto whole = dvx();
+  const auto all = decode_all(whole, w.bytes);
+  ASSERT_EQ(all.size(), 160U);
+  auto d = dvx();
+  std::vector<Ev> got;
+  std::span<const std::byte> in(w.bytes);
+  std::vector<Ev> buf(13);  // not a multiple of 8: a group word never splits
+  while (!in.empty()) {
+    const auto r = d.decode(in, std::span<Ev>(buf));
+    got.insert(got.end(), buf.begin(), buf.begin() + static_cast<std::ptrdiff_t>(r.events));
+    in = in.subspan(r.bytes_consumed);
+  }
+  EXPECT_EQ(got, all);
+}
+
+TEST(DvxplorerWire, encoder_round_trip_is_exact_for_random_streams_and_packs_groups) {
+  std::mt19937 rng(7);
+  std::vector<Ev> ev;
+  std::int64_t t = 0;
+  for (int i = 0; i < 20000; ++i) {
+    t += std::uniform_int_distribution<int>(0, 3)(rng) == 0 ? std::uniform_int_distribution<int>(1, 70000)(rng) : 0;
+    ev.push_back({t, static_cast<std::int16_t>(std::uniform_int_distribution<int>(0, 639)(rng)),
+                  static_cast<std::int16_t>(std::uniform_int_distribution<int>(0, 479)(rng)),
+                  static_cast<std::uint8_t>(rng() & 1)});
+  }
+  // A run of one column's group, same time and polarity, rows rising: one group word.
+  for (int y = 40; y < 48; ++y) ev.push_back({t + 5, 9, static_cast<std::int16_t>(y), 1});
+  DavisWireEncoder enc(WireFormat::kDvxplorer);
+  std::vector<std::byte> bytes(ev.size() * 12 + 64);
+  const auto r = enc.encode(std::span<const Ev>(ev), std::span<std::byte>(bytes));
+  ASSERT_EQ(r.items_consumed, ev.size());
+  bytes.resize(r.bytes_written);
+  auto d = dvx();
+  const auto back = decode_all(d, std::span<const std::byte>(bytes));
+  EXPECT_EQ(back, ev);
+  EXPECT_EQ(d.counters().total_violations(), 0U);
+  // The last 8 events took one word (after a timestamp and a column word; the group is new).
+  const auto last = static_cast<std::uint16_t>(std::to_integer<unsigned>(bytes[bytes.size() - 2]) |
+                                               (std::to_integer<unsigned>(bytes.back()) << 8));
+  EXPECT_EQ(last, wire::word(wire::kDvxGroup1, 0xFF));
+}
+
+TEST(DvxplorerWire, imu_samples_round_trip_with_bosch_scales_and_the_rotated_axes) {
+  WireImuSample s;
+  s.t_us = 1234;
+  s.accel_raw = {1000, -2000, 16384};
+  s.gyro_raw = {-5, 70, 32767};
+  s.temperature_raw = 512;
+  s.accel_scale = 1;  // ±4 g
+  s.gyro_scale = 2;   // ±500 °/s
+  DavisWireEncoder enc(WireFormat::kDvxplorer);
+  std::vector<std::byte> bytes(256);
+  const auto r = enc.encode_imu(std::span<const WireImuSample>(&s, 1), std::span<std::byte>(bytes));
+  bytes.resize(r.bytes_written);
+  // On the wire the first accelerometer pair is the camera's Y axis.
+  auto d = dvx();
+  std::vector<Ev> ev(16);
+  std::vector<WireImuSample> imu(2);
+  const auto dr = d.decode(std::span<const std::byte>(bytes), std::span<Ev>(ev), std::span<WireImuSample>(imu));
+  ASSERT_EQ(dr.imu_samples, 1U);
+  EXPECT_EQ(imu[0].accel_raw, s.accel_raw);
+  EXPECT_EQ(imu[0].gyro_raw, s.gyro_raw);
+  EXPECT_TRUE(imu[0].bosch);
+  EXPECT_NEAR(imu[0].accel_g(2), 2.0, 1e-9);  // 16384 at 8192 LSB/g
+  EXPECT_NEAR(imu[0].gyro_dps(2), 32767 / 65.6, 1e-6);
+  EXPECT_NEAR(imu[0].temperature_c(), 24.0, 1e-9);
+  // Read as a DAVIS stream the same bytes give the axes in wire order.
+  DavisWireDecoder davis(640, 480);
+  davis.decode(std::span<const std::byte>(bytes), std::span<Ev>(ev), std::span<WireImuSample>(imu));
+  EXPECT_EQ(imu[0].accel_raw[0], -2000);
+}
+
+TEST(DvxplorerWire, subsample_none_keeps_the_other_bits_and_counts_the_lite_from_one) {
+  namespace x = horizon::protocol::dvxplorer;
+  EXPECT_EQ(x::subsample_none(x::kChipDvxplorer, 0xFF), 0xC0);
+  EXPECT_EQ(x::subsample_none(x::kChipDvxplorerLite, 0x00), 0x09);
+  EXPECT_STREQ(x::model_name(x::kChipDvxplorerLite), "DVXplorer Lite");
+  EXPECT_EQ(x::model_name(5), nullptr);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 
 #include "emulated_davis.hpp"
 #include "horizon/protocol/davis_registers.hpp"
+#include "horizon/protocol/dvxplorer.hpp"
 #include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/davis_camera.hpp"
 #include "horizon/runtime/reactor.hpp"
@@ -41,12 +42,19 @@ fs::path recording_346_path() {
   return fs::path(HORIZON_SHARED_DATA_DIR) / "davis346-wheel" / "dvSave-2024_11_26_11_34_19.aedat4crop_100x100.aedat4";
 }
 
+fs::path recording_dvx_path() { return fs::path(HORIZON_SHARED_DATA_DIR) / "dvxplorer" / "sample.aedat4"; }
+
 const std::vector<events::Event>& recording() {
   static const std::vector<events::Event> r = read_recording_events(recording_path().string());
   return r;
 }
 const std::vector<events::Event>& recording_346() {
   static const std::vector<events::Event> r = read_recording_events(recording_346_path().string());
+  return r;
+}
+
+const std::vector<events::Event>& recording_dvx() {
+  static const std::vector<events::Event> r = read_recording_events(recording_dvx_path().string());
   return r;
 }
 
@@ -57,8 +65,7 @@ std::vector<EmulatedDavis::Write> expected_writes(const std::vector<runtime::Dav
     if (s.kind != runtime::DavisStep::Kind::kControl) continue;
     const auto& r = s.request;
     if (r.request == pd::kRequestConfig) {
-      w.push_back(
-          {false, static_cast<std::uint8_t>(r.value), static_cast<std::uint8_t>(r.index), pd::be32(r.data.data()), 0});
+      w.push_back({false, static_cast<std::uint8_t>(r.value), r.index, pd::be32(r.data.data()), 0});
     } else {
       for (std::size_t i = 0; i < r.value; ++i) {
         const pd::ParamWrite p = pd::decode_record(r.data, i);
@@ -67,6 +74,24 @@ std::vector<EmulatedDavis::Write> expected_writes(const std::vector<runtime::Dav
     }
   }
   return w;
+}
+
+// The device saw exactly the writes of the driver's start sequence for `info`, in order.
+::testing::AssertionResult writes_as_sequenced(const std::vector<EmulatedDavis::Write>& writes,
+                                               const runtime::DavisDeviceInfo& info) {
+  const auto want = expected_writes(runtime::davis_start_steps(DavisSection{}, info));
+  if (writes.size() != want.size())
+    return ::testing::AssertionFailure() << writes.size() << " writes, the sequence has " << want.size();
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    const auto& g = writes[i];
+    const auto& w = want[i];
+    if (g.multi != w.multi || g.module != w.module || g.param != w.param || g.value != w.value)
+      return ::testing::AssertionFailure()
+             << "write " << i << ": (" << int{g.module} << ", " << g.param << ") = " << g.value
+             << (g.multi ? " multi" : "") << ", the sequence has (" << int{w.module} << ", " << w.param
+             << ") = " << w.value << (w.multi ? " multi" : "");
+  }
+  return ::testing::AssertionSuccess();
 }
 
 class DavisUsb : public ::testing::Test {
@@ -169,18 +194,11 @@ TEST_P(DavisUsbModel, configures_in_order_and_streams_the_recording_exactly) {
   const auto reads = davis_->reads();
   ASSERT_GE(reads.size(), pd::kProbeParams.size());
   for (std::size_t i = 0; i < pd::kProbeParams.size(); ++i)
-    EXPECT_EQ(reads[i], std::make_pair(pd::kProbeParams[i].module, pd::kProbeParams[i].param)) << i;
+    EXPECT_EQ(reads[i], std::make_pair(pd::kProbeParams[i].module, std::uint16_t{pd::kProbeParams[i].param})) << i;
 
   // Every write, in order, as the driver's sequence says, and as the docs give the values.
   const auto writes = davis_->writes();
-  const auto want = expected_writes(runtime::davis_start_steps(DavisSection{}, info));
-  ASSERT_EQ(writes.size(), want.size());
-  for (std::size_t i = 0; i < want.size(); ++i) {
-    EXPECT_EQ(writes[i].multi, want[i].multi) << i;
-    EXPECT_EQ(writes[i].module, want[i].module) << i;
-    EXPECT_EQ(writes[i].param, want[i].param) << i;
-    EXPECT_EQ(writes[i].value, want[i].value) << i;
-  }
+  ASSERT_TRUE(writes_as_sequenced(writes, info));
   const auto find = [&](std::uint8_t m, std::uint8_t p, std::uint32_t v) {
     const auto it = std::find_if(writes.begin(), writes.end(),
                                  [&](const auto& w) { return w.module == m && w.param == p && w.value == v; });
@@ -230,6 +248,105 @@ INSTANTIATE_TEST_SUITE_P(
                       // VDAC ApsOverflowLevel (27, 6); 125 × 80 MHz × 1.008
                       ModelCase{"DAVIS346B", davis346b_model, "EMU00346", recording_346, 0x019B, 10080, 346, 260}),
     [](const auto& p) { return std::string(p.param.name); });
+
+// The DVXplorer Lite (dvxplorer/sample.aedat4, 320 × 240): its own probe, its own tables
+// (docs/dvxplorer.md), its event format re-encoded on the wire.
+TEST_F(DavisUsb, dvxplorer_configures_from_its_own_tables_and_streams_its_recording_exactly) {
+  namespace x = protocol::dvxplorer;
+  const auto& rec = recording_dvx();
+  if (rec.empty()) GTEST_SKIP() << "recording not found: " << recording_dvx_path();
+  make(dvxplorer_lite_model(), "EMUDVX01", rec);
+  davis_->set_drop_counters(7, 3);
+  start();
+  const std::size_t n = rec.size();
+  ASSERT_TRUE(run_until([&] { return got_.size() >= n && cam_->device_stats().reads >= 1; }, 15.0))
+      << "state " << to_string(cam_->state()) << ", " << got_.size() << " of " << n << " events, "
+      << cam_->last_message();
+  ASSERT_EQ(connects(), 1U);
+  const auto& info = cam_->info();
+  EXPECT_EQ(info.pid, x::kPid);
+  EXPECT_EQ(info.chip_id, x::kChipDvxplorerLite);
+  EXPECT_EQ(info.width, 320);
+  EXPECT_EQ(info.height, 240);
+  EXPECT_EQ(cam_->device_description()->model, "DVXplorer Lite");
+  EXPECT_NE(states_.front().second.find("DVXplorer Lite serial EMUDVX01 (FX3 152a:8419"), std::string::npos)
+      << states_.front().second;
+
+  // Probe: the FPGA registers, then the two sensor registers the sequence modifies.
+  const auto reads = davis_->reads();
+  ASSERT_GE(reads.size(), x::kProbeParams.size() + 2);
+  for (std::size_t i = 0; i < x::kProbeParams.size(); ++i)
+    EXPECT_EQ(reads[i], std::make_pair(x::kProbeParams[i].module, std::uint16_t{x::kProbeParams[i].param})) << i;
+  EXPECT_EQ(reads[x::kProbeParams.size()], std::make_pair(x::kModSensor, x::reg::kDigitalEnable));
+  EXPECT_EQ(reads[x::kProbeParams.size() + 1], std::make_pair(x::kModSensor, x::reg::kSubsampleRatio));
+
+  // Every write in the driver's order; and, independently, as the tables give them.
+  const auto writes = davis_->writes();
+  ASSERT_TRUE(writes_as_sequenced(writes, info));
+  EXPECT_EQ(writes[0].module, pd::kModMux);  // RUN_CHIP first, then 10 ms, then the sensor
+  EXPECT_EQ(writes[0].param, pd::mux::kRunChip);
+  for (std::size_t i = 0; i < x::kSensorInit.size(); ++i) {
+    EXPECT_EQ(writes[1 + i].module, x::kModSensor) << i;
+    EXPECT_EQ(writes[1 + i].param, x::kSensorInit[i].reg) << i;
+    EXPECT_EQ(writes[1 + i].value, x::kSensorInit[i].value) << i;
+  }
+  EXPECT_GE(writes[1].t_ns - writes[0].t_ns, 10'000'000);
+  const auto last_of = [&](std::uint8_t m, std::uint16_t p) {
+    int at = -1;
+    for (std::size_t i = 0; i < writes.size(); ++i)
+      if (writes[i].module == m && writes[i].param == p) at = static_cast<int>(i);
+    return at;
+  };
+  EXPECT_EQ(writes[static_cast<std::size_t>(last_of(x::kModSensor, x::reg::kDigitalEnable))].value, 0x07U);
+  EXPECT_EQ(writes[static_cast<std::size_t>(last_of(x::kModSensor, x::reg::kSubsampleRatio))].value, 0xC9U);
+  EXPECT_EQ(last_of(x::kModSensor, x::reg::kDualBinning), -1);  // not on the Lite
+  EXPECT_EQ(last_of(pd::kModAps, pd::aps::kRun), -1);           // no APS module
+  const int mode = last_of(x::kModSensor, x::reg::kControlMode), dvs = last_of(pd::kModDvs, pd::dvs::kRun),
+            mux = last_of(pd::kModMux, pd::mux::kRun);
+  EXPECT_EQ(mode, static_cast<int>(writes.size()) - 1);  // streaming is the last write
+  EXPECT_EQ(writes[static_cast<std::size_t>(mode)].value, x::kModeStream);
+  EXPECT_GE(writes[static_cast<std::size_t>(dvs)].t_ns - writes[static_cast<std::size_t>(mux)].t_ns, 50'000'000);
+
+  // The events exactly, in the DVXplorer's format.
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
+  EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
+  EXPECT_EQ(cam_->counters().device_drops, 10U);
+  cam_->stop();
+  EXPECT_EQ(davis_->reg(pd::kModDvs, pd::dvs::kRun), 0U);
+  EXPECT_FALSE(davis_->streaming());
+  EXPECT_EQ(dev_->node().queued(), 0U);
+}
+
+TEST_F(DavisUsb, dvxplorer_faults_end_in_their_documented_states_and_a_replug_rearms) {
+  const auto& rec = recording_dvx();
+  if (rec.empty()) GTEST_SKIP() << "recording not found: " << recording_dvx_path();
+  make(dvxplorer_lite_model(), "EMUDVX01", rec);
+  DavisSection s;
+  s.reconnect_period_s = 0.1;
+  start(s);
+  ASSERT_TRUE(run_until([&] { return got_.size() > 5000; }, 10.0)) << cam_->last_message();
+  // Short packets: nothing lost, the stream goes on (words split across transfers).
+  davis_->inject(DavisFault::kShortPackets, 50);
+  ASSERT_TRUE(run_until([&] { return davis_->pending(DavisFault::kShortPackets) == 0 && got_.size() > 20000; }, 10.0));
+  for (std::size_t i = 0; i < got_.size() && i < rec.size(); ++i)
+    ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
+  // A stall: lost, drained, configured again on the rescan timer.
+  davis_->inject(DavisFault::kStall, 1);
+  const std::size_t before = got_.size();
+  ASSERT_TRUE(run_until([&] { return connects() == 2 && got_.size() > before + 5000; }, 10.0)) << cam_->last_message();
+  EXPECT_EQ(cam_->counters().disconnects, 1U);
+  // Unplug: waiting for hotplug; replug: streaming again from the recording's first event.
+  dev_->unplug();
+  ASSERT_TRUE(run_until([&] { return cam_->state() == DavisState::kWaiting; }, 5.0)) << to_string(cam_->state());
+  const std::size_t gone = got_.size();
+  davis_->power_cycle();
+  dev_->plug();
+  ASSERT_TRUE(run_until([&] { return connects() == 3 && got_.size() > gone + 5000; }, 10.0)) << cam_->last_message();
+  EXPECT_EQ(got_[gone], davis_->as_sent(rec[0]));
+  EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
+  cam_->stop();
+  EXPECT_EQ(dev_->node().queued(), 0U);
+}
 
 TEST_F(DavisUsb, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_plugged_back) {
   start();

@@ -8,13 +8,14 @@
 
 #include "horizon/io/event_reader.hpp"
 #include "horizon/protocol/davis_registers.hpp"
+#include "horizon/protocol/dvxplorer.hpp"
 
 namespace horizon::test {
 namespace pd = protocol::davis;
 namespace {
 
-constexpr std::uint16_t key(std::uint8_t module, std::uint8_t param) {
-  return static_cast<std::uint16_t>((module << 8) | param);
+constexpr std::uint32_t key(std::uint8_t module, std::uint16_t param) {
+  return (static_cast<std::uint32_t>(module) << 16) | param;
 }
 constexpr std::size_t kChunkEvents = 64;  // events encoded at a time
 constexpr std::int64_t kPassGapUs = 1000;
@@ -57,9 +58,32 @@ EmulatedDavisModel davis346b_model() {
   return m;
 }
 
+bool EmulatedDavisModel::dvxplorer() const noexcept { return pid == protocol::dvxplorer::kPid; }
+
+EmulatedDavisModel dvxplorer_lite_model() {
+  return EmulatedDavisModel{.name = "DVXplorer Lite",
+                            .product = "DVXplorer",
+                            .pid = protocol::dvxplorer::kPid,
+                            .bcd_device = 0x0008,
+                            .logic_version = 18,
+                            .logic_patch = 2,
+                            .chip_id = protocol::dvxplorer::kChipDvxplorerLite,
+                            .logic_clock_mhz = 104,
+                            .adc_clock_mhz = 0,  // no APS
+                            .usb_clock_mhz = 80,
+                            .clock_deviation_x1000 = 1000,
+                            .columns = 320,
+                            .rows = 240,
+                            .ba_filter = false};
+}
+
 EmulatedDavis::EmulatedDavis(EmulatedDavisModel model, std::string serial, std::vector<events::Event> recording,
                              double speed)
-    : model_(std::move(model)), serial_(std::move(serial)), recording_(std::move(recording)), speed_(speed) {
+    : model_(std::move(model)),
+      serial_(std::move(serial)),
+      recording_(std::move(recording)),
+      speed_(speed),
+      encoder_(model_.dvxplorer() ? protocol::WireFormat::kDvxplorer : protocol::WireFormat::kDavis) {
   if (!recording_.empty())
     pass_us_ = static_cast<std::int64_t>(recording_.back().t_us - recording_.front().t_us) + kPassGapUs;
   reset_registers();
@@ -73,11 +97,12 @@ UsbDeviceIdentity EmulatedDavis::identity() const {
   id.manufacturer = "iniVation";
   id.product = model_.product;
   id.serial = serial_;
-  id.speed_mbps = model_.pid == pd::kPidFx3 ? 5000 : 480;
+  const bool fx3 = model_.pid != pd::kPidFx2;  // the DVXplorer has an FX3 too
+  id.speed_mbps = fx3 ? 5000 : 480;
   id.descriptors = usb_device_descriptor(id.vid, id.pid, id.bcd_device);
-  std::vector<std::uint8_t> eps = usb_bulk_endpoint(pd::kDataEndpoint, model_.pid == pd::kPidFx3 ? 1024 : 512);
+  std::vector<std::uint8_t> eps = usb_bulk_endpoint(pd::kDataEndpoint, fx3 ? 1024 : 512);
   std::size_t n = 1;
-  if (model_.pid == pd::kPidFx3) {  // the FX3's debug-message endpoint
+  if (fx3) {  // the FX3's debug-message endpoint
     const auto dbg = usb_interrupt_endpoint(0x81, 64, 4);
     eps.insert(eps.begin(), dbg.begin(), dbg.end());
     n = 2;
@@ -103,6 +128,13 @@ void EmulatedDavis::reset_registers() {
   regs_[key(pd::kModMux, pd::mux::kHasStatistics)] = model_.statistics ? 1 : 0;
   regs_[key(pd::kModDvs, pd::dvs::kHasStatistics)] = model_.statistics ? 1 : 0;
   regs_[key(pd::kModDvs, pd::dvs::kHasBackgroundActivityFilter)] = model_.ba_filter ? 1 : 0;
+  if (model_.dvxplorer()) {
+    namespace x = protocol::dvxplorer;
+    regs_.erase(key(pd::kModSysInfo, pd::sysinfo::kAdcClock));
+    regs_.erase(key(pd::kModDvs, pd::dvs::kHasBackgroundActivityFilter));
+    regs_[key(x::kModSensor, x::reg::kDigitalEnable)] = model_.sensor_digital_enable;
+    regs_[key(x::kModSensor, x::reg::kSubsampleRatio)] = model_.sensor_subsample_ratio;
+  }
   running_ = false;
   pending_.clear();
   next_ = 0;
@@ -126,13 +158,15 @@ UsbReply EmulatedDavis::vendor(const UsbSetup& s, std::span<std::uint8_t> data) 
   const bool config = s.request == pd::kRequestConfig;
   if (s.request_type == pd::kRequestTypeOut && config) {
     if (data.size() != pd::kValueBytes) return {UsbStatus::kStall, 0};
-    write_reg(false, static_cast<std::uint8_t>(s.value), static_cast<std::uint8_t>(s.index), pd::be32(data.data()));
+    // wIndex is 16 bits: a DVXplorer sensor register in module 5, else an 8-bit parameter.
+    if (!model_.dvxplorer() && s.index > 0xFF) return {UsbStatus::kStall, 0};
+    write_reg(false, static_cast<std::uint8_t>(s.value), s.index, pd::be32(data.data()));
     return {UsbStatus::kOk, 0};
   }
   if (s.request_type == pd::kRequestTypeIn && config) {
     if (data.size() != pd::kValueBytes) return {UsbStatus::kStall, 0};
     const auto module = static_cast<std::uint8_t>(s.value);
-    const auto param = static_cast<std::uint8_t>(s.index);
+    const std::uint16_t param = s.index;
     reads_.emplace_back(module, param);
     const std::uint32_t v = take(DavisFault::kGarbageProbe) ? 0xFFFFFFFFU : read_reg(module, param);
     pd::put_be32(v, data.data());
@@ -151,7 +185,7 @@ UsbReply EmulatedDavis::vendor(const UsbSetup& s, std::span<std::uint8_t> data) 
   return {UsbStatus::kStall, 0};  // unknown vendor request
 }
 
-void EmulatedDavis::write_reg(bool multi, std::uint8_t module, std::uint8_t param, std::uint32_t value) {
+void EmulatedDavis::write_reg(bool multi, std::uint8_t module, std::uint16_t param, std::uint32_t value) {
   writes_.push_back({multi, module, param, value,
                      std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count()});
   if (module == pd::kModSysInfo) return;  // read-only
@@ -172,7 +206,7 @@ void EmulatedDavis::write_reg(bool multi, std::uint8_t module, std::uint8_t para
   }
 }
 
-std::uint32_t EmulatedDavis::read_reg(std::uint8_t module, std::uint8_t param) const {
+std::uint32_t EmulatedDavis::read_reg(std::uint8_t module, std::uint16_t param) const {
   if (module == pd::kModMux && param == pd::mux::kStatisticsDvsDropped)
     return static_cast<std::uint32_t>(mux_dropped_ >> 32);
   if (module == pd::kModMux && param == pd::mux::kStatisticsDvsDropped + 1)
@@ -186,9 +220,12 @@ std::uint32_t EmulatedDavis::read_reg(std::uint8_t module, std::uint8_t param) c
 }
 
 bool EmulatedDavis::run_bits() const {
-  const auto on = [this](std::uint8_t m, std::uint8_t p) { return read_reg(m, p) != 0; };
-  return on(pd::kModMux, pd::mux::kRunChip) && on(pd::kModUsb, pd::usb::kRun) &&
-         on(pd::kModMux, pd::mux::kTimestampRun) && on(pd::kModMux, pd::mux::kRun) && on(pd::kModDvs, pd::dvs::kRun);
+  const auto on = [this](std::uint8_t m, std::uint16_t p) { return read_reg(m, p) != 0; };
+  const bool fpga = on(pd::kModMux, pd::mux::kRunChip) && on(pd::kModUsb, pd::usb::kRun) &&
+                    on(pd::kModMux, pd::mux::kTimestampRun) && on(pd::kModMux, pd::mux::kRun) &&
+                    on(pd::kModDvs, pd::dvs::kRun);
+  namespace x = protocol::dvxplorer;
+  return fpga && (!model_.dvxplorer() || read_reg(x::kModSensor, x::reg::kControlMode) == x::kModeStream);
 }
 
 bool EmulatedDavis::take(DavisFault f) {
@@ -268,11 +305,11 @@ std::uint64_t EmulatedDavis::control_requests() const {
   const std::lock_guard lock(mutex_);
   return control_requests_;
 }
-std::vector<std::pair<std::uint8_t, std::uint8_t>> EmulatedDavis::reads() const {
+std::vector<std::pair<std::uint8_t, std::uint16_t>> EmulatedDavis::reads() const {
   const std::lock_guard lock(mutex_);
   return reads_;
 }
-std::uint32_t EmulatedDavis::reg(std::uint8_t module, std::uint8_t param) const {
+std::uint32_t EmulatedDavis::reg(std::uint8_t module, std::uint16_t param) const {
   const std::lock_guard lock(mutex_);
   return read_reg(module, param);
 }

@@ -12,6 +12,9 @@
 // object tests can drive directly. What it checks and answers is in docs/davis-driver.md
 // ("The emulated camera").
 //
+// A DVXplorer model (PID 0x8419) also answers module 5 as its sensor's 16-bit registers, streams
+// in the DVXplorer's event format, and starts only once the sensor's CONTROL_MODE is "stream".
+//
 // Threads: control() / bulk_in() run on umockdev's worker thread; the inspection calls lock.
 #pragma once
 
@@ -34,7 +37,7 @@ namespace horizon::test {
 struct EmulatedDavisModel {
   std::string name;              ///< "DAVIS240C"
   std::string product;           ///< iProduct string
-  std::uint16_t pid = 0;         ///< 0x841B FX2 / 0x841A FX3
+  std::uint16_t pid = 0;         ///< 0x841B FX2 / 0x841A FX3 / 0x8419 DVXplorer
   std::uint16_t bcd_device = 0;  ///< low byte = firmware version
   std::uint32_t logic_version = 18;
   std::uint32_t logic_patch = 1;
@@ -48,12 +51,19 @@ struct EmulatedDavisModel {
   std::uint32_t orientation = 0;  ///< DVS ORIENTATION_INFO
   bool statistics = true;         ///< MUX and DVS HAS_STATISTICS
   bool ba_filter = true;          ///< DVS HAS_BACKGROUND_ACTIVITY_FILTER
+  /// DVXplorer: the sensor's DIGITAL_ENABLE and SUBSAMPLE_RATIO at power-up (module 5).
+  std::uint8_t sensor_digital_enable = 0x01;
+  std::uint8_t sensor_subsample_ratio = 0xC0;
+  [[nodiscard]] bool dvxplorer() const noexcept;
 };
 
 /// The DAVIS240C on an FX2 board: firmware 4, logic 18.1, chip 2, USB clock 30 MHz, 240 × 180.
 EmulatedDavisModel davis240c_model();
 /// The DAVIS346B on an FX3 board: firmware 6, logic 18.1, chip 5, USB clock 80 MHz × 1.008, 346 × 260.
 EmulatedDavisModel davis346b_model();
+
+/// A DVXplorer Lite (FX3 board, PID 0x8419): firmware 8, logic 18.2, chip 19, USB clock 80 MHz, 320 × 240.
+EmulatedDavisModel dvxplorer_lite_model();
 
 /// What the faults knob can do to the next transfers / requests.
 enum class DavisFault : std::uint8_t {
@@ -91,16 +101,16 @@ class EmulatedDavis : public UsbFunction {
   struct Write {
     bool multi = false;  ///< part of a 0xC2 request
     std::uint8_t module = 0;
-    std::uint8_t param = 0;
+    std::uint16_t param = 0;  ///< a DVXplorer sensor register (module 5) is 16 bits
     std::uint32_t value = 0;
     std::int64_t t_ns = 0;  ///< CLOCK_MONOTONIC when the device got it
   };
   [[nodiscard]] std::vector<Write> writes() const;
   /// Control requests seen (standard + vendor), and the vendor reads.
   [[nodiscard]] std::uint64_t control_requests() const;
-  [[nodiscard]] std::vector<std::pair<std::uint8_t, std::uint8_t>> reads() const;
+  [[nodiscard]] std::vector<std::pair<std::uint8_t, std::uint16_t>> reads() const;
   /// The register's current value (0 when never written).
-  [[nodiscard]] std::uint32_t reg(std::uint8_t module, std::uint8_t param) const;
+  [[nodiscard]] std::uint32_t reg(std::uint8_t module, std::uint16_t param) const;
   /// The drop counters the device reports (MUX DVS dropped, DVS events dropped).
   void set_drop_counters(std::uint64_t mux_dvs_dropped, std::uint64_t dvs_events_dropped);
 
@@ -124,8 +134,8 @@ class EmulatedDavis : public UsbFunction {
  private:
   using Clock = std::chrono::steady_clock;
   UsbReply vendor(const UsbSetup& setup, std::span<std::uint8_t> data);
-  void write_reg(bool multi, std::uint8_t module, std::uint8_t param, std::uint32_t value);
-  [[nodiscard]] std::uint32_t read_reg(std::uint8_t module, std::uint8_t param) const;
+  void write_reg(bool multi, std::uint8_t module, std::uint16_t param, std::uint32_t value);
+  [[nodiscard]] std::uint32_t read_reg(std::uint8_t module, std::uint16_t param) const;
   [[nodiscard]] bool run_bits() const;
   bool take(DavisFault f);
   void refill(std::size_t want);
@@ -138,9 +148,9 @@ class EmulatedDavis : public UsbFunction {
   std::int64_t pass_us_ = 0;
 
   mutable std::mutex mutex_;
-  std::map<std::uint16_t, std::uint32_t> regs_;
+  std::map<std::uint32_t, std::uint32_t> regs_;
   std::vector<Write> writes_;
-  std::vector<std::pair<std::uint8_t, std::uint8_t>> reads_;
+  std::vector<std::pair<std::uint8_t, std::uint16_t>> reads_;
   std::uint64_t control_requests_ = 0;
   std::uint64_t mux_dropped_ = 0;
   std::uint64_t dvs_dropped_ = 0;

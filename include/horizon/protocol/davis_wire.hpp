@@ -8,6 +8,11 @@
 // buffers. State persists across transfers (row address, time base, odd byte,
 // partial IMU sample). One decoder per stream; not thread-safe.
 //
+// Two formats share the words (WireFormat): the DAVIS family's (a row word, then one column
+// word per event) and the DVXplorer's (a column word, a group-address word naming two 8-row
+// groups, then group words carrying up to 8 events of one polarity each, bit i = row group·8+i).
+// Timestamps, wraps, specials and the IMU bytes are common; the IMU's scale byte differs.
+//
 // Odd-length rule: a transfer with an odd byte count leaves one byte pending.
 // With OddBytePolicy::kCarry (default) that byte becomes the low byte of the
 // first word of the next decode() call; with kDrop it is discarded (libcaer's
@@ -18,6 +23,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <utility>
 
 namespace horizon::protocol {
 
@@ -75,7 +81,11 @@ struct WireCounters {
   }
 };
 
-/// Raw IMU sample as sent by the DAVIS (InvenSense register values) + scales.
+/// The event format of the stream (docs/davis-protocol.md).
+enum class WireFormat : std::uint8_t { kDavis, kDvxplorer };
+
+/// Raw IMU sample as sent by the camera (InvenSense register values on a DAVIS, Bosch on a
+/// DVXplorer) + scales.
 struct WireImuSample {
   std::int64_t t_us = 0;
   std::array<std::int16_t, 3> accel_raw{};  ///< X, Y, Z
@@ -84,14 +94,19 @@ struct WireImuSample {
   std::uint8_t accel_scale = 1;            ///< 0..3 → ±2/4/8/16 g (libcaer default 1)
   std::uint8_t gyro_scale = 1;             ///< 0..3 → ±250/500/1000/2000 °/s (default 1)
   std::uint8_t sensors = 0x7;              ///< bit 2 accel, bit 1 gyro, bit 0 temperature
+  /// A DVXplorer's Bosch IMU: gyro_scale 0..4 → ±2000/1000/500/250/125 °/s, temperature raw/512 + 23 °C.
+  bool bosch = false;
 
   [[nodiscard]] double accel_g(int axis) const noexcept {
     return accel_raw[static_cast<std::size_t>(axis)] / (16384.0 / (1 << accel_scale));
   }
   [[nodiscard]] double gyro_dps(int axis) const noexcept {
+    if (bosch) return gyro_raw[static_cast<std::size_t>(axis)] / (16.4 * (1 << gyro_scale));
     return gyro_raw[static_cast<std::size_t>(axis)] / (131.0 / (1 << gyro_scale));
   }
-  [[nodiscard]] double temperature_c() const noexcept { return temperature_raw / 340.0 + 35.0; }
+  [[nodiscard]] double temperature_c() const noexcept {
+    return bosch ? temperature_raw / 512.0 + 23.0 : temperature_raw / 340.0 + 35.0;
+  }
 };
 
 enum class OddBytePolicy : std::uint8_t { kCarry, kDrop };
@@ -110,6 +125,10 @@ inline constexpr std::uint16_t kMaxWrapCount = 0x0FFF;
 inline constexpr std::uint16_t kCodeSpecial = 0, kCodeY = 1, kCodeXOff = 2, kCodeXOn = 3, kCodeAps = 4, kCodeMisc8 = 5,
                                kCodeMisc10 = 6, kCodeWrap = 7;
 inline constexpr std::uint16_t kSpecialReset = 1, kSpecialImuStart = 5, kSpecialImuEnd = 7;
+/// DVXplorer codes: column (bits 0-9, bit 11 start of frame), group words (code 3: the first
+/// group, code 2: the second; bits 0-7 presence, bit 8 set = OFF), group address (bits 0-5 the
+/// first group, bits 6-10 the second's offset from it, bit 11 the offset's sign).
+inline constexpr std::uint16_t kDvxColumn = 1, kDvxGroup2 = 2, kDvxGroup1 = 3, kDvxGroupAddress = 4;
 constexpr std::uint16_t word(std::uint16_t code, std::uint16_t data) noexcept {
   return static_cast<std::uint16_t>((code << 12) | (data & 0x0FFF));
 }
@@ -118,9 +137,9 @@ constexpr std::uint16_t word(std::uint16_t code, std::uint16_t data) noexcept {
 /// Stateful decoder. Event type E needs members t_us, x, y, polarity.
 class DavisWireDecoder {
  public:
-  constexpr DavisWireDecoder(std::uint16_t width, std::uint16_t height,
-                             OddBytePolicy odd = OddBytePolicy::kCarry) noexcept
-      : width_(width), height_(height), odd_(odd) {}
+  constexpr DavisWireDecoder(std::uint16_t width, std::uint16_t height, OddBytePolicy odd = OddBytePolicy::kCarry,
+                             WireFormat format = WireFormat::kDavis) noexcept
+      : width_(width), height_(height), odd_(odd), format_(format) {}
 
   /// Decodes one transfer. Writes at most out.size() events and imu_out.size()
   /// IMU samples; if either fills, stops early and reports bytes_consumed so
@@ -170,6 +189,9 @@ class DavisWireDecoder {
     y_used_ = true;
     have_pending_ = false;
     imu_active_ = false;
+    last_x_ = -1;
+    group1_ = -1;
+    group2_ = -1;
   }
 
   [[nodiscard]] constexpr const WireCounters& counters() const noexcept { return counters_; }
@@ -177,12 +199,15 @@ class DavisWireDecoder {
   [[nodiscard]] constexpr bool has_pending_byte() const noexcept { return have_pending_; }
   [[nodiscard]] constexpr std::uint16_t width() const noexcept { return width_; }
   [[nodiscard]] constexpr std::uint16_t height() const noexcept { return height_; }
+  [[nodiscard]] constexpr WireFormat format() const noexcept { return format_; }
 
  private:
   template <class E>
-  static constexpr bool room(const DecodeResult& r, std::span<E> out, std::span<WireImuSample> imu_out) noexcept {
-    // An IMU-end word needs one IMU slot only if the caller asked for IMU output.
-    return r.events < out.size() && (imu_out.empty() || r.imu_samples < imu_out.size());
+  constexpr bool room(const DecodeResult& r, std::span<E> out, std::span<WireImuSample> imu_out) const noexcept {
+    // An IMU-end word needs one IMU slot only if the caller asked for IMU output; a DVXplorer
+    // group word up to 8 event slots.
+    const std::size_t need = format_ == WireFormat::kDvxplorer ? 8 : 1;
+    return r.events + need <= out.size() && (imu_out.empty() || r.imu_samples < imu_out.size());
   }
 
   void count(WireViolation v) noexcept { ++counters_.violations[static_cast<std::size_t>(v)]; }
@@ -198,6 +223,10 @@ class DavisWireDecoder {
     }
     const std::uint16_t code = (w >> 12) & 0x7;
     const std::uint16_t data = w & 0x0FFF;
+    if (format_ == WireFormat::kDvxplorer && code >= wire::kDvxColumn && code <= wire::kDvxGroupAddress) {
+      dvx(code, data, out, r);
+      return;
+    }
     switch (code) {
       case wire::kCodeY:
         if (data >= height_) {
@@ -236,6 +265,53 @@ class DavisWireDecoder {
       case wire::kCodeMisc8: misc8(data); return;
       case wire::kCodeMisc10: ++counters_.misc_words; return;
       default: special(data, imu_out, r); return;
+    }
+  }
+
+  // DVXplorer column, group-address and group words. Out-of-range addresses are counted and
+  // ignored (the previous column / groups are kept), as libcaer does; a group word before any
+  // column or group address is an event without an address (counted as kXWithoutY).
+  template <class E>
+  void dvx(std::uint16_t code, std::uint16_t data, std::span<E> out, DecodeResult& r) noexcept {
+    if (code == wire::kDvxColumn) {
+      const std::uint16_t x = data & 0x03FF;
+      if (x >= width_) {
+        count(WireViolation::kXOutOfRange);
+        return;
+      }
+      last_x_ = x;
+      return;
+    }
+    if (code == wire::kDvxGroupAddress) {
+      const int g1 = (data & 0x3F) * 8;
+      const int off = ((data >> 6) & 0x1F) * 8;
+      const int g2 = (data & 0x0800) != 0 ? g1 - off : g1 + off;
+      if (g1 >= height_ || g2 < 0 || g2 >= height_) {
+        count(WireViolation::kYOutOfRange);
+        return;
+      }
+      group1_ = g1;
+      group2_ = g2;
+      return;
+    }
+    const int base = code == wire::kDvxGroup1 ? group1_ : group2_;
+    if (last_x_ < 0 || base < 0) {
+      count(WireViolation::kXWithoutY);
+      return;
+    }
+    const bool on = (data & 0x0100) == 0;
+    for (int i = 0; i < 8; ++i) {
+      if ((data & (1U << i)) == 0) continue;
+      if (base + i >= height_) {
+        count(WireViolation::kYOutOfRange);
+        continue;
+      }
+      E& e = out[r.events++];
+      e.t_us = current_us_;
+      e.x = static_cast<decltype(e.x)>(last_x_);
+      e.y = static_cast<decltype(e.y)>(base + i);
+      e.polarity = static_cast<decltype(e.polarity)>(on ? 1 : 0);
+      ++counters_.events;
     }
   }
 
@@ -297,8 +373,14 @@ class DavisWireDecoder {
     }
     WireImuSample s;
     s.t_us = imu_t_us_;
-    s.gyro_scale = imu_scale_byte_ & 0x3;
-    s.accel_scale = (imu_scale_byte_ >> 2) & 0x3;
+    if (format_ == WireFormat::kDvxplorer) {  // bits 0-2 gyro, 3-4 accel (Bosch codes)
+      s.gyro_scale = imu_scale_byte_ & 0x7;
+      s.accel_scale = (imu_scale_byte_ >> 3) & 0x3;
+      s.bosch = true;
+    } else {
+      s.gyro_scale = imu_scale_byte_ & 0x3;
+      s.accel_scale = (imu_scale_byte_ >> 2) & 0x3;
+    }
     s.sensors = mask;
     std::size_t k = 0;
     auto be16 = [&]() {
@@ -311,6 +393,10 @@ class DavisWireDecoder {
     if (mask & 1) s.temperature_raw = be16();
     if (mask & 2)
       for (auto& g : s.gyro_raw) g = be16();
+    if (s.bosch) {  // the DVXplorer's IMU is mounted rotated: its first axis is the camera's Y
+      std::swap(s.accel_raw[0], s.accel_raw[1]);
+      std::swap(s.gyro_raw[0], s.gyro_raw[1]);
+    }
     ++counters_.imu_samples;
     if (!imu_out.empty()) imu_out[r.imu_samples++] = s;
   }
@@ -318,6 +404,10 @@ class DavisWireDecoder {
   std::uint16_t width_;
   std::uint16_t height_;
   OddBytePolicy odd_;
+  WireFormat format_;
+  int last_x_ = -1;  // DVXplorer column
+  int group1_ = -1;  // DVXplorer group rows (first row of each 8-row group)
+  int group2_ = -1;
   std::int64_t base_us_ = 0;
   std::int64_t current_us_ = 0;
   int last_y_ = -1;
@@ -332,132 +422,6 @@ class DavisWireDecoder {
   WireCounters counters_{};
 };
 
-struct EncodeResult {
-  std::size_t items_consumed = 0;  ///< events (or IMU samples) fully encoded
-  std::size_t bytes_written = 0;
-  std::size_t skipped = 0;  ///< events outside the 12-bit address range
-};
-
-/// Stateful encoder: events (any time order) → the word stream the decoder
-/// reads back to identical events. Emits a timestamp reset first (as the
-/// device does), wrap words to reach each event's time, a timestamp word when
-/// the low 15 bits change, a row word when the row changes, then the column
-/// word. A time step backwards is encoded as a reset followed by wraps, so the
-/// round trip stays exact even for unordered input.
-class DavisWireEncoder {
- public:
-  /// Worst-case bytes for one event whose time jump needs `wrap_words` wraps.
-  static constexpr std::size_t kMaxFixedWordsPerEvent = 5;  // reset, ts, Y, X (+1 spare)
-
-  /// Encodes as many events as fit in `out`; stops before an event whose
-  /// words would not fit. Events with x/y beyond 4095 or negative are skipped.
-  template <class E>
-  EncodeResult encode(std::span<const E> events, std::span<std::byte> out) noexcept {
-    EncodeResult r;
-    for (const E& e : events) {
-      if (e.x < 0 || e.y < 0 || e.x > 0x0FFF || e.y > 0x0FFF) {
-        ++r.items_consumed;
-        ++r.skipped;
-        continue;
-      }
-      if (!emit_time(static_cast<std::int64_t>(e.t_us), out, r)) return r;
-      const std::size_t need = (static_cast<int>(e.y) != last_y_ ? 2u : 0u) + 2u;
-      if (r.bytes_written + need > out.size()) return r;
-      if (static_cast<int>(e.y) != last_y_) {
-        put(wire::word(wire::kCodeY, static_cast<std::uint16_t>(e.y)), out, r);
-        last_y_ = e.y;
-      }
-      put(wire::word(e.polarity ? wire::kCodeXOn : wire::kCodeXOff, static_cast<std::uint16_t>(e.x)), out, r);
-      ++r.items_consumed;
-    }
-    return r;
-  }
-
-  /// Encodes IMU samples (all three sensors, with their scale byte) at their time.
-  EncodeResult encode_imu(std::span<const WireImuSample> samples, std::span<std::byte> out) noexcept {
-    EncodeResult r;
-    for (const auto& s : samples) {
-      if (!emit_time(s.t_us, out, r)) return r;
-      constexpr std::size_t kWords = 1 + 1 + 14 + 1;
-      if (r.bytes_written + 2 * kWords > out.size()) return r;
-      put(wire::word(wire::kCodeSpecial, wire::kSpecialImuStart), out, r);
-      const auto scale = static_cast<std::uint16_t>(0xE0 | ((s.accel_scale & 3) << 2) | (s.gyro_scale & 3));
-      put(wire::word(wire::kCodeMisc8, static_cast<std::uint16_t>(0x300 | scale)), out, r);
-      auto be = [&](std::int16_t v) {
-        const auto u = static_cast<std::uint16_t>(v);
-        put(wire::word(wire::kCodeMisc8, static_cast<std::uint16_t>(u >> 8)), out, r);
-        put(wire::word(wire::kCodeMisc8, static_cast<std::uint16_t>(u & 0xFF)), out, r);
-      };
-      for (auto a : s.accel_raw) be(a);
-      be(s.temperature_raw);
-      for (auto g : s.gyro_raw) be(g);
-      put(wire::word(wire::kCodeSpecial, wire::kSpecialImuEnd), out, r);
-      ++r.items_consumed;
-    }
-    return r;
-  }
-
-  /// Bytes needed to bring the stream to time t_us (wraps, reset, timestamp).
-  [[nodiscard]] constexpr std::size_t time_bytes(std::int64_t t_us) const noexcept {
-    std::size_t words = 0;
-    std::int64_t base = base_us_;
-    if (!started_ || t_us < current_us_) {
-      ++words;
-      base = 0;
-    }
-    const std::int64_t target = t_us & ~std::int64_t{0x7FFF};
-    if (target > base) {
-      const std::int64_t units = (target - base) / wire::kWrapAdd;
-      words += static_cast<std::size_t>((units + wire::kMaxWrapCount - 1) / wire::kMaxWrapCount);
-    }
-    return 2 * (words + 1);
-  }
-
-  constexpr void reset_state() noexcept {
-    started_ = false;
-    base_us_ = 0;
-    current_us_ = 0;
-    last_y_ = -1;
-  }
-
- private:
-  static void put(std::uint16_t w, std::span<std::byte> out, EncodeResult& r) noexcept {
-    out[r.bytes_written++] = static_cast<std::byte>(w & 0xFF);
-    out[r.bytes_written++] = static_cast<std::byte>(w >> 8);
-  }
-
-  // Brings the stream time to t_us; false if out has no room (state stays
-  // consistent with what was written, so a later call resumes correctly).
-  bool emit_time(std::int64_t t_us, std::span<std::byte> out, EncodeResult& r) noexcept {
-    if (t_us < 0) t_us = 0;
-    if (!started_ || t_us < current_us_) {
-      if (r.bytes_written + 2 > out.size()) return false;
-      put(wire::word(wire::kCodeSpecial, wire::kSpecialReset), out, r);
-      started_ = true;
-      base_us_ = 0;
-      current_us_ = 0;
-    }
-    const std::int64_t target = t_us & ~std::int64_t{0x7FFF};
-    while (base_us_ < target) {
-      if (r.bytes_written + 2 > out.size()) return false;
-      std::int64_t units = (target - base_us_) / wire::kWrapAdd;
-      if (units > wire::kMaxWrapCount) units = wire::kMaxWrapCount;
-      put(wire::word(wire::kCodeWrap, static_cast<std::uint16_t>(units)), out, r);
-      base_us_ += units * wire::kWrapAdd;
-      current_us_ = base_us_;
-    }
-    if (t_us != current_us_) {
-      if (r.bytes_written + 2 > out.size()) return false;
-      put(static_cast<std::uint16_t>(wire::kTimestampFlag | (t_us & 0x7FFF)), out, r);
-      current_us_ = t_us;
-    }
-    return true;
-  }
-
-  bool started_ = false;
-  std::int64_t base_us_ = 0;
-  std::int64_t current_us_ = 0;
-  int last_y_ = -1;
-};
-
 }  // namespace horizon::protocol
+
+#include "horizon/protocol/davis_wire_encoder.hpp"  // IWYU pragma: export

@@ -1,7 +1,7 @@
-// horizon/runtime/davis_camera.hpp — the DAVIS240C camera over USB, as a CameraSource: its lifecycle.
+// horizon/runtime/davis_camera.hpp — a DAVIS or DVXplorer camera over USB, as a CameraSource: its lifecycle.
 //
-// DavisCamera finds the camera through a DavisPort (VID 0x152A, PID 0x841B FX2 / 0x841A FX3,
-// optional serial), reads the probe registers and checks the device, runs the configuration
+// DavisCamera finds the camera through a DavisPort (VID 0x152A, PID 0x841B FX2 / 0x841A FX3 /
+// 0x8419 DVXplorer, optional serial), reads the probe registers and checks the device, runs the configuration
 // and start sequence (davis_start_steps(): biases, DVS on, APS/IMU off unless asked, the
 // early-packet delay from the config), keeps N bulk transfers on 0x82 cycling through a
 // DavisStream (decode, arrival stamps, shedding, clock mapping), reads the device's drop
@@ -109,6 +109,7 @@ class DavisCamera final : public CameraSource {
   DavisState state_ = DavisState::kStopped;
   DavisDeviceInfo info_;
   std::vector<DavisStep> steps_;
+  std::vector<davis::ControlRequest> probe_requests_;
   std::vector<std::uint32_t> probe_values_;
   std::array<std::uint32_t, 4> stats_words_{};
   DavisDeviceStats stats_;

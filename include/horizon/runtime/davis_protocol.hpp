@@ -20,6 +20,8 @@
 #include "horizon/protocol/davis240c.hpp"
 #include "horizon/protocol/davis346.hpp"
 #include "horizon/protocol/davis_registers.hpp"
+#include "horizon/protocol/davis_wire.hpp"
+#include "horizon/protocol/dvxplorer.hpp"
 #include "horizon/runtime/config.hpp"
 
 namespace horizon::runtime {
@@ -41,6 +43,10 @@ struct ControlRequest {
 ControlRequest config_write(std::uint8_t module, std::uint8_t param, std::uint32_t value);
 /// 0xC0/0xBF, 4 bytes to read (decode with protocol::davis::be32()).
 ControlRequest config_read(std::uint8_t module, std::uint8_t param);
+/// 0x40/0xBF to module 5 of a DVXplorer: wIndex = the 16-bit sensor register, 4 bytes BE (the byte last).
+ControlRequest sensor_write(std::uint16_t reg, std::uint8_t value);
+/// 0xC0/0xBF from module 5 of a DVXplorer: the sensor register's byte, as a 4-byte BE value.
+ControlRequest sensor_read(std::uint16_t reg);
 /// 0x40/0xC2, wValue = N, N × {module, param, value BE}. Throws std::invalid_argument when N = 0
 /// or N > 85 (one 512-byte request).
 ControlRequest config_write_multiple(std::span<const ParamWrite> writes);
@@ -76,12 +82,34 @@ struct DavisDeviceInfo {
   bool mux_has_statistics = false;
   bool dvs_has_statistics = false;
   bool dvs_has_ba_filter = false;
+  std::uint32_t digital_enable = 0;   ///< DVXplorer: sensor DIGITAL_ENABLE as read at open
+  std::uint32_t subsample_ratio = 0;  ///< DVXplorer: sensor SUBSAMPLE_RATIO as read at open
 };
+
+/// A product id this driver opens: DAVIS FX2 0x841B, DAVIS FX3 0x841A, DVXplorer 0x8419.
+[[nodiscard]] constexpr bool davis_usb_pid(std::uint16_t pid) noexcept {
+  return pid == protocol::davis::kPidFx2 || pid == protocol::davis::kPidFx3 || pid == protocol::dvxplorer::kPid;
+}
+/// True for a DVXplorer (PID 0x8419): its own probe, checks, start sequence and event format.
+[[nodiscard]] constexpr bool davis_is_dvxplorer(const DavisDeviceInfo& info) noexcept {
+  return info.pid == protocol::dvxplorer::kPid;
+}
+/// The event format of the device's stream.
+[[nodiscard]] constexpr protocol::WireFormat davis_wire_format(const DavisDeviceInfo& info) noexcept {
+  return davis_is_dvxplorer(info) ? protocol::WireFormat::kDvxplorer : protocol::WireFormat::kDavis;
+}
+/// The model's name from the probed chip id: "DAVIS240C", "DAVIS346B", "DVXplorer", "DVXplorer Lite"...
+[[nodiscard]] std::string davis_model_name(const DavisDeviceInfo& info);
+/// "FX2", "FX3" (the DVXplorer has an FX3) for the device's product id.
+[[nodiscard]] const char* davis_usb_chip(std::uint16_t pid) noexcept;
 
 /// The registers read at open, in order (protocol::davis::kProbeParams); davis_apply_probe() takes their values.
 [[nodiscard]] std::span<const davis::ParamAddress> davis_probe_params() noexcept;
-/// Fills the SYSINFO/DVS fields of `info` from the probe values (same order as davis_probe_params()).
-/// Does nothing unless values.size() == davis_probe_params().size().
+/// The probe reads for a device with product id `pid`, in order: davis_probe_params() on a DAVIS;
+/// protocol::dvxplorer::kProbeParams and then kProbeSensorRegs on a DVXplorer.
+[[nodiscard]] std::vector<davis::ControlRequest> davis_probe_requests(std::uint16_t pid);
+/// Fills the SYSINFO/DVS fields of `info` from the probe values (the order of
+/// davis_probe_requests(info.pid)). Does nothing when the count does not match.
 void davis_apply_probe(DavisDeviceInfo& info, std::span<const std::uint32_t> values) noexcept;
 /// Empty when the device is usable (a supported chip); else why not (versions, chip, size, clock).
 std::string davis_check_device(const DavisDeviceInfo& info);
@@ -103,11 +131,15 @@ struct DavisStep {
 /// delay, all off, 10 ms, clear halt + submit transfers, RUN_CHIP, 200 ms, USB/TIMESTAMP/MUX
 /// RUN, 50 ms, DVS RUN (+ APS / IMU when asked). Pure.
 std::vector<DavisStep> davis_start_steps(const DavisSection& section, const DavisDeviceInfo& info);
-/// The "all off" request sent before the transfers are cancelled at stop.
+/// The "all off" request sent before the transfers are cancelled at stop (a DAVIS's; the
+/// DVXplorer's with davis_stop_request(pid)).
 davis::ControlRequest davis_stop_request();
+davis::ControlRequest davis_stop_request(std::uint16_t pid);
 /// Device configuration as capture-header pairs (bias.DiffBn = 0x..., early-packet, versions...).
 std::vector<std::pair<std::string, std::string>> davis_config_pairs(const DavisSection& section,
                                                                     const DavisDeviceInfo& info);
+/// The pairs every model's header starts with: USB id, bus:address, versions, chip, clocks, model.
+std::vector<std::pair<std::string, std::string>> davis_identity_pairs(const DavisDeviceInfo& info);
 /// The missing-camera message: VID/PID in 0x and lsusb form, the serial when configured, how we wait.
 std::string davis_missing_message(const std::string& serial, bool hotplug, double reconnect_period_s);
 
@@ -139,5 +171,13 @@ enum class DavisEvent : std::uint8_t {
 std::string_view to_string(DavisState s) noexcept;
 /// The transition table (pure). Events that do not apply in a state leave it unchanged.
 DavisState davis_next_state(DavisState s, DavisEvent e) noexcept;
+
+namespace dvx {
+// The DVXplorer halves of the functions above (src/runtime/dvxplorer_protocol.cpp).
+void apply_probe(DavisDeviceInfo& info, std::span<const std::uint32_t> values) noexcept;
+std::string check_device(const DavisDeviceInfo& info);
+std::vector<DavisStep> start_steps(const DavisSection& section, const DavisDeviceInfo& info);
+std::vector<std::pair<std::string, std::string>> config_pairs(const DavisSection& section, const DavisDeviceInfo& info);
+}  // namespace dvx
 
 }  // namespace horizon::runtime

@@ -43,8 +43,10 @@ class DavisStream {
   /// max_transfer_bytes sizes the event buffer once (bytes/2 + 1 events: one word per event at most).
   DavisStream(TraceRing& trace, std::size_t max_transfer_bytes);
 
-  /// A new connection: fresh decoder state for a width × height array (counters and packet ids continue).
-  void reset(std::uint16_t width, std::uint16_t height);
+  /// A new connection: fresh decoder state for a width × height array in `format` (counters and
+  /// packet ids continue). A DVXplorer word carries up to 8 events: the event buffer grows for it
+  /// here (start-up, allocates).
+  void reset(std::uint16_t width, std::uint16_t height, protocol::WireFormat format = protocol::WireFormat::kDavis);
   /// Forgets the decoder's stream state only (a replay pass restarting the device clock).
   void restart_decoder() noexcept { decoder_.reset_state(); }
   /// Grows the event buffer for transfers of up to `max_transfer_bytes` (allocates; not on the hot path).
@@ -95,6 +97,7 @@ class DavisStream {
   TraceRing& trace_;
   protocol::DavisWireDecoder decoder_{240, 180};
   std::vector<events::Event> decoded_;
+  std::size_t max_transfer_bytes_ = 0;
   CameraSource::PacketHandler on_packet_;
   CameraSource::RawHandler tap_;
   ClockMapping mapping_;
