@@ -26,6 +26,10 @@ namespace horizon::estimate {
 namespace {
 constexpr double kDeg2ToRad2 = kRadPerDeg * kRadPerDeg;
 constexpr double kSingleEdge = 0.5;  ///< |mean sign(r)·polarity| of a single edge's fit (1 = ideal)
+/// First acquisition: a line passing farther than kCentralPx from the image
+/// centre is taken only after this many ticks of acquisition (a static edge
+/// that dominates a slow window is not the disk's line).
+constexpr int kAcquireWaitTicks = 100;
 
 const EstimatorConfig& validated(const EstimatorConfig& c) {
   validate(c);
@@ -35,7 +39,10 @@ const EstimatorConfig& validated(const EstimatorConfig& c) {
 
 struct HorizonEstimator::Impl {
   explicit Impl(const EstimatorConfig& c)
-      : config(validated(c)), ingest(c), kf(c.q_angle * kDeg2ToRad2, c.q_rate * kDeg2ToRad2, c.r_meas * kDeg2ToRad2) {}
+      : config(validated(c)),
+        ingest(c),
+        kf(c.q_angle * kDeg2ToRad2, c.q_rate * kDeg2ToRad2, c.r_meas * kDeg2ToRad2),
+        fit_events(ingest.window().capacity()) {}
 
   /// One tick's measurement, before it is fed to the filter.
   struct Measurement {
@@ -48,6 +55,7 @@ struct HorizonEstimator::Impl {
   EstimatorConfig config;
   detail::WindowIngest ingest;
   KalmanFilter kf;
+  detail::FitEvents fit_events;  ///< the events of the fit under way (scratch)
 
   /// What the fusion carries from tick to tick (besides the filter); reset() clears it.
   struct Track {
@@ -61,6 +69,7 @@ struct HorizonEstimator::Impl {
     double line_mu_v = 0.0;
     double half_length_px = 0.0;  ///< half length of the last accepted fit's line [px]
     detail::PivotEstimate pivot;  ///< where the tracked line turns (hold_line)
+    int acquire_ticks = 0;        ///< ticks of the first acquisition so far
   };
   Track track;
   std::uint64_t flips = 0;     ///< side flips since construction (kept by reset())
@@ -117,9 +126,9 @@ struct HorizonEstimator::Impl {
   Measurement measure_refined(const HoughPeak& pk, std::int64_t t_us, Estimate& out) noexcept {
     Measurement m;
     const bool use_offset = config.refine_split_polarity && kf.initialized();
-    const detail::WindowFit rf = detail::fit_window_line(ingest.window(), ingest.accumulator(), pk, t_us, kf.angle(),
-                                                         use_offset ? track.polarity_offset_px : 0.0,
-                                                         config.refine_inlier_px, config.refine_min_inliers);
+    const detail::WindowFit rf = detail::fit_window_line(
+        ingest.window(), ingest.accumulator(), pk, t_us, kf.angle(), use_offset ? track.polarity_offset_px : 0.0,
+        config.refine_inlier_px, config.refine_min_inliers, detail::BandExclusion{}, fit_events);
     update_polarity_offset(rf);
     // A thin main fit at slow motion (few inliers, window mostly noise) is left
     // to the line memory when that is on and holds more evidence.
@@ -166,22 +175,24 @@ struct HorizonEstimator::Impl {
   }
 
   /// Holding one line (refined, locked): the support within the band of the
-  /// predicted line is fitted; when the track has been lost for reacquire_ticks,
-  /// the Hough candidates are scored against the prediction instead.
+  /// predicted line is fitted, without the events of another line that crosses
+  /// the band (a static edge, another spoke); when the band holds no consistent
+  /// line, the Hough candidates are scored against the prediction instead.
   Measurement measure_held(std::int64_t t_us, Estimate& out) noexcept {
     const double alpha = kf.angle();
     const double nu = std::sin(alpha), nv = std::cos(alpha);  // n = (−sin β, cos β), β = −α
+    const double c = track.pivot.offset(nu, nv);
+    const detail::BandExclusion crossing = find_competitor(nu, nv, c, out);
     const double offset = config.refine_split_polarity ? track.polarity_offset_px : 0.0;
     int support = 0;
-    const detail::WindowFit rf =
-        detail::fit_band_line(ingest.window(), nu, nv, track.pivot.offset(nu, nv), config.track_band_px, t_us, alpha,
-                              offset, config.track_inlier_px, config.track_min_inliers, support);
+    const detail::WindowFit rf = detail::fit_band_line(
+        ingest.window(), nu, nv, c, config.track_band_px, config.track_band_px + 2.0 * config.track_inlier_px, t_us,
+        alpha, offset, config.track_inlier_px, config.track_min_inliers, crossing, fit_events, support);
     out.support = support;
     update_polarity_offset(rf);
     const bool thin = config.line_memory && rf.inliers < config.line_memory_below_inliers &&
                       ingest.memory().size() > static_cast<std::size_t>(rf.inliers);
     if (rf.ok && rf.inliers >= config.track_min_inliers && !thin && consistent(rf)) {
-      check_ambiguity(rf, out);
       out.tracked = true;
       return accept_fit(rf, out);
     }
@@ -195,54 +206,74 @@ struct HorizonEstimator::Impl {
   /// crosses the band at an angle (a static edge, another spoke) fails this.
   [[nodiscard]] bool consistent(const detail::WindowFit& rf) const noexcept {
     const double predicted = kf.angle() + kf.rate() * rf.t_mean_rel_us * 1e-6;
-    const double sigma = std::sqrt(kf.covariance()(0, 0) + clamp_r(rf.var_angle));
-    const double limit = std::clamp(4.0 * sigma, config.track_gate_deg * kRadPerDeg, config.gate_deg * kRadPerDeg);
+    const double limit = detail::innovation_gate(config, kf.covariance()(0, 0), rf.var_angle);
     return std::abs(wrap_centered(rf.alpha_raw - predicted, units::kPi)) <= limit;
   }
 
   /// Refined, not yet locked: the Hough candidate with the most inliers, weighed
-  /// by how close its line passes to the image centre (where the disk's line does).
+  /// by how close its line passes to the image centre (where the disk's line
+  /// does). For the first kAcquireWaitTicks a line farther than kCentralPx from
+  /// the centre is not taken, and the events of the strongest line, if it is
+  /// such a line, are left out of every candidate's fit (a static edge that
+  /// fills a slow window is neither the line to lock on nor part of it).
   Measurement acquire(std::int64_t t_us, Estimate& out) noexcept {
     detail::TrackPrediction pred;
     pred.known = false;
-    const double offset = 0.0;
+    const bool waiting = track.acquire_ticks < kAcquireWaitTicks;
+    detail::BandExclusion off_centre;
+    HoughAccumulator& acc = ingest.accumulator();
+    if (waiting) {
+      const HoughPeak pk = acc.peak();
+      if (pk.votes >= candidate_votes() && std::abs(acc.rho_px(pk.rho_index)) > detail::kCentralPx) {
+        off_centre = detail::BandExclusion{&acc, pk.theta_index, std::max(candidate_votes(), (pk.votes + 1) / 2)};
+      }
+    }
     const detail::Reacquisition ra =
-        detail::reacquire(ingest.window(), ingest.accumulator(), track.pivot, pred, config, t_us, offset, true);
+        detail::reacquire(ingest.window(), acc, track.pivot, pred, config, t_us, 0.0, true, off_centre, fit_events);
     out.candidates = ra.candidates;
     out.ambiguous = ra.ambiguous;
-    if (!ra.found) return Measurement{};
-    return accept_fit(ra.fit, out);
+    if (ra.found && (!waiting || std::abs(ra.offset_px) <= detail::kCentralPx)) return accept_fit(ra.fit, out);
+    if (waiting) ++track.acquire_ticks;
+    return Measurement{};
   }
 
-  /// The strongest other line within the gate (the tracked segment's bins left
-  /// out of every gated column) against the tracked line's own votes.
-  void check_ambiguity(const detail::WindowFit& rf, Estimate& out) noexcept {
+  /// A Hough peak with this many votes is a line worth fitting.
+  [[nodiscard]] int candidate_votes() const noexcept {
+    return std::max(1, static_cast<int>(std::ceil(config.refine_candidate_fraction * config.min_votes)));
+  }
+
+  /// The strongest line within the gate around the predicted line (normal
+  /// (nu, nv), offset c): if it is another line (not within one θ column and
+  /// one ρ bin of the prediction: a static edge, another spoke), its votes are
+  /// the competitor's, ambiguous is set when they reach ambiguity_ratio × the
+  /// tracked line's own, and the band leaves out the events that vote for its
+  /// column's strong bins (≥ half its votes): that line's events where it
+  /// crosses the band. Sets votes, competitor_votes, ambiguous.
+  detail::BandExclusion find_competitor(double nu, double nv, double c, Estimate& out) noexcept {
     HoughAccumulator& acc = ingest.accumulator();
-    const int center = acc.column_of(rf.beta + 0.5 * units::kPi);
-    const int half = std::min(static_cast<int>(std::ceil(config.gate_deg * kRadPerDeg / acc.theta_step_rad())),
-                              (acc.theta_columns() - 1) / 2);
-    const double h = std::sqrt(3.0 * rf.var_along);
-    const double du = std::cos(rf.beta) * h, dv = std::sin(rf.beta) * h;
-    HoughAccumulator::RhoRange ranges[2 * 90 + 1];
-    const int n = std::min(2 * half + 1, 2 * 90 + 1);
-    for (int i = 0; i < n; ++i) {
-      int k = (center - half + i) % acc.theta_columns();
-      if (k < 0) k += acc.theta_columns();
-      const int j1 = acc.rho_index_of(k, rf.mu_u - du, rf.mu_v - dv);
-      const int j2 = acc.rho_index_of(k, rf.mu_u + du, rf.mu_v + dv);
-      ranges[i] = {std::min(j1, j2) - 1, std::max(j1, j2) + 1};
-    }
-    const HoughPeak other = acc.peak_near_excluding(center, std::min(half, 90), ranges);
-    const HoughAccumulator::RhoRange& own = ranges[std::min(half, 90)];
+    const int nt = acc.theta_columns();
+    const int center = acc.column_of(std::atan2(nv, nu));
+    const int half =
+        std::min(static_cast<int>(std::ceil(config.gate_deg * kRadPerDeg / acc.theta_step_rad())), (nt - 1) / 2);
+    const HoughPeak pk = acc.peak_near(center, half);
+    const int own_j = acc.rho_index_of(center, nu * c, nv * c);
     int votes = 0;
-    for (int j = std::max(own.lo, 0); j <= std::min(own.hi, acc.rho_bins() - 1); ++j) {
-      votes = std::max(votes, acc.count(center, j));
+    for (int j = std::max(own_j - 1, 0); j <= std::min(own_j + 1, acc.rho_bins() - 1); ++j) {
+      votes = std::max(votes, acc.searched_count(center, j));
     }
     out.votes = votes;
-    out.competitor_votes = other.votes;
-    const int candidate_votes =
-        std::max(1, static_cast<int>(std::ceil(config.refine_candidate_fraction * config.min_votes)));
-    out.ambiguous = other.votes >= candidate_votes && other.votes >= config.ambiguity_ratio * votes;
+    int dk = std::abs(pk.theta_index - center);
+    dk = std::min(dk, nt - dk);
+    const bool own = dk <= 1 && std::abs(pk.rho_index - acc.rho_index_of(pk.theta_index, nu * c, nv * c)) <= 1;
+    const int candidate_votes = this->candidate_votes();
+    detail::BandExclusion ex;
+    if (own || pk.votes < candidate_votes) return ex;
+    out.competitor_votes = pk.votes;
+    out.ambiguous = pk.votes >= config.ambiguity_ratio * votes;
+    ex.acc = &acc;
+    ex.column = pk.theta_index;
+    ex.min_votes = std::max(candidate_votes, (pk.votes + 1) / 2);
+    return ex;
   }
 
   /// The track's band held no consistent line: the candidate most consistent
@@ -252,10 +283,11 @@ struct HorizonEstimator::Impl {
     detail::TrackPrediction pred;
     pred.angle_rad = kf.angle();
     pred.rate_rad_s = kf.rate();
+    pred.var_angle = kf.covariance()(0, 0);
     const bool allow_switch = track.gate_misses + 1 >= config.switch_after_ticks;
     const double offset = config.refine_split_polarity ? track.polarity_offset_px : 0.0;
-    const detail::Reacquisition ra =
-        detail::reacquire(ingest.window(), ingest.accumulator(), track.pivot, pred, config, t_us, offset, allow_switch);
+    const detail::Reacquisition ra = detail::reacquire(ingest.window(), ingest.accumulator(), track.pivot, pred, config,
+                                                       t_us, offset, allow_switch, detail::BandExclusion{}, fit_events);
     out.candidates = ra.candidates;
     out.ambiguous = ra.ambiguous;
     if (!ra.found) return Measurement{};
@@ -281,8 +313,7 @@ struct HorizonEstimator::Impl {
       m.valid = true;
       return m;
     }
-    const int candidate_votes =
-        std::max(1, static_cast<int>(std::ceil(config.refine_candidate_fraction * config.min_votes)));
+    const int candidate_votes = this->candidate_votes();
     if (pk.votes < candidate_votes) return Measurement{false, 0.0, kf.r()};
     return measure_refined(pk, t_us, out);
   }

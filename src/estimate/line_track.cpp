@@ -8,11 +8,11 @@
 
 namespace horizon::estimate::detail {
 namespace {
-constexpr double kPivotForget = 0.995;  ///< per accepted line (≈ the last 200 lines)
+constexpr double kPivotForget = 0.999;  ///< per accepted line (≈ the last 1000 lines)
 constexpr double kRidge = 0.02;         ///< towards the centroid, relative to the mean weight
 constexpr std::size_t kMaxCandidates = 8;
 constexpr double kOffsetSigmaPx = 8.0;  ///< offset mismatch that halves a candidate's score (~1.18σ)
-constexpr double kOffsetGatePx = 12.0;  ///< a consistent candidate passes this close to the pivot
+constexpr double kOffsetGatePx = 6.0;   ///< a consistent candidate passes this close to the pivot
 }  // namespace
 
 void PivotEstimate::add(double nu, double nv, double c, double mu_u, double mu_v) noexcept {
@@ -38,20 +38,25 @@ double PivotEstimate::offset(double nu, double nv) const noexcept {
   return nu * pu + nv * pv;
 }
 
+double innovation_gate(const EstimatorConfig& c, double var_pred, double var_fit) noexcept {
+  const double r =
+      std::clamp(c.r_fit_scale * var_fit, c.r_meas_min * kRadPerDeg * kRadPerDeg, c.r_meas * kRadPerDeg * kRadPerDeg);
+  return std::clamp(4.0 * std::sqrt(var_pred + r), c.track_gate_deg * kRadPerDeg, c.gate_deg * kRadPerDeg);
+}
+
 Reacquisition reacquire(const EventWindow& window, HoughAccumulator& acc, const PivotEstimate& pivot,
                         const TrackPrediction& pred, const EstimatorConfig& c, std::int64_t t_us, double offset_px,
-                        bool allow_switch) noexcept {
+                        bool allow_switch, const BandExclusion& exclude, FitEvents& scratch) noexcept {
   Reacquisition out;
   const int min_votes = std::max(1, static_cast<int>(std::ceil(c.refine_candidate_fraction * c.min_votes)));
   HoughPeak peaks[kMaxCandidates];
   const std::size_t n = acc.local_peaks(peaks, kMaxCandidates, min_votes);
-  const double gate = c.gate_deg * kRadPerDeg;
   double best = -1.0, second = -1.0, strongest = -1.0;
   WindowFit strongest_fit;
-  double strongest_delta = 0.0;
+  double strongest_delta = 0.0, strongest_offset = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const WindowFit f = fit_window_line(window, acc, peaks[i], t_us, pred.angle_rad, offset_px, c.refine_inlier_px,
-                                        c.refine_min_inliers);
+                                        c.refine_min_inliers, exclude, scratch);
     if (!f.ok || f.inliers < c.refine_min_inliers) continue;
     ++out.candidates;
     // The prediction at the candidate's mean event time, then the angle error modulo 180°.
@@ -59,6 +64,7 @@ Reacquisition reacquire(const EventWindow& window, HoughAccumulator& acc, const 
     const double delta = wrap_centered(f.alpha_raw - predicted, kPi);
     const double nu = -std::sin(f.beta), nv = std::cos(f.beta);
     const double doff = nu * f.mu_u + nv * f.mu_v - pivot.offset(nu, nv);
+    const double gate = innovation_gate(c, pred.var_angle, f.var_angle);
     const double z = pred.known ? delta / (0.5 * gate) : 0.0;
     const double score =
         f.inliers * std::exp(-0.5 * z * z) * std::exp(-0.5 * (doff / kOffsetSigmaPx) * (doff / kOffsetSigmaPx));
@@ -66,6 +72,7 @@ Reacquisition reacquire(const EventWindow& window, HoughAccumulator& acc, const 
       strongest = f.inliers;
       strongest_fit = f;
       strongest_delta = delta;
+      strongest_offset = doff;
     }
     // Consistent: within the gate in angle and passing near the pivot (a
     // parallel edge elsewhere, a static bar, is not the tracked line).
@@ -75,6 +82,7 @@ Reacquisition reacquire(const EventWindow& window, HoughAccumulator& acc, const 
       best = score;
       out.fit = f;
       out.delta_rad = delta;
+      out.offset_px = doff;
     } else if (score > second) {
       second = score;
     }
@@ -87,6 +95,7 @@ Reacquisition reacquire(const EventWindow& window, HoughAccumulator& acc, const 
     out.found = true;
     out.fit = strongest_fit;
     out.delta_rad = strongest_delta;
+    out.offset_px = strongest_offset;
   }
   return out;
 }

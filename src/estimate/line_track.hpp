@@ -7,8 +7,10 @@
 // forgotten, regularised towards the last centroid so that a line that only
 // translates is predicted through its last position). Its support is the set
 // of window events within a band of that prediction; a line elsewhere in the
-// image (a static edge, another spoke) is not in the band. When the track is
-// lost, re-acquisition scores the Hough candidates against the prediction.
+// image (a static edge, another spoke) is not in the band, and where it crosses
+// the band its events are left out (BandExclusion, window_fit.hpp). When the
+// track is lost, re-acquisition scores the Hough candidates against the
+// prediction, within the same innovation gate as the band's fit.
 #pragma once
 
 #include <cstddef>
@@ -41,7 +43,13 @@ struct TrackPrediction {
   bool known = true;       ///< false: first acquisition, no angle to be consistent with
   double angle_rad = 0.0;  ///< α (line direction β = −α)
   double rate_rad_s = 0.0;
+  double var_angle = 0.0;  ///< the filter's angle variance P00 [rad²]
 };
+
+/// The innovation gate of a fit of angle variance var_fit against a
+/// prediction of variance var_pred: 4σ of the innovation, clamped to
+/// [track_gate_deg, gate_deg] [rad].
+double innovation_gate(const EstimatorConfig& c, double var_pred, double var_fit) noexcept;
 
 /// One re-acquisition attempt over the Hough candidates.
 struct Reacquisition {
@@ -51,7 +59,12 @@ struct Reacquisition {
   int candidates = 0;       ///< candidates fitted
   WindowFit fit;
   double delta_rad = 0.0;  ///< its angle − the prediction at its mean time, wrapped to ±90°
+  double offset_px = 0.0;  ///< its distance from the pivot (the image centre before any line was seen)
 };
+
+/// First acquisition: a candidate this close to the image centre passes
+/// through it, as the disk's line does.
+inline constexpr double kCentralPx = 12.0;
 
 /// Fits the strongest local Hough peaks and takes the candidate most
 /// consistent with the prediction in angle (at the candidate's mean event
@@ -59,9 +72,10 @@ struct Reacquisition {
 /// image centre before any line was seen, where the disk's line passes).
 /// With no candidate inside the gate, the strongest one is taken only if
 /// `allow_switch`. Without a prediction (pred.known false) only the offset
-/// counts. Allocation-free.
+/// counts. The fits leave out the events `exclude` names; `scratch` holds
+/// each candidate's events. Allocation-free.
 Reacquisition reacquire(const EventWindow& window, HoughAccumulator& acc, const PivotEstimate& pivot,
                         const TrackPrediction& pred, const EstimatorConfig& c, std::int64_t t_us, double offset_px,
-                        bool allow_switch) noexcept;
+                        bool allow_switch, const BandExclusion& exclude, FitEvents& scratch) noexcept;
 
 }  // namespace horizon::estimate::detail

@@ -10,8 +10,8 @@ namespace horizon::estimate::detail {
 namespace {
 
 /// The polarity evidence and the ON/OFF residual gap along the final line f.
-void polarity_sums(const EventWindow& window, const PolarityShift& shift, const LineFit& f, double nru, double nrv,
-                   double tol_px, WindowFit& r) noexcept {
+void polarity_sums(const FitEvents& events, const LineFit& f, double nru, double nrv, double tol_px,
+                   WindowFit& r) noexcept {
   const double du = std::cos(f.beta_rad);
   const double dv = std::sin(f.beta_rad);
   // Fitted normal expressed in the n_ref frame (±1).
@@ -20,19 +20,17 @@ void polarity_sums(const EventWindow& window, const PolarityShift& shift, const 
   int pn = 0;
   double res_sum[2] = {0.0, 0.0};
   int res_n[2] = {0, 0};
-  window.for_each([&](std::size_t, const WindowEvent& e) {
-    double u, v;
-    shift.position(e, u, v);
-    const double d = (u - f.mu_u) * -dv + (v - f.mu_v) * du;
-    if (std::abs(d) > tol_px) return;
+  for (const FitEvents::Item& e : events) {
+    const double d = (e.u - f.mu_u) * -dv + (e.v - f.mu_v) * du;
+    if (std::abs(d) > tol_px) continue;
     res_sum[e.polarity] += d * frame;
     ++res_n[e.polarity];
-    const double along = e.u_px * du + e.v_px * dv;  // position along the line from the image centre
-    if (std::abs(along) < 3.0) return;
+    const double along = e.ru * du + e.rv * dv;  // position along the line from the image centre
+    if (std::abs(along) < 3.0) continue;
     const double sg = along > 0.0 ? 1.0 : -1.0;
     psum += e.polarity != 0 ? sg : -sg;
     ++pn;
-  });
+  }
   r.polarity_sum = psum;
   r.polarity_n = pn;
   const double min_group = std::max(8.0, 0.2 * f.n);
@@ -42,58 +40,25 @@ void polarity_sums(const EventWindow& window, const PolarityShift& shift, const 
   }
 }
 
-/// The fit after pass 1 (moments m of the selected events).
-WindowFit finish_fit(const EventWindow& window, PolarityMoments m, const PolarityShift& shift, double nru, double nrv,
-                     std::int64_t t_us, double tol_px, int min_inliers) noexcept;
-
-}  // namespace
-
-WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc, const HoughPeak& peak,
-                          std::int64_t t_us, double pred_angle, double offset_px, double tol_px,
-                          int min_inliers) noexcept {
-  const int k = peak.theta_index;
-  const int j = peak.rho_index;
-  // ON/OFF offset correction along the predicted line's normal (β_ref = −α_pred):
-  // ON events are moved by −Δ̂·n_ref, OFF events by +Δ̂·n_ref.
-  const double nru = -std::sin(-pred_angle);
-  const double nrv = std::cos(-pred_angle);
-  const PolarityShift shift{offset_px * nru, offset_px * nrv};
-  PolarityMoments m;
-  window.for_each([&](std::size_t slot, const WindowEvent& e) {
-    const int b = acc.slot_rho_index(slot, k);
-    if (b >= j - 1 && b <= j + 1) {
-      double u, v;
-      shift.position(e, u, v);
-      m.add(u, v, static_cast<double>(e.t_us - t_us), e.polarity);
-    }
-  });
-  return finish_fit(window, m, shift, nru, nrv, t_us, tol_px, min_inliers);
-}
-
-WindowFit fit_band_line(const EventWindow& window, double nu, double nv, double c, double band_px, std::int64_t t_us,
-                        double pred_angle, double offset_px, double tol_px, int min_inliers, int& support) noexcept {
-  const double nru = -std::sin(-pred_angle);
-  const double nrv = std::cos(-pred_angle);
-  const PolarityShift shift{offset_px * nru, offset_px * nrv};
-  PolarityMoments m;
-  window.for_each([&](std::size_t, const WindowEvent& e) {
-    double u, v;
-    shift.position(e, u, v);
-    if (std::abs(u * nu + v * nv - c) <= band_px) m.add(u, v, static_cast<double>(e.t_us - t_us), e.polarity);
-  });
-  support = static_cast<int>(m.n());
-  if (support < min_inliers) return WindowFit{};
-  return finish_fit(window, m, shift, nru, nrv, t_us, tol_px, min_inliers);
-}
-
-namespace {
-
-WindowFit finish_fit(const EventWindow& window, PolarityMoments m, const PolarityShift& shift, double nru, double nrv,
-                     std::int64_t t_us, double tol_px, int min_inliers) noexcept {
+/// Two refits over `events` within tol_px of the previous line (a pass with
+/// fewer than min_inliers ends them), then the fit's numbers and polarity sums.
+WindowFit finish_fit(const FitEvents& events, PolarityMoments m, double nru, double nrv, double tol_px,
+                     int min_inliers) noexcept {
   WindowFit r;
   LineFit f = m.fit();
   if (!f.ok) return r;
-  refit(window, shift, tol_px, min_inliers, 2, t_us, f, m);
+  for (int pass = 0; pass < 2; ++pass) {
+    const double nu = -std::sin(f.beta_rad);
+    const double nv = std::cos(f.beta_rad);
+    PolarityMoments next;
+    for (const FitEvents::Item& e : events) {
+      if (std::abs((e.u - f.mu_u) * nu + (e.v - f.mu_v) * nv) <= tol_px) next.add(e.u, e.v, e.t, e.polarity);
+    }
+    const LineFit g = next.fit();
+    if (!g.ok || g.n < min_inliers) break;
+    f = g;
+    m = next;
+  }
   r.ok = true;
   r.beta = f.beta_rad;
   r.alpha_raw = -f.beta_rad;
@@ -106,9 +71,56 @@ WindowFit finish_fit(const EventWindow& window, PolarityMoments m, const Polarit
   // quantisation (1/12 px²) so a lucky perfect fit is not over-trusted.
   r.var_angle = std::max(f.var_perp, 1.0 / 12.0) / (m.n() * f.var_along);
   r.t_mean_rel_us = m.st / m.n();
-  polarity_sums(window, shift, f, nru, nrv, tol_px, r);
+  polarity_sums(events, f, nru, nrv, tol_px, r);
   return r;
 }
 
 }  // namespace
+
+WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc, const HoughPeak& peak,
+                          std::int64_t t_us, double pred_angle, double offset_px, double tol_px, int min_inliers,
+                          const BandExclusion& exclude, FitEvents& scratch) noexcept {
+  const int k = peak.theta_index;
+  const int j = peak.rho_index;
+  // ON/OFF offset correction along the predicted line's normal (β_ref = −α_pred):
+  // ON events are moved by −Δ̂·n_ref, OFF events by +Δ̂·n_ref.
+  const double nru = -std::sin(-pred_angle);
+  const double nrv = std::cos(-pred_angle);
+  const PolarityShift shift{offset_px * nru, offset_px * nrv};
+  PolarityMoments m;
+  scratch.clear();
+  window.for_each([&](std::size_t slot, const WindowEvent& e) {
+    if (exclude(slot)) return;
+    double u, v;
+    shift.position(e, u, v);
+    const double t = static_cast<double>(e.t_us - t_us);
+    scratch.push(u, v, t, e);
+    const int b = acc.slot_rho_index(slot, k);
+    if (b >= j - 1 && b <= j + 1) m.add(u, v, t, e.polarity);
+  });
+  return finish_fit(scratch, m, nru, nrv, tol_px, min_inliers);
+}
+
+WindowFit fit_band_line(const EventWindow& window, double nu, double nv, double c, double band_px, double reach_px,
+                        std::int64_t t_us, double pred_angle, double offset_px, double tol_px, int min_inliers,
+                        const BandExclusion& exclude, FitEvents& scratch, int& support) noexcept {
+  const double nru = -std::sin(-pred_angle);
+  const double nrv = std::cos(-pred_angle);
+  const PolarityShift shift{offset_px * nru, offset_px * nrv};
+  PolarityMoments m;
+  scratch.clear();
+  window.for_each([&](std::size_t slot, const WindowEvent& e) {
+    double u, v;
+    shift.position(e, u, v);
+    const double d = std::abs(u * nu + v * nv - c);
+    if (d > reach_px || exclude(slot)) return;
+    const double t = static_cast<double>(e.t_us - t_us);
+    scratch.push(u, v, t, e);
+    if (d <= band_px) m.add(u, v, t, e.polarity);
+  });
+  support = static_cast<int>(m.n());
+  if (support < min_inliers) return WindowFit{};
+  return finish_fit(scratch, m, nru, nrv, tol_px, min_inliers);
+}
+
 }  // namespace horizon::estimate::detail

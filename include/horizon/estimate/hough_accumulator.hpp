@@ -99,6 +99,10 @@ class HoughAccumulator {
 
   /// Votes in one bin, including deferred work (O(deferred events); for tests).
   [[nodiscard]] int count(int theta_index, int rho_index) const noexcept;
+  /// Votes in one bin after a peak search, with no add or removal since: O(1).
+  [[nodiscard]] int searched_count(int theta_index, int rho_index) const noexcept {
+    return stored_count(static_cast<std::size_t>(theta_index) * n_rho_ + static_cast<std::size_t>(rho_index));
+  }
   /// ρ-bin of `slot` in θ column k (valid while the slot is voted).
   [[nodiscard]] int slot_rho_index(std::size_t slot, int theta_index) const noexcept {
     const std::size_t i = slot * n_theta_padded_ + static_cast<std::size_t>(theta_index);
