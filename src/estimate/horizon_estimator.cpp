@@ -169,7 +169,7 @@ struct HorizonEstimator::Impl {
     if (config.polarity_disambiguation) update_side(rf, m.angle, pred_rate);
     if (config.hold_line) {
       const double nu = -std::sin(rf.beta), nv = std::cos(rf.beta);
-      track.pivot.add(nu, nv, nu * rf.mu_u + nv * rf.mu_v, rf.mu_u, rf.mu_v);
+      track.pivot.add(nu, nv, nu * rf.mu_u + nv * rf.mu_v);
     }
     return m;
   }

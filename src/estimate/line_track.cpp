@@ -9,29 +9,27 @@
 namespace horizon::estimate::detail {
 namespace {
 constexpr double kPivotForget = 0.999;  ///< per accepted line (≈ the last 1000 lines)
-constexpr double kRidge = 0.02;         ///< towards the centroid, relative to the mean weight
+constexpr double kRidge = 0.02;         ///< towards the image centre, relative to the mean weight
 constexpr std::size_t kMaxCandidates = 8;
 constexpr double kOffsetSigmaPx = 8.0;  ///< offset mismatch that halves a candidate's score (~1.18σ)
 constexpr double kOffsetGatePx = 6.0;   ///< a consistent candidate passes this close to the pivot
 }  // namespace
 
-void PivotEstimate::add(double nu, double nv, double c, double mu_u, double mu_v) noexcept {
+void PivotEstimate::add(double nu, double nv, double c) noexcept {
   a00_ = kPivotForget * a00_ + nu * nu;
   a01_ = kPivotForget * a01_ + nu * nv;
   a11_ = kPivotForget * a11_ + nv * nv;
   b0_ = kPivotForget * b0_ + nu * c;
   b1_ = kPivotForget * b1_ + nv * c;
-  mu_u_ = mu_u;
-  mu_v_ = mu_v;
   known_ = true;
 }
 
 double PivotEstimate::offset(double nu, double nv) const noexcept {
   if (!known_) return 0.0;  // the image centre
-  // p0 = (A + εI)⁻¹ (b + ε·mu): well-seen directions from the lines, the rest from the centroid.
+  // p0 = (A + εI)⁻¹ b: well-seen directions from the lines, the rest from the image centre.
   const double eps = kRidge * 0.5 * (a00_ + a11_) + 1e-9;
   const double m00 = a00_ + eps, m11 = a11_ + eps, m01 = a01_;
-  const double r0 = b0_ + eps * mu_u_, r1 = b1_ + eps * mu_v_;
+  const double r0 = b0_, r1 = b1_;
   const double det = m00 * m11 - m01 * m01;
   const double pu = (m11 * r0 - m01 * r1) / det;
   const double pv = (m00 * r1 - m01 * r0) / det;

@@ -4,8 +4,9 @@
 // The tracked line is predicted as the filter's angle through a point it is
 // known to pass: the pivot of a turning line, estimated from the recent lines
 // (each accepted line n·p = c is one equation for the pivot p, exponentially
-// forgotten, regularised towards the last centroid so that a line that only
-// translates is predicted through its last position). Its support is the set
+// forgotten, regularised towards the image centre: the lines fix the pivot
+// across them at once and along them only as they turn, and until then the
+// disk's centre is taken to be near the image centre). Its support is the set
 // of window events within a band of that prediction; a line elsewhere in the
 // image (a static edge, another spoke) is not in the band, and where it crosses
 // the band its events are left out (BandExclusion, window_fit.hpp). When the
@@ -25,8 +26,8 @@ namespace horizon::estimate::detail {
 
 class PivotEstimate {
  public:
-  /// An accepted line: normal (nu, nv), offset c = n·p on the line, centroid mu.
-  void add(double nu, double nv, double c, double mu_u, double mu_v) noexcept;
+  /// An accepted line: normal (nu, nv), offset c = n·p on the line.
+  void add(double nu, double nv, double c) noexcept;
   void reset() noexcept { *this = PivotEstimate{}; }
   [[nodiscard]] bool known() const noexcept { return known_; }
   /// The offset n·p0 expected for a line of normal (nu, nv) through the pivot.
@@ -34,7 +35,6 @@ class PivotEstimate {
 
  private:
   double a00_ = 0.0, a01_ = 0.0, a11_ = 0.0, b0_ = 0.0, b1_ = 0.0;
-  double mu_u_ = 0.0, mu_v_ = 0.0;
   bool known_ = false;
 };
 
