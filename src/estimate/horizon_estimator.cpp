@@ -243,8 +243,8 @@ struct HorizonEstimator::Impl {
   }
 
   /// The strongest line within the gate around the predicted line (normal
-  /// (nu, nv), offset c): if it is another line (not within one θ column and
-  /// one ρ bin of the prediction: a static edge, another spoke), its votes are
+  /// (nu, nv), offset c): if it is another line (own_line(): a static edge,
+  /// another spoke), its votes are
   /// the competitor's, ambiguous is set when they reach ambiguity_ratio × the
   /// tracked line's own, and the band leaves out the events that vote for its
   /// column's strong bins (≥ half its votes): that line's events where it
@@ -262,9 +262,7 @@ struct HorizonEstimator::Impl {
       votes = std::max(votes, acc.searched_count(center, j));
     }
     out.votes = votes;
-    int dk = std::abs(pk.theta_index - center);
-    dk = std::min(dk, nt - dk);
-    const bool own = dk <= 1 && std::abs(pk.rho_index - acc.rho_index_of(pk.theta_index, nu * c, nv * c)) <= 1;
+    const bool own = own_line(pk, nu, nv, c);
     const int candidate_votes = this->candidate_votes();
     detail::BandExclusion ex;
     if (own || pk.votes < candidate_votes) return ex;
@@ -272,8 +270,24 @@ struct HorizonEstimator::Impl {
     out.ambiguous = pk.votes >= config.ambiguity_ratio * votes;
     ex.acc = &acc;
     ex.column = pk.theta_index;
+    ex.keep_bin = acc.rho_index_of(pk.theta_index, nu * c, nv * c);
     ex.min_votes = std::max(candidate_votes, (pk.votes + 1) / 2);
     return ex;
+  }
+
+  /// A Hough bin is the tracked line itself: within one ρ bin of the
+  /// predicted line (normal (nu, nv), offset c) in its column, at an angle the
+  /// predicted line took (within one θ column) during the window's span
+  /// (window_us back at the filter's rate: a fast line's older events vote a
+  /// few columns behind it).
+  [[nodiscard]] bool own_line(const HoughPeak& pk, double nu, double nv, double c) const noexcept {
+    const HoughAccumulator& acc = ingest.accumulator();
+    if (std::abs(pk.rho_index - acc.rho_index_of(pk.theta_index, nu * c, nv * c)) > 1) return false;
+    // Normal angle θ = 90° − α: now, and back over the window (α earlier by rate · window_us).
+    const double now = 0.5 * units::kPi - kf.angle();
+    const double swept = kf.rate() * static_cast<double>(config.window_us) * 1e-6;
+    const double mid = wrap_centered(acc.theta_rad(pk.theta_index) - (now + 0.5 * swept), units::kPi);
+    return std::abs(mid) <= 0.5 * std::abs(swept) + acc.theta_step_rad();
   }
 
   /// The track's band held no consistent line: the candidate most consistent

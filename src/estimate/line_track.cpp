@@ -12,7 +12,7 @@ constexpr double kPivotForget = 0.999;  ///< per accepted line (≈ the last 100
 constexpr double kRidge = 0.02;         ///< towards the image centre, relative to the mean weight
 constexpr std::size_t kMaxCandidates = 8;
 constexpr double kOffsetSigmaPx = 8.0;  ///< offset mismatch that halves a candidate's score (~1.18σ)
-constexpr double kOffsetGatePx = 6.0;   ///< a consistent candidate passes this close to the pivot
+constexpr double kOffsetGatePx = 10.0;  ///< a consistent candidate passes this close to the pivot
 }  // namespace
 
 void PivotEstimate::add(double nu, double nv, double c) noexcept {

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdlib>
 #include <vector>
 
 #include "horizon/estimate/event_window.hpp"
@@ -30,14 +31,19 @@ struct WindowFit {
 };
 
 /// Window events a fit leaves out: those voting, in θ column `column`, for a
-/// bin of ≥ min_votes — another line crossing the tracked one's band. Read
-/// right after the search that found that line. column < 0: none.
+/// bin of ≥ min_votes at least two bins from `keep_bin` (where the tracked
+/// line passes its pivot in that column) — another line crossing the tracked
+/// one's band. Read right after the search that found that line. column < 0:
+/// none.
 struct BandExclusion {
   const HoughAccumulator* acc = nullptr;
   int column = -1;
   int min_votes = 0;
+  int keep_bin = -10;
   [[nodiscard]] bool operator()(std::size_t slot) const noexcept {
-    return column >= 0 && acc->searched_count(column, acc->slot_rho_index(slot, column)) >= min_votes;
+    if (column < 0) return false;
+    const int b = acc->slot_rho_index(slot, column);
+    return std::abs(b - keep_bin) >= 2 && acc->searched_count(column, b) >= min_votes;
   }
 };
 

@@ -473,16 +473,17 @@ std::string hex(std::uint64_t v) {
 // Refined (defaults), again: a static edge crossing the band (issue 13's open
 // acceptance): the events of the strongest other line in the gate are left
 // out of the band's fit, the re-acquisition's consistency is the band's 4σ
-// innovation gate and 6 px from the pivot (was ±gate_deg and 12 px), the pivot
+// innovation gate and 10 px from the pivot (was ±gate_deg and 12 px), the pivot
 // forgets 0.999 per line (was 0.995), the first acquisition takes only a line
 // through the centre for 100 ticks and leaves a strong off-centre line's events
 // out meanwhile, the refits see the events within 9 px of the prediction, the
 // pivot is regularised towards the image centre (was the last centroid: a
 // spoke's centroid is not where it turns), and competitor_votes / ambiguous
-// come from the gated peak when it is not the tracked line.
+// come from the gated peak when it is not the tracked line (the tracked line:
+// within one ρ bin of the prediction at an angle it took during window_us).
 constexpr std::uint64_t kPaperHash = 0x9f6f72d2dc9bc360;
 constexpr std::uint64_t kRefinedGatedPeakHash = 0x7d63d26710f3a46f;
-constexpr std::uint64_t kRefinedHash = 0xfb45f57a94e5a104;
+constexpr std::uint64_t kRefinedHash = 0x28ad88d8f2e28e74;
 
 TEST(EstimatorHash, GIVEN_over_100_paper_configurations_WHEN_run_THEN_every_output_bit_is_as_recorded) {
   std::size_t n = 0;
