@@ -211,6 +211,11 @@ def detect_format(path: PathLike) -> str:
     return _horizon.detect_format(_path(path))
 
 
+def _core_property(name: str, doc: str) -> property:
+    """A read-only property that returns the C++ object's attribute `name`."""
+    return property(lambda self: getattr(self._e, name), doc=doc)
+
+
 class Estimator:
     """The horizon estimator (sliding-window Hough → line fit → Kalman) on NumPy events.
 
@@ -291,30 +296,14 @@ class Estimator:
         """Forgets all state (window, accumulator, filter, tick phase)."""
         self._e.reset()
 
-    @property
-    def config(self) -> dict:
-        """The effective configuration (every [estimator] key, width and height)."""
-        return self._e.config
-
-    @property
-    def dropped_out_of_sensor(self) -> int:
-        """Events dropped because they lie outside width × height."""
-        return self._e.dropped_out_of_sensor
-
-    @property
-    def dropped_out_of_order(self) -> int:
-        """Events dropped because they are older than the newest event seen."""
-        return self._e.dropped_out_of_order
-
-    @property
-    def side_flips(self) -> int:
-        """180° side flips made by the polarity disambiguation (refined)."""
-        return self._e.side_flips
-
-    @property
-    def line_switches(self) -> int:
-        """Re-acquisitions onto a line inconsistent with the prediction (refined, hold_line)."""
-        return self._e.line_switches
+    config = _core_property("config", "The effective configuration (every [estimator] key, width and height).")
+    dropped_out_of_sensor = _core_property("dropped_out_of_sensor",
+                                           "Events dropped because they lie outside width × height.")
+    dropped_out_of_order = _core_property("dropped_out_of_order",
+                                          "Events dropped because they are older than the newest event seen.")
+    side_flips = _core_property("side_flips", "180° side flips made by the polarity disambiguation (refined).")
+    line_switches = _core_property(
+        "line_switches", "Re-acquisitions onto a line inconsistent with the prediction (refined, hold_line).")
 
 
 def simulate(scenario: str = "step", *, mode: Optional[str] = None, loop: Optional[str] = None,

@@ -5,9 +5,13 @@
 // The fits are the analysis layer's: fit_bode, fit_pd_loop, fit_phase_delay,
 // fit_delay_from_rmse, inertia_from_pd, inertia_from_third_order; each returns a dict.
 #include <filesystem>
+#include <initializer_list>
 #include <optional>
+#include <string>
+#include <utility>
 
 #include "common.hpp"
+#include "flag_values.hpp"
 #include "horizon/analysis/bode_fit.hpp"
 #include "horizon/analysis/delay_regression.hpp"
 #include "horizon/analysis/inertia.hpp"
@@ -209,18 +213,15 @@ void bind_analysis(py::module_& m) {
         const auto v = span_of(speed, "speed"), r = span_of(rmse, "rmse");
         if (v.size() != r.size()) throw py::value_error("speed, rmse: expected arrays of one length");
         analysis::DelayFitOptions o;
-        if (axis == "constant")
-          o.axis = analysis::SpeedAxis::kConstantOrRms;
-        else if (axis == "mean_abs_sine")
-          o.axis = analysis::SpeedAxis::kMeanAbsSinusoid;
-        else
-          throw py::value_error("axis: '" + axis + "' is not one of: constant, mean_abs_sine");
-        if (model == "linear")
-          o.model = analysis::DelayModel::kLinear;
-        else if (model == "quadrature")
-          o.model = analysis::DelayModel::kQuadrature;
-        else
-          throw py::value_error("model: '" + model + "' is not one of: linear, quadrature");
+        guarded([&] {  // the CLI's choices and messages
+          o.axis = cli::choose<analysis::SpeedAxis>("axis", axis,
+                                                    {{"constant", analysis::SpeedAxis::kConstantOrRms},
+                                                     {"mean_abs_sine", analysis::SpeedAxis::kMeanAbsSinusoid}});
+          o.model = cli::choose<analysis::DelayModel>(
+              "model", model,
+              {{"linear", analysis::DelayModel::kLinear}, {"quadrature", analysis::DelayModel::kQuadrature}});
+          return 0;
+        });
         o.floor_ratio = floor_ratio;
         o.min_speed = min_speed;
         std::vector<analysis::SpeedRmsePoint> pts(v.size());

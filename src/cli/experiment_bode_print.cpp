@@ -8,6 +8,18 @@ namespace horizon::cli::exp {
 
 namespace {
 
+/// One SNR-rule fit: "  LABEL (RULE<kept> of <n> KEPT): ωn …, ζ …, T …, Td … (mean errors)".
+void print_weighted_fit(const char* label, const char* rule, const char* kept_word, const std::vector<bool>& kept,
+                        std::size_t n, const analysis::BodeFit& f) {
+  int n_kept = 0;
+  for (bool k : kept) n_kept += k ? 1 : 0;
+  const auto& m = f.model;
+  std::printf(
+      "  %s (%s%d of %zu %s): ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| %.3f, mean |Δφ| %.2f°)\n", label,
+      rule, n_kept, n, kept_word, m.wn_rad_s, m.zeta, m.t_pole_s * 1e3, m.delay_s * 1e3, f.mean_abs_gain_db,
+      f.mean_abs_phase_deg);
+}
+
 /// The fits of the true-angle output.
 void print_true_output_fits(const BodeResult& r) {
   std::printf("Bode (%s): %zu frequencies, %.0f s simulated\n", r.label.c_str(), r.points.size(), r.sim_seconds);
@@ -34,16 +46,8 @@ void print_true_output_fits(const BodeResult& r) {
         p.kp, p.kd, p.inertia_kg_m2, p.motor_tau_s * 1e3, p.delay_s * 1e3, r.loop_fit.mean_abs_gain_db,
         r.loop_fit.mean_abs_phase_deg);
   }
-  if (r.has_weighted) {
-    int kept = 0;
-    for (bool k : r.kept) kept += k ? 1 : 0;
-    const auto& m2 = r.fit_weighted.model;
-    std::printf(
-        "  weighted fit (SNR rule: %d of %zu points kept): ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| "
-        "%.3f, mean |Δφ| %.2f°)\n",
-        kept, r.points.size(), m2.wn_rad_s, m2.zeta, m2.t_pole_s * 1e3, m2.delay_s * 1e3,
-        r.fit_weighted.mean_abs_gain_db, r.fit_weighted.mean_abs_phase_deg);
-  }
+  if (r.has_weighted)
+    print_weighted_fit("weighted fit", "SNR rule: ", "points kept", r.kept, r.points.size(), r.fit_weighted);
 }
 
 /// The fits of the feedback-signal output and both outputs point by point.
@@ -54,16 +58,9 @@ void print_feedback_output(const BodeResult& r) {
       "%.3f, mean |Δφ| %.2f°)\n",
       r.feedback == runtime::SimFeedback::kVision ? "vision estimate" : "encoder reading", fm.gain, fm.wn_rad_s,
       fm.zeta, fm.t_pole_s * 1e3, fm.delay_s * 1e3, r.fit_feedback.mean_abs_gain_db, r.fit_feedback.mean_abs_phase_deg);
-  if (!r.kept_feedback.empty()) {
-    int kept = 0;
-    for (bool k : r.kept_feedback) kept += k ? 1 : 0;
-    const auto& m2 = r.fit_feedback_weighted.model;
-    std::printf(
-        "  feedback output, weighted fit (%d of %zu kept): ωn %.3f rad/s, ζ %.3f, T %.2f ms, Td %.2f ms (mean |ΔdB| "
-        "%.3f, mean |Δφ| %.2f°)\n",
-        kept, r.points_feedback.size(), m2.wn_rad_s, m2.zeta, m2.t_pole_s * 1e3, m2.delay_s * 1e3,
-        r.fit_feedback_weighted.mean_abs_gain_db, r.fit_feedback_weighted.mean_abs_phase_deg);
-  }
+  if (!r.kept_feedback.empty())
+    print_weighted_fit("feedback output, weighted fit", "", "kept", r.kept_feedback, r.points_feedback.size(),
+                       r.fit_feedback_weighted);
   std::printf("  %10s %9s %8s %10s %8s %6s | %9s %8s %10s %8s %6s | %9s %8s %6s\n", "ω rad/s", "true dB", "σ dB",
               "true °", "σ °", "kept", "fb dB", "σ dB", "fb °", "σ °", "kept", "fb/true °", "σ °", "kept");
   for (std::size_t i = 0; i < r.points.size(); ++i) {

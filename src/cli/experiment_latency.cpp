@@ -346,13 +346,7 @@ void setup_latency(CLI::App* parent, int& exit_code) {
   CLI::App* c = parent->add_subcommand(
       "latency", "latency budget pixel → thrust, stage by stage, checked against the measured delay");
   add_sim_flags(c, o->sim);
-  c->add_option("--rates-dps", o->sweep.rates_dps, "constant rates of each ablation sweep [°/s]")
-      ->delimiter(',')
-      ->capture_default_str()
-      ->check(number(kSimRate));
-  c->add_option("--duration-s", o->sweep.duration_s, "seconds per rate")
-      ->capture_default_str()
-      ->check(number(kSimSeconds));
+  add_rate_sweep_flags(c, o->sweep, "constant rates of each ablation sweep [°/s]", "seconds per rate");
   c->add_option("--trace", o->trace, "daemon trace: `horizon run --trace` Chrome JSON or `horizon trace --json` output")
       ->each(input_path);
   c->add_flag("--both", o->both, "budget both driver presets (paper-era and low-latency)");

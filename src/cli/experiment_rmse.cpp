@@ -80,13 +80,7 @@ void setup_rmse_speed(CLI::App* parent, int& exit_code) {
   c->add_option("--log-in", o->logs, "analyse these tick logs (with true_* columns) instead of simulating")
       ->each(input_path);
   add_sim_flags(c, o->sim);
-  c->add_option("--rates-dps", o->sweep.rates_dps, "simulation: constant roll rates [°/s]")
-      ->delimiter(',')
-      ->capture_default_str()
-      ->check(number(kSimRate));
-  c->add_option("--duration-s", o->sweep.duration_s, "simulation: seconds per rate")
-      ->capture_default_str()
-      ->check(number(kSimSeconds));
+  add_rate_sweep_flags(c, o->sweep, "simulation: constant roll rates [°/s]", "simulation: seconds per rate");
   c->add_option("--skip-s", o->sweep.skip_s, "seconds at the start of each run/log not scored")
       ->capture_default_str()
       ->check(number({"seconds", 0.0, 3600.0, false, "a run is at most an hour (and must be longer than this)"}));

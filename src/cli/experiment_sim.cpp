@@ -17,6 +17,14 @@
 
 namespace horizon::cli::exp {
 
+void add_rate_sweep_flags(CLI::App* sub, RmseSweepOptions& sweep, const char* rates_help, const char* duration_help) {
+  sub->add_option("--rates-dps", sweep.rates_dps, rates_help)
+      ->delimiter(',')
+      ->capture_default_str()
+      ->check(number(kSimRate));
+  sub->add_option("--duration-s", sweep.duration_s, duration_help)->capture_default_str()->check(number(kSimSeconds));
+}
+
 void add_sim_flags(CLI::App* sub, SimOptions& o) {
   sub->add_option("--driver", o.driver, "camera driver settings: paper-era (libcaer defaults) | low-latency (horizon)")
       ->capture_default_str();

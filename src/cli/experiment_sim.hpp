@@ -47,6 +47,8 @@ struct RmseSweepOptions {
   double skip_s = 0.3;      ///< lock-on time not scored
   double floor_ratio = 1.5;
 };
+/// --rates-dps (comma-separated) and --duration-s of a constant-rate sweep, with their ranges.
+void add_rate_sweep_flags(CLI::App* sub, RmseSweepOptions& sweep, const char* rates_help, const char* duration_help);
 /// Constant-rate spins, one RMSE point per rate, regression. Each run starts at
 /// a seed derived from options.seed and the rate index.
 RmseSpeedResult rmse_speed_sim(const SimOptions& sim, const RmseSweepOptions& sweep,

@@ -11,6 +11,8 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <string>
+#include <utility>
 #include "experiment_common.hpp"
 #include "horizon/error.hpp"
 #include "horizon/units.hpp"
@@ -85,6 +87,19 @@ Setter quadratic(control::QuadraticThrust& q) {
   };
 }
 
+/// A string key naming one of two values: "expected 'A' or 'B', got 'v'" otherwise.
+template <class E>
+Setter choice(E& target, std::pair<const char*, E> a, std::pair<const char*, E> b) {
+  return text([&target, a, b](const std::string& v, const std::string& k) {
+    if (v == a.first)
+      target = a.second;
+    else if (v == b.first)
+      target = b.second;
+    else
+      fail(k, std::string("expected '") + a.first + "' or '" + b.first + "', got '" + v + "'");
+  });
+}
+
 using Setters = std::map<std::string, Setter>;
 
 /// [sim] keys.
@@ -98,22 +113,10 @@ void add_sim_keys(Setters& m, SimSettings& s) {
       fail(k, ex.what());
     }
   });
-  m["sim.loop"] = text([&o](const std::string& v, const std::string& k) {
-    if (v == "estimate")
-      o.loop = runtime::SimLoopKind::kEstimate;
-    else if (v == "closed")
-      o.loop = runtime::SimLoopKind::kClosed;
-    else
-      fail(k, "expected 'estimate' or 'closed', got '" + v + "'");
-  });
-  m["sim.feedback"] = text([&c](const std::string& v, const std::string& k) {
-    if (v == "vision")
-      c.feedback = runtime::SimFeedback::kVision;
-    else if (v == "encoder")
-      c.feedback = runtime::SimFeedback::kEncoder;
-    else
-      fail(k, "expected 'vision' or 'encoder', got '" + v + "'");
-  });
+  m["sim.loop"] =
+      choice(o.loop, {"estimate", runtime::SimLoopKind::kEstimate}, {"closed", runtime::SimLoopKind::kClosed});
+  m["sim.feedback"] =
+      choice(c.feedback, {"vision", runtime::SimFeedback::kVision}, {"encoder", runtime::SimFeedback::kEncoder});
   m["sim.max_rate_dps"] = num(o.max_rate_dps, 0.0);
   m["sim.amplitude_deg"] = num(o.amplitude_deg, 0.0);
   m["sim.freq_hz"] = num(o.freq_hz, 0.0);
@@ -136,14 +139,7 @@ void add_sim_keys(Setters& m, SimSettings& s) {
 /// [estimator] keys.
 void add_estimator_keys(Setters& m, SimSettings& s) {
   estimate::EstimatorConfig& e = s.loop.estimator;
-  m["estimator.mode"] = text([&e](const std::string& v, const std::string& k) {
-    if (v == "paper")
-      e.mode = estimate::Mode::kPaper;
-    else if (v == "refined")
-      e.mode = estimate::Mode::kRefined;
-    else
-      fail(k, "expected 'paper' or 'refined', got '" + v + "'");
-  });
+  m["estimator.mode"] = choice(e.mode, {"paper", estimate::Mode::kPaper}, {"refined", estimate::Mode::kRefined});
   m["estimator.window_events"] = integer(e.window_events, 1, 65534);
   m["estimator.window_us"] = integer(e.window_us, 1, 10'000'000);
   m["estimator.rho_bin_px"] = num(e.rho_bin_px, 0.0, true);
@@ -157,11 +153,9 @@ void add_estimator_keys(Setters& m, SimSettings& s) {
     s.latency_compensation_us = as_number(n, k);
   };
   m["estimator.polarity_disambiguation"] = boolean(e.polarity_disambiguation);
-  m["estimator.polarity_convention"] = text([&e](const std::string& v, const std::string& k) {
-    if (v != "on_brighter" && v != "on_darker") fail(k, "expected 'on_brighter' or 'on_darker', got '" + v + "'");
-    e.polarity_convention =
-        v == "on_darker" ? estimate::PolarityConvention::kOnDarker : estimate::PolarityConvention::kOnBrighter;
-  });
+  m["estimator.polarity_convention"] =
+      choice(e.polarity_convention, {"on_brighter", estimate::PolarityConvention::kOnBrighter},
+             {"on_darker", estimate::PolarityConvention::kOnDarker});
   m["estimator.hold_line"] = boolean(e.hold_line);
   m["estimator.track_band_px"] = num(e.track_band_px, 0.0, true);
   m["estimator.track_inlier_px"] = num(e.track_inlier_px, 0.0, true);

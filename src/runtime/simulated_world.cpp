@@ -93,16 +93,8 @@ void SimulatedWorld::start(std::int64_t start_ns) {
 
 void SimulatedWorld::advance(std::int64_t now_ns) {
   const double t1 = static_cast<double>(now_ns - start_ns_) * 1e-9;
-  if (t1 <= t_s_ + 1e-6) return;  // the camera needs strictly increasing time
-  // Plant in ≤ 100 µs sub-steps with the flight controller's output held.
-  const double span = t1 - t_s_;
-  const int sub = std::max(1, static_cast<int>(std::ceil(span / 1e-4)));
-  const double h = span / sub;
-  for (int i = 0; i < sub; ++i) {
-    const double ta = t_s_ + i * h;
-    const protocol::MotorCommand out = fc_.output(static_cast<std::int64_t>(std::llround(ta * 1e6)));
-    plant_.step(h, out.duty[0], out.duty[1], out.armed);
-  }
+  if (t1 <= t_s_ + 1e-6) return;           // the camera needs strictly increasing time
+  sim::step_plant(plant_, fc_, t_s_, t1);  // ≤ 100 µs sub-steps, the controller's output held
   t_s_ = t1;
   now_ns_ = now_ns;
   const sim::MotionSample d = disk_.at(t1);

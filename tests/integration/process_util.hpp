@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "pty.hpp"
+
 extern char** environ;
 
 namespace horizon::test {
@@ -25,15 +27,8 @@ struct Pty {
   std::string slave_name;
   Pty() {
     int slave = -1;
-    char name[256] = {};
-    if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) return;
-    termios t{};
-    ::tcgetattr(slave, &t);
-    ::cfmakeraw(&t);
-    ::tcsetattr(slave, TCSANOW, &t);
-    ::close(slave);  // the daemon opens it by name
-    slave_name = name;
-    ::fcntl(master, F_SETFL, ::fcntl(master, F_GETFL) | O_NONBLOCK);
+    if (!open_raw_pty(master, slave, slave_name)) return;
+    ::close(slave);                        // the daemon opens it by name
     ::fcntl(master, F_SETFD, FD_CLOEXEC);  // the daemon must not inherit the FC end
   }
   ~Pty() {

@@ -33,9 +33,7 @@
 
 namespace {
 
-using horizon::test::Pty;
-using horizon::test::slurp;
-using horizon::test::spawn;
+using namespace horizon::test;  // Pty, slurp, spawn (process_util.hpp)
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;

@@ -144,11 +144,7 @@ TEST(CaptureFastPath, TransferViewEqualsCopiedTransfer) {
   const auto dir = iotest::temp_dir();
   const auto transfers = wire_transfers(20'000, 5);
   const auto p = dir / "v.hcap";
-  {
-    io::CaptureWriter w(p, io::CaptureHeader{}, {true, 3, std::size_t{8} << 10});
-    for (std::size_t i = 0; i < transfers.size(); ++i) w.write_transfer(static_cast<std::int64_t>(i), transfers[i]);
-    w.close();
-  }
+  iotest::write_capture(p, transfers, {true, 3, std::size_t{8} << 10});
   io::CaptureReader a(p), b(p);
   io::Transfer t;
   io::TransferView v;
@@ -168,11 +164,7 @@ TEST(CaptureFastPath, CorruptChunkKeepGoingStillDecodesTheRestWithTheReusedConte
   const auto dir = iotest::temp_dir();
   const auto transfers = wire_transfers(50'000, 9);
   const auto p = dir / "c.hcap";
-  {
-    io::CaptureWriter w(p, io::CaptureHeader{}, {true, 3, std::size_t{8} << 10});
-    for (std::size_t i = 0; i < transfers.size(); ++i) w.write_transfer(static_cast<std::int64_t>(i), transfers[i]);
-    w.close();
-  }
+  iotest::write_capture(p, transfers, {true, 3, std::size_t{8} << 10});
   auto bytes = iotest::read_file(p);
   {
     io::CaptureReader r(p);

@@ -137,21 +137,12 @@ io::CaptureHeader test_header() {
   return h;
 }
 
-// Writes the transfers to a capture at p, transfer i arriving at t0 + step·i [ns].
-void write_capture(const fs::path& p, const std::vector<std::vector<std::byte>>& transfers,
-                   const io::CaptureWriterOptions& o, std::int64_t t0 = 0, std::int64_t step = 1) {
-  io::CaptureWriter w(p, test_header(), o);
-  for (std::size_t i = 0; i < transfers.size(); ++i)
-    w.write_transfer(t0 + step * static_cast<std::int64_t>(i), transfers[i]);
-  w.close();
-}
-
 TEST(Capture, write_then_read_is_identical_including_arrival_times) {
   const auto dir = temp_dir();
   const auto transfers = random_transfers(40, 3);
   for (bool zstd : {false, true}) {
     const auto p = dir / (zstd ? "z.hcap" : "r.hcap");
-    write_capture(p, transfers, {zstd, 3, 64 * 1024}, 1'000'000, 125'000);
+    write_capture(p, transfers, {zstd, 3, 64 * 1024}, test_header(), 1'000'000, 125'000);
     io::CaptureReader r(p);
     EXPECT_TRUE(r.indexed());
     EXPECT_EQ(r.header(), test_header());
@@ -179,7 +170,7 @@ TEST(Capture, seek_uses_the_index) {
   const auto dir = temp_dir();
   const auto p = dir / "s.hcap";
   const auto transfers = random_transfers(60, 4);
-  write_capture(p, transfers, {false, 3, 16 * 1024}, 0, 1000);
+  write_capture(p, transfers, {false, 3, 16 * 1024}, test_header(), 0, 1000);
   io::CaptureReader r(p);
   ASSERT_GT(r.chunk_count_indexed(), 3u);
   const std::int64_t target = 1000 * static_cast<std::int64_t>(transfers.size() / 2);
@@ -196,7 +187,7 @@ TEST(Capture, tail_truncated_file_keeps_every_whole_chunk_and_names_the_offset) 
   const auto dir = temp_dir();
   const auto p = dir / "t.hcap";
   const auto transfers = random_transfers(30, 5);
-  write_capture(p, transfers, {true, 3, 16 * 1024});
+  write_capture(p, transfers, {true, 3, 16 * 1024}, test_header());
   auto bytes = read_file(p);
   io::CaptureReader full(p);
   std::size_t n_full = 0;
@@ -225,7 +216,7 @@ TEST(Capture, corrupt_chunk_is_reported_and_keep_going_resumes_at_the_next) {
   const auto dir = temp_dir();
   const auto p = dir / "c.hcap";
   const auto transfers = random_transfers(30, 6);
-  write_capture(p, transfers, {false, 3, 16 * 1024});
+  write_capture(p, transfers, {false, 3, 16 * 1024}, test_header());
   auto bytes = read_file(p);
   const std::size_t hit = bytes.size() / 3;
   bytes[hit] ^= std::byte{0x5A};

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "byte_builder.hpp"
+#include "horizon/io/capture.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/io/writer.hpp"
 
@@ -145,5 +146,15 @@ inline Recording read_recording(horizon::io::EventReader& r) {
 }
 
 using Bytes = horizon::test::ByteBuilder;
+
+/// Writes `transfers` to a capture at p, transfer i arriving at t0 + step·i [ns].
+inline void write_capture(const fs::path& p, const std::vector<std::vector<std::byte>>& transfers,
+                          const horizon::io::CaptureWriterOptions& o, const horizon::io::CaptureHeader& header = {},
+                          std::int64_t t0 = 0, std::int64_t step = 1) {
+  horizon::io::CaptureWriter w(p, header, o);
+  for (std::size_t i = 0; i < transfers.size(); ++i)
+    w.write_transfer(t0 + step * static_cast<std::int64_t>(i), transfers[i]);
+  w.close();
+}
 
 }  // namespace iotest

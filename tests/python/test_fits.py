@@ -62,7 +62,9 @@ def test_fit_errors():
         horizon.fit_bode([1, 2, 3, 4], [0, 0, 0], [0, 0, 0, 0])
     with pytest.raises(ValueError):
         horizon.inertia_from_pd(-1.0, 0.1, 6.0)
-    with pytest.raises(ValueError, match="axis"):
+    with pytest.raises(ValueError, match="axis: 'x' is not one of: constant, mean_abs_sine"):
         horizon.fit_delay_from_rmse([1, 2], [1, 2], axis="x")
+    with pytest.raises(ValueError, match="model: 'cubic' is not one of: linear, quadrature"):
+        horizon.fit_delay_from_rmse([1, 2], [1, 2], model="cubic")
     with pytest.raises(ValueError):
         horizon.fit_delay_from_rmse([-1, 2], [1, 2])

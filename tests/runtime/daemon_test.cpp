@@ -1,10 +1,8 @@
 // tests/runtime/daemon_test.cpp — the daemon in-process: sim closed loop, trace, no allocation per tick.
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <pty.h>
 #include <sys/socket.h>
 #include <sys/un.h>
-#include <termios.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -23,6 +21,7 @@
 
 // operator new counts while counting is on (tests/support/allocation_counter.hpp).
 #include "allocation_counter.hpp"
+#include "pty.hpp"
 
 namespace horizon::runtime {
 namespace {
@@ -181,27 +180,14 @@ TEST(Daemon, sigusr1_dumps_the_trace_without_stopping) {
 
 TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
   // Real-robot tick path: encoder read, estimator tick, PD, frame encode, UART submit (to a pty).
-  int master = -1, slave = -1;
-  char name[256] = {};
-  if (::openpty(&master, &slave, name, nullptr, nullptr) != 0) GTEST_SKIP() << "no pty";
-  termios t{};
-  ::tcgetattr(slave, &t);
-  ::cfmakeraw(&t);
-  ::tcsetattr(slave, TCSANOW, &t);
-  ::fcntl(master, F_SETFL, O_NONBLOCK);
-  std::atomic<bool> draining{true};
-  std::thread drain([&] {
-    char buf[4096];
-    while (draining) {
-      if (::read(master, buf, sizeof buf) <= 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
-    }
-  });
+  const horizon::test::DrainedPty pty;
+  if (pty.name().empty()) GTEST_SKIP() << "no pty";
   // Runs until 400 ticks after start-up have been counted, not for a fixed time, so a
   // slow (ASan, loaded) machine counts as many; the duration is only a cap.
   constexpr std::uint64_t kCounted = 400;
   DaemonConfig c = sim_config(30.0);
   c.motors = SinkKind::kUart;
-  c.uart.device = name;
+  c.uart.device = pty.name();
   Reactor r;
   Daemon d(c, r);
   d.set_status_output(false);
@@ -225,10 +211,6 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
   });
   EXPECT_EQ(d.run(), 0);
   horizon::test::allocations::count_every_thread(false);
-  draining = false;
-  drain.join();
-  ::close(master);
-  ::close(slave);
   EXPECT_EQ(counted_ticks, kCounted) << "the 30 s cap ended the run first";
   EXPECT_TRUE(stop_asked);
   EXPECT_GT(d.summary().armed_commands, 200U);

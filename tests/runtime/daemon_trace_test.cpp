@@ -5,10 +5,7 @@
 // same command count and the same USB arrival → command latency as the run's
 // own summary: the count of commanded packets exactly, the p50 within 10 % (the
 // summary's histogram rounds up to its 0.25 µs bin).
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <pty.h>
-#include <termios.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -21,44 +18,12 @@
 #include "horizon/runtime/daemon.hpp"
 #include "horizon/runtime/reactor.hpp"
 #include "horizon/runtime/trace_export.hpp"
+#include "pty.hpp"
 
 namespace horizon::runtime {
 namespace {
 
-/// A pty whose master side is drained by a thread (the flight controller that reads nothing back).
-class DrainedPty {
- public:
-  DrainedPty() {
-    char name[256] = {};
-    if (::openpty(&master_, &slave_, name, nullptr, nullptr) != 0) return;
-    termios t{};
-    ::tcgetattr(slave_, &t);
-    ::cfmakeraw(&t);
-    ::tcsetattr(slave_, TCSANOW, &t);
-    ::fcntl(master_, F_SETFL, O_NONBLOCK);
-    name_ = name;
-    drain_ = std::thread([this] {
-      char buf[4096];
-      while (draining_)
-        if (::read(master_, buf, sizeof buf) <= 0) std::this_thread::sleep_for(std::chrono::microseconds(200));
-    });
-  }
-  ~DrainedPty() {
-    draining_ = false;
-    if (drain_.joinable()) drain_.join();
-    if (master_ >= 0) ::close(master_);
-    if (slave_ >= 0) ::close(slave_);
-  }
-  DrainedPty(const DrainedPty&) = delete;
-  DrainedPty& operator=(const DrainedPty&) = delete;
-  [[nodiscard]] const std::string& name() const { return name_; }
-
- private:
-  int master_ = -1, slave_ = -1;
-  std::string name_;
-  std::atomic<bool> draining_{true};
-  std::thread drain_;
-};
+using horizon::test::DrainedPty;
 
 struct SinkCase {
   const char* name;

@@ -216,14 +216,7 @@ void EncoderRig::advance_locked(std::int64_t now_ns) {
   if (start_ns_ == 0) start_ns_ = now_ns;  // not started: rig time 0 is the first query
   const double t1 = static_cast<double>(now_ns - start_ns_) * 1e-9;
   if (t1 <= t_s_) return;
-  const double span = t1 - t_s_;
-  const int sub = std::max(1, static_cast<int>(std::ceil(span / 1e-4)));
-  const double h = span / sub;
-  for (int i = 0; i < sub; ++i) {
-    const double ta = t_s_ + i * h;
-    const protocol::MotorCommand out = fc_.output(static_cast<std::int64_t>(std::llround(ta * 1e6)));
-    plant_.step(h, out.duty[0], out.duty[1], out.armed);
-  }
+  sim::step_plant(plant_, fc_, t_s_, t1);  // ≤ 100 µs sub-steps, the controller's output held
   t_s_ = t1;
 }
 

@@ -11,6 +11,7 @@
 #include <deque>
 
 #include "horizon/protocol/motor_command.hpp"
+#include "horizon/sim/dualcopter_plant.hpp"
 
 namespace horizon::sim {
 
@@ -55,5 +56,10 @@ class DelayedFlightController final : public FlightControllerModel {
   std::deque<Pending> queue_;
   protocol::MotorCommand current_{};
 };
+
+/// Advances `plant` from t0_s to t1_s [s, the controller's clock / 1e6] in equal sub-steps
+/// of at most max_step_s, each with the controller's output at the sub-step's start held
+/// (the ESCs see a command between DShot frames, not mid-step). Nothing if t1_s ≤ t0_s.
+void step_plant(DualcopterPlant& plant, FlightControllerModel& fc, double t0_s, double t1_s, double max_step_s = 1e-4);
 
 }  // namespace horizon::sim
