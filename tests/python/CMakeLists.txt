@@ -3,8 +3,8 @@
 # and `horizon` executable. Label "python".
 #
 # In a sanitizer build the module needs the ASan runtime loaded before the
-# interpreter (which is not instrumented): LD_PRELOAD of the compiler's libasan,
-# leak checking off (the interpreter keeps its allocations at exit by design).
+# interpreter (which is not instrumented): LD_PRELOAD of the compiler's libasan and
+# libstdc++, leak checking off (the interpreter keeps its allocations at exit by design).
 file(GLOB horizon_python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.py)
 set(horizon_python_env
   "PYTHONPATH=${HORIZON_PYTHON_PACKAGE_DIR}/.."
@@ -15,7 +15,12 @@ set(horizon_python_env
 if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
                   OUTPUT_VARIABLE horizon_libasan OUTPUT_STRIP_TRAILING_WHITESPACE)
-  list(APPEND horizon_python_env "LD_PRELOAD=${horizon_libasan}"
+  # libstdc++ too: ASan intercepts __cxa_throw by looking the real one up when it starts,
+  # and the interpreter does not link libstdc++, so without it the first C++ exception
+  # thrown in the module stops the process ("CHECK failed: ... real___cxa_throw").
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so.6
+                  OUTPUT_VARIABLE horizon_libstdcxx OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND horizon_python_env "LD_PRELOAD=${horizon_libasan}:${horizon_libstdcxx}"
        "ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:halt_on_error=1")
 endif()
 foreach(test_file ${horizon_python_tests})
