@@ -14,10 +14,18 @@ endif()
 add_executable(badinput_make_inputs ${PROJECT_SOURCE_DIR}/tests/fuzz/make_corpus.cpp)
 target_link_libraries(badinput_make_inputs PRIVATE horizon::io horizon::test_support horizon_warnings)
 
+# Under ASan a group takes several times longer (the files group about 15 min on 2 loaded
+# cores, its slowest case 10 s): longer limits there, so a slow case is not read as a hang.
+set(badinput_case_timeout 20)
+set(badinput_group_timeout 300)
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*address")
+  set(badinput_case_timeout 120)
+  set(badinput_group_timeout 2400)
+endif()
 foreach(group files formats paths options coverage)
   add_test(NAME badinput.${group}
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/badinput.py --horizon $<TARGET_FILE:horizon>
                    --make-inputs $<TARGET_FILE:badinput_make_inputs> --work ${CMAKE_CURRENT_BINARY_DIR}/${group}
-                   --data ${PROJECT_SOURCE_DIR}/../shared/data --group ${group})
-  set_tests_properties(badinput.${group} PROPERTIES LABELS badinput TIMEOUT 300)
+                   --data ${PROJECT_SOURCE_DIR}/../shared/data --group ${group} --timeout ${badinput_case_timeout})
+  set_tests_properties(badinput.${group} PROPERTIES LABELS badinput TIMEOUT ${badinput_group_timeout})
 endforeach()
