@@ -93,18 +93,24 @@ void SimulatedWorld::start(std::int64_t start_ns) {
 
 void SimulatedWorld::advance(std::int64_t now_ns) {
   const double t1 = static_cast<double>(now_ns - start_ns_) * 1e-9;
-  if (t1 <= t_s_ + 1e-6) return;           // the camera needs strictly increasing time
-  sim::step_plant(plant_, fc_, t_s_, t1);  // ≤ 100 µs sub-steps, the controller's output held
-  t_s_ = t1;
+  if (t1 <= t_s_ + 1e-6) return;  // the camera needs strictly increasing time
   now_ns_ = now_ns;
-  const sim::MotionSample d = disk_.at(t1);
-  const sim::PlantState& s = plant_.state();
-  buf_.clear();
-  camera_.advance(t1, s.angle_rad - d.angle_rad, s.rate_rad_s - d.rate_rad_s, buf_);
-  transport_.push(buf_);
-  transport_.advance(static_cast<events::CameraTimeUs>(std::llround(t1 * 1e6)));
-  body_encoder_.update(t1, s.angle_rad);
-  disk_encoder_.update(t1, d.angle_rad);
+  // In pieces of at most 4 ms: a late wake (a starved host) simulates the time it missed
+  // without the camera's events outgrowing buf_'s reservation (an allocation on the tick).
+  constexpr double kMaxPieceS = 4e-3;
+  while (t_s_ < t1) {
+    const double tb = t1 - t_s_ > kMaxPieceS + 1e-6 ? t_s_ + kMaxPieceS : t1;  // no piece under 1 µs
+    sim::step_plant(plant_, fc_, t_s_, tb);  // ≤ 100 µs sub-steps, the controller's output held
+    t_s_ = tb;
+    const sim::MotionSample d = disk_.at(tb);
+    const sim::PlantState& s = plant_.state();
+    buf_.clear();
+    camera_.advance(tb, s.angle_rad - d.angle_rad, s.rate_rad_s - d.rate_rad_s, buf_);
+    transport_.push(buf_);
+    transport_.advance(static_cast<events::CameraTimeUs>(std::llround(tb * 1e6)));
+    body_encoder_.update(tb, s.angle_rad);
+    disk_encoder_.update(tb, d.angle_rad);
+  }
 }
 
 bool SimulatedWorld::pop_ready(events::EventPacket& out) { return transport_.pop_ready(now_ns_ - start_ns_, out); }
