@@ -30,7 +30,8 @@ T choose(const char* flag, const std::string& value, std::initializer_list<std::
   std::string choices;
   for (const auto& [name, v] : names) {
     if (value == name) return v;
-    choices += (choices.empty() ? "" : ", ") + std::string(name);
+    if (!choices.empty()) choices += ", ";  // appended in place: "" + string warns under GCC 12 -O3 LTO
+    choices += name;
   }
   throw UsageError(fmt::format("{}: '{}' is not one of: {}", flag, value, choices));
 }
