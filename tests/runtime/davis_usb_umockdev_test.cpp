@@ -1,13 +1,15 @@
-// tests/runtime/davis_usb_umockdev_test.cpp — DavisCamera with its real libusb port against an
-// emulated DAVIS240C under umockdev (docs/davis-driver.md, "The emulated camera").
+// tests/runtime/davis_usb_umockdev_test.cpp — DavisCamera with its real libusb port against the
+// emulated DAVIS240C, DAVIS346B and DVXplorer Lite under umockdev (docs/davis-driver.md, "The
+// emulated camera").
 //
 // Runs under umockdev-wrapper: libusb in this process enumerates the testbed's sysfs, opens
 // /dev/bus/usb/001/002 and sends its usbdevfs ioctls to UsbdevfsNode, which answers from
-// EmulatedDavis (register model + the recording davis240c/IMU_translBoxes.aedat on 0x82).
+// EmulatedDavis (register model + each model's recording on 0x82).
 // Checked: every register write of the configuration sequence arrives in order with the
 // documented values and delays, the decoded events equal the recording's exactly, the clock
 // mapping follows the camera clock, the drop statistics are read, and every fault ends in its
-// documented state (lost → waiting → streaming again; unplug → waiting for hotplug → replug).
+// documented state on every model (lost → waiting → streaming again; unplug → waiting for
+// hotplug → replug).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -15,6 +17,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "emulated_davis.hpp"
@@ -317,38 +320,118 @@ TEST_F(DavisUsb, dvxplorer_configures_from_its_own_tables_and_streams_its_record
   EXPECT_EQ(dev_->node().queued(), 0U);
 }
 
-TEST_F(DavisUsb, dvxplorer_faults_end_in_their_documented_states_and_a_replug_rearms) {
-  const auto& rec = recording_dvx();
-  if (rec.empty()) GTEST_SKIP() << "recording not found: " << recording_dvx_path();
-  make(dvxplorer_lite_model(), "EMUDVX01", rec);
+// The three emulated cameras the fault and hotplug cases run on, each with its own recording.
+struct Camera {
+  const char* name;
+  EmulatedDavisModel (*model)();
+  const char* serial;
+  const std::vector<events::Event>& (*events)();
+};
+constexpr Camera kCameras[] = {{"DAVIS240C", davis240c_model, "EMU00240", recording},
+                               {"DAVIS346B", davis346b_model, "EMU00346", recording_346},
+                               {"DVXplorer_Lite", dvxplorer_lite_model, "EMUDVX01", recording_dvx}};
+
+// The documented end state of a fault (docs/davis-driver.md, "The emulated camera").
+enum class Outcome : std::uint8_t {
+  kLossless,     // the stream goes on, no event lost
+  kReconnects,   // lost → transfers drained → configured again on the rescan timer
+  kRejectedOnce  // the probe is rejected with the reason, the camera retried and streaming
+};
+
+struct FaultCase {
+  const char* name;
+  DavisFault fault;
+  int count;  // transfers / requests / reads it applies to
+  Outcome outcome;
+  const char* message;  // in the loss or rejection report
+};
+
+constexpr FaultCase kFaults[] = {
+    {"stall", DavisFault::kStall, 1, Outcome::kReconnects, "endpoint stalled"},
+    {"babble", DavisFault::kOverflow, 1, Outcome::kReconnects, "overflow"},
+    {"bus_error", DavisFault::kBusError, 1, Outcome::kReconnects, "transfer error"},
+    // Once streaming, the next control request is the once-a-second drop-statistics read.
+    {"statistics_read_timeout", DavisFault::kControlTimeout, 1, Outcome::kReconnects, "timed out"},
+    {"statistics_read_stall", DavisFault::kControlStall, 1, Outcome::kReconnects, "endpoint stalled"},
+    {"short_packets", DavisFault::kShortPackets, 50, Outcome::kLossless, ""},
+    {"zero_length_packets", DavisFault::kZeroLength, 50, Outcome::kLossless, ""},
+    // The first read (the logic version) answers 0xFFFFFFFF.
+    {"garbage_probe", DavisFault::kGarbageProbe, 1, Outcome::kRejectedOnce, "FPGA logic version 4294967295"},
+};
+
+class DavisUsbFault : public DavisUsb, public ::testing::WithParamInterface<std::tuple<Camera, FaultCase>> {
+ protected:
+  void SetUp() override {
+    DavisUsb::SetUp();
+    if (IsSkipped()) return;
+    cam_case_ = std::get<0>(GetParam());
+    if (cam_case_.events().empty()) GTEST_SKIP() << "recording for " << cam_case_.name << " not found";
+    make(cam_case_.model(), cam_case_.serial, cam_case_.events());
+  }
+  // Every event received so far equals the recording's, in order (the stream from its start).
+  ::testing::AssertionResult exact_so_far() const {
+    const auto& rec = cam_case_.events();
+    for (std::size_t i = 0; i < got_.size() && i < rec.size(); ++i)
+      if (!(got_[i] == davis_->as_sent(rec[i])))
+        return ::testing::AssertionFailure() << "event " << i << " of " << got_.size() << " differs";
+    return ::testing::AssertionSuccess();
+  }
+  Camera cam_case_{};
+};
+
+TEST_P(DavisUsbFault, ends_in_its_documented_state) {
+  const FaultCase f = std::get<1>(GetParam());
   DavisSection s;
   s.reconnect_period_s = 0.1;
-  start(s);
-  ASSERT_TRUE(run_until([&] { return got_.size() > 5000; }, 10.0)) << cam_->last_message();
-  // Short packets: nothing lost, the stream goes on (words split across transfers).
-  davis_->inject(DavisFault::kShortPackets, 50);
-  ASSERT_TRUE(run_until([&] { return davis_->pending(DavisFault::kShortPackets) == 0 && got_.size() > 20000; }, 10.0));
-  for (std::size_t i = 0; i < got_.size() && i < rec.size(); ++i)
-    ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
-  // A stall: lost, drained, configured again on the rescan timer.
-  davis_->inject(DavisFault::kStall, 1);
-  const std::size_t before = got_.size();
-  ASSERT_TRUE(run_until([&] { return connects() == 2 && got_.size() > before + 5000; }, 10.0)) << cam_->last_message();
-  EXPECT_EQ(cam_->counters().disconnects, 1U);
-  // Unplug: waiting for hotplug; replug: streaming again from the recording's first event.
-  dev_->unplug();
-  ASSERT_TRUE(run_until([&] { return cam_->state() == DavisState::kWaiting; }, 5.0)) << to_string(cam_->state());
-  const std::size_t gone = got_.size();
-  davis_->power_cycle();
-  dev_->plug();
-  ASSERT_TRUE(run_until([&] { return connects() == 3 && got_.size() > gone + 5000; }, 10.0)) << cam_->last_message();
-  EXPECT_EQ(got_[gone], davis_->as_sent(rec[0]));
+  if (f.outcome == Outcome::kRejectedOnce) {
+    davis_->inject(f.fault, f.count);
+    start(s);
+    ASSERT_TRUE(run_until([&] { return connects() == 1 && got_.size() > 2000; }, 10.0)) << cam_->last_message();
+    ASSERT_GE(states_.size(), 2U);
+    EXPECT_FALSE(states_.front().first);
+    EXPECT_NE(states_.front().second.find(f.message), std::string::npos) << states_.front().second;
+    EXPECT_EQ(cam_->counters().disconnects, 0U);  // never streamed before the retry
+    EXPECT_TRUE(exact_so_far());                  // and the retry's stream starts at the first event
+  } else {
+    start(s);
+    ASSERT_TRUE(run_until([&] { return got_.size() > 2000; }, 10.0)) << cam_->last_message();
+    const std::size_t before = got_.size();
+    davis_->inject(f.fault, f.count);
+    if (f.outcome == Outcome::kReconnects) {
+      ASSERT_TRUE(run_until([&] { return connects() >= 2 && got_.size() > before + 2000; }, 10.0))
+          << to_string(cam_->state()) << ": " << cam_->last_message();
+      const auto lost = std::find_if(states_.begin(), states_.end(), [](const auto& x) { return !x.first; });
+      ASSERT_NE(lost, states_.end());
+      EXPECT_NE(lost->second.find(f.message), std::string::npos) << lost->second;
+      EXPECT_NE(lost->second.find(cam_case_.serial), std::string::npos) << lost->second;
+      EXPECT_EQ(cam_->counters().disconnects, 1U);
+      EXPECT_EQ(davis_->clear_halts(), 2U);  // configured again: the halt on 0x82 cleared anew
+    } else {
+      ASSERT_TRUE(run_until([&] { return davis_->pending(f.fault) == 0 && got_.size() > before + 5000; }, 10.0))
+          << cam_->last_message();
+      EXPECT_EQ(connects(), 1U);  // the stream never stopped
+      EXPECT_TRUE(exact_so_far());
+    }
+  }
+  EXPECT_EQ(davis_->pending(f.fault), 0);
   EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
   cam_->stop();
   EXPECT_EQ(dev_->node().queued(), 0U);
 }
 
-TEST_F(DavisUsb, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_plugged_back) {
+INSTANTIATE_TEST_SUITE_P(Faults, DavisUsbFault,
+                         ::testing::Combine(::testing::ValuesIn(kCameras), ::testing::ValuesIn(kFaults)),
+                         [](const auto& p) {
+                           return std::string(std::get<0>(p.param).name) + "_" + std::get<1>(p.param).name;
+                         });
+
+class DavisUsbHotplug : public DavisUsb, public ::testing::WithParamInterface<Camera> {};
+
+TEST_P(DavisUsbHotplug, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_plugged_back) {
+  const Camera c = GetParam();
+  const auto& rec = c.events();
+  if (rec.empty()) GTEST_SKIP() << "recording for " << c.name << " not found";
+  make(c.model(), c.serial, rec);
   start();
   ASSERT_TRUE(run_until([&] { return got_.size() > 5000; }, 10.0)) << cam_->last_message();
   dev_->unplug();
@@ -360,7 +443,7 @@ TEST_F(DavisUsb, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_plugged_
   const auto lost = std::find_if(states_.begin(), states_.end(), [](const auto& x) { return !x.first; });
   ASSERT_NE(lost, states_.end());
   EXPECT_NE(lost->second.find("device gone"), std::string::npos) << lost->second;
-  EXPECT_NE(lost->second.find(kSerial), std::string::npos) << lost->second;
+  EXPECT_NE(lost->second.find(c.serial), std::string::npos) << lost->second;
   EXPECT_EQ(dev_->node().queued(), 0U);
   const std::size_t before = got_.size();
   const std::uint64_t last_id = cam_->stream().next_packet_id();
@@ -372,75 +455,14 @@ TEST_F(DavisUsb, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_plugged_
   EXPECT_TRUE(cam_->hotplug());
   EXPECT_GT(cam_->stream().next_packet_id(), last_id);
   // The replugged camera starts its stream again from its first event.
-  EXPECT_EQ(got_[before], davis_->as_sent(recording()[0]));
-  cam_->stop();
-}
-
-struct FaultCase {
-  DavisFault fault;
-  bool reconnects;  // the stream is lost and the camera configured again
-  const char* message;
-};
-
-class DavisUsbFault : public DavisUsb, public ::testing::WithParamInterface<FaultCase> {};
-
-TEST_P(DavisUsbFault, ends_in_its_documented_state) {
-  const FaultCase f = GetParam();
-  DavisSection s;
-  s.reconnect_period_s = 0.1;
-  start(s);
-  ASSERT_TRUE(run_until([&] { return got_.size() > 2000; }, 10.0)) << cam_->last_message();
-  const std::size_t before = got_.size();
-  davis_->inject(f.fault, f.fault == DavisFault::kShortPackets ? 50 : 1);
-  if (f.reconnects) {
-    ASSERT_TRUE(run_until([&] { return connects() >= 2 && got_.size() > before + 2000; }, 10.0))
-        << to_string(cam_->state()) << ": " << cam_->last_message();
-    const auto lost = std::find_if(states_.begin(), states_.end(), [](const auto& x) { return !x.first; });
-    ASSERT_NE(lost, states_.end());
-    EXPECT_NE(lost->second.find(f.message), std::string::npos) << lost->second;
-    EXPECT_EQ(cam_->counters().disconnects, 1U);
-  } else {
-    ASSERT_TRUE(run_until([&] { return davis_->pending(f.fault) == 0 && got_.size() > before + 5000; }, 10.0))
-        << cam_->last_message();
-    EXPECT_EQ(connects(), 1U);  // the stream never stopped
-    for (std::size_t i = 0; i < got_.size() && i < recording().size(); ++i)
-      ASSERT_EQ(got_[i], davis_->as_sent(recording()[i])) << "event " << i;  // and lost nothing
-  }
+  EXPECT_EQ(got_[before], davis_->as_sent(rec[0]));
+  EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
   cam_->stop();
   EXPECT_EQ(dev_->node().queued(), 0U);
 }
 
-INSTANTIATE_TEST_SUITE_P(Faults, DavisUsbFault,
-                         ::testing::Values(FaultCase{DavisFault::kStall, true, "endpoint stalled"},
-                                           FaultCase{DavisFault::kOverflow, true, "overflow"},
-                                           FaultCase{DavisFault::kBusError, true, "transfer error"},
-                                           FaultCase{DavisFault::kControlTimeout, true, "timed out"},
-                                           FaultCase{DavisFault::kShortPackets, false, ""},
-                                           FaultCase{DavisFault::kZeroLength, false, ""}),
-                         [](const auto& p) {
-                           switch (p.param.fault) {
-                             case DavisFault::kStall: return std::string("stall");
-                             case DavisFault::kOverflow: return std::string("babble");
-                             case DavisFault::kBusError: return std::string("bus_error");
-                             case DavisFault::kControlTimeout: return std::string("statistics_read_timeout");
-                             case DavisFault::kShortPackets: return std::string("short_packets");
-                             case DavisFault::kZeroLength: return std::string("zero_length_packets");
-                             default: return std::string("other");
-                           }
-                         });
-
-TEST_F(DavisUsb, garbage_probe_answers_are_rejected_then_the_camera_is_retried) {
-  davis_->inject(DavisFault::kGarbageProbe, 1);  // the first read (logic version) is garbage
-  DavisSection s;
-  s.reconnect_period_s = 0.1;
-  start(s);
-  ASSERT_TRUE(run_until([&] { return connects() == 1 && got_.size() > 1000; }, 10.0)) << cam_->last_message();
-  ASSERT_GE(states_.size(), 2U);
-  EXPECT_FALSE(states_.front().first);
-  EXPECT_NE(states_.front().second.find("FPGA logic version 4294967295"), std::string::npos) << states_.front().second;
-  EXPECT_EQ(got_[0], davis_->as_sent(recording()[0]));
-  cam_->stop();
-}
+INSTANTIATE_TEST_SUITE_P(Models, DavisUsbHotplug, ::testing::ValuesIn(kCameras),
+                         [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace
 }  // namespace horizon::test
