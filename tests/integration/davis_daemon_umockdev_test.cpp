@@ -33,6 +33,7 @@
 #include "horizon/protocol/frame_parser.hpp"
 #include "horizon/protocol/motor_frame.hpp"
 #include "horizon/runtime/clock.hpp"
+#include "horizon/runtime/reactor.hpp"
 #include "process_util.hpp"
 #include "umockdev_usb.hpp"
 
@@ -205,6 +206,8 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
   ASSERT_TRUE(WIFEXITED(r.status) && WEXITSTATUS(r.status) == 0) << r.err;
   ASSERT_TRUE(r.summary.is_object()) << r.err;
   EXPECT_EQ(r.summary["camera"], "davis") << r.summary.dump(2);
+  // The reactor this build has (epoll, or io_uring in the iouring preset) is the daemon's.
+  EXPECT_EQ(r.summary["backend"], std::string(runtime::Reactor::backend_name())) << r.summary.dump(2);
   EXPECT_EQ(r.summary["decode_violations"].get<std::uint64_t>(), 0U) << r.summary.dump(2);
   EXPECT_GT(r.summary["events"].get<std::uint64_t>(), min_events) << r.summary.dump(2);
   EXPECT_GT(r.summary["armed_commands"].get<std::uint64_t>(), 0U) << r.summary.dump(2);
