@@ -12,6 +12,7 @@ namespace horizon::runtime {
 DavisStream::DavisStream(TraceRing& trace, std::size_t max_transfer_bytes)
     : trace_(trace), max_transfer_bytes_(max_transfer_bytes) {
   decoded_.resize(max_transfer_bytes / 2 + 2);
+  imu_.resize(max_transfer_bytes / 34 + 2);
 }
 
 void DavisStream::reset(std::uint16_t width, std::uint16_t height, protocol::WireFormat format) {
@@ -26,6 +27,7 @@ void DavisStream::reset(std::uint16_t width, std::uint16_t height, protocol::Wir
 void DavisStream::reserve(std::size_t max_transfer_bytes) {
   max_transfer_bytes_ = std::max(max_transfer_bytes_, max_transfer_bytes);
   if (decoded_.size() < max_transfer_bytes / 2 + 2) decoded_.resize(max_transfer_bytes / 2 + 2);
+  if (imu_.size() < max_transfer_bytes / 34 + 2) imu_.resize(max_transfer_bytes / 34 + 2);
 }
 
 bool DavisStream::stale(std::span<const std::byte> bytes, std::int64_t arrival_ns, std::int64_t due_ns,
@@ -74,12 +76,23 @@ DavisStream::Verdict DavisStream::on_transfer(DavisTransferStatus status, std::s
 }
 
 protocol::DecodeResult DavisStream::decode_some(std::span<const std::byte>& rest) noexcept {
-  const protocol::DecodeResult r = decoder_.decode(rest, std::span<events::Event>(decoded_.data(), decoded_.size()));
+  // IMU samples are written out only when someone takes them (else the decoder counts them).
+  const std::span<protocol::WireImuSample> imu_out =
+      on_imu_ ? std::span<protocol::WireImuSample>(imu_.data(), imu_.size()) : std::span<protocol::WireImuSample>{};
+  const protocol::DecodeResult r =
+      decoder_.decode(rest, std::span<events::Event>(decoded_.data(), decoded_.size()), imu_out);
   rest = rest.subspan(r.bytes_consumed);
-  if (offset_us_ != 0)
+  if (offset_us_ != 0) {
     for (std::size_t i = 0; i < r.events; ++i) decoded_[i].t_us += offset_us_;
+    for (std::size_t i = 0; i < r.imu_samples; ++i) imu_[i].t_us += offset_us_;
+  }
   counters_.packets += 1;
   return r;
+}
+
+void DavisStream::hand_imu(const protocol::DecodeResult& r, std::int64_t arrival_ns) const noexcept {
+  if (r.imu_samples > 0 && on_imu_)
+    on_imu_(std::span<const protocol::WireImuSample>(imu_.data(), r.imu_samples), arrival_ns);
 }
 
 void DavisStream::decode(std::span<const std::byte> bytes, std::int64_t arrival_ns, std::uint64_t id) noexcept {
@@ -87,9 +100,11 @@ void DavisStream::decode(std::span<const std::byte> bytes, std::int64_t arrival_
   // The events are counted once the packets have been handed on.
   std::span<const std::byte> rest = bytes;
   std::size_t n = 0;
+  protocol::DecodeResult first;
   {
     ScopedSpan span(trace_, Stage::kDecode, id);
-    n = decode_some(rest).events;
+    first = decode_some(rest);
+    n = first.events;
     span.set_payload(static_cast<std::int64_t>(n));
   }
   if (n > 0) {
@@ -101,6 +116,7 @@ void DavisStream::decode(std::span<const std::byte> bytes, std::int64_t arrival_
       behind_ = arrival_ns - mapping_.to_host_ns(p.last_t_us()) > shed_config_.stale_ns;
     if (on_packet_) on_packet_(p);
   }
+  hand_imu(first, arrival_ns);
   std::size_t total = n;
   while (!rest.empty()) {  // output filled (not reachable with the sizing above): further packets
     const std::uint64_t more = next_id_++;
@@ -108,7 +124,8 @@ void DavisStream::decode(std::span<const std::byte> bytes, std::int64_t arrival_
     total += r.events;
     if (r.events > 0 && on_packet_)
       on_packet_(events::EventPacket{std::span<const events::Event>(decoded_.data(), r.events), arrival_ns, more});
-    if (r.bytes_consumed == 0 && r.events == 0) break;
+    hand_imu(r, arrival_ns);
+    if (r.bytes_consumed == 0 && r.events == 0 && r.imu_samples == 0) break;
   }
   counters_.events += total;
 }

@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -123,6 +125,10 @@ class DavisUsb : public ::testing::Test {
   // late (shedding has its own tests, davis_stream_test.cpp).
   void start(DavisSection s = {}) {
     cam_ = std::make_unique<DavisCamera>(r_.io(), s, trace_);
+    if (collect_imu_)
+      cam_->set_imu_handler([this](std::span<const protocol::WireImuSample> imu, std::int64_t) {
+        imu_got_.insert(imu_got_.end(), imu.begin(), imu.end());
+      });
     runtime::ShedConfig no_shed;
     no_shed.enabled = false;
     cam_->set_shedding(no_shed);
@@ -154,6 +160,8 @@ class DavisUsb : public ::testing::Test {
   std::unique_ptr<UmockdevUsbDevice> dev_;
   std::unique_ptr<DavisCamera> cam_;
   std::vector<events::Event> got_;
+  bool collect_imu_ = false;
+  std::vector<protocol::WireImuSample> imu_got_;
   std::int64_t last_arrival_ns_ = 0;
   std::vector<std::pair<bool, std::string>> states_;
 };
@@ -462,6 +470,76 @@ TEST_P(DavisUsbHotplug, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_p
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, DavisUsbHotplug, ::testing::ValuesIn(kCameras),
+                         [](const auto& p) { return std::string(p.param.name); });
+
+// The IMU with `camera.davis.imu = true`: the recording's samples (davis240c/IMU_translBoxes.aedat
+// 4,833, dvxplorer/sample.aedat4 475; the DAVIS346 wheel recording has none, so a deterministic
+// 1 kHz stream over its span) go on the wire interleaved with the events in time order, with the
+// ranges the driver configured in the scale byte (DAVIS: InvenSense ±4 g / ±500 °/s; DVXplorer:
+// Bosch ±4 g / ±500 °/s, axes turned), and the driver hands them on equal to the recording's:
+// times exact, values within half a count of the wire's quantisation. The events stay exact (an
+// IMU sample out of time order would make the encoder reset the clock and shift every later
+// event), and the wire shows no violation.
+class DavisUsbImu : public DavisUsb, public ::testing::WithParamInterface<Camera> {};
+
+TEST_P(DavisUsbImu, streams_the_imu_samples_with_the_events_and_the_driver_decodes_them_equal) {
+  const Camera c = GetParam();
+  const auto& rec = c.events();
+  if (rec.empty()) GTEST_SKIP() << "recording for " << c.name << " not found";
+  make(c.model(), c.serial, rec);
+  const bool dvx = davis_->model().dvxplorer();
+  std::vector<io::ImuSample> imu;
+  if (std::string(c.name) == "DAVIS240C") imu = read_recording_imu(recording_path().string());
+  if (dvx) imu = read_recording_imu(recording_dvx_path().string());
+  if (std::string(c.name) == "DAVIS346B") imu = synthetic_imu(rec.front().t_us, rec.back().t_us, 1000.0);
+  davis_->set_imu(imu);
+  const auto& sent = davis_->imu();
+  ASSERT_GT(sent.size(), 400U);            // the recordings' samples all lie within their event span
+  EXPECT_GE(sent.size() + 1, imu.size());  // the 240C's last (incomplete) sample ends the file
+  collect_imu_ = true;
+  DavisSection s;
+  s.imu = true;
+  start(s);
+  const std::size_t n = rec.size();
+  ASSERT_TRUE(run_until([&] { return got_.size() >= n && imu_got_.size() >= sent.size(); }, 15.0))
+      << got_.size() << " of " << n << " events, " << imu_got_.size() << " of " << sent.size() << " IMU samples, "
+      << cam_->last_message();
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
+  EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
+  EXPECT_GE(cam_->stream().wire().imu_samples, sent.size());
+
+  // The ranges the driver wrote (module 3) and so the quantisation of the wire.
+  const int accel_scale = 1, gyro_scale = dvx ? 2 : 1;  // ±4 g; ±500 °/s (Bosch code 2, InvenSense 1)
+  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kAccelFullScale), static_cast<std::uint32_t>(accel_scale));
+  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kGyroFullScale), static_cast<std::uint32_t>(gyro_scale));
+  const double g_step = 1.0 / 8192.0, dps_step = dvx ? 1.0 / 65.6 : 1.0 / 65.5;
+  const double t_step = dvx ? 1.0 / 512.0 : 1.0 / 340.0;
+  double worst_g = 0, worst_dps = 0, worst_c = 0;
+  for (std::size_t k = 0; k < sent.size(); ++k) {
+    const protocol::WireImuSample& w = imu_got_[k];
+    const io::ImuSample want = davis_->as_sent(sent[k]);
+    ASSERT_EQ(w.t_us, static_cast<std::int64_t>(want.t_us)) << "IMU sample " << k;
+    ASSERT_EQ(w.bosch, dvx);
+    ASSERT_EQ(w.accel_scale, accel_scale);
+    ASSERT_EQ(w.gyro_scale, gyro_scale);
+    for (int a = 0; a < 3; ++a) {
+      worst_g = std::max(worst_g, std::abs(w.accel_g(a) - want.accel_g[static_cast<std::size_t>(a)]));
+      worst_dps = std::max(worst_dps, std::abs(w.gyro_dps(a) - want.gyro_dps[static_cast<std::size_t>(a)]));
+    }
+    if (std::isfinite(want.temperature_c))
+      worst_c = std::max(worst_c, std::abs(w.temperature_c() - want.temperature_c));
+  }
+  // Half a count, and the recording's float precision.
+  EXPECT_LE(worst_g, g_step / 2 + 1e-6);
+  EXPECT_LE(worst_dps, dps_step / 2 + 1e-4);
+  EXPECT_LE(worst_c, t_step / 2 + 1e-4);
+  std::printf("[ %s ] %zu IMU samples, worst |error| %.2e g, %.2e deg/s, %.2e C (half a count: %.2e, %.2e, %.2e)\n",
+              c.name, sent.size(), worst_g, worst_dps, worst_c, g_step / 2, dps_step / 2, t_step / 2);
+  cam_->stop();
+  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kRunAccelerometer), 0U);  // "all off" stops the IMU
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, DavisUsbImu, ::testing::ValuesIn(kCameras),
                          [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace

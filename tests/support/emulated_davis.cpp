@@ -3,8 +3,11 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstring>
 #include <exception>
+#include <limits>
+#include <numbers>
 
 #include "horizon/io/event_reader.hpp"
 #include "horizon/protocol/davis_registers.hpp"
@@ -138,8 +141,48 @@ void EmulatedDavis::reset_registers() {
   running_ = false;
   pending_.clear();
   next_ = 0;
+  next_imu_ = 0;
   pass_ = 0;
   encoder_.reset_state();
+}
+
+void EmulatedDavis::set_imu(std::vector<io::ImuSample> imu) {
+  const std::lock_guard lock(mutex_);
+  imu_.clear();
+  if (recording_.empty()) return;
+  const auto first = static_cast<std::int64_t>(recording_.front().t_us);
+  for (const io::ImuSample& s : imu) {
+    const std::int64_t dt = static_cast<std::int64_t>(s.t_us) - first;
+    if (dt >= 0 && dt < pass_us_) imu_.push_back(s);
+  }
+  std::stable_sort(imu_.begin(), imu_.end(), [](const auto& a, const auto& b) { return a.t_us < b.t_us; });
+}
+
+bool EmulatedDavis::imu_on() const {
+  return read_reg(pd::kModImu, pd::imu::kRunAccelerometer) != 0 && read_reg(pd::kModImu, pd::imu::kRunGyroscope) != 0 &&
+         read_reg(pd::kModImu, pd::imu::kRunTemperature) != 0;
+}
+
+// Physical units → the IMU's raw counts at the ranges the host configured (module 3).
+protocol::WireImuSample EmulatedDavis::to_wire(const io::ImuSample& s, std::int64_t t_us) const {
+  const bool bosch = model_.dvxplorer();
+  protocol::WireImuSample w;
+  w.t_us = t_us;
+  w.bosch = bosch;
+  w.accel_scale = static_cast<std::uint8_t>(read_reg(pd::kModImu, pd::imu::kAccelFullScale) & 3U);
+  w.gyro_scale = static_cast<std::uint8_t>(read_reg(pd::kModImu, pd::imu::kGyroFullScale) & (bosch ? 7U : 3U));
+  const double per_g = 16384.0 / (1 << w.accel_scale);
+  const double per_dps = bosch ? 16.4 * (1 << w.gyro_scale) : 131.0 / (1 << w.gyro_scale);
+  const auto raw = [](double v) {
+    if (!std::isfinite(v)) return std::int16_t{0};
+    return static_cast<std::int16_t>(std::clamp(std::lround(v), -32768L, 32767L));
+  };
+  for (std::size_t a = 0; a < 3; ++a) {
+    w.accel_raw[a] = raw(s.accel_g[a] * per_g);
+    w.gyro_raw[a] = raw(s.gyro_dps[a] * per_dps);
+  }
+  w.temperature_raw = bosch ? raw((s.temperature_c - 23.0) * 512.0) : raw((s.temperature_c - 35.0) * 340.0);
+  return w;
 }
 
 // ---- control requests ------------------------------------------------------------------
@@ -199,6 +242,7 @@ void EmulatedDavis::write_reg(bool multi, std::uint8_t module, std::uint16_t par
     pending_.clear();
     encoder_.reset_state();
     next_ = 0;
+    next_imu_ = 0;
     pass_ = 0;
   } else if (!now && was) {
     running_ = false;
@@ -243,25 +287,44 @@ void EmulatedDavis::refill(std::size_t want) {
   const std::int64_t first = static_cast<std::int64_t>(recording_.front().t_us);
   std::array<events::Event, kChunkEvents> chunk{};
   std::array<std::byte, kChunkEvents * 2 * protocol::DavisWireEncoder::kMaxFixedWordsPerEvent + 64> buf{};
+  const bool imu = imu_on();
   while (pending_.size() < want) {
     const std::int64_t shift = static_cast<std::int64_t>(pass_) * pass_us_;
+    // The next IMU sample of this pass: the events up to its time go first, then the sample,
+    // so the word stream stays in time order.
+    const std::int64_t t_imu = next_imu_ < imu_.size() ? static_cast<std::int64_t>(imu_[next_imu_].t_us) - first + shift
+                                                       : std::numeric_limits<std::int64_t>::max();
     std::size_t n = 0;
     while (n < chunk.size() && next_ + n < recording_.size()) {
       events::Event e = recording_[next_ + n];
       // The camera clock starts at 0 with the stream: the recording's times, shifted.
       e.t_us = static_cast<events::CameraTimeUs>(static_cast<std::int64_t>(e.t_us) - first + shift);
-      if (static_cast<double>(e.t_us) > elapsed_us) break;
+      if (static_cast<double>(e.t_us) > elapsed_us || static_cast<std::int64_t>(e.t_us) > t_imu) break;
       chunk[n++] = e;
     }
-    if (n == 0) return;  // nothing due yet
-    const auto r = encoder_.encode(std::span<const events::Event>(chunk.data(), n), buf);
-    if (r.items_consumed == 0) return;
-    const auto* b = reinterpret_cast<const std::uint8_t*>(buf.data());
-    pending_.insert(pending_.end(), b, b + r.bytes_written);
-    events_encoded_ += r.items_consumed;
-    next_ += r.items_consumed;
-    if (next_ >= recording_.size()) {
+    if (n > 0) {
+      const auto r = encoder_.encode(std::span<const events::Event>(chunk.data(), n), buf);
+      if (r.items_consumed == 0) return;
+      const auto* b = reinterpret_cast<const std::uint8_t*>(buf.data());
+      pending_.insert(pending_.end(), b, b + r.bytes_written);
+      events_encoded_ += r.items_consumed;
+      next_ += r.items_consumed;
+    } else if (next_imu_ < imu_.size() && static_cast<double>(t_imu) <= elapsed_us) {
+      if (imu) {  // the IMU runs: the sample goes out; else it passes unsent
+        const protocol::WireImuSample w = to_wire(imu_[next_imu_], t_imu);
+        const auto r = encoder_.encode_imu(std::span<const protocol::WireImuSample>(&w, 1), buf);
+        if (r.items_consumed == 0) return;
+        const auto* b = reinterpret_cast<const std::uint8_t*>(buf.data());
+        pending_.insert(pending_.end(), b, b + r.bytes_written);
+        ++imu_sent_;
+      }
+      ++next_imu_;
+    } else if (next_ < recording_.size() || next_imu_ < imu_.size()) {
+      return;  // nothing due yet
+    }
+    if (next_ >= recording_.size() && next_imu_ >= imu_.size()) {  // the pass is over: the next one
       next_ = 0;
+      next_imu_ = 0;
       ++pass_;
     }
   }
@@ -326,6 +389,10 @@ std::uint64_t EmulatedDavis::events_sent() const {
   const std::lock_guard lock(mutex_);
   return events_sent_;
 }
+std::uint64_t EmulatedDavis::imu_sent() const {
+  const std::lock_guard lock(mutex_);
+  return imu_sent_;
+}
 std::uint64_t EmulatedDavis::bytes_sent() const {
   const std::lock_guard lock(mutex_);
   return bytes_sent_;
@@ -360,6 +427,41 @@ std::vector<events::Event> read_recording_events(const std::string& path) {
     while (reader->next(b) == io::ReadStatus::kOk) out.insert(out.end(), b.events.begin(), b.events.end());
   } catch (const std::exception&) {
     out.clear();
+  }
+  return out;
+}
+
+std::vector<io::ImuSample> read_recording_imu(const std::string& path) {
+  std::vector<io::ImuSample> out;
+  try {
+    auto reader = io::open_reader(path);
+    io::Batch b;
+    while (reader->next(b) == io::ReadStatus::kOk) out.insert(out.end(), b.imu.begin(), b.imu.end());
+  } catch (const std::exception&) {
+    out.clear();
+  }
+  return out;
+}
+
+std::vector<io::ImuSample> synthetic_imu(events::CameraTimeUs first_t_us, events::CameraTimeUs last_t_us,
+                                         double rate_hz) {
+  std::vector<io::ImuSample> out;
+  const double period_us = 1e6 / rate_hz;
+  constexpr double kTwoPi = 2.0 * std::numbers::pi;
+  for (std::size_t k = 0;; ++k) {
+    const auto t = first_t_us + static_cast<events::CameraTimeUs>(std::llround(static_cast<double>(k) * period_us));
+    if (t > last_t_us) break;
+    const double s = static_cast<double>(t - first_t_us) * 1e-6;
+    io::ImuSample m;
+    m.t_us = t;
+    m.accel_g = {static_cast<float>(0.3 * std::sin(kTwoPi * 1.1 * s)),
+                 static_cast<float>(-1.0 + 0.2 * std::cos(kTwoPi * 0.7 * s)),
+                 static_cast<float>(0.1 * std::sin(kTwoPi * 2.3 * s + 0.5))};
+    m.gyro_dps = {static_cast<float>(120.0 * std::sin(kTwoPi * 0.9 * s)),
+                  static_cast<float>(-80.0 * std::cos(kTwoPi * 1.7 * s)),
+                  static_cast<float>(350.0 * std::sin(kTwoPi * 0.4 * s + 1.0))};
+    m.temperature_c = static_cast<float>(30.0 + 5.0 * std::sin(kTwoPi * 0.2 * s));
+    out.push_back(m);
   }
   return out;
 }

@@ -15,6 +15,11 @@
 // A DVXplorer model (PID 0x8419) also answers module 5 as its sensor's 16-bit registers, streams
 // in the DVXplorer's event format, and starts only once the sensor's CONTROL_MODE is "stream".
 //
+// IMU samples (set_imu(): a recording's, or synthetic_imu()) are streamed interleaved with the
+// events in time order while the three IMU run bits are set, quantised with the ranges the host
+// wrote (module 3) and sent with the scale byte of the model's IMU (InvenSense on a DAVIS, the
+// DVXplorer's Bosch part with its axes turned).
+//
 // Threads: control() / bulk_in() run on umockdev's worker thread; the inspection calls lock.
 #pragma once
 
@@ -28,6 +33,7 @@
 #include <vector>
 
 #include "horizon/events/event.hpp"
+#include "horizon/io/event_reader.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "usb_function.hpp"
 
@@ -97,6 +103,21 @@ class EmulatedDavis : public UsbFunction {
   }
   [[nodiscard]] const EmulatedDavisModel& model() const noexcept { return model_; }
 
+  /// The IMU samples to stream with the events (recording time, physical units); those outside
+  /// the recording's pass (before its first event or 1 ms or more after its last) are left out.
+  /// Call before the stream starts.
+  void set_imu(std::vector<io::ImuSample> imu);
+  /// The samples kept, in recording time.
+  [[nodiscard]] const std::vector<io::ImuSample>& imu() const noexcept { return imu_; }
+  /// A sample as the camera sends it in the first pass (time as as_sent(); values unquantised).
+  [[nodiscard]] io::ImuSample as_sent(const io::ImuSample& s) const noexcept {
+    io::ImuSample c = s;
+    if (!recording_.empty()) c.t_us = s.t_us - recording_.front().t_us;
+    return c;
+  }
+  /// IMU samples put on the wire so far.
+  [[nodiscard]] std::uint64_t imu_sent() const;
+
   /// One register write as the device saw it, in arrival order.
   struct Write {
     bool multi = false;  ///< part of a 0xC2 request
@@ -140,10 +161,13 @@ class EmulatedDavis : public UsbFunction {
   bool take(DavisFault f);
   void refill(std::size_t want);
   void reset_registers();
+  [[nodiscard]] bool imu_on() const;
+  [[nodiscard]] protocol::WireImuSample to_wire(const io::ImuSample& s, std::int64_t t_us) const;
 
   EmulatedDavisModel model_;
   std::string serial_;
   std::vector<events::Event> recording_;
+  std::vector<io::ImuSample> imu_;
   double speed_;
   std::int64_t pass_us_ = 0;
 
@@ -161,6 +185,8 @@ class EmulatedDavis : public UsbFunction {
   protocol::DavisWireEncoder encoder_;
   std::vector<std::uint8_t> pending_;  // encoded, not sent yet
   std::size_t next_ = 0;               // next event of the current pass
+  std::size_t next_imu_ = 0;           // next IMU sample of the current pass
+  std::uint64_t imu_sent_ = 0;
   std::uint64_t pass_ = 0;
   std::uint64_t events_sent_ = 0;
   std::uint64_t events_encoded_ = 0;
@@ -171,5 +197,12 @@ class EmulatedDavis : public UsbFunction {
 
 /// The events of a recording (all of them), or empty when it cannot be read.
 std::vector<events::Event> read_recording_events(const std::string& path);
+/// The IMU samples of a recording (all of them), or empty when it has none or cannot be read.
+std::vector<io::ImuSample> read_recording_imu(const std::string& path);
+/// A deterministic IMU stream for a recording without one: `rate_hz` samples from first_t_us
+/// to last_t_us, slow sinusoids around 1 g down the camera's Y axis (within ±2 g, ±400 °/s,
+/// 25-40 °C), different on every axis.
+std::vector<io::ImuSample> synthetic_imu(events::CameraTimeUs first_t_us, events::CameraTimeUs last_t_us,
+                                         double rate_hz);
 
 }  // namespace horizon::test

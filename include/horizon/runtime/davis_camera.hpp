@@ -59,6 +59,9 @@ class DavisCamera final : public CameraSource {
   [[nodiscard]] CameraCounters counters() const noexcept override;
   [[nodiscard]] std::string_view kind() const noexcept override { return "davis"; }
   void set_raw_tap(RawHandler tap) override { stream_.set_raw_tap(std::move(tap)); }
+  /// The IMU samples decoded from each transfer (with `camera.davis.imu = true`), after its
+  /// events; set before start().
+  void set_imu_handler(DavisStream::ImuHandler h) { stream_.set_imu_handler(std::move(h)); }
   /// Load shedding of stale transfers (on by default, stale after 3 ms).
   void set_shedding(const ShedConfig& c) noexcept override { stream_.set_shedding(c); }
   /// DAVIS240C, the serial and size of the device last opened, davis_config_pairs().

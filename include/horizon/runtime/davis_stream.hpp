@@ -13,6 +13,7 @@
 #include <climits>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <utility>
 #include <vector>
@@ -53,6 +54,11 @@ class DavisStream {
   void reserve(std::size_t max_transfer_bytes);
   void set_packet_handler(CameraSource::PacketHandler h) { on_packet_ = std::move(h); }
   void set_raw_tap(CameraSource::RawHandler tap) { tap_ = std::move(tap); }
+  /// The IMU samples of a decoded transfer (camera time, with the time offset; DVXplorer axes
+  /// already turned to the camera's), after its event packets. Without a handler the decoder
+  /// only counts them (wire().imu_samples). Shed transfers hand none on.
+  using ImuHandler = std::function<void(std::span<const protocol::WireImuSample>, std::int64_t arrival_ns)>;
+  void set_imu_handler(ImuHandler h) { on_imu_ = std::move(h); }
   /// Added to every decoded event's time before it is handed on (replay: loop passes, file time base).
   void set_time_offset_us(std::int64_t add_us) noexcept { offset_us_ = add_us; }
   [[nodiscard]] std::int64_t time_offset_us() const noexcept { return offset_us_; }
@@ -92,14 +98,17 @@ class DavisStream {
   protocol::DecodeResult decode_some(std::span<const std::byte>& rest) noexcept;
   void decode(std::span<const std::byte> bytes, std::int64_t arrival_ns, std::uint64_t id) noexcept;
   void skip(std::span<const std::byte> bytes, std::uint64_t id) noexcept;
+  void hand_imu(const protocol::DecodeResult& r, std::int64_t arrival_ns) const noexcept;
   void count_shed(std::size_t bytes) noexcept;
 
   TraceRing& trace_;
   protocol::DavisWireDecoder decoder_{240, 180};
   std::vector<events::Event> decoded_;
+  std::vector<protocol::WireImuSample> imu_;  // one sample takes 17 words: bytes / 34 + 1 per transfer
   std::size_t max_transfer_bytes_ = 0;
   CameraSource::PacketHandler on_packet_;
   CameraSource::RawHandler tap_;
+  ImuHandler on_imu_;
   ClockMapping mapping_;
   CameraCounters counters_;
   ShedCounters shed_;
