@@ -25,6 +25,7 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -358,10 +359,11 @@ TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_hori
 }
 
 // Item 4 of docs/davis-driver.md's latency section: not a CI test (timing is noisy here), the
-// measurement bench/e2e/davis_usb_latency.sh runs. Interleaves `horizon run` on the emulated
-// camera and on the replay camera (the same recording, looped, the same config otherwise),
-// packet trigger, and prints one JSON line: per run the trace budget's stages and end-to-end
-// paths (p50 / p99 / max).
+// measurement bench/e2e/davis_usb_latency.sh runs. For each model (HORIZON_E2E_MODELS, default
+// DAVIS240C; any of DAVIS240C, DAVIS346B, DVXplorer_Lite) and trigger (HORIZON_E2E_TRIGGERS,
+// default packet), interleaves `horizon run` on the emulated camera and on the replay camera
+// (the same recording, looped, the same config otherwise), and prints one JSON line: per run
+// the trace budget's stages and end-to-end paths (p50 / p99 / max).
 TEST_F(DavisDaemon, latency_through_the_emulated_usb_stack_against_the_replay_camera) {
   if (std::getenv("HORIZON_E2E_DAVIS_LATENCY") == nullptr)
     GTEST_SKIP() << "measurement only: bench/e2e/davis_usb_latency.sh sets HORIZON_E2E_DAVIS_LATENCY";
@@ -369,31 +371,53 @@ TEST_F(DavisDaemon, latency_through_the_emulated_usb_stack_against_the_replay_ca
   const char* n = std::getenv("HORIZON_E2E_ROUNDS");
   const double duration = d != nullptr ? std::atof(d) : 10.0;
   const int rounds = n != nullptr ? std::atoi(n) : 3;
+  const auto words = [](const char* env, const char* fallback) {
+    std::vector<std::string> w;
+    std::istringstream in(std::getenv(env) != nullptr ? std::getenv(env) : fallback);
+    for (std::string s; in >> s;) w.push_back(s);
+    return w;
+  };
+  const std::map<std::string, std::pair<EmulatedDavisModel (*)(), fs::path>> models{
+      {"DAVIS240C", {davis240c_model, recording_path()}},
+      {"DAVIS346B", {davis346b_model, recording_346_path()}},
+      {"DVXplorer_Lite", {dvxplorer_lite_model, recording_dvx_path()}}};
   nlohmann::json out = nlohmann::json::array();
   for (int round = 0; round < rounds; ++round) {
-    for (const std::string camera : {"davis", "replay"}) {
-      std::string text = config("packet", duration);
-      if (camera == "replay") {
-        const std::string from = "[camera]\nkind = \"davis\"\n[camera.davis]\nreconnect_period_s = 0.2\n";
-        text.replace(text.find(from), from.size(),
-                     "[camera]\nkind = \"replay\"\n[camera.replay]\nfile = \"" + recording_path().string() +
-                         "\"\nspeed = 1\nloop = true\n");
+    for (const std::string& model : words("HORIZON_E2E_MODELS", "DAVIS240C")) {
+      const auto m = models.find(model);
+      ASSERT_NE(m, models.end()) << "HORIZON_E2E_MODELS: unknown model " << model;
+      const auto events = read_recording_events(m->second.second.string());
+      ASSERT_FALSE(events.empty()) << m->second.second;
+      for (const std::string& trigger : words("HORIZON_E2E_TRIGGERS", "packet")) {
+        for (const std::string camera : {"davis", "replay"}) {
+          make(m->second.first(), "EMUE2E01", events);  // a fresh camera: the stream from its first event
+          std::string text = config(trigger, duration);
+          if (camera == "replay") {
+            const std::string from = "[camera]\nkind = \"davis\"\n[camera.davis]\nreconnect_period_s = 0.2\n";
+            text.replace(text.find(from), from.size(),
+                         "[camera]\nkind = \"replay\"\n[camera.replay]\nfile = \"" + m->second.second.string() +
+                             "\"\nspeed = 1\nloop = true\n");
+          }
+          const DaemonResult r = run(text, duration + 30.0);
+          ASSERT_TRUE(WIFEXITED(r.status) && WEXITSTATUS(r.status) == 0) << r.err;
+          nlohmann::json row{{"round", round},
+                             {"model", model},
+                             {"trigger", trigger},
+                             {"camera", camera},
+                             {"events", r.summary["events"]},
+                             {"decode_violations", r.summary["decode_violations"]}};
+          for (const char* s :
+               {"usb_complete", "decode", "window_hough", "peak_kalman", "pd_alloc", "frame_encode", "uart_submit",
+                "uart_complete", "usb_arrival->uart_submit", "usb_arrival->uart_complete"}) {
+            if (const nlohmann::json* st = find(r.budget, s))
+              row[s] = {{"count", (*st)["count"]},
+                        {"p50_us", (*st)["p50_us"]},
+                        {"p99_us", (*st)["p99_us"]},
+                        {"max_us", (*st)["max_us"]}};
+          }
+          out.push_back(row);
+        }
       }
-      const DaemonResult r = run(text, duration + 30.0);
-      ASSERT_TRUE(WIFEXITED(r.status) && WEXITSTATUS(r.status) == 0) << r.err;
-      nlohmann::json row{{"round", round},
-                         {"camera", camera},
-                         {"events", r.summary["events"]},
-                         {"decode_violations", r.summary["decode_violations"]}};
-      for (const char* s : {"usb_complete", "decode", "window_hough", "peak_kalman", "pd_alloc", "frame_encode",
-                            "uart_submit", "usb_arrival->uart_submit", "usb_arrival->uart_complete"}) {
-        if (const nlohmann::json* st = find(r.budget, s))
-          row[s] = {{"count", (*st)["count"]},
-                    {"p50_us", (*st)["p50_us"]},
-                    {"p99_us", (*st)["p99_us"]},
-                    {"max_us", (*st)["max_us"]}};
-      }
-      out.push_back(row);
     }
   }
   std::printf("E2E_JSON %s\n", out.dump().c_str());
