@@ -249,7 +249,20 @@ INSTANTIATE_TEST_SUITE_P(Modes, DavisDaemonTrigger,
                            return n;
                          });
 
-TEST_F(DavisDaemon, unplug_disarms_at_once_and_the_replug_rearms_after_arm_delay) {
+// Each model, unplugged mid-run and plugged back (the model's own recording).
+class DavisDaemonHotplug : public DavisDaemon, public ::testing::WithParamInterface<const char*> {};
+
+TEST_P(DavisDaemonHotplug, unplug_disarms_at_once_and_the_replug_rearms_after_arm_delay) {
+  const std::string model = GetParam();
+  if (model == "DAVIS346B") {
+    const auto ev = read_recording_events(recording_346_path().string());
+    if (ev.empty()) GTEST_SKIP() << recording_346_path() << " absent (shared data)";
+    make(davis346b_model(), "EMU00346", ev);
+  } else if (model == "DVXplorer_Lite") {
+    const auto ev = read_recording_events(recording_dvx_path().string());
+    if (ev.empty()) GTEST_SKIP() << recording_dvx_path() << " absent (shared data)";
+    make(dvxplorer_lite_model(), "EMUDVX01", ev);
+  }
   // This test found a lost wake-up: asio's edge-triggered epoll drops a readiness edge that
   // comes while no wait is queued, and the last transfers of the drain after the unplug have no
   // later completion to wake the loop again, so the camera stayed "lost" (in about half of the
@@ -283,13 +296,17 @@ TEST_F(DavisDaemon, unplug_disarms_at_once_and_the_replug_rearms_after_arm_delay
   }
   ASSERT_GT(disarmed_ns, 0);
   ASSERT_GT(rearmed_ns, 0) << r.err;
-  std::printf("[ hotplug ] disarmed %.1f ms after the unplug; re-armed %.1f ms after the replug (arm_delay_s 0.2)\n",
-              static_cast<double>(disarmed_ns - unplug_ns) / 1e6, static_cast<double>(rearmed_ns - plug_ns) / 1e6);
+  std::printf("[ %s hotplug ] disarmed %.1f ms after the unplug; re-armed %.1f ms after the replug (arm_delay_s 0.2)\n",
+              model.c_str(), static_cast<double>(disarmed_ns - unplug_ns) / 1e6,
+              static_cast<double>(rearmed_ns - plug_ns) / 1e6);
   EXPECT_LT(disarmed_ns - unplug_ns, 500'000'000);
   EXPECT_GE(rearmed_ns - plug_ns, 200'000'000);                     // never before arm_delay_s
   EXPECT_NE(r.err.find("unplugged?"), std::string::npos) << r.err;  // "device gone (unplugged?)" or a failed resubmit
   EXPECT_NE(r.err.find("motors disarmed until it is back"), std::string::npos) << r.err;
 }
+
+INSTANTIATE_TEST_SUITE_P(Models, DavisDaemonHotplug, ::testing::Values("DAVIS240C", "DAVIS346B", "DVXplorer_Lite"),
+                         [](const auto& p) { return std::string(p.param); });
 
 TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_horizon_can_use_it) {
   // Also a DAVIS346B (FX3, bus 1 address 3) and a DAVIS640 horizon cannot drive (bus 1 address 4).
