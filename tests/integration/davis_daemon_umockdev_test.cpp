@@ -203,7 +203,19 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
     min_events = 1'500'000;                        // ≈ 8 s at 190 k events/s (0.59 s passes, looped)
     want_w = 320, want_h = 240, min_locked = 0.3;  // seen 0.69 / 0.76 (packet / tick)
   }
-  const DaemonResult r = run(config(tc.trigger, 10.0), 40.0);
+  // With the IMU on: the recording's samples (the DAVIS346 wheel has none: a synthetic 1 kHz
+  // stream) between the events, as a camera sends them.
+  if (model == "DAVIS346B") {
+    const auto rec = read_recording_events(recording_346_path().string());
+    davis_->set_imu(synthetic_imu(rec.front().t_us, rec.back().t_us, 1000.0));
+  } else {
+    davis_->set_imu(read_recording_imu((model == "DAVIS240C" ? recording_path() : recording_dvx_path()).string()));
+  }
+  ASSERT_FALSE(davis_->imu().empty());
+  std::string text = config(tc.trigger, 10.0);
+  const std::string davis_section = "[camera.davis]\n";
+  text.insert(text.find(davis_section) + davis_section.size(), "imu = true\n");
+  const DaemonResult r = run(text, 40.0);
   ASSERT_TRUE(WIFEXITED(r.status) && WEXITSTATUS(r.status) == 0) << r.err;
   ASSERT_TRUE(r.summary.is_object()) << r.err;
   EXPECT_EQ(r.summary["camera"], "davis") << r.summary.dump(2);
@@ -232,9 +244,11 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
     EXPECT_GT((*st)["count"].get<std::uint64_t>(), 0U) << s;
   }
   const nlohmann::json* e2e = find(r.budget, "usb_arrival->uart_submit");
-  std::printf("[ %s, trigger %s ] events %s, usb_arrival->uart_submit: %s\n", tc.model, tc.trigger,
-              r.summary["events"].dump().c_str(), e2e->dump().c_str());
-  EXPECT_FALSE(davis_->streaming());  // the daemon stopped the camera ("all off")
+  std::printf("[ %s, trigger %s ] events %s, IMU samples sent %llu, usb_arrival->uart_submit: %s\n", tc.model,
+              tc.trigger, r.summary["events"].dump().c_str(), static_cast<unsigned long long>(davis_->imu_sent()),
+              e2e->dump().c_str());
+  EXPECT_GT(davis_->imu_sent(), 5000U);  // ≥ 800 samples/s for ≈ 9.5 s, decoded without a violation
+  EXPECT_FALSE(davis_->streaming());     // the daemon stopped the camera ("all off")
   EXPECT_EQ(dev_->node().queued(), 0U);
 }
 
