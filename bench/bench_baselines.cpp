@@ -1,6 +1,6 @@
 // bench/bench_baselines.cpp — horizon's tick against what a user would reach for.
 //
-// Both sides see the same synthetic rotating horizon (tests/estimate/
+// Both sides see the same synthetic rotating horizon (tests/support/
 // synthetic_horizon.hpp, ~1 event per pixel crossing, 240 × 180), the same
 // window (N = 80 newest, ≤ 3 ms) and the same bins (5 px × 5°, ≥ 40 votes):
 //  * BM_HorizonTickSameStream — horizon's incremental estimator (paper mode);
@@ -25,7 +25,7 @@
 #include <vector>
 
 #include "horizon/estimate/horizon_estimator.hpp"
-#include "synthetic_horizon.hpp"
+#include "spin_stream.hpp"
 
 #ifdef HORIZON_HAVE_OPENCV
 #include <opencv2/core.hpp>
@@ -36,39 +36,10 @@
 namespace {
 
 using namespace horizon;
-struct Stream {
-  std::vector<events::Event> events;
-  std::vector<std::size_t> tick_end;
-  double rate_dps = 0;
-};
+using bench::SpinStream;
 
-const Stream& stream(int rate_dps) {
-  static std::vector<std::unique_ptr<Stream>> cache;
-  for (auto& s : cache)
-    if (static_cast<int>(s->rate_dps) == rate_dps) return *s;
-  auto s = std::make_unique<Stream>();
-  s->rate_dps = rate_dps;
-  estimate::testing::SyntheticHorizon scene;
-  scene.jitter_us = 20.0;
-  scene.noise_rate_hz = 5000.0;
-  scene.seed = 7;
-  const double r = rate_dps;
-  s->events = estimate::testing::generate_horizon(
-      scene, [r](double t) { return (10.0 + r * t) * horizon::units::kRadPerDeg; }, 0, 1000000);
-  std::size_t i = 0;
-  s->tick_end.push_back(0);
-  for (std::int64_t t = 1000; t <= 1000000; t += 1000) {
-    while (i < s->events.size() && s->events[i].t_us <= t) ++i;
-    s->tick_end.push_back(i);
-  }
-  cache.push_back(std::move(s));
-  return *cache.back();
-}
-
-/// True line angle β at tick k [rad].
-double beta_at(const Stream& s, std::size_t k) {
-  return (10.0 + s.rate_dps * static_cast<double>(k) * 1e-3) * horizon::units::kRadPerDeg;
-}
+/// The stream every side of the comparison sees (scene seed 7).
+const SpinStream& stream(int rate_dps) { return bench::spin_stream(rate_dps, 7); }
 
 /// |a − b| for line angles modulo 180° [deg].
 double line_err_deg(double a_rad, double b_rad) {
@@ -78,35 +49,41 @@ double line_err_deg(double a_rad, double b_rad) {
   return std::abs(d) / horizon::units::kRadPerDeg;
 }
 
+/// How a method's raw line measurements score against the stream's truth, tick by tick.
+struct LineScore {
+  double err_sum = 0.0;
+  std::int64_t lines = 0, ticks = 0;
+  /// One tick: a line at β = beta_rad (measured) or none.
+  void tick(bool measured, double beta_rad, double true_beta_rad) {
+    if (measured) {
+      err_sum += line_err_deg(beta_rad, true_beta_rad);
+      ++lines;
+    }
+    ++ticks;
+  }
+  void report(benchmark::State& state) const {
+    state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
+    state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(ticks);
+  }
+};
+
 void BM_HorizonTickSameStream(benchmark::State& state) {
-  const Stream& s = stream(static_cast<int>(state.range(0)));
+  const SpinStream& s = stream(static_cast<int>(state.range(0)));
   estimate::EstimatorConfig cfg;  // paper mode: N 80, 3 ms, 5 px × 5°, 40 votes
   estimate::HorizonEstimator est(cfg);
-  const std::size_t ticks = s.tick_end.size() - 1;
   std::size_t k = 1;
-  double err_sum = 0;
-  std::int64_t lines = 0, n = 0;
+  LineScore score;
   for (auto _ : state) {
-    if (k > ticks) {
-      state.PauseTiming();
-      est.reset();
-      k = 1;
-      state.ResumeTiming();
-    }
+    bench::wrap_tick(state, s, k, [&] { est.reset(); });
     events::EventPacket p;
     p.events = std::span<const events::Event>(s.events.data() + s.tick_end[k - 1], s.tick_end[k] - s.tick_end[k - 1]);
     est.on_packet(p);
     const estimate::Estimate e = est.on_tick(static_cast<std::int64_t>(k) * 1000);
     benchmark::DoNotOptimize(e);
-    if (e.meas_valid) {
-      err_sum += line_err_deg(-e.meas_angle_rad, beta_at(s, k));  // roll = −β
-      ++lines;
-    }
-    ++n;
+    score.tick(e.meas_valid, -e.meas_angle_rad, s.beta_at(k));  // roll = −β
     ++k;
   }
-  state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
-  state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(n);
+  score.report(state);
 }
 BENCHMARK(BM_HorizonTickSameStream)->Arg(360)->Arg(1600)->ArgName("rate_dps");
 
@@ -145,20 +122,15 @@ class RingWindow {
 
 /// Feeds tick k's events into the window and ages it to 3 ms before the tick;
 /// past the stream's end the window restarts at tick 1, outside the timing.
-void feed_tick(benchmark::State& state, const Stream& s, RingWindow& window, std::size_t& k) {
-  if (k + 1 > s.tick_end.size()) {
-    state.PauseTiming();
-    window.clear();
-    k = 1;
-    state.ResumeTiming();
-  }
+void feed_tick(benchmark::State& state, const SpinStream& s, RingWindow& window, std::size_t& k) {
+  bench::wrap_tick(state, s, k, [&] { window.clear(); });
   const std::int64_t t_us = static_cast<std::int64_t>(k) * 1000;
   for (std::size_t i = s.tick_end[k - 1]; i < s.tick_end[k]; ++i) window.push(s.events[i]);
   window.evict_older_than(t_us - 3000);
 }
 
 void BM_OpenCvHoughLinesTick(benchmark::State& state) {
-  const Stream& s = stream(static_cast<int>(state.range(0)));
+  const SpinStream& s = stream(static_cast<int>(state.range(0)));
   const double bin = static_cast<double>(state.range(1));
   const int w = 240, h = 180;
   // Reused across ticks: the image, the output vector, the drawn pixels (only
@@ -170,9 +142,8 @@ void BM_OpenCvHoughLinesTick(benchmark::State& state) {
   std::vector<std::pair<int, int>> drawn;
   drawn.reserve(80);
   std::size_t k = 1;
-  double err_sum = 0;
+  LineScore score;
   double points = 0;
-  std::int64_t lines = 0, n = 0;
   for (auto _ : state) {
     feed_tick(state, s, window, k);
     for (const auto& [y, x] : drawn) img.at<std::uint8_t>(y, x) = 0;
@@ -184,19 +155,15 @@ void BM_OpenCvHoughLinesTick(benchmark::State& state) {
     points += static_cast<double>(window.size());
     cv::HoughLines(img, lines_out, bin, bin * horizon::units::kRadPerDeg, 40);
     benchmark::DoNotOptimize(lines_out.data());
-    if (!lines_out.empty()) {
-      // OpenCV's θ is the normal angle in image coordinates (y down); the line
-      // direction in the (u right, v up) frame is β = 90° − θ.
-      const double beta = 90.0 * horizon::units::kRadPerDeg - static_cast<double>(lines_out[0][1]);
-      err_sum += line_err_deg(beta, beta_at(s, k));
-      ++lines;
-    }
-    ++n;
+    // OpenCV's θ is the normal angle in image coordinates (y down); the line
+    // direction in the (u right, v up) frame is β = 90° − θ.
+    const bool found = !lines_out.empty();
+    score.tick(found, found ? 90.0 * horizon::units::kRadPerDeg - static_cast<double>(lines_out[0][1]) : 0.0,
+               s.beta_at(k));
     ++k;
   }
-  state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
-  state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(n);
-  state.counters["points_per_tick"] = points / static_cast<double>(n);
+  score.report(state);
+  state.counters["points_per_tick"] = points / static_cast<double>(score.ticks);
 }
 BENCHMARK(BM_OpenCvHoughLinesTick)
     ->ArgNames({"rate_dps", "bin_px_deg"})
@@ -210,13 +177,12 @@ BENCHMARK(BM_OpenCvHoughLinesTick)
 /// threshold, only the strongest line. Informative; the baseline (2)
 /// is the image + HoughLines above.
 void BM_OpenCvHoughLinesPointSetTick(benchmark::State& state) {
-  const Stream& s = stream(static_cast<int>(state.range(0)));
+  const SpinStream& s = stream(static_cast<int>(state.range(0)));
   RingWindow window;
   cv::Mat pts(80, 1, CV_32FC2);
   cv::Mat lines_out;
   std::size_t k = 1;
-  double err_sum = 0;
-  std::int64_t lines = 0, n = 0;
+  LineScore score;
   for (auto _ : state) {
     feed_tick(state, s, window, k);
     int np = 0;
@@ -230,16 +196,11 @@ void BM_OpenCvHoughLinesPointSetTick(benchmark::State& state) {
       lines_out.release();
     }
     benchmark::DoNotOptimize(lines_out.data);
-    if (!lines_out.empty()) {
-      const double theta = lines_out.at<cv::Vec3d>(0)[2];
-      err_sum += line_err_deg(90.0 * horizon::units::kRadPerDeg - theta, beta_at(s, k));
-      ++lines;
-    }
-    ++n;
+    const bool found = !lines_out.empty();
+    score.tick(found, found ? 90.0 * horizon::units::kRadPerDeg - lines_out.at<cv::Vec3d>(0)[2] : 0.0, s.beta_at(k));
     ++k;
   }
-  state.counters["mean_abs_err_deg"] = lines ? err_sum / static_cast<double>(lines) : -1.0;
-  state.counters["line_fraction"] = static_cast<double>(lines) / static_cast<double>(n);
+  score.report(state);
 }
 BENCHMARK(BM_OpenCvHoughLinesPointSetTick)->Arg(360)->Arg(1600)->ArgName("rate_dps");
 #endif

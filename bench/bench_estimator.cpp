@@ -26,43 +26,17 @@
 #include "horizon/estimate/hough_accumulator.hpp"
 #include "horizon/estimate/kalman_filter.hpp"
 #include "horizon/units.hpp"
-#include "synthetic_horizon.hpp"
+#include "spin_stream.hpp"
 
 namespace {
 
 using namespace horizon;
 using namespace horizon::estimate;
 
-/// One second of a horizon spinning at rate_dps, cut into 1 ms packets.
-struct Stream {
-  std::vector<events::Event> events;
-  std::vector<std::size_t> tick_end;  ///< events[tick_end[k-1], tick_end[k]) arrive before tick k
-  double events_per_tick = 0.0;
-};
+using bench::SpinStream;
 
-const Stream& stream_for(int rate_dps) {
-  static std::vector<std::pair<int, std::unique_ptr<Stream>>> cache;
-  for (auto& [r, s] : cache)
-    if (r == rate_dps) return *s;
-  auto s = std::make_unique<Stream>();
-  estimate::testing::SyntheticHorizon scene;
-  scene.jitter_us = 20.0;
-  scene.noise_rate_hz = 5000.0;
-  scene.seed = 42;
-  const double rate = rate_dps;
-  const std::int64_t dur_us = 1000000;
-  s->events = estimate::testing::generate_horizon(
-      scene, [rate](double t) { return (10.0 + rate * t) * kRadPerDeg; }, 0, dur_us);
-  std::size_t i = 0;
-  s->tick_end.push_back(0);
-  for (std::int64_t t = 1000; t <= dur_us; t += 1000) {
-    while (i < s->events.size() && s->events[i].t_us <= t) ++i;
-    s->tick_end.push_back(i);
-  }
-  s->events_per_tick = static_cast<double>(s->events.size()) / static_cast<double>(s->tick_end.size() - 1);
-  cache.emplace_back(rate_dps, std::move(s));
-  return *cache.back().second;
-}
+/// One second of a horizon spinning at rate_dps (scene seed 42), cut at the ticks.
+const SpinStream& stream_for(int rate_dps) { return bench::spin_stream(rate_dps, 42); }
 
 std::vector<std::pair<float, float>> random_points(std::size_t n) {
   std::mt19937_64 rng(1);
@@ -155,19 +129,13 @@ void BM_Tick(benchmark::State& state) {
   cfg.theta_bin_deg = static_cast<double>(state.range(1)) / 10.0;
   cfg.mode = state.range(3) != 0 ? Mode::kRefined : Mode::kPaper;
   cfg.hold_line = state.range(3) != 2;
-  const Stream& s = stream_for(static_cast<int>(state.range(2)));
+  const SpinStream& s = stream_for(static_cast<int>(state.range(2)));
   HorizonEstimator est(cfg);
   const std::size_t packets = static_cast<std::size_t>(state.range(4));
-  const std::size_t ticks = s.tick_end.size() - 1;
   std::size_t k = 1;
   std::int64_t valid = 0;
   for (auto _ : state) {
-    if (k > ticks) {
-      state.PauseTiming();
-      est.reset();
-      k = 1;
-      state.ResumeTiming();
-    }
+    bench::wrap_tick(state, s, k, [&] { est.reset(); });
     const std::size_t b = s.tick_end[k - 1];
     const std::size_t n = s.tick_end[k] - b;
     for (std::size_t q = 0; q < packets; ++q) {
@@ -182,7 +150,7 @@ void BM_Tick(benchmark::State& state) {
     benchmark::DoNotOptimize(e);
     ++k;
   }
-  state.counters["new_events_per_tick"] = s.events_per_tick;
+  state.counters["new_events_per_tick"] = s.events_per_tick();
   state.counters["valid_fraction"] = static_cast<double>(valid) / static_cast<double>(state.iterations());
 }
 
@@ -289,21 +257,17 @@ class NaiveHough {
 // Args: window N, θ bin ×10, rate [°/s]. Paper pipeline, accumulator rebuilt per tick.
 void BM_NaiveTick(benchmark::State& state) {
   const std::size_t n = static_cast<std::size_t>(state.range(0));
-  const Stream& s = stream_for(static_cast<int>(state.range(2)));
+  const SpinStream& s = stream_for(static_cast<int>(state.range(2)));
   NaiveHough acc(hough(static_cast<double>(state.range(1)) / 10.0), n);
   EventWindow w(n, 3000);
   KalmanFilter kf(1.0 * kRadPerDeg * kRadPerDeg, 10000.0 * kRadPerDeg * kRadPerDeg, 10.0 * kRadPerDeg * kRadPerDeg);
-  const std::size_t ticks = s.tick_end.size() - 1;
   auto none = [](std::size_t, const WindowEvent&) {};
   std::size_t k = 1;
   for (auto _ : state) {
-    if (k > ticks) {
-      state.PauseTiming();
+    bench::wrap_tick(state, s, k, [&] {
       w.clear();
       kf.reset();
-      k = 1;
-      state.ResumeTiming();
-    }
+    });
     const std::int64_t t = static_cast<std::int64_t>(k) * 1000;
     // Only the newest N of the packet can survive: push just those (fair to the baseline).
     std::size_t b = s.tick_end[k - 1];
@@ -335,7 +299,7 @@ void BM_NaiveTick(benchmark::State& state) {
     benchmark::DoNotOptimize(kf.state());
     ++k;
   }
-  state.counters["new_events_per_tick"] = s.events_per_tick;
+  state.counters["new_events_per_tick"] = s.events_per_tick();
 }
 
 void naive_args(benchmark::internal::Benchmark* b) {

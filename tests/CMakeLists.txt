@@ -1,20 +1,15 @@
 # tests/<layer>/ mirrors src/<layer>/; one GoogleTest executable per folder,
 # linked only against its own layer (and, transitively, the layers below it) so
 # one layer's tests build without the layers above.
-set(deps_events horizon::events)
-set(deps_estimate horizon::estimate)
-set(deps_control horizon::control)
-set(deps_protocol horizon::protocol)
+# A folder's own layer is horizon::<layer>, except these three.
 set(deps_firmware horizon::fwcore)
-set(deps_sim horizon::sim)
-set(deps_io horizon::io)
-set(deps_analysis horizon::analysis)
-set(deps_runtime horizon::runtime)
-set(deps_view horizon::view)
 set(deps_cli horizon::runtime)
 set(deps_integration horizon::runtime)
 
 foreach(layer events estimate control protocol firmware sim io analysis runtime view cli integration)
+  if(NOT DEFINED deps_${layer})
+    set(deps_${layer} horizon::${layer})
+  endif()
   file(GLOB_RECURSE srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${layer}/*.cpp)
   list(FILTER srcs EXCLUDE REGEX "_umockdev_test\\.cpp$")
   horizon_test(test_${layer} SOURCES ${srcs} DEPS ${deps_${layer}} LABELS ${layer})

@@ -13,6 +13,10 @@ p50 / p99, missed ticks; from its stderr `view:` line: snapshots per second,
 frames sent / dropped, kB/s. Prints ONE JSON object on stdout (medians over the
 rounds per setting and every run); logs go to WORK.
 
+--rt runs the daemon as the robot does (SCHED_FIFO, mlockall; --cpu N also pins
+its reactor thread to CPU N), and --browser-cpu N keeps Chromium on CPU N, so
+that the browser's own work and the view's cost can be told apart.
+
 Only the Python standard library.
 """
 import argparse
@@ -47,7 +51,7 @@ def viewers(url):
         return 0
 
 
-def run_one(exe, chromium, recording, work, setting, idx, duration_s):
+def run_one(exe, chromium, recording, work, setting, idx, duration_s, rt=False, cpu=-1, browser_cpu=-1):
     master, slave = os.openpty()
     tty.setraw(slave)
     uart = os.ttyname(slave)
@@ -55,7 +59,12 @@ def run_one(exe, chromium, recording, work, setting, idx, duration_s):
     os.set_blocking(master, False)
     cfg = os.path.join(work, f"{setting}_{idx}.toml")
     summary = os.path.join(work, f"{setting}_{idx}.json")
-    write_config(cfg, "tick", recording, uart, duration_s, batch_us=250, trace_capacity=0, rt=False, speed=1.0)
+    write_config(cfg, "tick", recording, uart, duration_s, batch_us=250, trace_capacity=0, rt=rt, speed=1.0)
+    if rt and cpu >= 0:
+        with open(cfg) as f:
+            text = f.read()
+        with open(cfg, "w") as f:
+            f.write(text.replace("[rt]\nenabled = true\n", f"[rt]\nenabled = true\ncpu = {cpu}\n"))
     cmd = [exe, "run", "--config", cfg, "--json", summary, "-q"]
     if setting != "off":
         cmd += ["--view", "0"]
@@ -80,7 +89,8 @@ def run_one(exe, chromium, recording, work, setting, idx, duration_s):
             if m:
                 url = m.group(1)
                 profile = tempfile.mkdtemp(prefix="horizon-view-cost-")
-                browser = subprocess.Popen([chromium] + CHROMIUM_FLAGS + [f"--user-data-dir={profile}", url],
+                pin = ["taskset", "-c", str(browser_cpu)] if browser_cpu >= 0 else []
+                browser = subprocess.Popen(pin + [chromium] + CHROMIUM_FLAGS + [f"--user-data-dir={profile}", url],
                                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         if setting == "stuck" and browser and not stopped and viewing_since is None and viewers(url) > 0:
             viewing_since = time.monotonic()
@@ -127,6 +137,9 @@ def main():
     ap.add_argument("--rounds", type=int, default=2)
     ap.add_argument("--work", default=os.path.join(root, "build", "bench-results", "e2e-view_cost"))
     ap.add_argument("--chromium", default=shutil.which("chromium") or "")
+    ap.add_argument("--rt", action="store_true", help="the daemon with SCHED_FIFO and mlockall, as on the robot")
+    ap.add_argument("--cpu", type=int, default=-1, help="with --rt: the CPU of the daemon's reactor thread")
+    ap.add_argument("--browser-cpu", type=int, default=-1, help="the CPU Chromium runs on (taskset)")
     a = ap.parse_args()
     rec = os.path.join(a.data, "davis240c", "IMU_translBoxes.aedat")
     if not os.path.exists(rec):
@@ -139,7 +152,7 @@ def main():
     runs = []
     for i in range(a.rounds):
         for setting in ("off", "browser", "stuck"):
-            r = run_one(a.exe, a.chromium, rec, a.work, setting, i, a.duration_s)
+            r = run_one(a.exe, a.chromium, rec, a.work, setting, i, a.duration_s, a.rt, a.cpu, a.browser_cpu)
             print(json.dumps(r), file=sys.stderr)
             runs.append(r)
     med = {}
@@ -151,7 +164,8 @@ def main():
     verdict = {s: {"tick_path_p99_delta_us": round(med[s]["tick_path_p99_us"] - off["tick_path_p99_us"], 2),
                    "usb_to_uart_p99_delta_us": round(med[s]["usb_to_uart_submit_p99_us"] - off["usb_to_uart_submit_p99_us"], 2),
                    "extra_missed_ticks": med[s]["missed_ticks"] - off["missed_ticks"]} for s in ("browser", "stuck")}
-    print(json.dumps({"duration_s": a.duration_s, "rounds": a.rounds, "load_avg": os.getloadavg(), "median": med,
+    print(json.dumps({"duration_s": a.duration_s, "rounds": a.rounds, "rt": a.rt, "cpu": a.cpu,
+                      "browser_cpu": a.browser_cpu, "load_avg": os.getloadavg(), "median": med,
                       "vs_off": verdict, "runs": runs}, indent=1))
     return 0
 

@@ -75,6 +75,36 @@ WindowFit finish_fit(const FitEvents& events, PolarityMoments m, double nru, dou
   return r;
 }
 
+/// The predicted line's normal n_ref (β_ref = −α_pred) and the ON/OFF offset correction along it:
+/// ON events are moved by −Δ̂·n_ref, OFF events by +Δ̂·n_ref.
+struct ReferenceFrame {
+  double nru, nrv;
+  PolarityShift shift;
+  ReferenceFrame(double pred_angle, double offset_px) noexcept
+      : nru(-std::sin(-pred_angle)), nrv(std::cos(-pred_angle)), shift{offset_px * nru, offset_px * nrv} {}
+};
+
+enum class Use { kSkip, kNear, kFit };  ///< an event left out, kept for the refits only, or also fitted at first
+
+/// Every window event, corrected by the frame's shift, that `use(slot, u, v)` keeps goes to
+/// `scratch` (time relative to t_us); the moments of those it marks kFit are returned.
+template <typename Select>
+PolarityMoments gather(const EventWindow& window, std::int64_t t_us, const ReferenceFrame& ref, FitEvents& scratch,
+                       Select use) noexcept {
+  PolarityMoments m;
+  scratch.clear();
+  window.for_each([&](std::size_t slot, const WindowEvent& e) {
+    double u, v;
+    ref.shift.position(e, u, v);
+    const Use how = use(slot, u, v);
+    if (how == Use::kSkip) return;
+    const double t = static_cast<double>(e.t_us - t_us);
+    scratch.push(u, v, t, e);
+    if (how == Use::kFit) m.add(u, v, t, e.polarity);
+  });
+  return m;
+}
+
 }  // namespace
 
 WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc, const HoughPeak& peak,
@@ -82,45 +112,27 @@ WindowFit fit_window_line(const EventWindow& window, const HoughAccumulator& acc
                           const BandExclusion& exclude, FitEvents& scratch) noexcept {
   const int k = peak.theta_index;
   const int j = peak.rho_index;
-  // ON/OFF offset correction along the predicted line's normal (β_ref = −α_pred):
-  // ON events are moved by −Δ̂·n_ref, OFF events by +Δ̂·n_ref.
-  const double nru = -std::sin(-pred_angle);
-  const double nrv = std::cos(-pred_angle);
-  const PolarityShift shift{offset_px * nru, offset_px * nrv};
-  PolarityMoments m;
-  scratch.clear();
-  window.for_each([&](std::size_t slot, const WindowEvent& e) {
-    if (exclude(slot)) return;
-    double u, v;
-    shift.position(e, u, v);
-    const double t = static_cast<double>(e.t_us - t_us);
-    scratch.push(u, v, t, e);
+  const ReferenceFrame ref(pred_angle, offset_px);
+  const PolarityMoments m = gather(window, t_us, ref, scratch, [&](std::size_t slot, double, double) {
+    if (exclude(slot)) return Use::kSkip;
     const int b = acc.slot_rho_index(slot, k);
-    if (b >= j - 1 && b <= j + 1) m.add(u, v, t, e.polarity);
+    return b >= j - 1 && b <= j + 1 ? Use::kFit : Use::kNear;
   });
-  return finish_fit(scratch, m, nru, nrv, tol_px, min_inliers);
+  return finish_fit(scratch, m, ref.nru, ref.nrv, tol_px, min_inliers);
 }
 
 WindowFit fit_band_line(const EventWindow& window, double nu, double nv, double c, double band_px, double reach_px,
                         std::int64_t t_us, double pred_angle, double offset_px, double tol_px, int min_inliers,
                         const BandExclusion& exclude, FitEvents& scratch, int& support) noexcept {
-  const double nru = -std::sin(-pred_angle);
-  const double nrv = std::cos(-pred_angle);
-  const PolarityShift shift{offset_px * nru, offset_px * nrv};
-  PolarityMoments m;
-  scratch.clear();
-  window.for_each([&](std::size_t slot, const WindowEvent& e) {
-    double u, v;
-    shift.position(e, u, v);
+  const ReferenceFrame ref(pred_angle, offset_px);
+  const PolarityMoments m = gather(window, t_us, ref, scratch, [&](std::size_t slot, double u, double v) {
     const double d = std::abs(u * nu + v * nv - c);
-    if (d > reach_px || exclude(slot)) return;
-    const double t = static_cast<double>(e.t_us - t_us);
-    scratch.push(u, v, t, e);
-    if (d <= band_px) m.add(u, v, t, e.polarity);
+    if (d > reach_px || exclude(slot)) return Use::kSkip;
+    return d <= band_px ? Use::kFit : Use::kNear;
   });
   support = static_cast<int>(m.n());
   if (support < min_inliers) return WindowFit{};
-  return finish_fit(scratch, m, nru, nrv, tol_px, min_inliers);
+  return finish_fit(scratch, m, ref.nru, ref.nrv, tol_px, min_inliers);
 }
 
 }  // namespace horizon::estimate::detail

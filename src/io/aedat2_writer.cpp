@@ -10,12 +10,14 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <stdexcept>
 
 #include "readers.hpp"
 #include "writers.hpp"
 
 #include "horizon/error.hpp"
+#include "horizon/io/file_sink.hpp"
 
 namespace horizon::io::detail {
 namespace {
@@ -53,17 +55,13 @@ class Aedat2Writer final : public RecordingWriter {
     if (!dvs128_ && (o_.geometry.width > 1024 || o_.geometry.height > 512))
       throw UsageError(path_ + ": AEDAT 2.0 DAVIS addresses hold at most 1024x512 pixels, not " +
                        std::to_string(o_.geometry.width) + "x" + std::to_string(o_.geometry.height));
-    f_ = std::fopen(path_.c_str(), "wb");
-    if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
+    f_.emplace(path_);  // created only once the options are known to be good
     buf_.reserve(1 << 16);
-  }
-  ~Aedat2Writer() override {
-    if (f_) std::fclose(f_);
   }
 
   void write(std::span<const events::Event> ev, std::span<const ImuSample> imu, std::span<const TriggerEvent> tr,
              events::HostTimeNs) override {
-    if (!f_) throw RuntimeFailure(path_ + ": write after close");
+    if (!f_->is_open()) throw RuntimeFailure(path_ + ": write after close");
     if (!header_done_) {
       std::int64_t t0 = INT64_MAX;
       if (!ev.empty()) t0 = std::min(t0, ev.front().t_us);
@@ -90,16 +88,13 @@ class Aedat2Writer final : public RecordingWriter {
   }
 
   void close() override {
-    if (!f_) return;
+    if (!f_->is_open()) return;
     if (!header_done_) header();
     flush();
     if (clipped_)
       drop("imu_values_clipped", clipped_, "IMU values beyond the int16 range of jAER's scales were clipped");
     clipped_ = 0;
-    const bool ok = std::fflush(f_) == 0;
-    const bool closed = std::fclose(f_) == 0;
-    f_ = nullptr;
-    if (!ok || !closed) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
+    if (!f_->close()) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
   }
 
  private:
@@ -170,13 +165,11 @@ class Aedat2Writer final : public RecordingWriter {
     put(buf_.data(), buf_.size());
     buf_.clear();
   }
-  void put(const void* p, std::size_t n) {
-    if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
-  }
+  void put(const void* p, std::size_t n) { f_->write(p, n); }
 
   std::string path_;
   WriterOptions o_;
-  std::FILE* f_ = nullptr;
+  std::optional<FileSink> f_;
   bool dvs128_ = false, header_done_ = false;
   std::int64_t offset_ = 0;
   std::uint64_t clipped_ = 0;

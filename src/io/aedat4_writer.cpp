@@ -110,10 +110,8 @@ std::span<const std::byte> compressed(Aedat4Codec codec, const std::vector<std::
 }  // namespace
 
 Aedat4Writer::Aedat4Writer(const std::filesystem::path& path, Aedat4WriterOptions options)
-    : path_(path.string()), options_(std::move(options)) {
+    : f_(path.string()), options_(std::move(options)) {
   if (options_.packet_events == 0) options_.packet_events = 8192;
-  f_ = std::fopen(path_.c_str(), "wb");
-  if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
   put(detail::kAedat4Version, detail::kAedat4VersionLen);
   // IOHeader: [size][root][IOHE][vtable 10 B + pad][table: soff, compression, pad?, dataTablePosition,
   // infoNode][string]
@@ -142,12 +140,12 @@ Aedat4Writer::Aedat4Writer(const std::filesystem::path& path, Aedat4WriterOption
   fb.set<std::uint32_t>(root, static_cast<std::uint32_t>(table - 4));
   fb.set<std::uint32_t>(str_ref, static_cast<std::uint32_t>(str - str_ref));
   fb.set<std::uint32_t>(0, static_cast<std::uint32_t>(buf.size() - 4));
-  patch_at_ = offset_ + dtp;
+  patch_at_ = f_.offset() + dtp;
   put(buf.data(), buf.size());
 }
 
 Aedat4Writer::~Aedat4Writer() {
-  if (!f_) return;
+  if (!f_.is_open()) return;
   try {
     close();
   } catch (...) {
@@ -155,13 +153,10 @@ Aedat4Writer::~Aedat4Writer() {
   }
 }
 
-void Aedat4Writer::put(const void* p, std::size_t n) {
-  if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
-  offset_ += n;
-}
+void Aedat4Writer::put(const void* p, std::size_t n) { f_.write(p, n); }
 
 void Aedat4Writer::write(std::span<const events::Event> evs) {
-  if (!f_) throw RuntimeFailure(path_ + ": write after close");
+  if (!f_.is_open()) throw RuntimeFailure(f_.path() + ": write after close");
   for (const auto& e : evs) {
     pending_.push_back(e);
     if (pending_.size() >= options_.packet_events) write_packet();
@@ -169,13 +164,13 @@ void Aedat4Writer::write(std::span<const events::Event> evs) {
 }
 
 void Aedat4Writer::write_imu(std::span<const ImuSample> imu) {
-  if (!f_) throw RuntimeFailure(path_ + ": write after close");
+  if (!f_.is_open()) throw RuntimeFailure(f_.path() + ": write after close");
   pending_imu_.insert(pending_imu_.end(), imu.begin(), imu.end());
   if (pending_imu_.size() >= options_.packet_events) write_side_packets();
 }
 
 void Aedat4Writer::write_triggers(std::span<const TriggerEvent> triggers) {
-  if (!f_) throw RuntimeFailure(path_ + ": write after close");
+  if (!f_.is_open()) throw RuntimeFailure(f_.path() + ": write after close");
   pending_trig_.insert(pending_trig_.end(), triggers.begin(), triggers.end());
   if (pending_trig_.size() >= options_.packet_events) write_side_packets();
 }
@@ -185,7 +180,8 @@ void Aedat4Writer::emit(std::int32_t stream, std::size_t elements, std::int64_t 
   const std::span<const std::byte> payload = compressed(options_.codec, fb_, packed_);
   const std::int32_t hdr[2] = {stream, static_cast<std::int32_t>(payload.size())};
   put(hdr, 8);
-  table_.push_back({static_cast<std::int64_t>(offset_), stream, hdr[1], static_cast<std::int64_t>(elements), t0, t1});
+  table_.push_back(
+      {static_cast<std::int64_t>(f_.offset()), stream, hdr[1], static_cast<std::int64_t>(elements), t0, t1});
   put(payload.data(), payload.size());
 }
 
@@ -290,9 +286,9 @@ void Aedat4Writer::write_side_packets() {
 }
 
 void Aedat4Writer::close() {
-  if (!f_) return;
+  if (!f_.is_open()) return;
   write_packet();
-  const std::uint64_t table_at = offset_;
+  const std::uint64_t table_at = f_.offset();
   // FTAB: [size][root][FTAB][vt root 6 B][vt def 14 B][root table@32: soff, uoff][vec@40: n, offsets][defs, 8-aligned]
   fb_.clear();
   FbBuilder fb{fb_};
@@ -330,11 +326,8 @@ void Aedat4Writer::close() {
   // Patch IOHeader.dataTablePosition.
   std::byte pos[8];
   store_le<std::int64_t>(pos, static_cast<std::int64_t>(table_at));
-  bool ok = std::fseek(f_, static_cast<long>(patch_at_), SEEK_SET) == 0 && std::fwrite(pos, 1, 8, f_) == 8;
-  ok = std::fflush(f_) == 0 && ok;
-  std::fclose(f_);
-  f_ = nullptr;
-  if (!ok) throw RuntimeFailure(path_ + ": cannot finalise the AEDAT 4.0 file");
+  const bool patched = f_.patch(patch_at_, pos, sizeof pos);
+  if (!f_.close() || !patched) throw RuntimeFailure(f_.path() + ": cannot finalise the AEDAT 4.0 file");
 }
 
 }  // namespace horizon::io

@@ -83,9 +83,7 @@ void reserve(ByteBuffer& b, std::size_t n, std::size_t keep = 0) {
 
 CaptureWriter::CaptureWriter(const std::filesystem::path& path, const CaptureHeader& header,
                              CaptureWriterOptions options)
-    : path_(path.string()), options_(options) {
-  f_ = std::fopen(path_.c_str(), "wb");
-  if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
+    : f_(path.string()), options_(options) {
   const std::string text = header_text(header);
   write_raw(kMagic, 8);
   const auto n = static_cast<std::uint32_t>(text.size());
@@ -96,7 +94,7 @@ CaptureWriter::CaptureWriter(const std::filesystem::path& path, const CaptureHea
 }
 
 CaptureWriter::~CaptureWriter() {
-  if (!f_) return;
+  if (!f_.is_open()) return;
   try {
     close();
   } catch (...) {
@@ -104,13 +102,10 @@ CaptureWriter::~CaptureWriter() {
   }
 }
 
-void CaptureWriter::write_raw(const void* p, std::size_t n) {
-  if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
-  offset_ += n;
-}
+void CaptureWriter::write_raw(const void* p, std::size_t n) { f_.write(p, n); }
 
 void CaptureWriter::write_transfer(events::HostTimeNs arrival_ns, std::span<const std::byte> bytes) {
-  if (!f_) throw RuntimeFailure(path_ + ": write after close");
+  if (!f_.is_open()) throw RuntimeFailure(f_.path() + ": write after close");
   if (chunk_transfers_ == 0) chunk_first_ = arrival_ns;
   chunk_last_ = arrival_ns;
   const std::size_t at = chunk_.size();
@@ -124,7 +119,7 @@ void CaptureWriter::write_transfer(events::HostTimeNs arrival_ns, std::span<cons
 }
 
 void CaptureWriter::flush() {
-  if (!f_) return;
+  if (!f_.is_open()) return;
   if (chunk_transfers_ > 0) {
     std::span<const std::byte> stored(chunk_);
     std::uint32_t flags = 0;
@@ -142,19 +137,19 @@ void CaptureWriter::flush() {
     store_le<std::uint32_t>(h.data() + 20, crc32(stored));
     store_le<std::int64_t>(h.data() + 24, chunk_first_);
     store_le<std::int64_t>(h.data() + 32, chunk_last_);
-    index_.push_back({offset_, chunk_first_, chunk_last_, chunk_transfers_});
+    index_.push_back({f_.offset(), chunk_first_, chunk_last_, chunk_transfers_});
     write_raw(h.data(), h.size());
     write_raw(stored.data(), stored.size());
     chunk_.clear();
     chunk_transfers_ = 0;
   }
-  std::fflush(f_);
+  f_.flush();
 }
 
 void CaptureWriter::close() {
-  if (!f_) return;
+  if (!f_.is_open()) return;
   flush();
-  const std::uint64_t index_at = offset_;
+  const std::uint64_t index_at = f_.offset();
   std::vector<std::byte> idx(8 + kIndexEntryBytes * index_.size());
   std::memcpy(idx.data(), kIndexMagic, 4);
   store_le<std::uint32_t>(idx.data() + 4, static_cast<std::uint32_t>(index_.size()));
@@ -170,10 +165,7 @@ void CaptureWriter::close() {
   write_raw(&crc, 4);
   write_raw(&index_at, 8);
   write_raw(kEndMagic, 8);
-  const bool ok = std::fflush(f_) == 0;
-  std::fclose(f_);
-  f_ = nullptr;
-  if (!ok) throw RuntimeFailure(path_ + ": flush failed");
+  if (!f_.close()) throw RuntimeFailure(f_.path() + ": flush failed");
 }
 
 // ---------------------------------------------------------------- reader

@@ -301,7 +301,14 @@ class Hdf5Reader final : public ReaderBase {
       return bad("readable rows of the t dataset");
     }
     out.events.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) push(tb_[i] + t_offset_, xb_[i], yb_[i], pb_[i] > 0, out);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::int64_t t = 0;
+      if (__builtin_add_overflow(tb_[i], t_offset_, &t)) {
+        count("time_out_of_range");  // t + t_offset beyond the 64-bit µs range
+        continue;
+      }
+      push(t, xb_[i], yb_[i], pb_[i] > 0, out);
+    }
     pos_ += n;
     return true;
   }

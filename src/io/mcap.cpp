@@ -312,13 +312,18 @@ McapSource::Step McapSource::next(McapMessage& m) {
 
 // ------------------------------------------------------------------ writer
 
+namespace {
+/// The chunk compression by name ("" = none), checked before the file is created.
+std::string chunk_compression(const std::string& c) {
+  if (c == "none") return {};
+  if (!c.empty() && c != "zstd" && c != "lz4")
+    throw UsageError("MCAP chunk compression " + c + ": expected zstd, lz4 or none");
+  return c;
+}
+}  // namespace
+
 McapWriter::McapWriter(const std::string& path, std::string profile, std::string compression)
-    : path_(path), profile_(std::move(profile)), compression_(std::move(compression)) {
-  if (compression_ == "none") compression_.clear();
-  if (!compression_.empty() && compression_ != "zstd" && compression_ != "lz4")
-    throw UsageError("MCAP chunk compression " + compression_ + ": expected zstd, lz4 or none");
-  f_ = std::fopen(path_.c_str(), "wb");
-  if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
+    : profile_(std::move(profile)), compression_(chunk_compression(compression)), f_(path) {
   std::vector<std::byte> b;
   Wr w{b};
   w.raw(kMagic, 8);
@@ -329,14 +334,9 @@ McapWriter::McapWriter(const std::string& path, std::string profile, std::string
   put(b.data(), b.size());
 }
 
-McapWriter::~McapWriter() {
-  if (f_) std::fclose(f_);
-}
+McapWriter::~McapWriter() = default;
 
-void McapWriter::put(const void* p, std::size_t n) {
-  if (n && std::fwrite(p, 1, n, f_) != n) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
-  offset_ += n;
-}
+void McapWriter::put(const void* p, std::size_t n) { f_.write(p, n); }
 
 std::uint16_t McapWriter::add_schema(const std::string& name, const std::string& encoding, const std::string& data) {
   const auto id = static_cast<std::uint16_t>(schemas_.size() + 1);
@@ -405,7 +405,7 @@ void McapWriter::flush_chunk() {
   ChunkIndex ci{};
   ci.start = chunk_start_;
   ci.end = chunk_end_;
-  ci.offset = offset_;
+  ci.offset = f_.offset();
   w.record(kChunk, [&] {
     w.put<std::uint64_t>(chunk_start_);
     w.put<std::uint64_t>(chunk_end_);
@@ -418,11 +418,11 @@ void McapWriter::flush_chunk() {
   ci.length = b.size();
   ci.compressed = records.size();
   ci.uncompressed = chunk_.size();
-  const std::uint64_t index_start = offset_ + b.size();
+  const std::uint64_t index_start = f_.offset() + b.size();
   for (const auto& kv : chunk_index_) {  // not a structured binding: clang 14 cannot capture one
     const std::uint16_t ch = kv.first;
     const auto& entries = kv.second;
-    ci.index_offsets[ch] = offset_ + b.size();
+    ci.index_offsets[ch] = f_.offset() + b.size();
     w.record(kMessageIndex, [&] {
       w.put<std::uint16_t>(ch);
       w.put<std::uint32_t>(static_cast<std::uint32_t>(entries.size() * 16));
@@ -432,7 +432,7 @@ void McapWriter::flush_chunk() {
       }
     });
   }
-  ci.index_length = offset_ + b.size() - index_start;
+  ci.index_length = f_.offset() + b.size() - index_start;
   put(b.data(), b.size());
   chunks_.push_back(std::move(ci));
   chunk_.clear();
@@ -442,21 +442,21 @@ void McapWriter::flush_chunk() {
 }
 
 void McapWriter::close() {
-  if (!f_) return;
+  if (!f_.is_open()) return;
   flush_chunk();
   std::vector<std::byte> b;
   Wr w{b};
   w.record(kDataEnd, [&] { w.put<std::uint32_t>(0); });
-  const std::uint64_t summary_start = offset_ + b.size();
+  const std::uint64_t summary_start = f_.offset() + b.size();
   struct Group {
     std::uint8_t op;
     std::uint64_t start, length;
   };
   std::vector<Group> groups;
   auto group = [&](std::uint8_t op, auto&& body) {
-    const std::uint64_t s = offset_ + b.size();
+    const std::uint64_t s = f_.offset() + b.size();
     body();
-    const std::uint64_t e = offset_ + b.size();
+    const std::uint64_t e = f_.offset() + b.size();
     if (e > s) groups.push_back({op, s, e - s});
   };
   group(kSchema, [&] {
@@ -520,7 +520,7 @@ void McapWriter::close() {
         w.put<std::uint64_t>(c.uncompressed);
       });
   });
-  const std::uint64_t offsets_start = offset_ + b.size();
+  const std::uint64_t offsets_start = f_.offset() + b.size();
   for (const auto& g : groups)
     w.record(kSummaryOffset, [&] {
       w.put<std::uint8_t>(g.op);
@@ -534,10 +534,7 @@ void McapWriter::close() {
   });
   w.raw(kMagic, 8);
   put(b.data(), b.size());
-  const bool ok = std::fflush(f_) == 0;
-  const bool closed = std::fclose(f_) == 0;
-  f_ = nullptr;
-  if (!ok || !closed) throw RuntimeFailure(path_ + ": write failed: " + std::strerror(errno));
+  if (!f_.close()) throw RuntimeFailure(f_.path() + ": write failed: " + std::strerror(errno));
 }
 
 }  // namespace horizon::io::detail

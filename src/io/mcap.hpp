@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "horizon/io/byte_source.hpp"
+#include "horizon/io/file_sink.hpp"
 
 namespace horizon::io::detail {
 
@@ -97,9 +98,8 @@ class McapWriter {
  private:
   void flush_chunk();
   void put(const void* p, std::size_t n);
-  std::string path_, profile_, compression_;
-  std::FILE* f_ = nullptr;
-  std::uint64_t offset_ = 0;
+  std::string profile_, compression_;
+  FileSink f_;
   struct Schema {
     std::uint16_t id;
     std::string name, encoding, data;

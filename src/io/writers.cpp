@@ -8,6 +8,7 @@
 #include "horizon/error.hpp"
 #include "horizon/io/aedat4_writer.hpp"
 #include "horizon/io/capture.hpp"
+#include "horizon/io/file_sink.hpp"
 #include "horizon/protocol/davis_wire.hpp"
 #include "writers.hpp"
 
@@ -86,35 +87,26 @@ class Aedat4Out final : public RecordingWriter {
 // "t x y p" per line, t in seconds with 9 decimals; a "# geometry WxH" first line.
 class TextOut final : public RecordingWriter {
  public:
-  TextOut(const std::filesystem::path& path, const WriterOptions& o) : path_(path.string()) {
-    f_ = std::fopen(path_.c_str(), "wb");
-    if (!f_) throw RuntimeFailure(path_ + ": cannot create: " + std::strerror(errno));
-    std::fprintf(f_, "# geometry %ux%u\n", o.geometry.width, o.geometry.height);
-  }
-  ~TextOut() override {
-    if (f_) std::fclose(f_);
+  TextOut(const std::filesystem::path& path, const WriterOptions& o) : f_(path.string()) {
+    std::fprintf(f_.stream(), "# geometry %ux%u\n", o.geometry.width, o.geometry.height);
   }
   void write(std::span<const events::Event> ev, std::span<const ImuSample> imu, std::span<const TriggerEvent> tr,
              events::HostTimeNs) override {
+    if (!f_.is_open()) throw RuntimeFailure(f_.path() + ": write after close");
     for (const auto& e : ev) {
       const auto a = static_cast<unsigned long long>(e.t_us < 0 ? -e.t_us : e.t_us);
-      std::fprintf(f_, "%s%llu.%06llu000 %d %d %d\n", e.t_us < 0 ? "-" : "", a / 1000000, a % 1000000, e.x, e.y,
-                   e.polarity);
+      std::fprintf(f_.stream(), "%s%llu.%06llu000 %d %d %d\n", e.t_us < 0 ? "-" : "", a / 1000000, a % 1000000, e.x,
+                   e.y, e.polarity);
     }
     drop("imu_samples", imu.size(), "an events.txt file holds events only (IMU samples live in imu.txt)");
     drop("triggers", tr.size(), "an events.txt file holds events only");
   }
   void close() override {
-    if (!f_) return;
-    const bool ok = std::fflush(f_) == 0 && !std::ferror(f_);
-    const bool closed = std::fclose(f_) == 0;
-    f_ = nullptr;
-    if (!ok || !closed) throw RuntimeFailure(path_ + ": write failed");
+    if (f_.is_open() && !f_.close()) throw RuntimeFailure(f_.path() + ": write failed");
   }
 
  private:
-  std::string path_;
-  std::FILE* f_ = nullptr;
+  FileSink f_;
 };
 
 // Events encoded as a DAVIS USB word stream in 8 KiB transfers (arrival times: the input's

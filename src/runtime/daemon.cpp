@@ -27,13 +27,6 @@ std::shared_ptr<spdlog::logger> logger() {
   return l;
 }
 
-double wrap_deg(double d, double period) {
-  const double half = period / 2.0;
-  d = std::fmod(d + half, period);
-  if (d < 0) d += period;
-  return d - half;
-}
-
 }  // namespace
 
 std::string_view to_string(StopReason r) noexcept {
@@ -219,14 +212,14 @@ void Daemon::on_tick(std::int64_t deadline_ns, std::int64_t wake_ns, std::uint64
     if (now_s > 1.0) {
       const double period = config_.estimator.mode == estimate::Mode::kPaper ? 180.0 : 360.0;
       if (last_encoder_.valid && last_.estimate.locked) {
-        const double e = wrap_deg(
+        const double e = units::wrap(
             (last_.estimate.angle_rad - (last_encoder_.body_rad - last_encoder_.disk_rad)) * units::kDegPerRad, period);
         est_sq_ += e * e;
         ++est_n_;
       }
       if (world_) {
         const double a =
-            wrap_deg(world_->truth().relative_rad() * units::kDegPerRad - config_.control.angle_des_deg, 360.0);
+            units::wrap(world_->truth().relative_rad() * units::kDegPerRad - config_.control.angle_des_deg, 360.0);
         track_sq_ += a * a;
         ++track_n_;
       }
@@ -282,10 +275,10 @@ void Daemon::on_status() {
     std::string err = "n/a";
     if (last_encoder_.valid && last_.estimate.locked) {
       const double period = config_.estimator.mode == estimate::Mode::kPaper ? 180.0 : 360.0;
-      err = fmt::format(
-          "{:+6.2f}°",
-          wrap_deg((last_.estimate.angle_rad - (last_encoder_.body_rad - last_encoder_.disk_rad)) * units::kDegPerRad,
-                   period));
+      err = fmt::format("{:+6.2f}°",
+                        units::wrap((last_.estimate.angle_rad - (last_encoder_.body_rad - last_encoder_.disk_rad)) *
+                                        units::kDegPerRad,
+                                    period));
     }
     fmt::print(
         "[{:7.1f} s] {} {}/{} angle {:+8.2f}° rate {:+8.1f}°/s err vs enc {} events {:7.1f}k/s lat p50 {:6.1f} µs p99 "

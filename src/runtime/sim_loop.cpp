@@ -29,11 +29,6 @@ sim::PlantConfig plant_for(const SimLoopConfig& c) {
   p.seed = p.seed * 0x94D049BB133111EBULL + c.seed;
   return p;
 }
-double wrap(double x, double period) {
-  double r = std::fmod(x + 0.5 * period, period);
-  if (r < 0) r += period;
-  return r - 0.5 * period;
-}
 double initial_alpha(const SimLoopConfig& c, const sim::MotionProfile& profile) {
   const double p0 = profile.at(0.0).angle_rad;
   return c.loop == SimLoopKind::kEstimate ? p0 : c.initial_body_rad - p0;
@@ -227,7 +222,7 @@ SimSummary SimLoop::run(const TickCallback& on_tick, const ProgressCallback& pro
     r.window_size = est.window_size;
     r.true_angle_deg = alpha * units::kDegPerRad;
     r.true_rate_dps = alpha_rate * units::kDegPerRad;
-    r.error_deg = wrap(r.est_angle_deg - r.true_angle_deg, period_deg);
+    r.error_deg = units::wrap(r.est_angle_deg - r.true_angle_deg, period_deg);
     r.angle_des_deg = ref.angle_rad * units::kDegPerRad;
     r.torque_nm = torque;
     r.duty0 = duty[0];

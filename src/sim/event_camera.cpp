@@ -1,6 +1,8 @@
 // src/sim/event_camera.cpp — swept-band event generation for a rotating edge.
 #include "horizon/sim/event_camera.hpp"
 
+#include "event_camera_crossing.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -163,7 +165,6 @@ void EventCamera::substep(double ta, double tb, double beta_a, double beta_b) {
   const double sm = std::sin(bm), cm = std::cos(bm);
   const double w_eval = band_px_;
   const double w_band = band_px_ + 0.5 * r_corner_px_ * std::abs(beta_b - beta_a) + 1e-6;
-  const double refr_s = config_.refractory_us * 1e-6;
   const double dt = tb - ta;
 
   auto visit = [&](int x, int y) {
@@ -174,53 +175,24 @@ void EventCamera::substep(double ta, double tb, double beta_a, double beta_b) {
     if ((s_a > w_eval && s_b > w_eval) || (s_a < -w_eval && s_b < -w_eval)) return;
     ++stats_.pixel_evaluations;
     Pixel& p = pixels_[static_cast<std::size_t>(y) * g.width + x];
-    const double l_a = lut(s_a);
+    // The level follows the edge profile as s moves linearly from s_a to s_b.
+    struct EdgeLevel {
+      const EventCamera& cam;
+      double ta, dt, s_a, s_b;
+      double l_t;  // the level of the last crossing, or at the wake-up
+      double wake(double t, bool later) noexcept {
+        if (later) l_t = cam.lut(s_a + (t - ta) / dt * (s_b - s_a));
+        return l_t;
+      }
+      double crossing(double level) const noexcept {
+        const double ds = s_b - s_a;
+        return std::abs(ds) > 1e-12 ? (cam.s_of_level(level) - s_a) / ds : 0.0;
+      }
+      void crossed(double level) noexcept { l_t = level; }
+    };
     const double l_b = lut(s_b);
-    double t = ta;
-    double l_t = l_a;
-    double s_t = s_a;
-    for (int guard = 0; guard < 64; ++guard) {
-      if (p.pending) {
-        if (p.t_ready >= tb) break;
-        if (p.t_ready > t) {
-          const double f = (p.t_ready - ta) / dt;
-          t = p.t_ready;
-          s_t = s_a + f * (s_b - s_a);
-          l_t = lut(s_t);
-        }
-        p.l_ref = l_t;
-        p.pending = false;
-      }
-      const double diff = l_b - p.l_ref;
-      double level = 0.0;
-      bool on = false;
-      if (diff >= p.c_on) {
-        level = p.l_ref + p.c_on;
-        on = true;
-      } else if (diff <= -p.c_off) {
-        level = p.l_ref - p.c_off;
-      } else {
-        break;
-      }
-      // Crossing position on the edge profile, then time by linear motion of s.
-      double f = 0.0;
-      const double ds = s_b - s_a;
-      if (std::abs(ds) > 1e-12) f = (s_of_level(level) - s_a) / ds;
-      const double t_min_f = (t - ta) / dt;
-      f = std::clamp(f, t_min_f, 1.0);
-      const double tc = ta + f * dt;
-      emit(tc, x, y, on);
-      ++stats_.edge_events;
-      t = tc;
-      s_t = s_a + f * ds;
-      l_t = level;
-      if (refr_s > 0.0) {
-        p.pending = true;
-        p.t_ready = tc + refr_s;
-      } else {
-        p.l_ref = level;
-      }
-    }
+    EdgeLevel edge{*this, ta, dt, s_a, s_b, lut(s_a)};
+    cross(p, x, y, ta, tb, l_b, edge);
   };
 
   if (std::abs(cm) >= std::abs(sm)) {

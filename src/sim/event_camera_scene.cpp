@@ -5,6 +5,8 @@
 
 #include "horizon/sim/event_camera.hpp"
 
+#include "event_camera_crossing.hpp"
+
 namespace horizon::sim {
 
 void EventCamera::advance_scene(double t1_s, double roll_rad, double roll_rate_rad_s) {
@@ -61,42 +63,15 @@ void EventCamera::substep_scene(double ta, double tb, double /*alpha_a*/, double
 }
 
 void EventCamera::cross_linear(Pixel& p, int x, int y, double ta, double tb, double l_a, double l_b) {
-  const double dt = tb - ta;
-  const double refr_s = config_.refractory_us * 1e-6;
-  const double dl = l_b - l_a;
-  double t = ta;
-  for (int guard = 0; guard < 64; ++guard) {
-    if (p.pending) {
-      if (p.t_ready >= tb) break;
-      if (p.t_ready > t) t = p.t_ready;
-      p.l_ref = l_a + dl * (t - ta) / dt;  // the level when the pixel wakes up
-      p.pending = false;
-    }
-    const double diff = l_b - p.l_ref;
-    double level = 0.0;
-    bool on = false;
-    if (diff >= p.c_on) {
-      level = p.l_ref + p.c_on;
-      on = true;
-    } else if (diff <= -p.c_off) {
-      level = p.l_ref - p.c_off;
-    } else {
-      break;
-    }
-    // Crossing time: the log level moves linearly within the sub-step.
-    double f = std::abs(dl) > 1e-12 ? (level - l_a) / dl : 1.0;
-    f = std::clamp(f, (t - ta) / dt, 1.0);
-    const double tc = ta + f * dt;
-    emit(tc, x, y, on);
-    ++stats_.edge_events;
-    t = tc;
-    if (refr_s > 0.0) {
-      p.pending = true;
-      p.t_ready = tc + refr_s;
-    } else {
-      p.l_ref = level;
-    }
-  }
+  // The log level moves linearly within the sub-step.
+  struct LinearLevel {
+    double ta, dt, l_a, dl;
+    double wake(double t, bool) const noexcept { return l_a + dl * (t - ta) / dt; }
+    double crossing(double level) const noexcept { return std::abs(dl) > 1e-12 ? (level - l_a) / dl : 1.0; }
+    void crossed(double) const noexcept {}
+  };
+  LinearLevel linear{ta, tb - ta, l_a, l_b - l_a};
+  cross(p, x, y, ta, tb, l_b, linear);
 }
 
 void EventCamera::emit_hot_pixels(double t1_s) {

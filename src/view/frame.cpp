@@ -23,13 +23,6 @@ void put_u16(std::string& out, long v) {
   put<std::uint16_t>(out, static_cast<std::uint16_t>(std::clamp<long>(v, 0, 65535)));
 }
 
-double wrap_deg(double d, double period) {
-  const double half = period / 2.0;
-  d = std::fmod(d + half, period);
-  if (d < 0) d += period;
-  return d - half;
-}
-
 }  // namespace
 
 double latency_quantile_ns(const std::uint32_t* bins, double q) noexcept {
@@ -155,8 +148,8 @@ bool FrameBuilder::next(const ServerStats& stats, double bytes_per_s, std::strin
   put_f32(out, s.input.estimate.rate_rad_s * units::kDegPerRad);
   put_f32(out, s.input.estimate.meas_valid ? s.input.estimate.meas_angle_rad * units::kDegPerRad : nan);
   put_f32(out, s.input.reference != Reference::kNone ? ref_deg : nan);
-  put_f32(out,
-          s.input.reference != Reference::kNone && s.input.estimate.locked ? wrap_deg(est_deg - ref_deg, 360.0) : nan);
+  put_f32(out, s.input.reference != Reference::kNone && s.input.estimate.locked ? units::wrap(est_deg - ref_deg, 360.0)
+                                                                                : nan);
   put_f32(out, s.tick.duty[0]);
   put_f32(out, s.tick.duty[1]);
   put<std::uint32_t>(out, static_cast<std::uint32_t>(s.input.estimate.votes));

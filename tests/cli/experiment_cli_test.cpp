@@ -22,6 +22,12 @@ using horizon::test::cli::have_matplotlib;
 using horizon::test::cli::Result;
 Result run(const std::string& args) { return horizon::test::cli::horizon_stdout(args); }
 Result run_err(const std::string& args) { return horizon::test::cli::horizon_stderr(args); }
+/// The JSON a command printed (`--json -`); a command that fails ends the test with its output.
+nlohmann::json run_json(const std::string& args) {
+  const Result r = run(args);
+  if (r.code != 0) throw std::runtime_error("horizon " + args + ": exit " + std::to_string(r.code) + "\n" + r.out);
+  return nlohmann::json::parse(r.out);
+}
 
 fs::path temp_dir(const std::string& name) {
   // Per process: several builds of the suite may run at once on one machine.
@@ -38,6 +44,13 @@ void expect_png(const fs::path& p) {
   char sig[8] = {};
   in.read(sig, 8);
   EXPECT_EQ(std::string(sig + 1, 3), "PNG") << p;
+}
+
+/// The figures a command drew into d are PNGs; the test is skipped where /usr/bin/python3 lacks
+/// matplotlib (the command then warns and draws none). Call it last.
+void expect_plots(const fs::path& d, std::initializer_list<const char*> pngs) {
+  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
+  for (const char* png : pngs) expect_png(d / png);
 }
 
 TEST(ExperimentCli, help_lists_every_subcommand) {
@@ -61,10 +74,8 @@ TEST(ExperimentCli, thrust_map_fits_and_writes_config_section) {
       }
     }
   }
-  const Result r =
-      run("experiment thrust-map --json - --data " + (d / "lc.csv").string() + " --out " + (d / "map.toml").string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json("experiment thrust-map --json - --data " + (d / "lc.csv").string() + " --out " +
+                          (d / "map.toml").string());
   EXPECT_NEAR(j["rotor0"]["a"].get<double>(), 2.5, 1e-6);
   EXPECT_NEAR(j["rotor1"]["a"].get<double>(), 3.0, 1e-6);
   EXPECT_NEAR(j["rotor1"]["b"].get<double>(), 0.8, 1e-6);
@@ -101,10 +112,8 @@ void write_lagged_log(const fs::path& p, double lag_s) {
 TEST(ExperimentCli, rmse_speed_on_a_log_recovers_the_lag_and_plots_it) {
   const fs::path d = temp_dir("rmse");
   write_lagged_log(d / "log.csv", 0.008);
-  const Result r =
-      run("experiment rmse-speed --json - --skip-s 0.1 --log-in " + (d / "log.csv").string() + " --plot " + d.string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json("experiment rmse-speed --json - --skip-s 0.1 --log-in " + (d / "log.csv").string() +
+                          " --plot " + d.string());
   EXPECT_NEAR(j["bias"]["delay_ms"].get<double>(), 8.0, 0.3);
   ASSERT_TRUE(j["linear"]["ok"].get<bool>());
   EXPECT_NEAR(j["linear"]["delay_ms"].get<double>(), 8.0, 1.0);
@@ -113,9 +122,7 @@ TEST(ExperimentCli, rmse_speed_on_a_log_recovers_the_lag_and_plots_it) {
   const auto plotted = nlohmann::json::parse(pj);
   EXPECT_EQ(plotted["points"].size(), j["points"].size());
   EXPECT_DOUBLE_EQ(plotted["linear"]["delay_ms"].get<double>(), j["linear"]["delay_ms"].get<double>());
-  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
-  expect_png(d / "rmse_speed.png");
-  expect_png(d / "angle.png");
+  expect_plots(d, {"rmse_speed.png", "angle.png"});
 }
 
 TEST(ExperimentCli, rmse_speed_rejects_a_log_without_truth) {
@@ -139,31 +146,26 @@ TEST(ExperimentCli, rmse_speed_rejects_a_log_without_truth) {
 
 TEST(ExperimentCli, bode_on_a_known_model_recovers_parameters_within_5_percent) {
   const fs::path d = temp_dir("bode");
-  const Result r =
-      run("experiment bode --plant model --model-wn 8 --model-zeta 0.6 --model-t-s 0.02 --model-td-s 0.01 "
-          "--w-min 0.5 --w-max 60 --points 16 --json - --plot " +
-          d.string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json(
+      "experiment bode --plant model --model-wn 8 --model-zeta 0.6 --model-t-s 0.02 --model-td-s 0.01 "
+      "--w-min 0.5 --w-max 60 --points 16 --json - --plot " +
+      d.string());
   const auto& m = j["series"][0]["fit"]["model"];
   EXPECT_NEAR(m["wn_rad_s"].get<double>(), 8.0, 0.4);
   EXPECT_NEAR(m["zeta"].get<double>(), 0.6, 0.03);
   EXPECT_NEAR(m["T_s"].get<double>(), 0.02, 0.001);
   EXPECT_NEAR(m["Td_s"].get<double>(), 0.01, 0.0005);
-  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
-  expect_png(d / "bode.png");
+  expect_plots(d, {"bode.png"});
 }
 
 TEST(ExperimentCli, bode_model_with_a_delayed_second_output_recovers_td_and_the_delay) {
   // The model plant with Td = 2.8 ms and a second output seen through an 11.1 ms
   // delay: the joint fit (K, ωn, ζ, T shared) and the model-free phase slope.
   const fs::path d = temp_dir("bode_joint");
-  const Result r =
-      run("experiment bode --plant model --model-wn 6.69 --model-zeta 0.7 --model-t-s 0.03 --model-td-s 0.0028 "
-          "--model-feedback-delay-s 0.0111 --json - --plot " +
-          d.string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json(
+      "experiment bode --plant model --model-wn 6.69 --model-zeta 0.7 --model-t-s 0.03 --model-td-s 0.0028 "
+      "--model-feedback-delay-s 0.0111 --json - --plot " +
+      d.string());
   const auto& s = j["series"][0];
   EXPECT_NEAR(s["joint_weighted"]["Td_true_s"].get<double>(), 0.0028, 0.05 * 0.0028);
   EXPECT_NEAR(s["joint_weighted"]["Td_difference_s"].get<double>(), 0.0111, 0.05 * 0.0111);
@@ -174,19 +176,16 @@ TEST(ExperimentCli, bode_model_with_a_delayed_second_output_recovers_td_and_the_
     EXPECT_TRUE(p["kept"].get<bool>());
   }
   EXPECT_EQ(s["feedback_output"]["points"].size(), s["points"].size());
-  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
-  expect_png(d / "bode.png");
+  expect_plots(d, {"bode.png"});
 }
 
 TEST(ExperimentCli, bode_seeds_repeats_the_sweep_and_summarises_every_delay) {
   // Three seeds of the model plant (Td 2.8 ms, second output 11.1 ms behind):
   // one summary row per fitted delay, medians at the known values, and the
   // per-seed values really differ (the noise changes with the seed).
-  const Result r =
-      run("experiment bode --plant model --model-wn 6.69 --model-zeta 0.7 --model-t-s 0.03 --model-td-s 0.0028 "
-          "--model-feedback-delay-s 0.0111 --model-noise-deg 0.2 --seeds 3 --seed 7 --json -");
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json(
+      "experiment bode --plant model --model-wn 6.69 --model-zeta 0.7 --model-t-s 0.03 --model-td-s 0.0028 "
+      "--model-feedback-delay-s 0.0111 --model-noise-deg 0.2 --seeds 3 --seed 7 --json -");
   ASSERT_EQ(j["repeat"].size(), 1u);
   const auto& rep = j["repeat"][0];
   EXPECT_EQ(rep["seeds"], nlohmann::json({7, 8, 9}));
@@ -340,9 +339,7 @@ TEST(ExperimentCli, sim_lists_a_speed_bin_of_too_few_ticks_instead_of_its_rmse) 
 }
 
 TEST(ExperimentCli, inertia_from_paper_natural_frequency) {
-  const Result r = run("experiment inertia --wn 6.69 --json -");
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json("experiment inertia --wn 6.69 --json -");
   EXPECT_NEAR(j["inertia_kg_m2"].get<double>(), 0.00788, 0.00001);
   EXPECT_NEAR(j["tau_s"].get<double>(), 0.149, 0.001);
 }
@@ -350,9 +347,7 @@ TEST(ExperimentCli, inertia_from_paper_natural_frequency) {
 TEST(ExperimentCli, inertia_by_the_papers_method_on_the_simulated_pd_loop) {
   // α̇_des = 0 (the default for bode/inertia), encoder feedback, 6 frequencies.
   const fs::path d = temp_dir("inertia");
-  const Result r = run("experiment inertia --w-min 1 --points 6 --quiet --json - --plot " + d.string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json("experiment inertia --w-min 1 --points 6 --quiet --json - --plot " + d.string());
   EXPECT_FALSE(j["bode"]["rate_feedforward"].get<bool>());
   EXPECT_EQ(j["wn_from"], "paper model fit");
   // kp/ωn² alone is biased low by the 30 ms motor lag inside the loop ...
@@ -366,8 +361,7 @@ TEST(ExperimentCli, inertia_by_the_papers_method_on_the_simulated_pd_loop) {
   const auto plotted = nlohmann::json::parse(pj);
   EXPECT_DOUBLE_EQ(plotted["series"][0]["fit"]["model"]["wn_rad_s"].get<double>(), j["wn_rad_s"].get<double>());
   EXPECT_FALSE(plotted["series"][0]["fit_loop"]["rate_feedforward"].get<bool>());
-  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
-  expect_png(d / "inertia_bode.png");
+  expect_plots(d, {"inertia_bode.png"});
 }
 
 TEST(ExperimentCli, paced_host_loop_lags_by_the_worst_case_delivery_delay) {
@@ -383,9 +377,7 @@ TEST(ExperimentCli, paced_host_loop_lags_by_the_worst_case_delivery_delay) {
 
 TEST(ExperimentCli, step_in_simulation_reports_metrics_and_plot) {
   const fs::path d = temp_dir("step");
-  const Result r = run("experiment step --feedback encoder --duration-s 2.5 --quiet --json - --plot " + d.string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j = run_json("experiment step --feedback encoder --duration-s 2.5 --quiet --json - --plot " + d.string());
   ASSERT_EQ(j["runs"].size(), 1u);
   const auto& m = j["runs"][0]["metrics"];
   EXPECT_TRUE(m["rose"].get<bool>());
@@ -394,16 +386,13 @@ TEST(ExperimentCli, step_in_simulation_reports_metrics_and_plot) {
   std::ifstream pj(d / "step.json");
   const auto plotted = nlohmann::json::parse(pj);
   EXPECT_DOUBLE_EQ(plotted["series"][0]["metrics"]["rise_time_s"].get<double>(), m["rise_time_s"].get<double>());
-  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
-  expect_png(d / "step.png");
+  expect_plots(d, {"step.png"});
 }
 
 TEST(ExperimentCli, latency_budget_sums_its_stages) {
   const fs::path d = temp_dir("latency");
-  const Result r =
-      run("experiment latency --rates-dps 300,600,900 --duration-s 0.6 --quiet --json - --plot " + d.string());
-  ASSERT_EQ(r.code, 0) << r.out;
-  const auto j = nlohmann::json::parse(r.out);
+  const auto j =
+      run_json("experiment latency --rates-dps 300,600,900 --duration-s 0.6 --quiet --json - --plot " + d.string());
   const auto& b = j["budgets"][0];
   double sum = 0;
   for (const auto& s : b["stages"]) {
@@ -411,8 +400,7 @@ TEST(ExperimentCli, latency_budget_sums_its_stages) {
   }
   EXPECT_NEAR(sum, b["estimation_budget_ms"].get<double>(), 1e-9);
   EXPECT_GE(b["stages"].size(), 5u);
-  if (!have_matplotlib()) GTEST_SKIP() << "/usr/bin/python3 lacks matplotlib";
-  expect_png(d / "latency.png");
+  expect_plots(d, {"latency.png"});
 }
 
 TEST(ExperimentCli, bad_flags_give_clear_errors) {

@@ -481,14 +481,24 @@ std::string hex(std::uint64_t v) {
 // spoke's centroid is not where it turns), and competitor_votes / ambiguous
 // come from the gated peak when it is not the tracked line (the tracked line:
 // within one ρ bin of the prediction at an angle it took during window_us).
+/// Every configuration of one mode run and hashed, and what the runs covered.
+struct HashRun {
+  std::size_t n = 0;  ///< configurations
+  Coverage cov;
+  std::uint64_t hash = 0;
+};
+HashRun hash_run(Mode mode, bool hold_line = true) {
+  HashRun r;
+  r.hash = mode_hash(mode, r.n, r.cov, hold_line);
+  return r;
+}
+
 constexpr std::uint64_t kPaperHash = 0x9f6f72d2dc9bc360;
 constexpr std::uint64_t kRefinedGatedPeakHash = 0x7d63d26710f3a46f;
 constexpr std::uint64_t kRefinedHash = 0x28ad88d8f2e28e74;
 
 TEST(EstimatorHash, GIVEN_over_100_paper_configurations_WHEN_run_THEN_every_output_bit_is_as_recorded) {
-  std::size_t n = 0;
-  Coverage cov;
-  const std::uint64_t h = mode_hash(Mode::kPaper, n, cov);
+  const auto [n, cov, h] = hash_run(Mode::kPaper);
   EXPECT_GE(n, 100U);
   EXPECT_GT(cov.valid, cov.ticks / 4);
   EXPECT_GT(cov.locked_invalid, cov.ticks / 20);
@@ -498,9 +508,7 @@ TEST(EstimatorHash, GIVEN_over_100_paper_configurations_WHEN_run_THEN_every_outp
 }
 
 TEST(EstimatorHash, GIVEN_over_100_refined_configurations_WHEN_run_THEN_every_output_bit_is_as_recorded) {
-  std::size_t n = 0;
-  Coverage cov;
-  const std::uint64_t h = mode_hash(Mode::kRefined, n, cov);
+  const auto [n, cov, h] = hash_run(Mode::kRefined);
   EXPECT_GE(n, 100U);
   // Every refined path is taken somewhere: gating, the line memory (with a rate
   // from the event times and with the bound), side flips, drops.
@@ -529,9 +537,7 @@ TEST(EstimatorHash, GIVEN_over_100_refined_configurations_WHEN_run_THEN_every_ou
 }
 
 TEST(EstimatorHash, GIVEN_the_refined_configurations_without_hold_line_WHEN_run_THEN_the_gated_peak_outputs_are_kept) {
-  std::size_t n = 0;
-  Coverage cov;
-  const std::uint64_t h = mode_hash(Mode::kRefined, n, cov, false);
+  const auto [n, cov, h] = hash_run(Mode::kRefined, false);
   EXPECT_EQ(cov.tracked + cov.reacquired + cov.switches, 0U);
   EXPECT_EQ(hex(h), hex(kRefinedGatedPeakHash))
       << "the refined gated-peak path changed over " << n << " configurations";

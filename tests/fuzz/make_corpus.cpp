@@ -8,6 +8,7 @@
 #include <lz4frame.h>
 #include <sqlite3.h>
 
+#include <array>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -164,6 +165,15 @@ void h5_attr(hid_t loc, const char* name, std::int32_t v) {
   H5Aclose(a);
   H5Sclose(sp);
 }
+/// Four event columns under `names` (x, y, t, p order) in loc.
+template <class X, class T, class P>
+void h5_events(hid_t loc, const std::array<const char*, 4>& names, hid_t xy_type, const std::vector<X>& x,
+               const std::vector<X>& y, hid_t t_type, const std::vector<T>& t, hid_t p_type, const std::vector<P>& p) {
+  h5_put(loc, names[0], xy_type, x);
+  h5_put(loc, names[1], xy_type, y);
+  h5_put(loc, names[2], t_type, t);
+  h5_put(loc, names[3], p_type, p);
+}
 hid_t h5_create(const fs::path& p) {
   const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
   H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
@@ -189,10 +199,7 @@ void hdf5_seeds(const fs::path& dir) {
   {
     const hid_t f = h5_create(dir / "events_group");
     const hid_t g = H5Gcreate2(f, "events", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    h5_put(g, "x", H5T_NATIVE_UINT16, x);
-    h5_put(g, "y", H5T_NATIVE_UINT16, y);
-    h5_put(g, "t", H5T_NATIVE_INT64, t);
-    h5_put(g, "p", H5T_NATIVE_UINT8, p);
+    h5_events(g, {"x", "y", "t", "p"}, H5T_NATIVE_UINT16, x, y, H5T_NATIVE_INT64, t, H5T_NATIVE_UINT8, p);
     h5_attr(g, "width", 240);
     h5_attr(g, "height", 180);
     h5_put(f, "t_offset", H5T_NATIVE_INT64, std::vector<std::int64_t>{1000});
@@ -201,10 +208,7 @@ void hdf5_seeds(const fs::path& dir) {
   }
   {
     const hid_t f = h5_create(dir / "root_xs_float_seconds");
-    h5_put(f, "xs", H5T_NATIVE_UINT16, x);
-    h5_put(f, "ys", H5T_NATIVE_UINT16, y);
-    h5_put(f, "ts", H5T_NATIVE_DOUBLE, ts);
-    h5_put(f, "ps", H5T_NATIVE_INT8, ps);
+    h5_events(f, {"xs", "ys", "ts", "ps"}, H5T_NATIVE_UINT16, x, y, H5T_NATIVE_DOUBLE, ts, H5T_NATIVE_INT8, ps);
     h5_attr(f, "sensor_width", 240);
     h5_attr(f, "sensor_height", 180);
     H5Fclose(f);

@@ -103,16 +103,18 @@ void dataset(hid_t loc, const char* name, hid_t file_type, hid_t mem_type, const
   H5Sclose(sp);
 }
 
-TEST(Hdf5, dsec_layout_with_uint32_time_and_t_offset) {
-  const auto d = temp_dir();
-  const auto p = d / "dsec.h5";
-  const hid_t f = H5Fcreate(p.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+/// A DSEC-style file: events/{x,y,t,p} (uint16, uint16, t's type, uint8) and the scalar
+/// /t_offset [µs].
+template <class T>
+void dsec_file(const std::filesystem::path& path, const std::vector<std::uint16_t>& x,
+               const std::vector<std::uint16_t>& y, hid_t t_file_type, hid_t t_mem_type, const std::vector<T>& t,
+               const std::vector<std::uint8_t>& p, std::int64_t off) {
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   const hid_t g = H5Gcreate2(f, "events", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  dataset<std::uint16_t>(g, "x", H5T_STD_U16LE, H5T_NATIVE_UINT16, {1, 639, 5});
-  dataset<std::uint16_t>(g, "y", H5T_STD_U16LE, H5T_NATIVE_UINT16, {2, 479, 6});
-  dataset<std::uint32_t>(g, "t", H5T_STD_U32LE, H5T_NATIVE_UINT32, {0, 10, 4000000000u});
-  dataset<std::uint8_t>(g, "p", H5T_STD_U8LE, H5T_NATIVE_UINT8, {1, 0, 1});
-  const std::int64_t off = 1'600'000'000'000'000;
+  dataset<std::uint16_t>(g, "x", H5T_STD_U16LE, H5T_NATIVE_UINT16, x);
+  dataset<std::uint16_t>(g, "y", H5T_STD_U16LE, H5T_NATIVE_UINT16, y);
+  dataset<T>(g, "t", t_file_type, t_mem_type, t);
+  dataset<std::uint8_t>(g, "p", H5T_STD_U8LE, H5T_NATIVE_UINT8, p);
   const hid_t sc = H5Screate(H5S_SCALAR);
   const hid_t ds = H5Dcreate2(f, "t_offset", H5T_STD_I64LE, sc, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   H5Dwrite(ds, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &off);
@@ -120,6 +122,14 @@ TEST(Hdf5, dsec_layout_with_uint32_time_and_t_offset) {
   H5Sclose(sc);
   H5Gclose(g);
   H5Fclose(f);
+}
+
+TEST(Hdf5, dsec_layout_with_uint32_time_and_t_offset) {
+  const auto d = temp_dir();
+  const auto p = d / "dsec.h5";
+  const std::int64_t off = 1'600'000'000'000'000;
+  dsec_file<std::uint32_t>(p, {1, 639, 5}, {2, 479, 6}, H5T_STD_U32LE, H5T_NATIVE_UINT32, {0, 10, 4000000000u},
+                           {1, 0, 1}, off);
   EXPECT_EQ(io::detect_format(p), io::Format::kHdf5);
   auto r = io::open_reader(p);
   EXPECT_EQ(r->info().geometry.width, 640);  // from the largest x and y (no size attributes)
@@ -129,6 +139,22 @@ TEST(Hdf5, dsec_layout_with_uint32_time_and_t_offset) {
   EXPECT_EQ(a.events[0], (Event{off, 1, 2, 1}));
   EXPECT_EQ(a.events[1], (Event{off + 10, 639, 479, 0}));
   EXPECT_EQ(a.events[2], (Event{off + 4000000000ll, 5, 6, 1}));
+}
+
+// Fuzz finding (fuzz_hdf5): t + t_offset past the 64-bit range was a signed overflow. Such a
+// row is counted and dropped; the others are read.
+TEST(Hdf5, a_time_plus_t_offset_beyond_64_bits_is_counted_not_overflowed) {
+  const auto d = temp_dir();
+  const auto p = d / "far.h5";
+  const std::int64_t off = 1000;
+  dsec_file<std::int64_t>(p, {1, 2, 3}, {4, 5, 6}, H5T_STD_I64LE, H5T_NATIVE_INT64, {5, INT64_MAX - 10, 7}, {1, 0, 1},
+                          off);
+  auto r = io::open_reader(p);
+  const auto a = read_all(*r);
+  EXPECT_EQ(r->violations().at("time_out_of_range"), 1u);
+  ASSERT_FALSE(a.events.empty());
+  EXPECT_EQ(a.events[0], (Event{off + 5, 1, 4, 1}));
+  for (const auto& e : a.events) EXPECT_NE(e.x, 2);  // the row past the range is not delivered
 }
 
 TEST(Hdf5, float_seconds_xs_ys_ts_ps_at_the_root_with_polarity_minus_one) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "horizon/events/event.hpp"
 #include "horizon/protocol/davis240c.hpp"
 #include "horizon/protocol/davis_registers.hpp"
 #include "horizon/protocol/davis_wire.hpp"
@@ -17,15 +18,8 @@ namespace pd = horizon::protocol::davis;
 using horizon::protocol::DavisWireDecoder;
 using horizon::protocol::DavisWireEncoder;
 
-namespace {
-struct Ev {
-  std::int64_t t_us = 0;
-  std::int16_t x = 0;
-  std::int16_t y = 0;
-  std::uint8_t polarity = 0;
-  friend bool operator==(const Ev&, const Ev&) = default;
-};
-}  // namespace
+// The decoder is a template over the event type; the tests decode into horizon's own.
+using Ev = horizon::events::Event;
 
 TEST(DavisRegisters, multi_write_records_are_six_bytes_big_endian_and_round_trip) {
   const std::array<pd::ParamWrite, 2> pulse{

@@ -1,6 +1,7 @@
 // Tests for the DAVIS USB word codec (the DAVIS and the DVXplorer formats): built from raw words with tiny helpers.
 #include "horizon/protocol/davis_wire.hpp"
 
+#include "horizon/events/event.hpp"
 #include "horizon/protocol/dvxplorer.hpp"
 
 #include <gtest/gtest.h>
@@ -19,13 +20,8 @@ using horizon::protocol::WireImuSample;
 using horizon::protocol::WireViolation;
 namespace wire = horizon::protocol::wire;
 
-struct Ev {
-  std::int64_t t_us = 0;
-  std::int16_t x = 0;
-  std::int16_t y = 0;
-  std::uint8_t polarity = 0;
-  friend bool operator==(const Ev&, const Ev&) = default;
-};
+// The decoder is a template over the event type; the tests decode into horizon's own.
+using Ev = horizon::events::Event;
 
 // Byte builder: words → little-endian bytes.
 struct Words {

@@ -26,6 +26,15 @@
 namespace horizon::runtime {
 namespace {
 
+/// The trace file of one test, in the temporary directory; removed at the end of the test.
+struct TraceFile {
+  std::filesystem::path path;
+  explicit TraceFile(const std::string& tag)
+      : path(std::filesystem::temp_directory_path() /
+             ("horizon_daemon_" + tag + "_" + std::to_string(::getpid()) + ".json")) {}
+  ~TraceFile() { std::filesystem::remove(path); }
+};
+
 DaemonConfig sim_config(double duration_s) {
   DaemonConfig c = parse_config("", "");
   c.daemon.duration_s = duration_s;
@@ -33,6 +42,20 @@ DaemonConfig sim_config(double duration_s) {
   c.rt.enabled = false;
   return c;
 }
+
+/// The simulated daemon writing its trace to `trace`.
+DaemonConfig sim_config(double duration_s, const TraceFile& trace) {
+  DaemonConfig c = sim_config(duration_s);
+  c.trace.file = trace.path.string();
+  return c;
+}
+
+/// A daemon on its own reactor, its status line off.
+struct QuietDaemon {
+  Reactor reactor;
+  Daemon daemon;
+  explicit QuietDaemon(const DaemonConfig& c) : daemon(c, reactor) { daemon.set_status_output(false); }
+};
 
 // A notify socket as systemd gives a Type=notify service with WatchdogSec: the daemon says
 // READY=1, pings WATCHDOG=1 every half period while its tick runs, and STOPPING=1 at the end.
@@ -68,10 +91,8 @@ TEST(Daemon, systemd_watchdog_pings_at_half_the_period_while_running_and_ends_wi
   ::setenv("WATCHDOG_PID", std::to_string(::getpid()).c_str(), 1);
   int exit_code = -1;
   {
-    Reactor r;
-    Daemon d(sim_config(0.6), r);
-    d.set_status_output(false);
-    exit_code = d.run();
+    QuietDaemon q(sim_config(0.6));
+    exit_code = q.daemon.run();
   }
   ::unsetenv("NOTIFY_SOCKET");
   ::unsetenv("WATCHDOG_USEC");
@@ -89,10 +110,8 @@ TEST(Daemon, systemd_watchdog_pings_at_half_the_period_while_running_and_ends_wi
 }
 
 TEST(Daemon, simulated_closed_loop_runs_locks_and_stops_cleanly) {
-  DaemonConfig c = sim_config(1.5);
-  Reactor r;
-  Daemon d(c, r);
-  d.set_status_output(false);
+  QuietDaemon q(sim_config(1.5));
+  Daemon& d = q.daemon;
   EXPECT_EQ(d.run(), 0);
   const auto& s = d.summary();
   EXPECT_EQ(s.stop, StopReason::kDuration);
@@ -113,69 +132,52 @@ TEST(Daemon, simulated_closed_loop_runs_locks_and_stops_cleanly) {
 }
 
 TEST(Daemon, trace_file_has_every_hot_path_stage_and_a_budget) {
-  DaemonConfig c = sim_config(0.8);
+  const TraceFile trace("trace");
+  DaemonConfig c = sim_config(0.8, trace);
   c.daemon.trigger = Trigger::kPacket;
-  const auto path =
-      std::filesystem::temp_directory_path() / ("horizon_daemon_trace_" + std::to_string(::getpid()) + ".json");
-  c.trace.file = path.string();
-  Reactor r;
-  Daemon d(c, r);
-  d.set_status_output(false);
-  ASSERT_EQ(d.run(), 0);
-  const auto spans = read_chrome_trace(path);
+  QuietDaemon q(c);
+  ASSERT_EQ(q.daemon.run(), 0);
+  const auto spans = read_chrome_trace(trace.path);
   const LatencyBudget b = compute_budget(spans);
   for (Stage st : {Stage::kUsbComplete, Stage::kDecode, Stage::kWindowHough, Stage::kTickWake, Stage::kPeakKalman,
                    Stage::kPdAlloc, Stage::kEncoderRead})
     EXPECT_GT(b.stages[static_cast<std::size_t>(st)].count, 0U) << stage_name(st);
   EXPECT_GT(b.packets, 100U);
   EXPECT_TRUE(b.mapping_valid);
-  std::filesystem::remove(path);
 }
 
 TEST(Daemon, sigint_mid_run_stops_cleanly_with_valid_trace) {
-  DaemonConfig c = sim_config(30.0);
-  const auto path =
-      std::filesystem::temp_directory_path() / ("horizon_daemon_sigint_" + std::to_string(::getpid()) + ".json");
-  c.trace.file = path.string();
-  Reactor r;
-  Daemon d(c, r);
-  d.set_status_output(false);
+  const TraceFile trace("sigint");
+  QuietDaemon q(sim_config(30.0, trace));
   std::thread killer([] {
     std::this_thread::sleep_for(std::chrono::milliseconds(600));
     ::kill(::getpid(), SIGINT);
   });
-  const int rc = d.run();
+  const int rc = q.daemon.run();
   killer.join();
   EXPECT_EQ(rc, 0);
-  EXPECT_EQ(d.summary().stop_reason, "SIGINT");
-  EXPECT_LT(d.summary().wall_s, 10.0);
-  std::ifstream in(path);
+  EXPECT_EQ(q.daemon.summary().stop_reason, "SIGINT");
+  EXPECT_LT(q.daemon.summary().wall_s, 10.0);
+  std::ifstream in(trace.path);
   ASSERT_TRUE(in.good());
   const auto j = nlohmann::json::parse(in);
   EXPECT_GT(j["traceEvents"].size(), 100U);
-  std::filesystem::remove(path);
 }
 
 TEST(Daemon, sigusr1_dumps_the_trace_without_stopping) {
-  DaemonConfig c = sim_config(1.2);
-  const auto path =
-      std::filesystem::temp_directory_path() / ("horizon_daemon_usr1_" + std::to_string(::getpid()) + ".json");
-  c.trace.file = path.string();
-  Reactor r;
-  Daemon d(c, r);
-  d.set_status_output(false);
+  const TraceFile trace("usr1");
+  QuietDaemon q(sim_config(1.2, trace));
   std::atomic<bool> existed_mid_run{false};
   std::thread poker([&] {
     std::this_thread::sleep_for(std::chrono::milliseconds(400));
     ::kill(::getpid(), SIGUSR1);
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    existed_mid_run = std::filesystem::exists(path);
+    existed_mid_run = std::filesystem::exists(trace.path);
   });
-  EXPECT_EQ(d.run(), 0);
+  EXPECT_EQ(q.daemon.run(), 0);
   poker.join();
   EXPECT_TRUE(existed_mid_run.load());
-  EXPECT_EQ(d.summary().stop_reason, "duration reached");
-  std::filesystem::remove(path);
+  EXPECT_EQ(q.daemon.summary().stop_reason, "duration reached");
 }
 
 TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
@@ -188,9 +190,8 @@ TEST(Daemon, no_allocation_on_the_tick_path_after_start_up) {
   DaemonConfig c = sim_config(30.0);
   c.motors = SinkKind::kUart;
   c.uart.device = pty.name();
-  Reactor r;
-  Daemon d(c, r);
-  d.set_status_output(false);
+  QuietDaemon q(c);
+  Daemon& d = q.daemon;
   std::uint64_t ticks = 0, counted_ticks = 0;
   bool stop_asked = false;
   d.set_tick_probe([&](bool entering) {

@@ -17,6 +17,7 @@
 #include "horizon/events/event.hpp"
 #include "horizon/events/sensor_geometry.hpp"
 #include "horizon/io/event_reader.hpp"
+#include "horizon/io/file_sink.hpp"
 
 namespace horizon::io {
 
@@ -60,15 +61,13 @@ class Aedat4Writer {
   void write_side_packets();
   void emit(std::int32_t stream, std::size_t elements, std::int64_t t0, std::int64_t t1);
   void put(const void* p, std::size_t n);
-  std::string path_;
-  std::FILE* f_ = nullptr;
+  FileSink f_;
   Aedat4WriterOptions options_;
   std::vector<events::Event> pending_;
   std::vector<ImuSample> pending_imu_;
   std::vector<TriggerEvent> pending_trig_;
   std::vector<std::byte> fb_, packed_;
   std::vector<TableEntry> table_;
-  std::uint64_t offset_ = 0;
   std::uint64_t patch_at_ = 0;
   std::uint64_t events_ = 0;
 };

@@ -21,6 +21,7 @@
 #include "horizon/events/time.hpp"
 #include "horizon/io/byte_source.hpp"
 #include "horizon/io/event_reader.hpp"
+#include "horizon/io/file_sink.hpp"
 
 namespace horizon::io {
 
@@ -84,13 +85,11 @@ class CaptureWriter {
     std::uint32_t transfers;
   };
   void write_raw(const void* p, std::size_t n);
-  std::string path_;
-  std::FILE* f_ = nullptr;
+  FileSink f_;
   CaptureWriterOptions options_;
   std::vector<std::byte> chunk_, packed_;
   std::uint32_t chunk_transfers_ = 0;
   std::int64_t chunk_first_ = 0, chunk_last_ = 0;
-  std::uint64_t offset_ = 0;
   std::uint64_t transfers_ = 0;
   std::vector<IndexEntry> index_;
 };

@@ -132,6 +132,14 @@ constexpr std::uint16_t coarse_fine_bias(int coarse, int fine, bool n_type, bool
   v |= (static_cast<unsigned>(coarse) & 0x7U) << 12;
   return static_cast<std::uint16_t>(v);
 }
+/// The coarse-fine forms the model tables use: an N-type or P-type bias, an N-type cascode,
+/// and an N-type bias switched off.
+constexpr std::uint16_t n_bias(int coarse, int fine) noexcept { return coarse_fine_bias(coarse, fine, true); }
+constexpr std::uint16_t p_bias(int coarse, int fine) noexcept { return coarse_fine_bias(coarse, fine, false); }
+constexpr std::uint16_t n_cascode(int coarse, int fine) noexcept { return coarse_fine_bias(coarse, fine, true, false); }
+constexpr std::uint16_t n_off(int coarse, int fine) noexcept {
+  return coarse_fine_bias(coarse, fine, true, true, false);
+}
 /// Shifted-source bias in mode SHIFTED_SOURCE (bits 1..0 = 0), level SPLIT_GATE (bits 3..2 = 0):
 /// reference 0..63 at bits 9..4, regulator 0..63 at bits 15..10.
 constexpr std::uint16_t shifted_source_bias(int ref, int reg) noexcept {
@@ -252,6 +260,36 @@ struct NamedRegister {
   std::uint8_t param;
   std::uint32_t value;
 };
+
+/// The chip configuration registers of module 5 that the DAVIS240C and the DAVIS346 share, with
+/// the same parameter numbers and defaults (docs/davis-protocol.md): the multiplexers, the
+/// calibration neuron and test pixel resets, AERnArow and UseAOut. Each model's table starts
+/// with these.
+inline constexpr std::array<NamedRegister, 13> kSharedChipConfig{{
+    {"DigitalMux0", 128, 0},
+    {"DigitalMux1", 129, 0},
+    {"DigitalMux2", 130, 0},
+    {"DigitalMux3", 131, 0},
+    {"AnalogMux0", 132, 0},
+    {"AnalogMux1", 133, 0},
+    {"AnalogMux2", 134, 0},
+    {"BiasMux0", 135, 0},
+    {"ResetCalibNeuron", 136, 1},
+    {"TypeNCalibNeuron", 137, 0},
+    {"ResetTestPixel", 138, 1},
+    {"AERnArow", 140, 0},
+    {"UseAOut", 141, 0},
+}};
+
+/// `shared` followed by `own`: a model's register table built from the shared part.
+template <std::size_t N, std::size_t M>
+constexpr std::array<NamedRegister, N + M> joined(const std::array<NamedRegister, N>& shared,
+                                                  const std::array<NamedRegister, M>& own) noexcept {
+  std::array<NamedRegister, N + M> out{};
+  for (std::size_t i = 0; i < N; ++i) out[i] = shared[i];
+  for (std::size_t i = 0; i < M; ++i) out[N + i] = own[i];
+  return out;
+}
 
 /// What differs between DAVIS models on the same FPGA logic: the chip, its array, its biases
 /// and chip configuration (written in table order, biases first).

@@ -96,6 +96,10 @@ class EventCamera {
   void substep_scene(double ta, double tb, double alpha_a, double alpha_b);
   /// Crossings of one pixel whose log level goes linearly from l_a (ta) to l_b (tb).
   void cross_linear(Pixel& p, int x, int y, double ta, double tb, double l_a, double l_b);
+  /// Crossings of one pixel whose log level reaches l_b at tb, moving as `level` says
+  /// (src/sim/event_camera_crossing.hpp).
+  template <typename Profile>
+  void cross(Pixel& p, int x, int y, double ta, double tb, double l_b, Profile& level);
   void advance_ideal(double t1_s, double roll_rad, double roll_rate_rad_s);
   void advance_scene(double t1_s, double roll_rad, double roll_rate_rad_s);
   void emit_noise(double t1_s);
