@@ -14,13 +14,21 @@ DelayedFlightController::DelayedFlightController(const FlightControllerConfig& c
 }
 
 void DelayedFlightController::command(std::int64_t t_us, const protocol::MotorCommand& cmd) {
-  queue_.push_back(Pending{static_cast<double>(t_us) + delay_us(), cmd});
+  if (size_ == ring_.size()) {  // never in practice: see the header
+    std::vector<Pending> bigger(2 * ring_.size());
+    for (std::size_t i = 0; i < size_; ++i) bigger[i] = ring_[(head_ + i) % ring_.size()];
+    ring_.swap(bigger);
+    head_ = 0;
+  }
+  ring_[(head_ + size_) % ring_.size()] = Pending{static_cast<double>(t_us) + delay_us(), cmd};
+  ++size_;
 }
 
 protocol::MotorCommand DelayedFlightController::output(std::int64_t t_us) {
-  while (!queue_.empty() && queue_.front().apply_us <= static_cast<double>(t_us)) {
-    current_ = queue_.front().cmd;
-    queue_.pop_front();
+  while (size_ > 0 && ring_[head_].apply_us <= static_cast<double>(t_us)) {
+    current_ = ring_[head_].cmd;
+    head_ = (head_ + 1) % ring_.size();
+    --size_;
   }
   return current_;
 }

@@ -358,3 +358,20 @@ TEST(DelayedFlightController, applies_commands_after_the_delay) {
   EXPECT_TRUE(fc.output(1250).armed);
   EXPECT_FLOAT_EQ(fc.output(1300).duty[0], 0.3F);
 }
+
+// The queue of commands in flight: in order, the newest one due wins, and 200 commands in flight
+// (more than the ring's first 64 slots) all come out, in order.
+TEST(DelayedFlightController, keeps_every_command_in_flight_in_order) {
+  DelayedFlightController fc(FlightControllerConfig{100.0, 150.0});
+  for (int round = 0; round < 3; ++round) {
+    const std::int64_t t0 = round * 100'000;
+    for (int i = 0; i < 200; ++i) {
+      protocol::MotorCommand c;
+      c.duty[0] = static_cast<float>(i);
+      c.armed = true;
+      fc.command(t0 + i, c);
+    }
+    for (int i = 0; i < 200; ++i) EXPECT_FLOAT_EQ(fc.output(t0 + 250 + i).duty[0], static_cast<float>(i)) << i;
+    EXPECT_FLOAT_EQ(fc.output(t0 + 10'000).duty[0], 199.0F);
+  }
+}

@@ -5,7 +5,12 @@
 // helpers, such as umockdev's emulation thread, allocate freely on other threads) or for
 // every thread. Replacement allocation functions exist once per program, so include this
 // header in exactly one source file of a test executable (a second one fails to link).
+// With HORIZON_ALLOC_BACKTRACE=1 in the environment, each counted allocation also writes its
+// call stack to stderr (the frames are named with the executable's symbols; see addr2line).
 #pragma once
+
+#include <execinfo.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cstdint>
@@ -26,9 +31,28 @@ inline void count_every_thread(bool on) noexcept { g_every_thread.store(on, std:
 inline std::uint64_t counted() noexcept { return g_counted.load(std::memory_order_relaxed); }
 inline void reset() noexcept { g_counted.store(0, std::memory_order_relaxed); }
 
+/// Whether HORIZON_ALLOC_BACKTRACE asks for the stacks (read once; backtrace() is loaded then,
+/// so that its own first-call allocation is not counted).
+inline bool backtraces() noexcept {
+  static const bool on = [] {
+    const char* v = std::getenv("HORIZON_ALLOC_BACKTRACE");
+    void* frame[1];
+    if (v && *v == '1') ::backtrace(frame, 1);
+    return v && *v == '1';
+  }();
+  return on;
+}
+
 inline void note() noexcept {
-  if (t_this_thread || g_every_thread.load(std::memory_order_relaxed))
-    g_counted.fetch_add(1, std::memory_order_relaxed);
+  if (!(t_this_thread || g_every_thread.load(std::memory_order_relaxed))) return;
+  g_counted.fetch_add(1, std::memory_order_relaxed);
+  if (backtraces()) {
+    void* frames[48];
+    const int n = ::backtrace(frames, 48);
+    static const char head[] = "allocation counted at:\n";
+    (void)!::write(2, head, sizeof head - 1);
+    ::backtrace_symbols_fd(frames, n, 2);
+  }
 }
 
 }  // namespace horizon::test::allocations

@@ -8,7 +8,7 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
+#include <vector>
 
 #include "horizon/protocol/motor_command.hpp"
 #include "horizon/sim/dualcopter_plant.hpp"
@@ -52,8 +52,13 @@ class DelayedFlightController final : public FlightControllerModel {
     double apply_us;
     protocol::MotorCommand cmd;
   };
+  // The commands not applied yet, oldest first: a ring whose slots are made at construction
+  // (a std::deque allocates a block every few commands, which the daemon's tick must not).
+  // A handful are ever in flight (the delay is a few hundred µs, commands come at ≤ 4 kHz);
+  // a full ring doubles.
+  std::vector<Pending> ring_ = std::vector<Pending>(64);
+  std::size_t head_ = 0, size_ = 0;
   FlightControllerConfig config_;
-  std::deque<Pending> queue_;
   protocol::MotorCommand current_{};
 };
 
