@@ -9,6 +9,7 @@
 // chunked (batch_events rows per dataset per call): constant memory.
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <optional>
 
@@ -28,6 +29,22 @@ Id open_dataset(hid_t loc, const char* name) {
   if (H5Oget_info_by_name(loc, name, &oi, H5P_DEFAULT) < 0 || oi.type != H5O_TYPE_DATASET) return {};
   return Id(H5Dopen2(loc, name, H5P_DEFAULT), H5Dclose);
 }
+
+// Bytes in one chunk of a chunked dataset (0 if it is not chunked).
+std::uint64_t chunk_bytes(hid_t ds) {
+  Id pl(H5Dget_create_plist(ds), H5Pclose);
+  if (!pl || H5Pget_layout(pl) != H5D_CHUNKED) return 0;
+  hsize_t dims[H5S_MAX_RANK] = {};
+  const int rank = H5Pget_chunk(pl, H5S_MAX_RANK, dims);
+  Id type(H5Dget_type(ds), H5Tclose);
+  long double bytes = type ? static_cast<long double>(H5Tget_size(type)) : 0.0L;
+  for (int i = 0; i < rank; ++i) bytes *= static_cast<long double>(dims[i]);
+  return bytes > 1e18L ? UINT64_MAX : static_cast<std::uint64_t>(bytes);
+}
+
+// The largest chunk horizon reads. libhdf5 holds a whole chunk in memory to read any row of it,
+// and fills one that was never written; tools write chunks of a few kB to a few MB.
+constexpr std::uint64_t kMaxChunkBytes = 256ULL << 20;
 
 // 1-D length (or rows of a 2-D dataset); -1 if not a simple 1-D/2-D dataspace.
 std::int64_t rows(hid_t ds, int want_rank = 1, hsize_t want_cols = 0) {
@@ -135,6 +152,20 @@ class Hdf5Reader final : public ReaderBase {
  private:
   [[noreturn]] void header_error(const std::string& what) const { ReaderBase::header_error(0, what); }
 
+  /// The dataset `name` under loc (none if absent), refused when its chunks are too large to read.
+  Id dataset(hid_t loc, const char* name) const {
+    Id ds = open_dataset(loc, name);
+    if (ds) {
+      if (const std::uint64_t b = chunk_bytes(ds); b > kMaxChunkBytes) {
+        char path[256] = {};
+        if (H5Iget_name(ds, path, sizeof path) <= 0) std::snprintf(path, sizeof path, "%s", name);
+        header_error("datasets whose chunks hold at most 256 MiB: " + std::string(path) + " has chunks of " +
+                     std::to_string(b) + " bytes");
+      }
+    }
+    return ds;
+  }
+
   void open_file() {
     const auto path = src_->path();
     if (!path.empty()) {
@@ -153,7 +184,7 @@ class Hdf5Reader final : public ReaderBase {
   void find_layout() {
     names();
     if (has_link(file_, "CD") && has_link(file_, "CD/events")) {
-      cd_ = open_dataset(file_, "CD/events");
+      cd_ = dataset(file_, "CD/events");
       if (!cd_) header_error("a dataset /CD/events (Prophesee layout)");
       if (uses_filter(cd_, kEcfFilter) && H5Zfilter_avail(kEcfFilter) <= 0)
         header_error(
@@ -177,8 +208,7 @@ class Hdf5Reader final : public ReaderBase {
       if (!grp) continue;
       const char* names[2][4] = {{"x", "y", "t", "p"}, {"xs", "ys", "ts", "ps"}};
       for (const auto& nm : names) {
-        Id x = open_dataset(grp, nm[0]), y = open_dataset(grp, nm[1]), t = open_dataset(grp, nm[2]),
-           p = open_dataset(grp, nm[3]);
+        Id x = dataset(grp, nm[0]), y = dataset(grp, nm[1]), t = dataset(grp, nm[2]), p = dataset(grp, nm[3]);
         if (!x || !y || !t || !p) continue;
         const auto n = rows(x);
         if (n < 0 || rows(y) != n || rows(t) != n || rows(p) != n)
@@ -193,7 +223,7 @@ class Hdf5Reader final : public ReaderBase {
         p_ = std::move(p);
         info_.attributes["layout"] = std::string(g == std::string("/") ? "" : "events/") + "{" + nm[0] + "," + nm[1] +
                                      "," + nm[2] + "," + nm[3] + "}" + (t_seconds_ ? " (t in s)" : " (t in us)");
-        if (auto off = open_dataset(file_, "t_offset")) {
+        if (auto off = dataset(file_, "t_offset")) {
           std::int64_t v = 0;
           Id sp(H5Dget_space(off), H5Sclose);
           if (sp && H5Sget_simple_extent_npoints(sp) == 1 &&
@@ -255,10 +285,10 @@ class Hdf5Reader final : public ReaderBase {
 
   void open_side() {
     if (has_link(file_, "imu")) {
-      imu_.t = open_dataset(file_, "imu/t");
-      imu_.a = open_dataset(file_, "imu/accel");
-      imu_.b = open_dataset(file_, "imu/gyro");
-      imu_.c = open_dataset(file_, "imu/temperature");
+      imu_.t = dataset(file_, "imu/t");
+      imu_.a = dataset(file_, "imu/accel");
+      imu_.b = dataset(file_, "imu/gyro");
+      imu_.c = dataset(file_, "imu/temperature");
       imu_.imu = true;
       const auto n = imu_.t ? rows(imu_.t) : -1;
       if (n < 0 || !imu_.a || rows(imu_.a, 2, 3) != n || !imu_.b || rows(imu_.b, 2, 3) != n ||
@@ -267,9 +297,9 @@ class Hdf5Reader final : public ReaderBase {
       imu_.total = static_cast<std::uint64_t>(n);
     }
     if (has_link(file_, "triggers")) {
-      trig_.t = open_dataset(file_, "triggers/t");
-      trig_.a = open_dataset(file_, "triggers/channel");
-      trig_.b = open_dataset(file_, "triggers/edge");
+      trig_.t = dataset(file_, "triggers/t");
+      trig_.a = dataset(file_, "triggers/channel");
+      trig_.b = dataset(file_, "triggers/edge");
       const auto n = trig_.t ? rows(trig_.t) : -1;
       if (n < 0 || !trig_.a || rows(trig_.a) != n || !trig_.b || rows(trig_.b) != n)
         header_error("a /triggers group of t, channel and edge, one length");

@@ -157,6 +157,36 @@ TEST(Hdf5, a_time_plus_t_offset_beyond_64_bits_is_counted_not_overflowed) {
   for (const auto& e : a.events) EXPECT_NE(e.x, 2);  // the row past the range is not delivered
 }
 
+// Fuzz finding (fuzz_hdf5, a timeout): a dataset declaring chunks of 1.2 GB made libhdf5 fill a
+// whole chunk for each read. Chunks above 256 MiB are refused when the file is opened.
+TEST(Hdf5, chunks_larger_than_256_mib_are_refused_naming_the_dataset) {
+  const auto d = temp_dir();
+  const auto p = d / "huge_chunks.h5";
+  dsec_file<std::int64_t>(p, {1, 2}, {3, 4}, H5T_STD_I64LE, H5T_NATIVE_INT64, {5, 6}, {1, 0}, 0);
+  const hid_t f = H5Fopen(p.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  const hid_t g = H5Gcreate2(f, "triggers", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hsize_t dims[1] = {2}, maxdims[1] = {H5S_UNLIMITED}, chunk[1] = {40'000'000};  // 320 MB of int64
+  const hid_t sp = H5Screate_simple(1, dims, maxdims);
+  const hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(pl, 1, chunk);
+  for (const char* name : {"t", "channel", "edge"}) {
+    const hid_t ds = H5Dcreate2(g, name, H5T_STD_I64LE, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
+    H5Dclose(ds);
+  }
+  H5Pclose(pl);
+  H5Sclose(sp);
+  H5Gclose(g);
+  H5Fclose(f);
+  try {
+    auto r = io::open_reader(p);
+    FAIL() << "a 320 MB chunk was accepted";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("256 MiB"), std::string::npos) << what;
+    EXPECT_NE(what.find("/triggers/t has chunks of 320000000 bytes"), std::string::npos) << what;
+  }
+}
+
 TEST(Hdf5, float_seconds_xs_ys_ts_ps_at_the_root_with_polarity_minus_one) {
   const auto d = temp_dir();
   const auto p = d / "f.h5";
