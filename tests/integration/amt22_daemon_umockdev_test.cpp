@@ -42,6 +42,7 @@
 #include "horizon/runtime/trace.hpp"
 #include "horizon/runtime/trace_export.hpp"
 #include "horizon/units.hpp"
+#include "motor_frame_reader.hpp"
 #include "process_util.hpp"
 #include "umockdev_amt22.hpp"
 
@@ -180,30 +181,13 @@ class Amt22Daemon : public ::testing::Test {
       return r;
     }
     std::mutex mu;
-    std::atomic<bool> stop{false};
-    std::thread fc([&] {
-      protocol::FrameParser<protocol::MotorFrameCodec> parser;
-      std::uint8_t buf[4096];
-      while (!stop) {
-        pollfd p{pty_.master, POLLIN, 0};
-        if (::poll(&p, 1, 20) <= 0) continue;
-        const ssize_t n = ::read(pty_.master, buf, sizeof buf);
-        if (n <= 0) {
-          if ((p.revents & POLLHUP) != 0) std::this_thread::sleep_for(std::chrono::milliseconds(1));  // no writer yet
-          continue;
-        }
-        const std::int64_t now = monotonic_ns();
-        std::lock_guard<std::mutex> lock(mu);
-        parser.feed(std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)),
-                    [&](const protocol::MotorFrame& f) {
-                      protocol::MotorCommand cmd;
-                      cmd.armed = f.arm && !f.command;
-                      cmd.duty[0] = protocol::dshot_duty_from_value(f.value[0]);
-                      cmd.duty[1] = protocol::dshot_duty_from_value(f.value[1]);
-                      if (rig_) rig_->command(cmd, now);
-                      r.frames.push_back({now, cmd.armed});
-                    });
-      }
+    MotorFrameReader fc(pty_.master, mu, [&](const protocol::MotorFrame& f, std::int64_t now) {
+      protocol::MotorCommand cmd;
+      cmd.armed = f.arm && !f.command;
+      cmd.duty[0] = protocol::dshot_duty_from_value(f.value[0]);
+      cmd.duty[1] = protocol::dshot_duty_from_value(f.value[1]);
+      if (rig_) rig_->command(cmd, now);
+      r.frames.push_back({now, cmd.armed});
     });
     bool scripted = static_cast<bool>(script);
     const std::int64_t deadline = r.spawn_ns + static_cast<std::int64_t>(timeout_s * 1e9);
@@ -225,8 +209,7 @@ class Amt22Daemon : public ::testing::Test {
         break;
       }
     }
-    stop = true;
-    fc.join();
+    fc.stop();
     r.err = slurp(dir_ / "err.txt");
     r.out = slurp(dir_ / "out.txt");
     if (fs::exists(json)) r.summary = nlohmann::json::parse(slurp(json));

@@ -35,7 +35,9 @@
 #include "horizon/protocol/motor_frame.hpp"
 #include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/reactor.hpp"
+#include "motor_frame_reader.hpp"
 #include "process_util.hpp"
+#include "umockdev_davis.hpp"
 #include "umockdev_usb.hpp"
 
 namespace horizon::test {
@@ -73,21 +75,10 @@ class DavisDaemon : public ::testing::Test {
     fs::create_directories(dir_);
     uart_ = dir_ / "fc-uart";  // outside /dev: see docs/umockdev.md, "Real devices under the preload"
     fs::create_symlink(pty_.slave_name, uart_);
-    make(davis240c_model(), "EMU00240", events_);
-  }
-  void make(const EmulatedDavisModel& model, const std::string& serial, const std::vector<events::Event>& events) {
-    dev_.reset();
-    davis_.reset();
-    tb_.reset();  // one testbed at a time
-    tb_ = std::make_unique<UmockdevTestbed>();
-    davis_ = std::make_unique<EmulatedDavis>(model, serial, events);
-    dev_ = std::make_unique<UmockdevUsbDevice>(*tb_, *davis_, davis_->identity(), 1, 2);
-    dev_->plug();
+    rig_.plug(davis240c_model(), "EMU00240", events_);
   }
   void TearDown() override {
-    dev_.reset();
-    davis_.reset();
-    tb_.reset();
+    rig_.reset();
     if (!dir_.empty()) fs::remove_all(dir_);
   }
 
@@ -113,25 +104,8 @@ class DavisDaemon : public ::testing::Test {
       return r;
     }
     std::mutex mu;
-    std::atomic<bool> stop{false};
-    std::thread fc([&] {
-      protocol::FrameParser<protocol::MotorFrameCodec> parser;
-      std::uint8_t buf[4096];
-      while (!stop) {
-        pollfd p{pty_.master, POLLIN, 0};
-        if (::poll(&p, 1, 20) <= 0) continue;
-        const ssize_t n = ::read(pty_.master, buf, sizeof buf);
-        if (n <= 0) {
-          std::this_thread::sleep_for(std::chrono::milliseconds(1));
-          continue;
-        }
-        const std::int64_t now = monotonic_ns();
-        const std::lock_guard lock(mu);
-        parser.feed(std::span<const std::uint8_t>(buf, static_cast<std::size_t>(n)),
-                    [&](const protocol::MotorFrame& f) {
-                      r.frames.push_back({now, f.arm && !f.command});
-                    });
-      }
+    MotorFrameReader fc(pty_.master, mu, [&](const protocol::MotorFrame& f, std::int64_t now) {
+      r.frames.push_back({now, f.arm && !f.command});
     });
     while (true) {
       std::this_thread::sleep_for(std::chrono::milliseconds(1));
@@ -148,8 +122,7 @@ class DavisDaemon : public ::testing::Test {
         break;
       }
     }
-    stop = true;
-    fc.join();
+    fc.stop();
     r.err = slurp(dir_ / "err.txt");
     if (fs::exists(json)) r.summary = nlohmann::json::parse(slurp(json), nullptr, false);
     const pid_t tp =
@@ -172,9 +145,7 @@ class DavisDaemon : public ::testing::Test {
   std::vector<events::Event> events_;
   Pty pty_;
   fs::path dir_, uart_;
-  std::unique_ptr<UmockdevTestbed> tb_;
-  std::unique_ptr<EmulatedDavis> davis_;
-  std::unique_ptr<UmockdevUsbDevice> dev_;
+  EmulatedDavisRig rig_;
 };
 
 struct TriggerCase {
@@ -193,13 +164,13 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
   if (model == "DAVIS346B") {
     const auto ev = read_recording_events(recording_346_path().string());
     if (ev.empty()) GTEST_SKIP() << recording_346_path() << " absent (shared data)";
-    make(davis346b_model(), "EMU00346", ev);
+    rig_.plug(davis346b_model(), "EMU00346", ev);
     min_events = 250'000;  // ≈ 9.5 s at 40 k events/s
     want_w = 346, want_h = 260, min_locked = 0.5;
   } else if (model == "DVXplorer Lite") {
     const auto ev = read_recording_events(recording_dvx_path().string());
     if (ev.empty()) GTEST_SKIP() << recording_dvx_path() << " absent (shared data)";
-    make(dvxplorer_lite_model(), "EMUDVX01", ev);
+    rig_.plug(dvxplorer_lite_model(), "EMUDVX01", ev);
     min_events = 1'500'000;                        // ≈ 8 s at 190 k events/s (0.59 s passes, looped)
     want_w = 320, want_h = 240, min_locked = 0.3;  // seen 0.69 / 0.76 (packet / tick)
   }
@@ -207,11 +178,11 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
   // stream) between the events, as a camera sends them.
   if (model == "DAVIS346B") {
     const auto rec = read_recording_events(recording_346_path().string());
-    davis_->set_imu(synthetic_imu(rec.front().t_us, rec.back().t_us, 1000.0));
+    rig_.davis->set_imu(synthetic_imu(rec.front().t_us, rec.back().t_us, 1000.0));
   } else {
-    davis_->set_imu(read_recording_imu((model == "DAVIS240C" ? recording_path() : recording_dvx_path()).string()));
+    rig_.davis->set_imu(read_recording_imu((model == "DAVIS240C" ? recording_path() : recording_dvx_path()).string()));
   }
-  ASSERT_FALSE(davis_->imu().empty());
+  ASSERT_FALSE(rig_.davis->imu().empty());
   std::string text = config(tc.trigger, 10.0);
   const std::string davis_section = "[camera.davis]\n";
   text.insert(text.find(davis_section) + davis_section.size(), "imu = true\n");
@@ -245,11 +216,11 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
   }
   const nlohmann::json* e2e = find(r.budget, "usb_arrival->uart_submit");
   std::printf("[ %s, trigger %s ] events %s, IMU samples sent %llu, usb_arrival->uart_submit: %s\n", tc.model,
-              tc.trigger, r.summary["events"].dump().c_str(), static_cast<unsigned long long>(davis_->imu_sent()),
+              tc.trigger, r.summary["events"].dump().c_str(), static_cast<unsigned long long>(rig_.davis->imu_sent()),
               e2e->dump().c_str());
-  EXPECT_GT(davis_->imu_sent(), 5000U);  // ≥ 800 samples/s for ≈ 9.5 s, decoded without a violation
-  EXPECT_FALSE(davis_->streaming());     // the daemon stopped the camera ("all off")
-  EXPECT_EQ(dev_->node().queued(), 0U);
+  EXPECT_GT(rig_.davis->imu_sent(), 5000U);  // ≥ 800 samples/s for ≈ 9.5 s, decoded without a violation
+  EXPECT_FALSE(rig_.davis->streaming());     // the daemon stopped the camera ("all off")
+  EXPECT_EQ(rig_.device->node().queued(), 0U);
 }
 
 INSTANTIATE_TEST_SUITE_P(Modes, DavisDaemonTrigger,
@@ -271,11 +242,11 @@ TEST_P(DavisDaemonHotplug, unplug_disarms_at_once_and_the_replug_rearms_after_ar
   if (model == "DAVIS346B") {
     const auto ev = read_recording_events(recording_346_path().string());
     if (ev.empty()) GTEST_SKIP() << recording_346_path() << " absent (shared data)";
-    make(davis346b_model(), "EMU00346", ev);
+    rig_.plug(davis346b_model(), "EMU00346", ev);
   } else if (model == "DVXplorer_Lite") {
     const auto ev = read_recording_events(recording_dvx_path().string());
     if (ev.empty()) GTEST_SKIP() << recording_dvx_path() << " absent (shared data)";
-    make(dvxplorer_lite_model(), "EMUDVX01", ev);
+    rig_.plug(dvxplorer_lite_model(), "EMUDVX01", ev);
   }
   // This test found a lost wake-up: asio's edge-triggered epoll drops a readiness edge that
   // comes while no wait is queued, and the last transfers of the drain after the unplug have no
@@ -287,11 +258,11 @@ TEST_P(DavisDaemonHotplug, unplug_disarms_at_once_and_the_replug_rearms_after_ar
     const bool armed = !frames.empty() && frames.back().arm;
     if (unplug_ns < 0 && armed && t > 2'000'000'000) {
       unplug_ns = monotonic_ns();
-      dev_->unplug();
+      rig_.device->unplug();
     } else if (unplug_ns > 0 && plug_ns < 0 && monotonic_ns() - unplug_ns > 1'000'000'000) {
-      davis_->power_cycle();
+      rig_.davis->power_cycle();
       plug_ns = monotonic_ns();
-      dev_->plug();
+      rig_.device->plug();
     }
   });
   ASSERT_TRUE(WIFEXITED(r.status) && WEXITSTATUS(r.status) == 0) << r.err;
@@ -325,7 +296,7 @@ INSTANTIATE_TEST_SUITE_P(Models, DavisDaemonHotplug, ::testing::Values("DAVIS240
 TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_horizon_can_use_it) {
   // Also a DAVIS346B (FX3, bus 1 address 3) and a DAVIS640 horizon cannot drive (bus 1 address 4).
   EmulatedDavis c346(davis346b_model(), "EMU00346", {});
-  UmockdevUsbDevice dev346(*tb_, c346, c346.identity(), 1, 3, 2);
+  UmockdevUsbDevice dev346(*rig_.testbed, c346, c346.identity(), 1, 3, 2);
   dev346.plug();
   EmulatedDavisModel m640 = davis346b_model();
   m640.name = "DAVIS640";
@@ -333,10 +304,10 @@ TEST_F(DavisDaemon, devices_lists_each_camera_with_its_versions_and_whether_hori
   m640.columns = 640;
   m640.rows = 480;
   EmulatedDavis c640(m640, "EMU00640", {});
-  UmockdevUsbDevice dev640(*tb_, c640, c640.identity(), 1, 4, 3);
+  UmockdevUsbDevice dev640(*rig_.testbed, c640, c640.identity(), 1, 4, 3);
   dev640.plug();
   EmulatedDavis cdvx(dvxplorer_lite_model(), "EMUDVX01", {});  // bus 1 address 5
-  UmockdevUsbDevice devdvx(*tb_, cdvx, cdvx.identity(), 1, 5, 4);
+  UmockdevUsbDevice devdvx(*rig_.testbed, cdvx, cdvx.identity(), 1, 5, 4);
   devdvx.plug();
   const pid_t pid = spawn({HORIZON_EXE, "devices", "--json", "-"}, dir_ / "devices.json", dir_ / "derr.txt");
   ASSERT_GT(pid, 0);
@@ -421,7 +392,7 @@ TEST_F(DavisDaemon, latency_through_the_emulated_usb_stack_against_the_replay_ca
       ASSERT_FALSE(events.empty()) << m->second.second;
       for (const std::string& trigger : words("HORIZON_E2E_TRIGGERS", "packet")) {
         for (const std::string camera : {"davis", "replay"}) {
-          make(m->second.first(), "EMUE2E01", events);  // a fresh camera: the stream from its first event
+          rig_.plug(m->second.first(), "EMUE2E01", events);  // a fresh camera: the stream from its first event
           std::string text = config(trigger, duration);
           if (camera == "replay") {
             const std::string from = "[camera]\nkind = \"davis\"\n[camera.davis]\nreconnect_period_s = 0.2\n";

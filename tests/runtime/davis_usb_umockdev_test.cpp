@@ -28,6 +28,7 @@
 #include "horizon/runtime/clock.hpp"
 #include "horizon/runtime/davis_camera.hpp"
 #include "horizon/runtime/reactor.hpp"
+#include "umockdev_davis.hpp"
 #include "umockdev_usb.hpp"
 
 namespace horizon::test {
@@ -104,22 +105,11 @@ class DavisUsb : public ::testing::Test {
   void SetUp() override {
     if (!umockdev_preloaded()) GTEST_SKIP() << "needs libumockdev-preload: run under umockdev-wrapper (CTest does)";
     if (recording().empty()) GTEST_SKIP() << "recording not found: " << recording_path();
-    make(davis240c_model(), kSerial, recording());
-  }
-  void make(const EmulatedDavisModel& model, const std::string& serial, const std::vector<events::Event>& events) {
-    dev_.reset();
-    davis_.reset();
-    tb_.reset();  // one testbed at a time
-    tb_ = std::make_unique<UmockdevTestbed>();
-    davis_ = std::make_unique<EmulatedDavis>(model, serial, events);
-    dev_ = std::make_unique<UmockdevUsbDevice>(*tb_, *davis_, davis_->identity(), 1, 2);
-    dev_->plug();
+    rig_.plug(davis240c_model(), kSerial, recording());
   }
   void TearDown() override {
     cam_.reset();
-    dev_.reset();
-    davis_.reset();
-    tb_.reset();
+    rig_.reset();
   }
   // Shedding off: every event must arrive even when this loaded machine hands a transfer over
   // late (shedding has its own tests, davis_stream_test.cpp).
@@ -155,9 +145,7 @@ class DavisUsb : public ::testing::Test {
 
   Reactor r_;
   TraceRing trace_{4096};
-  std::unique_ptr<UmockdevTestbed> tb_;
-  std::unique_ptr<EmulatedDavis> davis_;
-  std::unique_ptr<UmockdevUsbDevice> dev_;
+  EmulatedDavisRig rig_;
   std::unique_ptr<DavisCamera> cam_;
   std::vector<events::Event> got_;
   bool collect_imu_ = false;
@@ -182,8 +170,8 @@ TEST_P(DavisUsbModel, configures_in_order_and_streams_the_recording_exactly) {
   const ModelCase mc = GetParam();
   const auto& rec = mc.events();
   if (rec.empty()) GTEST_SKIP() << "recording for " << mc.name << " not found";
-  make(mc.model(), mc.serial, rec);
-  davis_->set_drop_counters(0x1'0000'0002ULL, 5);
+  rig_.plug(mc.model(), mc.serial, rec);
+  rig_.davis->set_drop_counters(0x1'0000'0002ULL, 5);
   start();
   const std::size_t n = rec.size();
   ASSERT_TRUE(run_until([&] { return got_.size() >= n && cam_->device_stats().reads >= 1; }, 15.0))
@@ -202,13 +190,13 @@ TEST_P(DavisUsbModel, configures_in_order_and_streams_the_recording_exactly) {
   EXPECT_EQ(cam_->device_description()->model, mc.name);
   EXPECT_EQ(info.bus, 1);
   EXPECT_EQ(info.address, 2);
-  const auto reads = davis_->reads();
+  const auto reads = rig_.davis->reads();
   ASSERT_GE(reads.size(), pd::kProbeParams.size());
   for (std::size_t i = 0; i < pd::kProbeParams.size(); ++i)
     EXPECT_EQ(reads[i], std::make_pair(pd::kProbeParams[i].module, std::uint16_t{pd::kProbeParams[i].param})) << i;
 
   // Every write, in order, as the driver's sequence says, and as the docs give the values.
-  const auto writes = davis_->writes();
+  const auto writes = rig_.davis->writes();
   ASSERT_TRUE(writes_as_sequenced(writes, info));
   const auto find = [&](std::uint8_t m, std::uint8_t p, std::uint32_t v) {
     const auto it = std::find_if(writes.begin(), writes.end(),
@@ -224,13 +212,13 @@ TEST_P(DavisUsbModel, configures_in_order_and_streams_the_recording_exactly) {
   EXPECT_GE(writes[chip].t_ns - writes[off + 9].t_ns, 10'000'000);  // 10 ms after all off
   EXPECT_GE(writes[usb].t_ns - writes[chip].t_ns, 200'000'000);     // 200 ms for the biases
   EXPECT_GE(writes[dvs].t_ns - writes[mux].t_ns, 50'000'000);       // 50 ms before the DVS
-  EXPECT_EQ(davis_->reg(pd::kModAps, pd::aps::kRun), 0U);
-  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kRunAccelerometer), 0U);
-  EXPECT_EQ(davis_->clear_halts(), 1U);
+  EXPECT_EQ(rig_.davis->reg(pd::kModAps, pd::aps::kRun), 0U);
+  EXPECT_EQ(rig_.davis->reg(pd::kModImu, pd::imu::kRunAccelerometer), 0U);
+  EXPECT_EQ(rig_.davis->clear_halts(), 1U);
 
   // The events, exactly.
   EXPECT_EQ(cam_->counters().shed_transfers, 0U);
-  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], rig_.davis->as_sent(rec[i])) << "event " << i;
   EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
 
   // The clock mapping follows the camera clock (the emulation paces it by the host clock).
@@ -246,9 +234,9 @@ TEST_P(DavisUsbModel, configures_in_order_and_streams_the_recording_exactly) {
 
   cam_->stop();
   EXPECT_EQ(cam_->state(), DavisState::kStopped);
-  EXPECT_EQ(davis_->reg(pd::kModDvs, pd::dvs::kRun), 0U);  // "all off" at stop
-  EXPECT_EQ(dev_->node().queued(), 0U);                    // every transfer came back
-  const auto c = dev_->node().counters();
+  EXPECT_EQ(rig_.davis->reg(pd::kModDvs, pd::dvs::kRun), 0U);  // "all off" at stop
+  EXPECT_EQ(rig_.device->node().queued(), 0U);                 // every transfer came back
+  const auto c = rig_.device->node().counters();
   EXPECT_EQ(c.claims, 1U);
   EXPECT_EQ(c.releases, 1U);
 }
@@ -266,8 +254,8 @@ TEST_F(DavisUsb, dvxplorer_configures_from_its_own_tables_and_streams_its_record
   namespace x = protocol::dvxplorer;
   const auto& rec = recording_dvx();
   if (rec.empty()) GTEST_SKIP() << "recording not found: " << recording_dvx_path();
-  make(dvxplorer_lite_model(), "EMUDVX01", rec);
-  davis_->set_drop_counters(7, 3);
+  rig_.plug(dvxplorer_lite_model(), "EMUDVX01", rec);
+  rig_.davis->set_drop_counters(7, 3);
   start();
   const std::size_t n = rec.size();
   ASSERT_TRUE(run_until([&] { return got_.size() >= n && cam_->device_stats().reads >= 1; }, 15.0))
@@ -284,7 +272,7 @@ TEST_F(DavisUsb, dvxplorer_configures_from_its_own_tables_and_streams_its_record
       << states_.front().second;
 
   // Probe: the FPGA registers, then the two sensor registers the sequence modifies.
-  const auto reads = davis_->reads();
+  const auto reads = rig_.davis->reads();
   ASSERT_GE(reads.size(), x::kProbeParams.size() + 2);
   for (std::size_t i = 0; i < x::kProbeParams.size(); ++i)
     EXPECT_EQ(reads[i], std::make_pair(x::kProbeParams[i].module, std::uint16_t{x::kProbeParams[i].param})) << i;
@@ -292,7 +280,7 @@ TEST_F(DavisUsb, dvxplorer_configures_from_its_own_tables_and_streams_its_record
   EXPECT_EQ(reads[x::kProbeParams.size() + 1], std::make_pair(x::kModSensor, x::reg::kSubsampleRatio));
 
   // Every write in the driver's order; and, independently, as the tables give them.
-  const auto writes = davis_->writes();
+  const auto writes = rig_.davis->writes();
   ASSERT_TRUE(writes_as_sequenced(writes, info));
   EXPECT_EQ(writes[0].module, pd::kModMux);  // RUN_CHIP first, then 10 ms, then the sensor
   EXPECT_EQ(writes[0].param, pd::mux::kRunChip);
@@ -319,13 +307,13 @@ TEST_F(DavisUsb, dvxplorer_configures_from_its_own_tables_and_streams_its_record
   EXPECT_GE(writes[static_cast<std::size_t>(dvs)].t_ns - writes[static_cast<std::size_t>(mux)].t_ns, 50'000'000);
 
   // The events exactly, in the DVXplorer's format.
-  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], rig_.davis->as_sent(rec[i])) << "event " << i;
   EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
   EXPECT_EQ(cam_->counters().device_drops, 10U);
   cam_->stop();
-  EXPECT_EQ(davis_->reg(pd::kModDvs, pd::dvs::kRun), 0U);
-  EXPECT_FALSE(davis_->streaming());
-  EXPECT_EQ(dev_->node().queued(), 0U);
+  EXPECT_EQ(rig_.davis->reg(pd::kModDvs, pd::dvs::kRun), 0U);
+  EXPECT_FALSE(rig_.davis->streaming());
+  EXPECT_EQ(rig_.device->node().queued(), 0U);
 }
 
 // The three emulated cameras the fault and hotplug cases run on, each with its own recording.
@@ -374,13 +362,13 @@ class DavisUsbFault : public DavisUsb, public ::testing::WithParamInterface<std:
     if (IsSkipped()) return;
     cam_case_ = std::get<0>(GetParam());
     if (cam_case_.events().empty()) GTEST_SKIP() << "recording for " << cam_case_.name << " not found";
-    make(cam_case_.model(), cam_case_.serial, cam_case_.events());
+    rig_.plug(cam_case_.model(), cam_case_.serial, cam_case_.events());
   }
   // Every event received so far equals the recording's, in order (the stream from its start).
   ::testing::AssertionResult exact_so_far() const {
     const auto& rec = cam_case_.events();
     for (std::size_t i = 0; i < got_.size() && i < rec.size(); ++i)
-      if (!(got_[i] == davis_->as_sent(rec[i])))
+      if (!(got_[i] == rig_.davis->as_sent(rec[i])))
         return ::testing::AssertionFailure() << "event " << i << " of " << got_.size() << " differs";
     return ::testing::AssertionSuccess();
   }
@@ -392,7 +380,7 @@ TEST_P(DavisUsbFault, ends_in_its_documented_state) {
   DavisSection s;
   s.reconnect_period_s = 0.1;
   if (f.outcome == Outcome::kRejectedOnce) {
-    davis_->inject(f.fault, f.count);
+    rig_.davis->inject(f.fault, f.count);
     start(s);
     ASSERT_TRUE(run_until([&] { return connects() == 1 && got_.size() > 2000; }, 10.0)) << cam_->last_message();
     ASSERT_GE(states_.size(), 2U);
@@ -404,7 +392,7 @@ TEST_P(DavisUsbFault, ends_in_its_documented_state) {
     start(s);
     ASSERT_TRUE(run_until([&] { return got_.size() > 2000; }, 10.0)) << cam_->last_message();
     const std::size_t before = got_.size();
-    davis_->inject(f.fault, f.count);
+    rig_.davis->inject(f.fault, f.count);
     if (f.outcome == Outcome::kReconnects) {
       ASSERT_TRUE(run_until([&] { return connects() >= 2 && got_.size() > before + 2000; }, 10.0))
           << to_string(cam_->state()) << ": " << cam_->last_message();
@@ -413,18 +401,18 @@ TEST_P(DavisUsbFault, ends_in_its_documented_state) {
       EXPECT_NE(lost->second.find(f.message), std::string::npos) << lost->second;
       EXPECT_NE(lost->second.find(cam_case_.serial), std::string::npos) << lost->second;
       EXPECT_EQ(cam_->counters().disconnects, 1U);
-      EXPECT_EQ(davis_->clear_halts(), 2U);  // configured again: the halt on 0x82 cleared anew
+      EXPECT_EQ(rig_.davis->clear_halts(), 2U);  // configured again: the halt on 0x82 cleared anew
     } else {
-      ASSERT_TRUE(run_until([&] { return davis_->pending(f.fault) == 0 && got_.size() > before + 5000; }, 10.0))
+      ASSERT_TRUE(run_until([&] { return rig_.davis->pending(f.fault) == 0 && got_.size() > before + 5000; }, 10.0))
           << cam_->last_message();
       EXPECT_EQ(connects(), 1U);  // the stream never stopped
       EXPECT_TRUE(exact_so_far());
     }
   }
-  EXPECT_EQ(davis_->pending(f.fault), 0);
+  EXPECT_EQ(rig_.davis->pending(f.fault), 0);
   EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
   cam_->stop();
-  EXPECT_EQ(dev_->node().queued(), 0U);
+  EXPECT_EQ(rig_.device->node().queued(), 0U);
 }
 
 INSTANTIATE_TEST_SUITE_P(Faults, DavisUsbFault,
@@ -439,10 +427,10 @@ TEST_P(DavisUsbHotplug, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_p
   const Camera c = GetParam();
   const auto& rec = c.events();
   if (rec.empty()) GTEST_SKIP() << "recording for " << c.name << " not found";
-  make(c.model(), c.serial, rec);
+  rig_.plug(c.model(), c.serial, rec);
   start();
   ASSERT_TRUE(run_until([&] { return got_.size() > 5000; }, 10.0)) << cam_->last_message();
-  dev_->unplug();
+  rig_.device->unplug();
   ASSERT_TRUE(run_until([&] { return cam_->state() == DavisState::kWaiting; }, 5.0)) << to_string(cam_->state());
   ASSERT_GE(states_.size(), 2U);
   EXPECT_FALSE(states_.back().first);
@@ -452,21 +440,21 @@ TEST_P(DavisUsbHotplug, unplugged_mid_stream_waits_for_hotplug_and_rearms_when_p
   ASSERT_NE(lost, states_.end());
   EXPECT_NE(lost->second.find("device gone"), std::string::npos) << lost->second;
   EXPECT_NE(lost->second.find(c.serial), std::string::npos) << lost->second;
-  EXPECT_EQ(dev_->node().queued(), 0U);
+  EXPECT_EQ(rig_.device->node().queued(), 0U);
   const std::size_t before = got_.size();
   const std::uint64_t last_id = cam_->stream().next_packet_id();
 
-  davis_->power_cycle();
-  dev_->plug();
+  rig_.davis->power_cycle();
+  rig_.device->plug();
   ASSERT_TRUE(run_until([&] { return connects() == 2 && got_.size() > before + 5000; }, 10.0))
       << to_string(cam_->state()) << ": " << cam_->last_message();
   EXPECT_TRUE(cam_->hotplug());
   EXPECT_GT(cam_->stream().next_packet_id(), last_id);
   // The replugged camera starts its stream again from its first event.
-  EXPECT_EQ(got_[before], davis_->as_sent(rec[0]));
+  EXPECT_EQ(got_[before], rig_.davis->as_sent(rec[0]));
   EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
   cam_->stop();
-  EXPECT_EQ(dev_->node().queued(), 0U);
+  EXPECT_EQ(rig_.device->node().queued(), 0U);
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, DavisUsbHotplug, ::testing::ValuesIn(kCameras),
@@ -486,14 +474,14 @@ TEST_P(DavisUsbImu, streams_the_imu_samples_with_the_events_and_the_driver_decod
   const Camera c = GetParam();
   const auto& rec = c.events();
   if (rec.empty()) GTEST_SKIP() << "recording for " << c.name << " not found";
-  make(c.model(), c.serial, rec);
-  const bool dvx = davis_->model().dvxplorer();
+  rig_.plug(c.model(), c.serial, rec);
+  const bool dvx = rig_.davis->model().dvxplorer();
   std::vector<io::ImuSample> imu;
   if (std::string(c.name) == "DAVIS240C") imu = read_recording_imu(recording_path().string());
   if (dvx) imu = read_recording_imu(recording_dvx_path().string());
   if (std::string(c.name) == "DAVIS346B") imu = synthetic_imu(rec.front().t_us, rec.back().t_us, 1000.0);
-  davis_->set_imu(imu);
-  const auto& sent = davis_->imu();
+  rig_.davis->set_imu(imu);
+  const auto& sent = rig_.davis->imu();
   ASSERT_GT(sent.size(), 400U);            // the recordings' samples all lie within their event span
   EXPECT_GE(sent.size() + 1, imu.size());  // the 240C's last (incomplete) sample ends the file
   collect_imu_ = true;
@@ -504,20 +492,20 @@ TEST_P(DavisUsbImu, streams_the_imu_samples_with_the_events_and_the_driver_decod
   ASSERT_TRUE(run_until([&] { return got_.size() >= n && imu_got_.size() >= sent.size(); }, 15.0))
       << got_.size() << " of " << n << " events, " << imu_got_.size() << " of " << sent.size() << " IMU samples, "
       << cam_->last_message();
-  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], davis_->as_sent(rec[i])) << "event " << i;
+  for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(got_[i], rig_.davis->as_sent(rec[i])) << "event " << i;
   EXPECT_EQ(cam_->stream().wire().total_violations(), 0U);
   EXPECT_GE(cam_->stream().wire().imu_samples, sent.size());
 
   // The ranges the driver wrote (module 3) and so the quantisation of the wire.
   const int accel_scale = 1, gyro_scale = dvx ? 2 : 1;  // ±4 g; ±500 °/s (Bosch code 2, InvenSense 1)
-  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kAccelFullScale), static_cast<std::uint32_t>(accel_scale));
-  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kGyroFullScale), static_cast<std::uint32_t>(gyro_scale));
+  EXPECT_EQ(rig_.davis->reg(pd::kModImu, pd::imu::kAccelFullScale), static_cast<std::uint32_t>(accel_scale));
+  EXPECT_EQ(rig_.davis->reg(pd::kModImu, pd::imu::kGyroFullScale), static_cast<std::uint32_t>(gyro_scale));
   const double g_step = 1.0 / 8192.0, dps_step = dvx ? 1.0 / 65.6 : 1.0 / 65.5;
   const double t_step = dvx ? 1.0 / 512.0 : 1.0 / 340.0;
   double worst_g = 0, worst_dps = 0, worst_c = 0;
   for (std::size_t k = 0; k < sent.size(); ++k) {
     const protocol::WireImuSample& w = imu_got_[k];
-    const io::ImuSample want = davis_->as_sent(sent[k]);
+    const io::ImuSample want = rig_.davis->as_sent(sent[k]);
     ASSERT_EQ(w.t_us, static_cast<std::int64_t>(want.t_us)) << "IMU sample " << k;
     ASSERT_EQ(w.bosch, dvx);
     ASSERT_EQ(w.accel_scale, accel_scale);
@@ -536,7 +524,7 @@ TEST_P(DavisUsbImu, streams_the_imu_samples_with_the_events_and_the_driver_decod
   std::printf("[ %s ] %zu IMU samples, worst |error| %.2e g, %.2e deg/s, %.2e C (half a count: %.2e, %.2e, %.2e)\n",
               c.name, sent.size(), worst_g, worst_dps, worst_c, g_step / 2, dps_step / 2, t_step / 2);
   cam_->stop();
-  EXPECT_EQ(davis_->reg(pd::kModImu, pd::imu::kRunAccelerometer), 0U);  // "all off" stops the IMU
+  EXPECT_EQ(rig_.davis->reg(pd::kModImu, pd::imu::kRunAccelerometer), 0U);  // "all off" stops the IMU
 }
 
 INSTANTIATE_TEST_SUITE_P(Models, DavisUsbImu, ::testing::ValuesIn(kCameras),
