@@ -8,10 +8,15 @@
 // temperature} and /triggers {t, channel, edge} groups, as horizon writes them. Reading is
 // chunked (batch_events rows per dataset per call): constant memory.
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <optional>
+
+#include <setjmp.h>
+#include <signal.h>
 
 #include "hdf5_id.hpp"
 #include "readers.hpp"
@@ -21,13 +26,57 @@ namespace {
 
 constexpr H5Z_filter_t kEcfFilter = 36559;  // Prophesee's ECF codec
 
+// libhdf5 1.10 divides by chunk dimensions read from the file without checking them: a damaged
+// layout message raises SIGFPE inside H5Dopen2 (found by fuzz_hdf5; a crash of the library that
+// horizon cannot mend). The few calls that read such messages run under a guard that turns the
+// signal into an error. libhdf5's own state is unknown after that, so no further HDF5 file is
+// opened in the process (a command ends; the Python module refuses later HDF5 files).
+thread_local sigjmp_buf* t_fpe_guard = nullptr;
+std::atomic<bool> g_hdf5_damaged{false};
+
+void on_hdf5_fpe(int sig) {
+  if (t_fpe_guard != nullptr) siglongjmp(*t_fpe_guard, sig);
+  std::signal(sig, SIG_DFL);  // not inside a guarded call: the default action (a crash), as before
+  std::raise(sig);
+}
+
+/// Runs `call` (one libhdf5 call, nothing with a destructor) with SIGFPE turned into `false`.
+template <typename Call>
+bool without_fpe(Call call) noexcept {
+  struct sigaction sa {};
+  struct sigaction old {};
+  sa.sa_handler = on_hdf5_fpe;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_NODEFER;
+  ::sigaction(SIGFPE, &sa, &old);
+  sigjmp_buf here;
+  sigjmp_buf* const outer = t_fpe_guard;
+  bool ok = true;
+  if (sigsetjmp(here, 1) == 0) {
+    t_fpe_guard = &here;
+    call();
+  } else {
+    ok = false;
+    g_hdf5_damaged = true;
+  }
+  t_fpe_guard = outer;
+  ::sigaction(SIGFPE, &old, nullptr);
+  return ok;
+}
+
 bool has_link(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 
-Id open_dataset(hid_t loc, const char* name) {
+/// The dataset `name` under loc, none if absent; `crashed` when libhdf5 failed on its layout.
+Id open_dataset(hid_t loc, const char* name, bool* crashed = nullptr) {
   if (!has_link(loc, name)) return {};
   H5O_info_t oi{};
   if (H5Oget_info_by_name(loc, name, &oi, H5P_DEFAULT) < 0 || oi.type != H5O_TYPE_DATASET) return {};
-  return Id(H5Dopen2(loc, name, H5P_DEFAULT), H5Dclose);
+  hid_t ds = H5I_INVALID_HID;
+  if (!without_fpe([&] { ds = H5Dopen2(loc, name, H5P_DEFAULT); })) {
+    if (crashed != nullptr) *crashed = true;
+    return {};
+  }
+  return Id(ds, H5Dclose);
 }
 
 // Bytes in one chunk of a chunked dataset (0 if it is not chunked).
@@ -154,7 +203,11 @@ class Hdf5Reader final : public ReaderBase {
 
   /// The dataset `name` under loc (none if absent), refused when its chunks are too large to read.
   Id dataset(hid_t loc, const char* name) const {
-    Id ds = open_dataset(loc, name);
+    bool crashed = false;
+    Id ds = open_dataset(loc, name, &crashed);
+    if (crashed)
+      header_error("an HDF5 file libhdf5 can read: it failed (a division by zero inside libhdf5) on the layout of " +
+                   std::string(name));
     if (ds) {
       if (const std::uint64_t b = chunk_bytes(ds); b > kMaxChunkBytes) {
         char path[256] = {};
@@ -167,6 +220,8 @@ class Hdf5Reader final : public ReaderBase {
   }
 
   void open_file() {
+    if (g_hdf5_damaged)
+      header_error("an HDF5 file opened in a fresh process: libhdf5 failed on a damaged file earlier in this one");
     const auto path = src_->path();
     if (!path.empty()) {
       file_ = Id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
