@@ -496,4 +496,6 @@ std::unique_ptr<EventReader> make_hdf5_reader(std::unique_ptr<ByteSource> src, c
   return std::make_unique<Hdf5Reader>(std::move(src), o);
 }
 
+bool hdf5_library_faulted() noexcept { return g_hdf5_damaged; }
+
 }  // namespace horizon::io::detail

@@ -23,6 +23,9 @@ std::unique_ptr<EventReader> make_rosbag2_reader(std::unique_ptr<ByteSource> src
 std::unique_ptr<EventReader> make_mcap_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 std::unique_ptr<EventReader> make_dat_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 std::unique_ptr<EventReader> make_hdf5_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
+/// True once libhdf5 failed inside a guarded call in this process (hdf5_reader.cpp): no HDF5 file
+/// is opened after that.
+bool hdf5_library_faulted() noexcept;
 std::unique_ptr<EventReader> make_evt_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o, int version);
 std::unique_ptr<EventReader> make_capture_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 
