@@ -80,5 +80,7 @@ add_test(NAME install.tree
 add_test(NAME install.deb
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_deb.sh ${CMAKE_CPACK_COMMAND} ${PROJECT_BINARY_DIR}
                  ${PROJECT_SOURCE_DIR} ${PROJECT_VERSION})
-set_tests_properties(install.tree install.deb PROPERTIES LABELS install TIMEOUT 300)
+# RUN_SERIAL: cpack and the install build the tree first; anything they relink (the Python module,
+# the executable) must not be in use by another test at that moment ("file too short").
+set_tests_properties(install.tree install.deb PROPERTIES LABELS install TIMEOUT 300 RUN_SERIAL TRUE)
 set_tests_properties(install.deb PROPERTIES SKIP_RETURN_CODE 77)
