@@ -129,6 +129,9 @@ TEST(RecordCli, killed_recorder_leaves_a_tail_truncated_file_readable_up_to_its_
   const pid_t pid = spawn_record(file, "--duration-s 60");
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(wait_for_data(file, 4096));
+  // The size is seen growing while the first chunk is being written (one write of ~400 kB); the
+  // next comes about a second later, so a kill 200 ms on lands between two chunk writes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   ::kill(pid, SIGKILL);
   int st = 0;
   ASSERT_EQ(::waitpid(pid, &st, 0), pid);
