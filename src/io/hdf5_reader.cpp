@@ -66,16 +66,14 @@ bool without_fpe(Call call) noexcept {
 
 bool has_link(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 
-/// The dataset `name` under loc, none if absent; `crashed` when libhdf5 failed on its layout.
-Id open_dataset(hid_t loc, const char* name, bool* crashed = nullptr) {
+/// The dataset `name` under loc, none if absent or if libhdf5 failed on its layout (then
+/// g_hdf5_damaged is set).
+Id open_dataset(hid_t loc, const char* name) {
   if (!has_link(loc, name)) return {};
   H5O_info_t oi{};
   if (H5Oget_info_by_name(loc, name, &oi, H5P_DEFAULT) < 0 || oi.type != H5O_TYPE_DATASET) return {};
   hid_t ds = H5I_INVALID_HID;
-  if (!without_fpe([&] { ds = H5Dopen2(loc, name, H5P_DEFAULT); })) {
-    if (crashed != nullptr) *crashed = true;
-    return {};
-  }
+  if (!without_fpe([&] { ds = H5Dopen2(loc, name, H5P_DEFAULT); })) return {};
   return Id(ds, H5Dclose);
 }
 
@@ -203,9 +201,8 @@ class Hdf5Reader final : public ReaderBase {
 
   /// The dataset `name` under loc (none if absent), refused when its chunks are too large to read.
   Id dataset(hid_t loc, const char* name) const {
-    bool crashed = false;
-    Id ds = open_dataset(loc, name, &crashed);
-    if (crashed)
+    Id ds = open_dataset(loc, name);
+    if (g_hdf5_damaged)  // this call: open_file() refuses to start once it is set
       header_error("an HDF5 file libhdf5 can read: it failed (a division by zero inside libhdf5) on the layout of " +
                    std::string(name));
     if (ds) {
