@@ -223,10 +223,14 @@ void register_readers() {
     })->Unit(benchmark::kMillisecond);
   for (const char* g :
        {"synthetic.aedat4", "synthetic.hcap", "synthetic_zstd.hcap", "libcaer_zstd.mcap", "libcaer_lz4.mcap",
-        "libcaer_none.mcap", "evt3_zstd.mcap", "libcaer.db3", "events.h5", "davis.aedat", "events.dat"})
-    benchmark::RegisterBenchmark((std::string("BM_Read/generated_") + g).c_str(), [g](benchmark::State& s) {
-      read_file_bench(s, generated(g));
-    })->Unit(benchmark::kMillisecond);
+        "libcaer_none.mcap", "evt3_zstd.mcap", "libcaer.db3", "events.h5", "davis.aedat", "events.dat"}) {
+    auto* b = benchmark::RegisterBenchmark((std::string("BM_Read/generated_") + g).c_str(),
+                                           [g](benchmark::State& s) { read_file_bench(s, generated(g)); });
+    b->Unit(benchmark::kMillisecond);
+    // HDF5 decodes in a helper process, whose CPU time is not this process's: events per
+    // wall-clock second (run under `taskset -c 0` for one core, parent and child on it).
+    if (std::string_view(g).ends_with(".h5")) b->UseRealTime();
+  }
   for (const char* g : {"synthetic.hcap", "synthetic_zstd.hcap"})
     benchmark::RegisterBenchmark((std::string("BM_ReadView/generated_") + g).c_str(), [g](benchmark::State& s) {
       read_view_bench(s, generated(g));

@@ -6,19 +6,17 @@
 // Prophesee's /CD/events compound {x, y, p, t}, refused with a clear message when it is
 // ECF-compressed and the ECF filter is not available. Optional /imu {t, accel, gyro,
 // temperature} and /triggers {t, channel, edge} groups, as horizon writes them. Reading is
-// chunked (batch_events rows per dataset per call): constant memory.
+// chunked (batch_events rows per dataset per call): constant memory. It runs in a helper
+// process (make_hdf5_reader, at the end), which names its steps for the parent's errors.
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <optional>
-
-#include <setjmp.h>
-#include <signal.h>
+#include <string_view>
 
 #include "hdf5_id.hpp"
+#include "reader_process.hpp"
 #include "readers.hpp"
 
 namespace horizon::io::detail {
@@ -26,55 +24,17 @@ namespace {
 
 constexpr H5Z_filter_t kEcfFilter = 36559;  // Prophesee's ECF codec
 
-// libhdf5 1.10 divides by chunk dimensions read from the file without checking them: a damaged
-// layout message raises SIGFPE inside H5Dopen2 (found by fuzz_hdf5; a crash of the library that
-// horizon cannot mend). The few calls that read such messages run under a guard that turns the
-// signal into an error. libhdf5's own state is unknown after that, so no further HDF5 file is
-// opened in the process (a command ends; the Python module refuses later HDF5 files).
-thread_local sigjmp_buf* t_fpe_guard = nullptr;
-std::atomic<bool> g_hdf5_damaged{false};
-
-void on_hdf5_fpe(int sig) {
-  if (t_fpe_guard != nullptr) siglongjmp(*t_fpe_guard, sig);
-  std::signal(sig, SIG_DFL);  // not inside a guarded call: the default action (a crash), as before
-  std::raise(sig);
-}
-
-/// Runs `call` (one libhdf5 call, nothing with a destructor) with SIGFPE turned into `false`.
-template <typename Call>
-bool without_fpe(Call call) noexcept {
-  struct sigaction sa {};
-  struct sigaction old {};
-  sa.sa_handler = on_hdf5_fpe;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_NODEFER;
-  ::sigaction(SIGFPE, &sa, &old);
-  sigjmp_buf here;
-  sigjmp_buf* const outer = t_fpe_guard;
-  bool ok = true;
-  if (sigsetjmp(here, 1) == 0) {
-    t_fpe_guard = &here;
-    call();
-  } else {
-    ok = false;
-    g_hdf5_damaged = true;
-  }
-  t_fpe_guard = outer;
-  ::sigaction(SIGFPE, &old, nullptr);
-  return ok;
-}
-
 bool has_link(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 
-/// The dataset `name` under loc, none if absent or if libhdf5 failed on its layout (then
-/// g_hdf5_damaged is set).
-Id open_dataset(hid_t loc, const char* name) {
+/// The dataset `name` under loc (in group `where`, for the helper's step), none if absent.
+Id open_dataset(hid_t loc, const char* name, const char* where) {
+  char step[160];
+  std::snprintf(step, sizeof step, "%s%s%s", where, *where ? "/" : "", name);
+  helper_step("opening dataset", step);
   if (!has_link(loc, name)) return {};
   H5O_info_t oi{};
   if (H5Oget_info_by_name(loc, name, &oi, H5P_DEFAULT) < 0 || oi.type != H5O_TYPE_DATASET) return {};
-  hid_t ds = H5I_INVALID_HID;
-  if (!without_fpe([&] { ds = H5Dopen2(loc, name, H5P_DEFAULT); })) return {};
-  return Id(ds, H5Dclose);
+  return Id(H5Dopen2(loc, name, H5P_DEFAULT), H5Dclose);
 }
 
 // Bytes in one chunk of a chunked dataset (0 if it is not chunked).
@@ -200,11 +160,8 @@ class Hdf5Reader final : public ReaderBase {
   [[noreturn]] void header_error(const std::string& what) const { ReaderBase::header_error(0, what); }
 
   /// The dataset `name` under loc (none if absent), refused when its chunks are too large to read.
-  Id dataset(hid_t loc, const char* name) const {
-    Id ds = open_dataset(loc, name);
-    if (g_hdf5_damaged)  // this call: open_file() refuses to start once it is set
-      header_error("an HDF5 file libhdf5 can read: it failed (a division by zero inside libhdf5) on the layout of " +
-                   std::string(name));
+  Id dataset(hid_t loc, const char* name, const char* where = "") const {
+    Id ds = open_dataset(loc, name, where);
     if (ds) {
       if (const std::uint64_t b = chunk_bytes(ds); b > kMaxChunkBytes) {
         char path[256] = {};
@@ -217,8 +174,7 @@ class Hdf5Reader final : public ReaderBase {
   }
 
   void open_file() {
-    if (g_hdf5_damaged)
-      header_error("an HDF5 file opened in a fresh process: libhdf5 failed on a damaged file earlier in this one");
+    helper_step("opening the file");
     const auto path = src_->path();
     if (!path.empty()) {
       file_ = Id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
@@ -256,11 +212,14 @@ class Hdf5Reader final : public ReaderBase {
     }
     for (const char* g : {"events", "/"}) {
       if (std::string(g) != "/" && !has_link(file_, g)) continue;
+      helper_step("opening group", g);
       Id grp(H5Gopen2(file_, g, H5P_DEFAULT), H5Gclose);
       if (!grp) continue;
       const char* names[2][4] = {{"x", "y", "t", "p"}, {"xs", "ys", "ts", "ps"}};
       for (const auto& nm : names) {
-        Id x = dataset(grp, nm[0]), y = dataset(grp, nm[1]), t = dataset(grp, nm[2]), p = dataset(grp, nm[3]);
+        const char* in = std::string_view(g) == "/" ? "" : g;
+        Id x = dataset(grp, nm[0], in), y = dataset(grp, nm[1], in), t = dataset(grp, nm[2], in),
+           p = dataset(grp, nm[3], in);
         if (!x || !y || !t || !p) continue;
         const auto n = rows(x);
         if (n < 0 || rows(y) != n || rows(t) != n || rows(p) != n)
@@ -306,6 +265,7 @@ class Hdf5Reader final : public ReaderBase {
   }
 
   void names() {
+    helper_step("reading the file's attributes");
     const auto cam = string_attr(file_, "camera");
     if (!cam.empty()) info_.camera = cam;
     const auto serial = string_attr(file_, "serial");
@@ -360,6 +320,9 @@ class Hdf5Reader final : public ReaderBase {
   }
 
   bool read_events(std::size_t n, Batch& out) {
+    char step[96];
+    std::snprintf(step, sizeof step, "%llu", static_cast<unsigned long long>(pos_));
+    helper_step("reading the events from row", step);
     if (cd_) {
       cd_buf_.resize(n);
       if (!read_rows(cd_, cd_type_, pos_, n, cd_buf_.data())) return bad("readable rows of /CD/events");
@@ -418,6 +381,7 @@ class Hdf5Reader final : public ReaderBase {
   std::size_t& s_block_pos(Side& s) { return s.imu ? imu_bp_ : trig_bp_; }
 
   bool load_side(Side& s, std::size_t n) {
+    helper_step(s.imu ? "reading the /imu rows" : "reading the /triggers rows");
     auto& t = s_block(s);
     t.resize(n);
     s_block_pos(s) = 0;
@@ -489,10 +453,22 @@ class Hdf5Reader final : public ReaderBase {
 
 }  // namespace
 
-std::unique_ptr<EventReader> make_hdf5_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) {
+std::unique_ptr<EventReader> make_hdf5_reader_in_process(std::unique_ptr<ByteSource> src, const ReaderOptions& o) {
   return std::make_unique<Hdf5Reader>(std::move(src), o);
 }
 
-bool hdf5_library_faulted() noexcept { return g_hdf5_damaged; }
+// libhdf5 1.10 trusts what it reads from a file: damaged files found by fuzz_hdf5 make it divide by
+// zero (H5Dopen2) or read through a null pointer (H5Gopen2). horizon cannot mend the library, so
+// every HDF5 file is decoded in a helper process (reader_process.hpp): such a file is refused with
+// an error naming the signal and the step, and the process that asked goes on.
+std::unique_ptr<EventReader> make_hdf5_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o) {
+  HelperProcessOptions h;
+  h.library = "libhdf5";
+  h.prepare = [] {  // initialise the library once, in the parent, so each child starts ready
+    H5open();
+    quiet();
+  };
+  return make_reader_in_helper(make_hdf5_reader_in_process, std::move(src), o, Format::kHdf5, h);
+}
 
 }  // namespace horizon::io::detail

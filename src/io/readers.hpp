@@ -1,6 +1,7 @@
 // src/io/readers.hpp — internal: per-format reader factories and byte helpers.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -22,10 +23,9 @@ std::unique_ptr<EventReader> make_rosbag1_reader(std::unique_ptr<ByteSource> src
 std::unique_ptr<EventReader> make_rosbag2_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 std::unique_ptr<EventReader> make_mcap_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 std::unique_ptr<EventReader> make_dat_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
+/// HDF5 is decoded in a helper process (hdf5_reader.cpp); the in-process reader is what runs there.
 std::unique_ptr<EventReader> make_hdf5_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
-/// True once libhdf5 failed inside a guarded call in this process (hdf5_reader.cpp): no HDF5 file
-/// is opened after that.
-bool hdf5_library_faulted() noexcept;
+std::unique_ptr<EventReader> make_hdf5_reader_in_process(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 std::unique_ptr<EventReader> make_evt_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o, int version);
 std::unique_ptr<EventReader> make_capture_reader(std::unique_ptr<ByteSource> src, const ReaderOptions& o);
 
@@ -53,14 +53,40 @@ class ReaderBase : public EventReader {
     order(t);
     out.events.push_back({t, static_cast<std::int16_t>(x), static_cast<std::int16_t>(y), p});
   }
-  /// emit(), unless the geometry is known and (x, y) lies outside it. True if kept.
+  /// emit(), unless (x, y) lies outside the geometry when it is known, or outside what an Event
+  /// holds (0..32767) in any case. True if kept.
   bool emit_inside(Batch& out, std::int64_t t, int x, int y, std::uint8_t p) {
-    if (info_.geometry_known && !info_.geometry.contains(x, y)) {
+    if (x < 0 || y < 0 || x > 32767 || y > 32767 || (info_.geometry_known && !info_.geometry.contains(x, y))) {
       count("address_out_of_range");
       return false;
     }
     emit(out, t, x, y, p);
     return true;
+  }
+
+  /// Takes the size a message declares as the recording's, if none is known yet and it is one an
+  /// Event can address (1..32767 each way); the batch's events decoded before are then checked
+  /// against it (keep_inside). True if it was taken.
+  bool adopt_geometry(Batch& out, std::uint32_t w, std::uint32_t h) {
+    if (info_.geometry_known || w == 0 || h == 0 || w > 32767 || h > 32767) return false;
+    info_.geometry = {static_cast<std::uint16_t>(w), static_cast<std::uint16_t>(h)};
+    info_.geometry_known = true;
+    keep_inside(out, 0);
+    return true;
+  }
+
+  /// Drops the events of out.events[from..] outside the recording's size when it is known
+  /// (address_out_of_range): a decoder that checked each message against the size the message
+  /// declares leaves those of a message declaring another size than the recording's.
+  void keep_inside(Batch& out, std::size_t from) {
+    if (!info_.geometry_known) return;
+    const auto first = out.events.begin() + static_cast<std::ptrdiff_t>(from);
+    const auto kept = std::remove_if(first, out.events.end(),
+                                     [this](const events::Event& e) { return !info_.geometry.contains(e.x, e.y); });
+    if (const auto n = static_cast<std::uint64_t>(out.events.end() - kept); n > 0) {
+      count("address_out_of_range", n);
+      out.events.erase(kept, out.events.end());
+    }
   }
 
   std::int64_t last_t_ = INT64_MIN;

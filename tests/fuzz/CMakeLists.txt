@@ -61,7 +61,6 @@ function(horizon_fuzz_target name)
     add_executable(fuzz_${name} ${src})
     target_link_libraries(fuzz_${name} PRIVATE ${ARGN} horizon_warnings)
     target_compile_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
-    target_compile_definitions(fuzz_${name} PRIVATE HORIZON_LIBFUZZER=1)
     target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
     add_dependencies(fuzz_all fuzz_${name})
     # The first corpus directory is libFuzzer's writable one (in the build tree).

@@ -8,6 +8,7 @@
 
 #include <cmath>
 
+#include "horizon/error.hpp"
 #include "horizon/io/event_reader.hpp"
 #include "horizon/io/summary.hpp"
 #include "horizon/io/writer.hpp"
@@ -184,6 +185,37 @@ TEST(Hdf5, chunks_larger_than_256_mib_are_refused_naming_the_dataset) {
     const std::string what = e.what();
     EXPECT_NE(what.find("256 MiB"), std::string::npos) << what;
     EXPECT_NE(what.find("/triggers/t has chunks of 320000000 bytes"), std::string::npos) << what;
+  }
+}
+
+// Fuzz findings inside libhdf5 1.10 itself (its reproducers are in the fuzz corpus): a damaged
+// chunk layout makes H5Dopen2 divide by zero, a damaged object header makes H5Gopen2 read through a
+// null pointer. The reader decodes in a helper process, so each file is refused naming the signal
+// and the step, and this process goes on reading HDF5 files (the reader used to die, or to refuse
+// every later file).
+TEST(Hdf5, files_that_crash_libhdf5_are_refused_and_the_next_file_reads) {
+  const std::filesystem::path corpus = HORIZON_SOURCE_DIR "/tests/fuzz/corpus/hdf5";
+  const std::pair<const char*, const char*> crashes[] = {
+      {"finding-libhdf5-chunk-division-by-zero", "crashed on it (SIGFPE, signal 8) while opening dataset triggers/t"},
+      {"finding-libhdf5-segv-in-h5gopen2", "crashed on it (SIGSEGV, signal 11) while opening group events"}};
+  const auto d = temp_dir();
+  dsec_file<std::int64_t>(d / "good.h5", {1, 2}, {3, 4}, H5T_STD_I64LE, H5T_NATIVE_INT64, {5, 6}, {1, 0}, 0);
+  for (int round = 0; round < 2; ++round) {
+    for (const auto& [file, says] : crashes) {
+      try {
+        auto r = io::open_reader(corpus / file);
+        FAIL() << file << " was accepted";
+      } catch (const horizon::InputError& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find(std::string(file) + ": at byte 0: expected a file libhdf5 can decode: libhdf5 " + says),
+                  std::string::npos)
+            << what;
+      }
+      auto r = io::open_reader(d / "good.h5");
+      const auto good = read_all(*r);
+      EXPECT_EQ(good.events.size(), 2U);
+      EXPECT_EQ(good.last, io::ReadStatus::kEnd);
+    }
   }
 }
 

@@ -136,6 +136,32 @@ def test_a_corrupt_record_raises_after_the_good_events(spin_capture, tmp_path, c
     assert len(ev) >= sum(map(len, got))
 
 
+HDF5_CORPUS = pathlib.Path(__file__).resolve().parents[1] / "fuzz" / "corpus" / "hdf5"
+
+
+@pytest.mark.parametrize("name,signal", [("finding-libhdf5-segv-in-h5gopen2", "SIGSEGV"),
+                                         ("finding-libhdf5-chunk-division-by-zero", "SIGFPE")])
+def test_an_hdf5_file_that_crashes_libhdf5_raises_and_the_interpreter_reads_on(tmp_path, cli, name, signal):
+    # libhdf5 runs in a helper process: its crash on a damaged file is an error, not the end of Python.
+    with pytest.raises(ValueError) as e:
+        horizon.read(HDF5_CORPUS / name)
+    assert f"libhdf5 crashed on it ({signal}" in str(e.value)
+    assert str(e.value) in cli("info", HDF5_CORPUS / name, check=False).stderr
+    ev = synthetic_events(5000)
+    horizon.write(tmp_path / "good.h5", ev)
+    assert np.array_equal(horizon.read(tmp_path / "good.h5"), ev)
+    # A forked interpreter starts its own helpers and reads HDF5 files too.
+    import multiprocessing
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        assert pool.apply(_count_events, (str(tmp_path / "good.h5"),)) == len(ev)
+    assert np.array_equal(horizon.read(tmp_path / "good.h5"), ev)
+
+
+def _count_events(path):
+    return len(horizon.read(path))
+
+
 def test_a_closed_reader_says_so(spin_capture):
     r = horizon.open(spin_capture)
     r.close()
