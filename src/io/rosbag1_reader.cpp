@@ -298,9 +298,7 @@ class Rosbag1Reader final : public StreamReader {
       if (!fault(at, "a complete " + type + " message on " + topic)) failed_ = true;
       return;
     }
-    if (!info_.geometry_known && p.width > 0 && p.height > 0 && p.width < 32768 && p.height < 32768) {
-      info_.geometry = {static_cast<std::uint16_t>(p.width), static_cast<std::uint16_t>(p.height)};
-      info_.geometry_known = true;
+    if (adopt_geometry(out, p.width, p.height)) {
       info_.attributes["topic"] = topic;
       info_.attributes["encoding"] = p.encoding;
     }
@@ -317,6 +315,7 @@ class Rosbag1Reader final : public StreamReader {
       return;
     }
     for (const auto& [k, n] : dec.take_counts()) violations_[k] += n;
+    keep_inside(out, e0);
     for (std::size_t i = e0; i < out.events.size(); ++i) {
       order(out.events[i].t_us);
       st.add(out.events[i].t_us);
@@ -339,10 +338,7 @@ class Rosbag1Reader final : public StreamReader {
       if (!fault(at, "a complete dvs_msgs/EventArray message")) failed_ = true;
       return;
     }
-    if (!info_.geometry_known && w > 0 && h > 0 && w < 65536 && h < 65536) {
-      info_.geometry = {static_cast<std::uint16_t>(w), static_cast<std::uint16_t>(h)};
-      info_.geometry_known = true;
-    }
+    adopt_geometry(out, w, h);
     const std::byte* e = d.data() + p + 12;
     for (std::uint32_t i = 0; i < n; ++i, e += 13) {
       const int x = load_le<std::uint16_t>(e), y = load_le<std::uint16_t>(e + 2);

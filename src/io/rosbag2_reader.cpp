@@ -238,9 +238,7 @@ class Rosbag2Reader final : public ReaderBase {
           bad(m.offset, where + "a complete " + t.type + " CDR message");
           return;
         }
-        if (!info_.geometry_known && p.width > 0 && p.height > 0 && p.width < 32768 && p.height < 32768) {
-          info_.geometry = {static_cast<std::uint16_t>(p.width), static_cast<std::uint16_t>(p.height)};
-          info_.geometry_known = true;
+        if (adopt_geometry(out, p.width, p.height)) {
           info_.attributes["frame_id"] = p.frame_id;
           info_.attributes["encoding"] = p.encoding;
           info_.attributes["topic"] = t.name;
@@ -259,6 +257,7 @@ class Rosbag2Reader final : public ReaderBase {
           return;
         }
         for (const auto& [k, n] : t.decoder.take_counts()) violations_[k] += n;
+        keep_inside(out, ev0);
         for (std::size_t i = ev0; i < out.events.size(); ++i) order(out.events[i].t_us), st.add(out.events[i].t_us);
         for (std::size_t i = tr0; i < out.triggers.size(); ++i) st.add(out.triggers[i].t_us);
         return;
@@ -275,11 +274,8 @@ class Rosbag2Reader final : public ReaderBase {
           return;
         }
         if (outside) count("address_out_of_range", outside);
-        if (!info_.geometry_known && w > 0 && h > 0 && w < 32768 && h < 32768) {
-          info_.geometry = {static_cast<std::uint16_t>(w), static_cast<std::uint16_t>(h)};
-          info_.geometry_known = true;
-          info_.attributes["topic"] = t.name;
-        }
+        if (adopt_geometry(out, w, h)) info_.attributes["topic"] = t.name;
+        keep_inside(out, ev0);
         for (std::size_t i = ev0; i < out.events.size(); ++i) order(out.events[i].t_us), st.add(out.events[i].t_us);
         return;
       }
