@@ -67,6 +67,11 @@ if(Python3_Interpreter_FOUND)
                    --screenshot ${PROJECT_BINARY_DIR}/view-screenshot.png)
   set_tests_properties(view.bad_input view.browser PROPERTIES LABELS "integration;view" TIMEOUT 180
                        SKIP_RETURN_CODE 77)
+  # The daemon's helper threads (view server, trace writer) off the real-time reactor's CPU and priority.
+  add_test(NAME integration.rt_threads
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/integration/rt_threads_test.py
+                   --horizon $<TARGET_FILE:horizon>)
+  set_tests_properties(integration.rt_threads PROPERTIES LABELS "integration" TIMEOUT 90 SKIP_RETURN_CODE 77)
 endif()
 
 # STM32F405 firmware ELF for the QEMU integration tests (see firmware/).

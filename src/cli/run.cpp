@@ -101,6 +101,7 @@ int run_daemon(const RunOptions& o) {
         std::make_unique<view::Channel>(view_channel, view::Source::kDaemon, daemon.estimator().config().geometry,
                                         view::hough_shape(daemon.estimator()), std::string(daemon.camera().kind()));
     feed = std::make_unique<view::DaemonFeed>(*channel);
+    if (cfg.rt.enabled) view_server.reactor_cpu = cfg.rt.cpu;
     server = std::make_unique<view::ViewServer>(*channel, view_server);
     daemon.set_observer(feed.get());
     server->start();

@@ -458,7 +458,9 @@ bool Daemon::dump_trace(TraceDump when) {
                  std::string(camera_->kind()), trace_.overwritten()};
   const std::string path = config_.trace.file;
   auto ok = std::make_shared<bool>(false);
-  dump_thread_ = std::thread([spans, meta, path, why, ok] {
+  const int reactor_cpu = config_.rt.enabled ? config_.rt.cpu : -1;
+  dump_thread_ = std::thread([spans, meta, path, why, ok, reactor_cpu] {
+    leave_realtime(reactor_cpu);  // it would inherit the reactor's SCHED_FIFO and CPU
     std::string err;
     if (write_chrome_trace(path, *spans, meta, err)) {
       logger()->error("trace: {}", err);

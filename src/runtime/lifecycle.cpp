@@ -6,6 +6,7 @@
 #include <sched.h>
 #include <sys/mman.h>
 #include <systemd/sd-daemon.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdlib>
@@ -46,6 +47,21 @@ RtReport setup_realtime(int priority, int cpu, bool lock) {
     }
   }
   return r;
+}
+
+bool leave_realtime(int reactor_cpu) noexcept {
+  sched_param sp{};
+  sp.sched_priority = 0;
+  bool ok = pthread_setschedparam(pthread_self(), SCHED_OTHER, &sp) == 0;
+  if (reactor_cpu >= 0 && reactor_cpu < CPU_SETSIZE) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    const long n = ::sysconf(_SC_NPROCESSORS_CONF);
+    for (long c = 0; c < n && c < CPU_SETSIZE; ++c)
+      if (c != reactor_cpu) CPU_SET(static_cast<std::size_t>(c), &set);
+    ok = CPU_COUNT(&set) > 0 && pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0 && ok;
+  }
+  return ok;
 }
 
 SystemdNotifier::SystemdNotifier() {

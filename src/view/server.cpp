@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "horizon/error.hpp"
+#include "horizon/runtime/lifecycle.hpp"
 #include "page_assets.hpp"
 
 namespace horizon::view {
@@ -491,7 +492,10 @@ void ViewServer::start() {
   Impl& s = *impl_;
   s.do_accept();
   s.arm_timer();
-  s.thread = std::thread([&s] { s.ioc.run(); });
+  s.thread = std::thread([&s] {
+    runtime::leave_realtime(s.cfg.reactor_cpu);  // never on the reactor's CPU, never at its priority
+    s.ioc.run();
+  });
 }
 
 void ViewServer::stop() {

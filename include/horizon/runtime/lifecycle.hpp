@@ -24,6 +24,15 @@ struct RtReport {
 /// priority 1..99; cpu < 0 skips pinning; lock = mlockall(MCL_CURRENT|MCL_FUTURE).
 RtReport setup_realtime(int priority, int cpu, bool lock);
 
+/// For a helper thread of a real-time daemon (the view's server, the trace writer): the calling
+/// thread takes SCHED_OTHER (a thread inherits its creator's SCHED_FIFO priority, and a FIFO
+/// helper at the reactor's priority would hold the reactor off its CPU until it blocks) and
+/// every CPU but `reactor_cpu` (a thread inherits its creator's affinity too; this kernel does not
+/// preempt system calls, so a helper's long write on the reactor's CPU delays the reactor even at
+/// a lower priority). reactor_cpu < 0: only the policy. False if a step was refused (the thread
+/// then runs as it was; a single-CPU machine keeps its one CPU).
+bool leave_realtime(int reactor_cpu) noexcept;
+
 class SystemdNotifier {
  public:
   SystemdNotifier();

@@ -43,6 +43,7 @@ struct ServerConfig {
   std::chrono::milliseconds ws_idle_timeout{10000};  ///< a viewer silent this long (pings unanswered) is closed
   std::size_t queue_frames = 2;                      ///< frames waiting per viewer beyond the one being sent
   int latency_every = 6;                             ///< latency histograms in every n-th frame
+  int reactor_cpu = -1;  ///< the server thread runs on every CPU but this one (the daemon's pinned reactor)
 };
 
 class ViewServer {
