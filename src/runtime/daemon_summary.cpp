@@ -51,6 +51,8 @@ void Daemon::fill_summary() {
   s.est_rmse_deg = est_n_ > 0 ? std::sqrt(est_sq_ / static_cast<double>(est_n_)) : -1.0;
   s.track_rmse_deg = track_n_ > 0 ? std::sqrt(track_sq_ / static_cast<double>(track_n_)) : -1.0;
   s.final_angle_deg = last_.estimate.angle_rad * units::kDegPerRad;
+  s.side_flips = pipeline_.estimator().side_flips();
+  s.line_switches = pipeline_.estimator().line_switches();
   s.trace_file = config_.trace.file;
   s.rss_kb = rss_kb();
 }
@@ -63,7 +65,7 @@ std::string Daemon::summary_text() const {
       "  backend {}, trigger {}, camera {}, motors {}\n"
       "  ticks {} (missed {}), packets {}, events {}, commands {} ({} armed)\n"
       "  USB arrival -> command: p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us ({} packets commanded)\n"
-      "  estimator locked {:.1f}% of ticks; estimate vs encoder RMS {}\n"
+      "  estimator locked {:.1f}% of ticks; estimate vs encoder RMS {}; side flips {}, line switches {}\n"
       "  drops: uart {}, estimator {}, device {}, decode violations {}, encoder failures {}\n"
       "  shed (stale, not decoded{}): {} transfers, {} bytes, ~{} events\n"
       "  RSS {} kB",
@@ -71,8 +73,8 @@ std::string Daemon::summary_text() const {
       camera_->kind(), to_string(config_.motors), s.ticks, s.missed_ticks, s.packets, s.events, s.commands,
       s.armed_commands, s.latency_p50_us, s.latency_p99_us, s.latency_max_us, s.latency_samples,
       100.0 * s.locked_fraction, s.est_rmse_deg >= 0 ? fmt::format("{:.2f}°", s.est_rmse_deg) : std::string("n/a"),
-      s.sink_drops, s.estimator_drops, s.device_drops, s.decode_violations, s.encoder_failures,
-      shedding_ ? "" : "; shedding off", s.shed_transfers, s.shed_bytes, s.shed_events, s.rss_kb);
+      s.side_flips, s.line_switches, s.sink_drops, s.estimator_drops, s.device_drops, s.decode_violations,
+      s.encoder_failures, shedding_ ? "" : "; shedding off", s.shed_transfers, s.shed_bytes, s.shed_events, s.rss_kb);
   if (s.track_rmse_deg >= 0)
     o += fmt::format("\n  simulated tracking error (relative roll vs target) RMS {:.2f}°", s.track_rmse_deg);
   if (!s.trace_file.empty()) o += fmt::format("\n  trace: {}", s.trace_file);
@@ -105,6 +107,8 @@ std::string Daemon::summary_json() const {
                    {"locked_fraction", s.locked_fraction},
                    {"est_rmse_deg", s.est_rmse_deg},
                    {"track_rmse_deg", s.track_rmse_deg},
+                   {"side_flips", s.side_flips},
+                   {"line_switches", s.line_switches},
                    {"sink_drops", s.sink_drops},
                    {"estimator_drops", s.estimator_drops},
                    {"estimator_out_of_sensor", pipeline_.estimator().dropped_out_of_sensor()},

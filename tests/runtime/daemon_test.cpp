@@ -1,5 +1,6 @@
 // tests/runtime/daemon_test.cpp — the daemon in-process: sim closed loop, trace, no allocation per tick.
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <sys/socket.h>
 #include <sys/un.h>
@@ -129,6 +130,15 @@ TEST(Daemon, simulated_closed_loop_runs_locks_and_stops_cleanly) {
   EXPECT_LT(s.est_rmse_deg, 10.0);
   EXPECT_NE(d.summary_text().find("horizon run: stopped (duration reached)"), std::string::npos);
   EXPECT_TRUE(nlohmann::json::accept(d.summary_json()));
+  // The estimator's side flips and line switches reach the summary (a flip in a run that
+  // holds the disk still is the estimator failing, docs/daemon.md).
+  EXPECT_EQ(s.side_flips, d.estimator().side_flips());
+  EXPECT_EQ(s.line_switches, d.estimator().line_switches());
+  const auto j = nlohmann::json::parse(d.summary_json());
+  EXPECT_EQ(j.at("side_flips").get<std::uint64_t>(), s.side_flips);
+  EXPECT_EQ(j.at("line_switches").get<std::uint64_t>(), s.line_switches);
+  EXPECT_NE(d.summary_text().find(fmt::format("side flips {}, line switches {}", s.side_flips, s.line_switches)),
+            std::string::npos);
 }
 
 TEST(Daemon, trace_file_has_every_hot_path_stage_and_a_budget) {

@@ -85,6 +85,8 @@ struct DaemonSummary {
   double est_rmse_deg = 0.0;    ///< estimate vs encoder relative roll (wrapped), after 1 s
   double track_rmse_deg = 0.0;  ///< simulated truth: |α − α_des| RMS after 1 s (sim only, else -1)
   double final_angle_deg = 0.0;
+  std::uint64_t side_flips = 0;     ///< the estimator turned its dark side by 180° (refined mode; estimator.md)
+  std::uint64_t line_switches = 0;  ///< the estimator's track moved to another line (refined, hold_line)
   StopReason stop = StopReason::kNone;
   std::string stop_reason;  ///< to_string(stop), or the text given to request_stop
   std::string trace_file;
