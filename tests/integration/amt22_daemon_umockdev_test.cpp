@@ -312,7 +312,8 @@ TEST_F(Amt22Daemon, flies_the_encoder_driven_controller_for_10_s_at_1_khz_with_e
   // machine of this kind that had run for two hours: 314-491 reads per s, 5,100-6,900 missed
   // ticks, with the code that had passed on it earlier). The read's cost on the robot is a
   // benchmark's question (docs/encoders.md), not this test's.
-  if (missed * 10 < ticks + missed) {
+  const bool kept_up = missed * 10 < ticks + missed;
+  if (kept_up) {
     EXPECT_NEAR(percentile(gaps, 0.5), 1.0, 0.1);
     EXPECT_GT(on_grid, gaps.size() * 3 / 4);  // a whole number of periods apart (jitter < 0.25 ms)
     EXPECT_GT(body.size(), 4'000U);
@@ -395,9 +396,12 @@ TEST_F(Amt22Daemon, flies_the_encoder_driven_controller_for_10_s_at_1_khz_with_e
   // Same loop, same law: it holds the body on the disk spinning at 90°/s without bias. The
   // emulated loop runs with missed ticks (the emulation's cost) and a flight controller that is
   // a thread of this busy test process, hence the margin.
+  // Only where the machine kept up: a loop that misses most of its ticks is a slower loop.
   EXPECT_GT(track_sim, 0.0);
-  EXPECT_LT(track_emulated, 3.0 * track_sim + 0.5);
-  EXPECT_LT(std::abs(mean_emulated), 0.5);
+  if (kept_up) {
+    EXPECT_LT(track_emulated, 3.0 * track_sim + 0.5);
+    EXPECT_LT(std::abs(mean_emulated), 0.5);
+  }
 
   // Cost on the tick path under the emulation (both reads), for docs/daemon.md.
   std::vector<double> us;
@@ -415,7 +419,8 @@ TEST_F(Amt22Daemon, with_vision_feedback_the_reads_come_after_the_command) {
   ASSERT_TRUE(WIFEXITED(r.status)) << r.err;
   ASSERT_EQ(WEXITSTATUS(r.status), 0) << r.err;
   const Order order = tick_order(r);
-  EXPECT_GT(order.step_first, 1'000U);
+  EXPECT_GT(order.step_first, 100U);
+  EXPECT_GT(order.step_first, (r.wakes.size() - 1) * 9 / 10);  // in (nearly) every tick handler, whatever the speed
   EXPECT_EQ(order.read_first, 0U);
   std::vector<double> us;
   for (const runtime::Span& sp : r.reads) us.push_back(static_cast<double>(sp.duration_ns) / 1e3);

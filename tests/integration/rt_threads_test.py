@@ -5,8 +5,8 @@
 trace dump asked for with SIGUSR1 mid-run: the reactor (the main thread) is pinned to CPU 0
 at SCHED_FIFO; every other thread seen while it runs — the view's server, the trace writer
 (which would inherit the reactor's CPU and FIFO priority) — leaves for SCHED_OTHER and the
-other CPUs as its first step: it may be seen in what it inherited only in its first 50 ms, and
-is SCHED_OTHER and not allowed on CPU 0 after. Exit 77 (skipped) on a one-CPU machine.
+other CPUs as its first step: it may be seen in what it inherited only before it has run
+0.3 ms on a CPU (/proc schedstat), and is SCHED_OTHER and not allowed on CPU 0 after. Exit 77 (skipped) on a one-CPU machine.
 """
 import argparse
 import os
@@ -17,8 +17,14 @@ import tempfile
 import time
 
 
+def on_cpu_ns(pid, tid):
+    """How long the thread has run on a CPU so far [ns] (/proc schedstat, first field)."""
+    with open(f"/proc/{pid}/task/{tid}/schedstat") as f:
+        return int(f.read().split()[0])
+
+
 def threads(pid):
-    """{tid: (allowed CPUs, policy)} of the process's threads now."""
+    """{tid: (allowed CPUs, policy, ns on a CPU)} of the process's threads now."""
     out = {}
     try:
         tids = os.listdir(f"/proc/{pid}/task")
@@ -26,7 +32,7 @@ def threads(pid):
         return out
     for t in tids:
         try:
-            out[int(t)] = (os.sched_getaffinity(int(t)), os.sched_getscheduler(int(t)))
+            out[int(t)] = (os.sched_getaffinity(int(t)), os.sched_getscheduler(int(t)), on_cpu_ns(pid, t))
         except (ProcessLookupError, PermissionError, OSError):
             pass
     return out
@@ -52,14 +58,14 @@ def main():
     while p.poll() is None and time.monotonic() - t0 < 30:
         now = time.monotonic()
         for tid, st in threads(p.pid).items():
-            seen.setdefault(tid, []).append((now, frozenset(st[0]), st[1]))
+            seen.setdefault(tid, []).append((now, frozenset(st[0]), st[1], st[2]))
         if not dumped and time.monotonic() - t0 > 3:
             os.kill(p.pid, signal.SIGUSR1)  # a trace dump while flying: its writer thread
             dumped = True
         time.sleep(0.002)
     err = p.communicate(timeout=30)[1]
     fails = []
-    main_states = {(cpus, pol) for _, cpus, pol in seen.pop(p.pid, [])}
+    main_states = {(cpus, pol) for _, cpus, pol, _ in seen.pop(p.pid, [])}
     if p.returncode != 0:
         fails.append(f"horizon run exited {p.returncode}: {err.strip().splitlines()[-1:] }")
     # The reactor: pinned to CPU 0 once it runs (SCHED_FIFO where permitted: root or CAP_SYS_NICE).
@@ -69,10 +75,13 @@ def main():
         fails.append(f"the reactor never ran SCHED_FIFO: {main_states}")
     for tid, samples in sorted(seen.items()):
         born = samples[0][0]
-        for when, cpus, pol in samples:
-            if (0 in cpus or pol != os.SCHED_OTHER) and (when - born > 0.05 or (when, cpus, pol) == samples[-1]):
-                fails.append(f"thread {tid} ran with CPUs {sorted(cpus)} and policy {pol} "
-                             f"{1000 * (when - born):.0f} ms after it was first seen")
+        for when, cpus, pol, ran_ns in samples:
+            # Leaving is the thread's first step, microseconds of CPU: one seen in what it
+            # inherited after 0.3 ms on a CPU did not leave (a loaded machine may keep a new
+            # thread waiting for its first turn far longer, so wall time would not tell).
+            if (0 in cpus or pol != os.SCHED_OTHER) and ran_ns > 300_000:
+                fails.append(f"thread {tid} ran with CPUs {sorted(cpus)} and policy {pol} after "
+                             f"{ran_ns / 1e6:.2f} ms on a CPU ({1000 * (when - born):.0f} ms after it was first seen)")
                 break
     print(f"{len(seen)} helper threads seen; trace written: {os.path.exists(trace)}")
     if len(seen) < 2:
