@@ -6,7 +6,8 @@ trace dump asked for with SIGUSR1 mid-run: the reactor (the main thread) is pinn
 at SCHED_FIFO; every other thread seen while it runs — the view's server, the trace writer
 (which would inherit the reactor's CPU and FIFO priority) — leaves for SCHED_OTHER and the
 other CPUs as its first step: it may be seen in what it inherited only before it has run
-0.3 ms on a CPU (/proc schedstat), and is SCHED_OTHER and not allowed on CPU 0 after. Exit 77 (skipped) on a one-CPU machine.
+5 ms on a CPU (/proc schedstat), and is SCHED_OTHER and not allowed on CPU 0 after.
+Exit 77 (skipped) on a one-CPU machine.
 """
 import argparse
 import os
@@ -76,10 +77,11 @@ def main():
     for tid, samples in sorted(seen.items()):
         born = samples[0][0]
         for when, cpus, pol, ran_ns in samples:
-            # Leaving is the thread's first step, microseconds of CPU: one seen in what it
-            # inherited after 0.3 ms on a CPU did not leave (a loaded machine may keep a new
-            # thread waiting for its first turn far longer, so wall time would not tell).
-            if (0 in cpus or pol != os.SCHED_OTHER) and ran_ns > 300_000:
+            # Leaving is the thread's first step: one seen in what it inherited after 5 ms on a
+            # CPU did not leave (its start, stack faults included, took up to 0.31 ms here; a
+            # loaded machine may keep a new thread waiting for its first turn far longer than
+            # that, so wall time would not tell). Helper threads run 39-96 ms of CPU in 5 s.
+            if (0 in cpus or pol != os.SCHED_OTHER) and ran_ns > 5_000_000:
                 fails.append(f"thread {tid} ran with CPUs {sorted(cpus)} and policy {pol} after "
                              f"{ran_ns / 1e6:.2f} ms on a CPU ({1000 * (when - born):.0f} ms after it was first seen)")
                 break
