@@ -11,7 +11,8 @@ estimate vs encoder RMS, simulated tracking error RMS, the estimator's side
 flips and line switches. With the disk held still, every side flip is the
 estimator turning its estimate by 180° for no reason (docs/daemon.md).
 
-Prints ONE JSON object on stdout (every run, and the runs with a flip).
+Prints ONE JSON object on stdout: the settings, how many runs flipped, and every run
+(each run's line also goes to stderr as it ends).
 Only the Python standard library.
 """
 import argparse
