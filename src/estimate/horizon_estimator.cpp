@@ -12,7 +12,9 @@
 #include "horizon/estimate/horizon_estimator.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
 
 #include "horizon/estimate/angles.hpp"
 #include "horizon/estimate/kalman_filter.hpp"
@@ -30,6 +32,12 @@ constexpr double kSingleEdge = 0.5;  ///< |mean sign(r)·polarity| of a single e
 /// centre is taken only after this many ticks of acquisition (a static edge
 /// that dominates a slow window is not the disk's line).
 constexpr int kAcquireWaitTicks = 100;
+/// The dark side's rotation sign is also read over this baseline: the filter's
+/// angle now against its angle at least this long ago (docs/estimator.md,
+/// "360° from polarity"). At rest the one-tick predicted rate is noise.
+constexpr std::int64_t kSideBaselineUs = 20'000;
+/// Past filter angles kept for that baseline (64 ticks: 64 ms at 1 kHz).
+constexpr std::size_t kAngleHistory = 64;
 
 const EstimatorConfig& validated(const EstimatorConfig& c) {
   validate(c);
@@ -70,6 +78,11 @@ struct HorizonEstimator::Impl {
     double half_length_px = 0.0;  ///< half length of the last accepted fit's line [px]
     detail::PivotEstimate pivot;  ///< where the tracked line turns (hold_line)
     int acquire_ticks = 0;        ///< ticks of the first acquisition so far
+    /// The filter's angle after each locked tick (ring, newest at angle_head - 1),
+    /// on the current line: cleared by a line switch, shifted with a side flip.
+    std::array<std::pair<std::int64_t, double>, kAngleHistory> angles{};
+    std::size_t angle_head = 0;
+    std::size_t angle_count = 0;
   };
   Track track;
   std::uint64_t flips = 0;     ///< side flips since construction (kept by reset())
@@ -166,7 +179,7 @@ struct HorizonEstimator::Impl {
     m.r = clamp_r(rf.var_angle);
     m.valid = true;
     if (kf.initialized()) m.angle = unwrap_to(m.angle, pred_angle, units::kPi);
-    if (config.polarity_disambiguation) update_side(rf, m.angle, pred_rate);
+    if (config.polarity_disambiguation) update_side(rf, m.angle, pred_rate, out.t_us);
     if (config.hold_line) {
       const double nu = -std::sin(rf.beta), nv = std::cos(rf.beta);
       track.pivot.add(nu, nv, nu * rf.mu_u + nv * rf.mu_v);
@@ -312,6 +325,7 @@ struct HorizonEstimator::Impl {
     out.line_switch = true;
     track.pivot.reset();
     track.side_evidence = 0.0;
+    track.angle_count = 0;
     Measurement m = accept_fit(ra.fit, out);
     m.reinit = true;
     return m;
@@ -425,6 +439,7 @@ struct HorizonEstimator::Impl {
       update_from_memory(t_us, out);
     }
     update(m, gated, out);
+    if (kf.initialized()) remember_angle(t_us);
     out.locked = kf.initialized();
     out.line_memory_size = ingest.memory().size();
     if (refined() && config.line_memory && out.locked) set_memory_band();
@@ -437,14 +452,34 @@ struct HorizonEstimator::Impl {
     return out;
   }
 
+  void remember_angle(std::int64_t t_us) noexcept {
+    track.angles[track.angle_head] = {t_us, kf.angle()};
+    track.angle_head = (track.angle_head + 1) % kAngleHistory;
+    track.angle_count = std::min(track.angle_count + 1, kAngleHistory);
+  }
+
+  /// The rotation rate over the baseline: (angle now − the newest remembered
+  /// angle at least kSideBaselineUs old) / their time apart; 0 without one.
+  [[nodiscard]] double baseline_rate(std::int64_t t_us, double angle_now) const noexcept {
+    for (std::size_t k = 1; k <= track.angle_count; ++k) {
+      const auto& [t, a] = track.angles[(track.angle_head + kAngleHistory - k) % kAngleHistory];
+      if (t_us - t >= kSideBaselineUs) return (angle_now - a) / (static_cast<double>(t_us - t) * 1e-6);
+    }
+    return 0.0;
+  }
+
   /// Dark-side bookkeeping (docs/estimator.md, "360° from polarity"): for the
   /// line direction d = (cos β, sin β) with the dark side on the −n side, a
   /// counter-clockwise image rotation (β̇ > 0) turns the pixels at +r along d
   /// from white to dark (OFF) and those at −r from dark to white (ON).
-  void update_side(const detail::WindowFit& rf, double& meas, double pred_rate) noexcept {
+  /// The rotation's sign is taken only where the one-tick predicted rate and the
+  /// rate over the baseline agree, both at least polarity_min_rate_dps.
+  void update_side(const detail::WindowFit& rf, double& meas, double pred_rate, std::int64_t t_us) noexcept {
     if (!kf.initialized() || rf.polarity_n < 10) return;
     const double rate_dps = pred_rate * kDegPerRad;
     if (std::abs(rate_dps) < config.polarity_min_rate_dps) return;
+    const double base_dps = baseline_rate(t_us, kf.angle()) * kDegPerRad;
+    if (std::abs(base_dps) < config.polarity_min_rate_dps || (base_dps > 0.0) != (rate_dps > 0.0)) return;
     // The unwrapped measurement is −β_fit + m·π; odd m reverses the direction.
     const long m = std::lround((meas - rf.alpha_raw) / units::kPi);
     const double dir_sign = (m % 2 == 0) ? 1.0 : -1.0;
@@ -458,6 +493,7 @@ struct HorizonEstimator::Impl {
       const double shift = kf.angle() > 0.0 ? -units::kPi : units::kPi;
       kf.shift_angle(shift);
       meas += shift;
+      for (auto& entry : track.angles) entry.second += shift;
       track.side_evidence = -track.side_evidence;
       track.polarity_offset_px = -track.polarity_offset_px;
       ++flips;

@@ -464,7 +464,8 @@ std::string hex(std::uint64_t v) {
 // estimator, recorded here with the reason.
 //
 // Refined, hold_line off: the refined estimator before it held one line among
-// many (issue 13); its hash is the one recorded when the harness came in.
+// many (issue 13); its hash was the one recorded when the harness came in until
+// the dark side's baseline (the last entry below) changed it too.
 // Refined (defaults): changed by the line holding (issue 13): once locked the
 // measurement is the fit of the events in a band around the predicted line
 // through its pivot instead of the gated Hough peak's fit, a lost line is
@@ -481,6 +482,10 @@ std::string hex(std::uint64_t v) {
 // spoke's centroid is not where it turns), and competitor_votes / ambiguous
 // come from the gated peak when it is not the tracked line (the tracked line:
 // within one ρ bin of the prediction at an angle it took during window_us).
+// Refined (both), again: the dark side takes a tick's polarity evidence only
+// where the predicted rate and the filter's rate over a 20 ms baseline agree in
+// sign, both at least polarity_min_rate_dps (at rest the one-tick rate is noise:
+// a starved daemon flipped a confirmed side for a moment).
 /// Every configuration of one mode run and hashed, and what the runs covered.
 struct HashRun {
   std::size_t n = 0;  ///< configurations
@@ -494,8 +499,8 @@ HashRun hash_run(Mode mode, bool hold_line = true) {
 }
 
 constexpr std::uint64_t kPaperHash = 0x9f6f72d2dc9bc360;
-constexpr std::uint64_t kRefinedGatedPeakHash = 0x7d63d26710f3a46f;
-constexpr std::uint64_t kRefinedHash = 0x28ad88d8f2e28e74;
+constexpr std::uint64_t kRefinedGatedPeakHash = 0x60101de3bebeeb31;
+constexpr std::uint64_t kRefinedHash = 0x8fb877026bc6011b;
 
 TEST(EstimatorHash, GIVEN_over_100_paper_configurations_WHEN_run_THEN_every_output_bit_is_as_recorded) {
   const auto [n, cov, h] = hash_run(Mode::kPaper);

@@ -154,6 +154,56 @@ TEST(HorizonEstimator, GIVEN_both_rotation_directions_and_all_start_angles_WHEN_
   }
 }
 
+// At rest the filter's one-tick predicted rate is noise (a starved daemon's filter: −50 … +30 °/s
+// while the body hovers; docs/daemon.md, "The dark side on a starved host"). Here an input
+// acceleration of 1,000 rad/s² makes it oppose the true wobble at every tick of the hover: taking
+// its sign for the rotation's, the side evidence is contrary each tick and the confirmed side
+// flipped before the 20 ms baseline (2 of 2 seeds, 180° off within the 6 s); with it the wobble's rate
+// over 20 ms (≤ 9.4 °/s) gives no evidence and the side is kept.
+TEST(HorizonEstimator,
+     GIVEN_a_hovering_horizon_and_a_predicted_rate_of_the_wrong_sign_WHEN_refined_THEN_the_side_is_kept) {
+  constexpr double kDeg = horizon::units::kRadPerDeg;
+  constexpr double kWobbleDeg = 0.5, kWobbleHz = 3.0, kSpinDps = 360.0;
+  const auto beta = [](double t) {  // 0.3 s of spin (lock, confirm the side), then a hover with a wobble
+    if (t < 0.3) return (20.0 + kSpinDps * t) * kDeg;
+    return (20.0 + kSpinDps * 0.3 + kWobbleDeg * std::sin(2 * horizon::units::kPi * kWobbleHz * (t - 0.3))) * kDeg;
+  };
+  for (std::uint64_t seed : {1U, 2U}) {
+    const std::int64_t dur = 6'000'000;
+    const auto evs = generate_horizon(noisy_scene(seed), beta, 0, dur);
+    HorizonEstimator est(config_for(Mode::kRefined));
+    std::size_t i = 0;
+    std::uint64_t flips_at_hover = 0;
+    double max_err_deg = 0.0;
+    for (std::int64_t t = 1000; t <= dur; t += 1000) {
+      std::size_t j = i;
+      while (j < evs.size() && evs[j].t_us <= t) ++j;
+      events::EventPacket p;
+      p.events = std::span<const events::Event>(evs.data() + i, j - i);
+      if (j > i) est.on_packet(p);
+      i = j;
+      const double ts = static_cast<double>(t) * 1e-6;
+      double u = 0.0;
+      if (ts > 0.5) {  // β̇ > 0 is α̇ < 0: push the predicted α̇ positive, and the other way round
+        const double beta_rate = std::cos(2 * horizon::units::kPi * kWobbleHz * (ts - 0.3));
+        u = beta_rate > 0 ? 1000.0 : -1000.0;
+      }
+      const Estimate e = est.on_tick(t, u);
+      if (t == 500'000) {
+        flips_at_hover = est.side_flips();
+        ASSERT_TRUE(e.locked) << "seed " << seed;
+        ASSERT_GT(e.side_evidence, 6.0) << "seed " << seed;  // the side is confirmed before the hover
+      }
+      if (ts > 0.5) {
+        max_err_deg =
+            std::max(max_err_deg, std::abs(wrap_centered(e.angle_rad + beta(ts), 2 * horizon::units::kPi)) / kDeg);
+      }
+    }
+    EXPECT_EQ(est.side_flips(), flips_at_hover) << "seed " << seed;
+    EXPECT_LT(max_err_deg, 10.0) << "seed " << seed;  // a flipped side would be ~180°
+  }
+}
+
 TEST(HorizonEstimator, GIVEN_one_big_packet_WHEN_compared_with_event_by_event_feeding_THEN_the_window_and_votes_match) {
   const auto beta = spinning(20.0, 2000.0);
   const auto evs = generate_horizon(noisy_scene(4), beta, 0, 3000);
