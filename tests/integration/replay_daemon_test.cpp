@@ -5,7 +5,8 @@
 // reads, ends by itself when the replay finishes, and writes a trace whose
 // `horizon trace --json` budget has every stage from USB transfer to UART
 // completion. A second run replays the same recording converted to a horizon
-// capture (`horizon convert --to capture`), at 4× speed, in tick mode.
+// capture (`horizon convert --to capture`), at 4× speed, in tick mode. A third replays a DAVIS346
+// recording of a spinning wheel: the estimator at 346 × 260, and its lock.
 // Behaviour checks only (counts, order, exit status): no timing assertions.
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -41,6 +42,11 @@ using Clock = std::chrono::steady_clock;
 constexpr std::uint64_t kRecordingEvents = 162'771;  // shared/data README: IMU_translBoxes.aedat
 
 fs::path recording() { return fs::path(HORIZON_SHARED_DATA_DIR) / "davis240c" / "IMU_translBoxes.aedat"; }
+/// A DAVIS346 recording of a spinning wheel (346 × 260, the events within x 123-222, y 80-179).
+fs::path wheel_recording() {
+  return fs::path(HORIZON_SHARED_DATA_DIR) / "davis346-wheel" / "dvSave-2024_11_26_11_34_19.aedat4crop_100x100.aedat4";
+}
+constexpr std::uint64_t kWheelEvents = 137'177;  // shared/data README
 
 /// Runs to completion (timeout → kill + failure); returns the wait status.
 int run_to_end(pid_t pid, int master, double timeout_s, std::vector<horizon::protocol::MotorFrame>* frames,
@@ -162,6 +168,31 @@ TEST_F(ReplayDaemon, converted_capture_replays_transfers_at_speed_in_tick_mode) 
   EXPECT_GT(counts.at("uart_submit"), 0U);
   EXPECT_GT(frames.size(), 50U);
   EXPECT_EQ(parser.counters().rejected_frames(), 0U);
+}
+
+// The estimator on a real DAVIS346 stream at its own geometry, and it locks: the wheel starts
+// turning about 0.8 s into the 3.45 s recording and stops at about 2 s. `horizon replay` of the
+// file is valid on 38 % of its ticks; the daemon (its 1 kHz reactor) locked 0.72-0.85 of the
+// ticks run in packet and tick mode here, also beside two busy loops (the filter holds once
+// locked).
+TEST_F(ReplayDaemon, a_davis346_recording_runs_the_estimator_at_346x260_and_it_locks_on_the_wheel) {
+  if (!fs::exists(wheel_recording())) GTEST_SKIP() << wheel_recording() << " absent (shared data)";
+  for (const char* trigger : {"packet", "tick"}) {
+    nlohmann::json summary, budget;
+    std::vector<horizon::protocol::MotorFrame> frames;
+    horizon::protocol::FrameParser<horizon::protocol::MotorFrameCodec> parser;
+    run_replay(wheel_recording(), trigger, 1.0, summary, budget, frames, parser);
+    EXPECT_EQ(summary["stop_reason"], "replay finished") << summary.dump(2);
+    EXPECT_EQ(summary["events"].get<std::uint64_t>(), kWheelEvents) << trigger;
+    EXPECT_EQ(summary["estimator_width"].get<int>(), 346) << trigger;
+    EXPECT_EQ(summary["estimator_height"].get<int>(), 260) << trigger;
+    EXPECT_EQ(summary["estimator_out_of_sensor"].get<std::uint64_t>(), 0U) << trigger;
+    EXPECT_GE(summary["locked_fraction"].get<double>(), 0.5) << trigger << "\n" << summary.dump(2);
+    std::printf("[ wheel, trigger %s ] locked %.3f of %llu ticks (%llu missed)\n", trigger,
+                summary["locked_fraction"].get<double>(),
+                static_cast<unsigned long long>(summary["ticks"].get<std::uint64_t>()),
+                static_cast<unsigned long long>(summary["missed_ticks"].get<std::uint64_t>()));
+  }
 }
 
 }  // namespace
