@@ -177,7 +177,9 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
     const auto ev = read_recording_events(recording_dvx_path().string());
     if (ev.empty()) GTEST_SKIP() << recording_dvx_path() << " absent (shared data)";
     rig_.plug(dvxplorer_lite_model(), "EMUDVX01", ev);
-    min_events = 1'500'000;                        // ≈ 8 s at 190 k events/s (0.59 s passes, looped)
+    // 190 k events/s (0.59 s passes, looped): seen 1.45-1.90 M in 10 s, the fewest when the rig
+    // ran only 62 ticks (the emulated stack's pace decides how fast the daemon drains the camera).
+    min_events = 1'000'000;
     want_w = 320, want_h = 240, min_locked = 0.3;  // seen 0.53-0.74 of 105-267 ticks
   }
   // With the IMU on: the recording's samples (the DAVIS346 wheel has none: a synthetic 1 kHz
