@@ -439,7 +439,7 @@ struct HorizonEstimator::Impl {
       update_from_memory(t_us, out);
     }
     update(m, gated, out);
-    if (kf.initialized()) remember_angle(t_us);
+    if (refined() && config.polarity_disambiguation && kf.initialized()) remember_angle(t_us);  // update_side's
     out.locked = kf.initialized();
     out.line_memory_size = ingest.memory().size();
     if (refined() && config.line_memory && out.locked) set_memory_band();
