@@ -223,8 +223,7 @@ TEST_P(DavisDaemonTrigger, streams_ten_seconds_with_no_decode_violation_and_a_co
   }
   std::printf("[ %s, trigger %s ] estimator %dx%d, locked %.3f of %llu ticks run (%llu missed), out of sensor %llu\n",
               tc.model, tc.trigger, r.summary["estimator_width"].get<int>(), r.summary["estimator_height"].get<int>(),
-              r.summary["locked_fraction"].get<double>(),
-              static_cast<unsigned long long>(r.summary["ticks"].get<std::uint64_t>()),
+              r.summary["locked_fraction"].get<double>(), static_cast<unsigned long long>(ticks_run),
               static_cast<unsigned long long>(r.summary["missed_ticks"].get<std::uint64_t>()),
               static_cast<unsigned long long>(r.summary["estimator_out_of_sensor"].get<std::uint64_t>()));
   ASSERT_TRUE(r.budget.is_object()) << slurp(dir_ / "terr.txt");
